@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.16)
+project(pamctl VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Closed-loop length control of smart pneumatic artificial muscles")
+
+# Options default on only when pamctl is the top-level project (as Eigen and fmt do).
+set(_pamctl_top OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_pamctl_top ON)
+endif()
+option(PAMCTL_BUILD_TESTS "Build the test suite" ${_pamctl_top})
+option(PAMCTL_BUILD_EXAMPLES "Build the examples" ${_pamctl_top})
+option(PAMCTL_BUILD_BENCHMARKS "Build the benchmarks under tests/bench (run on demand)" OFF)
+set(PAMCTL_BUILD_PYTHON AUTO CACHE STRING "Build the Python module: AUTO, ON or OFF")
+set_property(CACHE PAMCTL_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
+set(PAMCTL_WITH_FASTDDS AUTO CACHE STRING "Build the Fast DDS transport: AUTO, ON or OFF")
+set_property(CACHE PAMCTL_WITH_FASTDDS PROPERTY STRINGS AUTO ON OFF)
+set(PAMCTL_SANITIZE "" CACHE STRING "Sanitizers for our targets: '', 'address,undefined' or 'thread'")
+set(PAMCTL_MARCH native CACHE STRING "Value for -march= on our targets (empty: compiler default)")
+option(PAMCTL_WERROR "Treat warnings as errors on our targets" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+include(GNUInstallDirs)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+option(BUILD_SHARED_LIBS "Build pamctl's libraries as shared libraries" ON)
+# Installed binaries find the installed libraries next to them.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(PamctlTargets)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(src)
+add_subdirectory(estimators)
+add_subdirectory(controllers)
+add_subdirectory(src/transport)
+add_subdirectory(src/tool)
+
+add_library(pamctl INTERFACE)
+add_library(pamctl::pamctl ALIAS pamctl)
+target_link_libraries(pamctl INTERFACE pamctl_core pamctl_estimators pamctl_controllers)
+set_target_properties(pamctl PROPERTIES EXPORT_NAME pamctl)
+install(TARGETS pamctl EXPORT pamctlTargets)
+
+add_subdirectory(bindings)
+if(PAMCTL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(PAMCTL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(PamctlInstall)

@@ -1,0 +1,1 @@
+# Python bindings (pybind11): see bindings/python.

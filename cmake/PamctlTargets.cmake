@@ -1,0 +1,35 @@
+# pamctl_configure_target(<target>): warnings, -march and sanitizers for one of our own targets.
+function(pamctl_configure_target target)
+  get_target_property(_type ${target} TYPE)
+  if(_type STREQUAL "INTERFACE_LIBRARY")
+    return()
+  endif()
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(PAMCTL_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(PAMCTL_MARCH)
+    target_compile_options(${target} PRIVATE -march=${PAMCTL_MARCH})
+  endif()
+  if(PAMCTL_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=${PAMCTL_SANITIZE} -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=all)
+    target_link_options(${target} PRIVATE -fsanitize=${PAMCTL_SANITIZE})
+  endif()
+endfunction()
+
+# pamctl_add_library(<name> <export-name> SOURCES ... ): a component library with the usual
+# properties; the alias pamctl::<export-name> is what users link.
+function(pamctl_add_library name export_name)
+  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  add_library(${name} ${ARG_SOURCES})
+  add_library(pamctl::${export_name} ALIAS ${name})
+  set_target_properties(${name} PROPERTIES EXPORT_NAME ${export_name}
+                                           OUTPUT_NAME ${name})
+  pamctl_configure_target(${name})
+  install(TARGETS ${name} EXPORT pamctlTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()

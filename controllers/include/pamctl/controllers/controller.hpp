@@ -1,0 +1,41 @@
+#pragma once
+/// @file
+/// The one interface behind which every length controller (PID, MPC) sits.
+
+#include <string_view>
+
+#include <pamctl/status.hpp>
+
+namespace pamctl {
+
+/// What a controller sees at one tick.
+struct ControlInput {
+  double time_s = 0.0;                   ///< loop time [s]
+  double dt_s = 0.1;                     ///< time since the previous tick [s]
+  double reference_mm = 100.0;           ///< wanted muscle length [mm]
+  double length_est_mm = 100.0;          ///< estimated (or measured) muscle length [mm]
+  double pressure_kpa = 0.0;             ///< measured muscle pressure [kPa]
+  double load_n = 0.0;                   ///< measured or nominal load [N] (NaN when unknown)
+  Status estimate_status = Status::kOk;  ///< status of the estimate
+};
+
+/// What a controller commands at one tick.
+struct ControlOutput {
+  double command_kpa = 0.0;  ///< pressure command to the E/P regulator [kPa]
+  Status status = Status::kOk;
+  double solve_ms = 0.0;  ///< time spent computing the command [ms] (0 for PID)
+};
+
+/// A length controller. A muscle shortens as pressure rises: more pressure, less length.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  /// One tick. Real-time safe: never throws, allocates or prints.
+  virtual ControlOutput update(const ControlInput& in) noexcept = 0;
+  /// Forgets history; the next command starts from `initial_command_kpa` (bumpless transfer).
+  virtual void reset(double initial_command_kpa = 0.0) noexcept = 0;
+  /// "pid", "mpc", ...
+  virtual std::string_view kind() const noexcept = 0;
+};
+
+}  // namespace pamctl

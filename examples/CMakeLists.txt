@@ -1,0 +1,1 @@
+# Examples: each builds in CI and runs in a smoke test.

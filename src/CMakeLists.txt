@@ -1,0 +1,12 @@
+pamctl_add_library(pamctl_core core SOURCES
+  error.cpp
+  dataset.cpp
+  plant.cpp
+  rig_log.cpp
+)
+target_include_directories(pamctl_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(pamctl_core PUBLIC Eigen3::Eigen)
+target_compile_features(pamctl_core PUBLIC cxx_std_17)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,1 @@
+pamctl_add_test(test_core SOURCES test_dataset.cpp LIBS pamctl_core)

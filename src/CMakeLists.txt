@@ -1,9 +1,9 @@
-pamctl_add_library(pamctl_core core SOURCES
-  error.cpp
-  dataset.cpp
-  plant.cpp
-  rig_log.cpp
-)
+# The core component: data types, rig-log I/O and the rig simulator. Each folder lists its own
+# sources in sources.cmake.
+set(PAMCTL_CORE_SOURCES)
+include(core/sources.cmake)
+include(sim/sources.cmake)
+pamctl_add_library(pamctl_core core SOURCES ${PAMCTL_CORE_SOURCES})
 target_include_directories(pamctl_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

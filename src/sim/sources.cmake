@@ -1,0 +1,3 @@
+# Rig simulator sources. Included by src/CMakeLists.txt.
+list(APPEND PAMCTL_CORE_SOURCES
+)

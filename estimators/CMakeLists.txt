@@ -1,8 +1,12 @@
-pamctl_add_library(pamctl_estimators estimators SOURCES
-  src/truth_estimator.cpp
+# The estimators component. The neural-network kernels list their sources in src/nn/sources.cmake.
+set(PAMCTL_ESTIMATORS_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/truth_estimator.cpp
 )
+include(src/nn/sources.cmake)
+pamctl_add_library(pamctl_estimators estimators SOURCES ${PAMCTL_ESTIMATORS_SOURCES})
 target_include_directories(pamctl_estimators PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(pamctl_estimators PUBLIC pamctl_core PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(pamctl_estimators PUBLIC pamctl_core
+                                        PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
 install(DIRECTORY include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

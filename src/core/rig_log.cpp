@@ -1,231 +1,823 @@
 #include <pamctl/rig_log.hpp>
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
+#include <cstdint>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <memory>
+#include <string_view>
+#include <unordered_map>
+#include <unordered_set>
 
 #include <pamctl/error.hpp>
+
+// The rig-log contract is written down in docs/rig-log.md; keep the two in step.
 
 namespace pamctl {
 namespace {
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
+constexpr std::size_t kShowMax = 40;
+// Run ids are stored as doubles in the Dataset: beyond 2^53 they would not be exact.
+constexpr std::int64_t kMaxRunId = std::int64_t{1} << 53;
+
+bool is_space(char c) noexcept { return c == ' ' || c == '\t'; }
+
+std::string_view trim(std::string_view s) noexcept {
+  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
   return s;
 }
 
-void split(std::string_view line, std::vector<std::string_view>& out) {
-  out.clear();
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t comma = line.find(',', start);
-    out.push_back(
-        trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
+/// The offending text for a message: quoted, cut at kShowMax bytes, and with control and
+/// non-ASCII bytes escaped so that the message stays one printable line.
+std::string shown(std::string_view s) {
+  std::string out = "'";
+  for (const char ch : s.substr(0, kShowMax)) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7f) {
+      out += ch;
+    } else {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  out += s.size() > kShowMax ? "...'" : "'";
+  return out;
+}
+
+std::string format_number(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+/// Offset of the first byte that is not part of valid UTF-8 (or is NUL), or npos.
+std::size_t invalid_utf8_at(std::string_view s) noexcept {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const std::size_t n = s.size();
+  std::size_t i = 0;
+  while (i < n) {
+    const unsigned char c = p[i];
+    if (c < 0x80) {
+      if (c == 0) return i;
+      ++i;
+      continue;
+    }
+    std::size_t len = 0;
+    unsigned lo = 0x80, hi = 0xbf;  // allowed range of the second byte
+    if (c >= 0xc2 && c <= 0xdf) {
+      len = 2;
+    } else if (c >= 0xe0 && c <= 0xef) {
+      len = 3;
+      if (c == 0xe0) lo = 0xa0;  // overlong
+      if (c == 0xed) hi = 0x9f;  // surrogates
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      len = 4;
+      if (c == 0xf0) lo = 0x90;  // overlong
+      if (c == 0xf4) hi = 0x8f;  // beyond U+10FFFF
+    } else {
+      return i;
+    }
+    if (i + len > n || p[i + 1] < lo || p[i + 1] > hi) return i;
+    for (std::size_t k = 2; k < len; ++k)
+      if (p[i + k] < 0x80 || p[i + k] > 0xbf) return i;
+    i += len;
+  }
+  return std::string_view::npos;
+}
+
+enum class ParseResult { kOk, kNotANumber, kOutOfRange };
+
+ParseResult parse_double(const char* b, const char* e, double& v) noexcept {
+  if (b != e && *b == '+') {
+    ++b;
+    if (b != e && (*b == '+' || *b == '-')) return ParseResult::kNotANumber;
+  }
+  if (b == e) return ParseResult::kNotANumber;
+  const auto r = std::from_chars(b, e, v);
+  if (r.ec == std::errc::result_out_of_range && r.ptr == e) return ParseResult::kOutOfRange;
+  return r.ec == std::errc() && r.ptr == e ? ParseResult::kOk : ParseResult::kNotANumber;
+}
+
+bool parse_int64(const char* b, const char* e, std::int64_t& v) noexcept {
+  if (b != e && *b == '+') {
+    ++b;
+    if (b != e && *b == '-') return false;
+  }
+  if (b == e) return false;
+  const auto r = std::from_chars(b, e, v);
+  return r.ec == std::errc() && r.ptr == e;
+}
+
+bool is_standard_numeric(std::string_view name) noexcept {
+  return name == col::kTime || name == col::kPressure || name == col::kFiber ||
+         name == col::kLoad || name == col::kLength || name == col::kCommand;
+}
+
+/// One field of a line: [b, e) is its content (without surrounding blanks or quotes).
+struct Field {
+  const char* b = nullptr;
+  const char* e = nullptr;
+  bool quoted = false;
+  bool escaped = false;  // contains "" pairs still to be turned into "
+  std::string_view view() const noexcept { return {b, static_cast<std::size_t>(e - b)}; }
+};
+
+/// Appends the value of `f` to `out`, turning "" pairs into ".
+void append_unescaped(std::string& out, const Field& f) {
+  if (!f.escaped) {
+    out.append(f.b, f.e);
+    return;
+  }
+  for (const char* p = f.b; p < f.e; ++p) {
+    out += *p;
+    if (*p == '"') ++p;  // the second quote of a "" pair
   }
 }
 
-bool parse_double(std::string_view s, double& v) {
-  if (s.empty()) return false;
-  const char* first = s.data();
-  if (*first == '+') ++first;
-  const auto r = std::from_chars(first, s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+std::string unescape(const Field& f) {
+  std::string s;
+  append_unescaped(s, f);
+  return s;
 }
 
-std::string shown(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  return "'" + std::string(s.substr(0, kMax)) + (s.size() > kMax ? "...'" : "'");
+/// The rig-log grammar, fed one line at a time (so that files can be read in blocks and text
+/// in memory without a copy). Nothing it keeps points into the lines it was given.
+class Parser {
+ public:
+  /// `size_hint`: about how many bytes will be fed, to size the columns once.
+  Parser(const std::string& name, const RigLogReadOptions& options, std::size_t size_hint)
+      : name_(name), options_(options), size_hint_(size_hint) {}
+
+  /// One line [p, le), without its '\n' (a trailing '\r' is removed here).
+  void line(const char* p, const char* le);
+  /// The next line is longer than the limit; [p, p + n) is its start.
+  [[noreturn]] void line_too_long(const char* p, std::size_t n) {
+    ++line_;
+    fail("", "line is longer than " + std::to_string(options_.max_line_bytes) +
+                 " bytes (the limit; is this a rig log?), starting with " +
+                 shown(std::string_view(p, n)));
+  }
+  /// After the last line: the checks of the whole file, then the dataset.
+  Dataset finish();
+
+ private:
+  enum class Kind {
+    kNumber,  // a standard or required numeric column: anything else is an error
+    kRunId,   // `run`: an integer
+    kText,    // `pattern`: text
+    kAuto,    // an unknown column: numeric while every value parses, then text
+  };
+  struct Column {
+    std::string name;
+    Kind kind = Kind::kAuto;
+    bool required = false;
+    bool is_text = false;  // kText, or a kAuto column that met a non-number
+    std::vector<double> num;
+    std::vector<std::string> text;  // kText values
+    // kAuto columns keep their raw values too, in case a later value makes them text.
+    std::string arena;
+    std::vector<std::size_t> ends;  // end of each value in arena
+  };
+
+  [[noreturn]] void fail(const std::string& column, const std::string& detail) const {
+    throw DataError(name_, line_, column, detail);
+  }
+  std::string column_name(std::size_t j) const {
+    return j < cols_.size() ? cols_[j].name : std::string();
+  }
+  std::string field_of(std::size_t j) const {
+    if (j >= cols_.size()) return std::string();
+    return " (field " + std::to_string(j + 1) + " of " + std::to_string(cols_.size()) + ")";
+  }
+
+  const char* scan_field(const char* p, const char* le, Field& f, std::size_t j) const;
+  void check_text(const Field& f, std::size_t j) const;
+  void comment(const char* p, const char* le);
+  void header(const char* p, const char* le);
+  void row(const char* p, const char* le);
+  void store(std::size_t j, const Field& f);
+
+  const std::string& name_;
+  const RigLogReadOptions& options_;
+  std::size_t size_hint_ = 0;
+  std::size_t bytes_seen_ = 0;
+  std::size_t line_ = 0;
+  bool have_header_ = false;
+  std::vector<std::pair<std::string, std::string>> metadata_;
+  std::vector<Column> cols_;
+  std::size_t time_col_ = 0;
+  std::size_t run_col_ = std::string_view::npos;
+  std::size_t rows_ = 0;
+  bool reserved_ = false;
+  // State of the previous row, for the per-run checks.
+  std::int64_t run_id_ = 0;
+  std::int64_t prev_run_id_ = 0;
+  double prev_time_s_ = 0.0;
+  std::size_t prev_line_ = 0;
+  std::unordered_set<std::int64_t> runs_seen_;
+};
+
+/// Reads one field starting at `p`; returns the position of the ',' after it or `le`.
+const char* Parser::scan_field(const char* p, const char* le, Field& f, std::size_t j) const {
+  while (p < le && is_space(*p)) ++p;
+  if (p < le && *p == '"') {
+    const char* open = p++;
+    f.quoted = true;
+    f.escaped = false;
+    f.b = p;
+    for (;;) {
+      const auto* q =
+          static_cast<const char*>(std::memchr(p, '"', static_cast<std::size_t>(le - p)));
+      if (q == nullptr)
+        fail(column_name(j),
+             "a quoted field is not closed on this line, found " +
+                 shown(std::string_view(open, static_cast<std::size_t>(le - open))) +
+                 "; expected a closing '\"' (line breaks inside quotes are not supported)" +
+                 field_of(j));
+      if (q + 1 < le && q[1] == '"') {
+        f.escaped = true;
+        p = q + 2;
+        continue;
+      }
+      f.e = q;
+      p = q + 1;
+      break;
+    }
+    while (p < le && is_space(*p)) ++p;
+    if (p < le && *p != ',')
+      fail(column_name(j), "unexpected text after a closing quote, found " +
+                               shown(std::string_view(p, static_cast<std::size_t>(le - p))) +
+                               "; expected ',' or the end of the line" + field_of(j));
+    return p;
+  }
+  f.quoted = false;
+  f.escaped = false;
+  f.b = p;
+  const auto* q = static_cast<const char*>(std::memchr(p, ',', static_cast<std::size_t>(le - p)));
+  if (q == nullptr) q = le;
+  const char* e = q;
+  while (e > p && is_space(e[-1])) --e;
+  f.e = e;
+  return q;
+}
+
+void Parser::check_text(const Field& f, std::size_t j) const {
+  const std::size_t bad = invalid_utf8_at(f.view());
+  if (bad != std::string_view::npos)
+    fail(column_name(j), "invalid UTF-8 (or a NUL byte) at byte " + std::to_string(bad + 1) +
+                             " of " + shown(f.view()) + "; expected UTF-8 text" + field_of(j));
+}
+
+void Parser::comment(const char* p, const char* le) {
+  // `# key=value` is metadata when the key is one word; any other `#` line is a comment.
+  const std::string_view body = trim(std::string_view(p, static_cast<std::size_t>(le - p)));
+  const std::size_t eq = body.find('=');
+  if (eq == std::string_view::npos) return;
+  const std::string_view key = trim(body.substr(0, eq));
+  if (key.empty() || std::any_of(key.begin(), key.end(), is_space)) return;
+  const std::string_view value = trim(body.substr(eq + 1));
+  for (const std::string_view s : {key, value}) {
+    const std::size_t bad = invalid_utf8_at(s);
+    if (bad != std::string_view::npos)
+      fail("", "invalid UTF-8 (or a NUL byte) in the metadata line at " + shown(s.substr(bad)) +
+                   "; expected UTF-8 text");
+  }
+  metadata_.emplace_back(std::string(key), std::string(value));
+}
+
+void Parser::header(const char* p, const char* le) {
+  const std::string_view header_line(p, static_cast<std::size_t>(le - p));
+  bool all_numbers = true, some_number = false;
+  std::unordered_map<std::string, std::size_t> seen;  // name -> field index
+  for (std::size_t j = 0;; ++j) {
+    Field f;
+    p = scan_field(p, le, f, cols_.size());
+    Column c;
+    c.name = unescape(f);
+    const std::string where = " (field " + std::to_string(j + 1) + " of the header)";
+    if (c.name.empty())
+      fail("", "empty column name" + where + "; expected a name such as 'time_s'");
+    const std::size_t bad = invalid_utf8_at(c.name);
+    if (bad != std::string_view::npos)
+      fail("", "invalid UTF-8 (or a NUL byte) in the column name " + shown(c.name) + where);
+    const auto [it, added] = seen.emplace(c.name, j);
+    if (!added)
+      fail(c.name, "duplicate column: field " + std::to_string(j + 1) +
+                       " of the header repeats field " + std::to_string(it->second + 1) +
+                       "; expected each column name once");
+    double v;
+    const bool number = !f.quoted && parse_double(f.b, f.e, v) != ParseResult::kNotANumber;
+    all_numbers = all_numbers && number;
+    some_number = some_number || number;
+    cols_.push_back(std::move(c));
+    if (p == le) break;
+    ++p;
+  }
+  if (all_numbers)
+    fail("", "missing header: the first line that is not a comment holds only numbers, found " +
+                 shown(header_line) +
+                 "; expected a header line naming the columns, e.g. "
+                 "'time_s,pressure_kpa,fiber'");
+
+  std::vector<std::string> needed = {col::kTime};
+  needed.insert(needed.end(), options_.required.begin(), options_.required.end());
+  std::string found;
+  for (const auto& c : cols_) found += (found.empty() ? "" : ",") + c.name;
+  for (const auto& r : needed)
+    if (std::none_of(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == r; }))
+      fail(r, "required column is missing from the header, found the columns " + shown(found) +
+                  "; expected a column named '" + r + "'" +
+                  (some_number ? " (a name that is a number: is the header line missing?)" : ""));
+
+  for (std::size_t j = 0; j < cols_.size(); ++j) {
+    Column& c = cols_[j];
+    c.required = std::find(needed.begin(), needed.end(), c.name) != needed.end();
+    if (c.name == col::kRun) {
+      c.kind = Kind::kRunId;
+      run_col_ = j;
+    } else if (c.name == col::kPattern) {
+      c.kind = Kind::kText;
+      c.is_text = true;
+    } else if (is_standard_numeric(c.name) || c.required) {
+      c.kind = Kind::kNumber;
+    }
+    if (c.name == col::kTime) time_col_ = j;
+  }
+}
+
+void Parser::store(std::size_t j, const Field& f) {
+  Column& c = cols_[j];
+  switch (c.kind) {
+    case Kind::kNumber: {
+      double v = kNotMeasured;
+      if (f.b == f.e) {
+        if (c.required)
+          fail(c.name, "expected a finite number (the column is required), found an empty field" +
+                           field_of(j));
+      } else {
+        const ParseResult r = parse_double(f.b, f.e, v);
+        if (r == ParseResult::kNotANumber)
+          fail(c.name, "expected a number, found " + shown(f.view()) + field_of(j));
+        if (r == ParseResult::kOutOfRange)
+          fail(c.name,
+               "number out of the range of a double, found " + shown(f.view()) + field_of(j));
+        if (!std::isfinite(v)) {
+          if (c.required)
+            fail(c.name, "expected a finite number (the column is required), found " +
+                             shown(f.view()) + field_of(j));
+          // An optional column may say "nan" for not measured, but never infinity.
+          if (std::isinf(v))
+            fail(c.name, "expected a finite number or an empty field (not measured), found " +
+                             shown(f.view()) + field_of(j));
+        }
+      }
+      c.num.push_back(v);
+      return;
+    }
+    case Kind::kRunId: {
+      std::int64_t id = 0;
+      if (!parse_int64(f.b, f.e, id) || id > kMaxRunId || id < -kMaxRunId)
+        fail(c.name, "expected an integer run id (at most 2^53 in magnitude), found " +
+                         (f.b == f.e ? std::string("an empty field") : shown(f.view())) +
+                         field_of(j));
+      run_id_ = id;
+      c.num.push_back(static_cast<double>(id));
+      return;
+    }
+    case Kind::kText:
+      if (c.required && f.b == f.e)
+        fail(c.name,
+             "expected a label (the column is required), found an empty field" + field_of(j));
+      check_text(f, j);
+      c.text.push_back(unescape(f));
+      return;
+    case Kind::kAuto:
+      append_unescaped(c.arena, f);
+      c.ends.push_back(c.arena.size());
+      if (c.is_text) {
+        check_text(f, j);
+        return;
+      }
+      if (f.b == f.e) {
+        c.num.push_back(kNotMeasured);
+        return;
+      }
+      double v;
+      if (!f.quoted && parse_double(f.b, f.e, v) == ParseResult::kOk) {
+        c.num.push_back(v);
+        return;
+      }
+      // The first value that is not a number makes the column text (earlier values were
+      // numbers, hence ASCII, and are kept as their original text).
+      c.is_text = true;
+      c.num = std::vector<double>();
+      check_text(f, j);
+      return;
+  }
+}
+
+void Parser::row(const char* p, const char* le) {
+  if (*p == '#')
+    fail(column_name(0), "a '#' line after the header, found " +
+                             shown(std::string_view(p, static_cast<std::size_t>(le - p))) +
+                             "; comments and metadata belong before the header line");
+  if (!reserved_) {
+    // Size the columns once from the first row's length; they still grow if rows get shorter.
+    reserved_ = true;
+    const std::size_t rest = size_hint_ > bytes_seen_ ? size_hint_ - bytes_seen_ : 0;
+    const std::size_t rows =
+        std::min(rest / (static_cast<std::size_t>(le - p) + 1) + 16, rest / cols_.size() + 1);
+    for (auto& c : cols_) {
+      if (c.kind == Kind::kText) c.text.reserve(rows);
+      if (c.kind == Kind::kAuto) c.ends.reserve(rows);
+      if (c.kind != Kind::kText) c.num.reserve(rows);
+    }
+  }
+  const std::size_t n = cols_.size();
+  for (std::size_t j = 0; j < n; ++j) {
+    Field f;
+    p = scan_field(p, le, f, j);
+    store(j, f);
+    if (j + 1 < n) {
+      if (p == le)
+        fail(cols_[j + 1].name, "expected " + std::to_string(n) +
+                                    " fields (one per header column), found " +
+                                    std::to_string(j + 1) + "; no value for this column");
+      ++p;
+    } else if (p != le) {
+      std::size_t count = n;
+      for (const char* q = p; q < le; ++count) {
+        Field extra;
+        q = scan_field(q + 1, le, extra, n);
+      }
+      fail(cols_[j].name,
+           "expected " + std::to_string(n) + " fields (one per header column), found " +
+               std::to_string(count) + ": " +
+               shown(std::string_view(p + 1, static_cast<std::size_t>(le - p - 1))) +
+               " follows the last column (quote text that contains commas; decimals use '.')");
+    }
+  }
+  ++rows_;
+
+  const double t = cols_[time_col_].num.back();
+  if (rows_ > 1 && run_id_ == prev_run_id_) {
+    if (!(t > prev_time_s_))
+      fail(col::kTime, "time must increase strictly within a run, found " + format_number(t) +
+                           " after " + format_number(prev_time_s_) + " on line " +
+                           std::to_string(prev_line_) +
+                           (run_col_ == std::string_view::npos
+                                ? std::string(" (no 'run' column: the file is one run)")
+                                : " (run " + std::to_string(run_id_) + ")"));
+  } else if (!runs_seen_.insert(run_id_).second) {
+    fail(col::kRun, "run " + std::to_string(run_id_) +
+                        " appears again after other runs; expected the rows of a run to be "
+                        "contiguous (give each run its own id)");
+  }
+  prev_time_s_ = t;
+  prev_run_id_ = run_id_;
+  prev_line_ = line_;
+}
+
+void Parser::line(const char* p, const char* le) {
+  ++line_;
+  bytes_seen_ += static_cast<std::size_t>(le - p) + 1;
+  if (le > p && le[-1] == '\r') --le;
+  const auto length = static_cast<std::size_t>(le - p);
+  if (length > options_.max_line_bytes) {
+    --line_;
+    line_too_long(p, length);
+  }
+  const char* q = p;
+  while (q < le && is_space(*q)) ++q;
+  if (q == le) return;  // blank lines are skipped everywhere
+  if (have_header_) {
+    row(p, le);
+  } else if (*p == '#') {
+    comment(p + 1, le);
+  } else {
+    header(p, le);
+    have_header_ = true;
+  }
+}
+
+Dataset Parser::finish() {
+  if (line_ == 0) {
+    line_ = 1;
+    fail("",
+         "the file is empty; expected a header line naming the columns, e.g. "
+         "'time_s,pressure_kpa,fiber'");
+  }
+  if (!have_header_)
+    fail("",
+         "missing header: the file has only comments and blank lines; expected a header "
+         "line naming the columns, e.g. 'time_s,pressure_kpa,fiber'");
+  Dataset data;
+  data.metadata = std::move(metadata_);
+  for (auto& c : cols_) {
+    if (!c.is_text) {
+      data.set_numeric(c.name, std::move(c.num));
+    } else if (c.kind == Kind::kText) {
+      data.set_text(c.name, std::move(c.text));
+    } else {
+      std::vector<std::string> values;
+      values.reserve(c.ends.size());
+      std::size_t begin = 0;
+      for (const std::size_t end : c.ends) {
+        values.emplace_back(c.arena, begin, end - begin);
+        begin = end;
+      }
+      c.arena = std::string();
+      data.set_text(c.name, std::move(values));
+    }
+  }
+  return data;
+}
+
+/// Strips a UTF-8 byte-order mark at the start of a file.
+std::string_view without_bom(std::string_view s) noexcept {
+  if (s.size() >= 3 && std::memcmp(s.data(), "\xEF\xBB\xBF", 3) == 0) s.remove_prefix(3);
+  return s;
 }
 
 }  // namespace
 
+void RigLogReadOptions::validate() const {
+  for (std::size_t i = 0; i < required.size(); ++i) {
+    const std::string field = "RigLogReadOptions.required[" + std::to_string(i) + "]";
+    if (required[i].empty()) throw ConfigError(field, "empty column name; expected a name");
+    for (std::size_t k = 0; k < i; ++k)
+      if (required[k] == required[i])
+        throw ConfigError(field, "'" + required[i] + "' is listed twice; expected each once");
+  }
+  if (max_line_bytes == 0)
+    throw ConfigError("RigLogReadOptions.max_line_bytes", "is 0; expected at least 1 byte");
+}
+
 Dataset parse_rig_log(const std::string& text, const std::string& name,
                       const RigLogReadOptions& options) {
-  std::string_view all(text);
-  if (all.size() >= 3 && std::memcmp(all.data(), "\xEF\xBB\xBF", 3) == 0) all.remove_prefix(3);
-
-  Dataset data;
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> num;
-  std::vector<std::vector<std::string>> txt;
-  std::vector<bool> numeric;  // unknown columns start numeric and may turn to text
-  std::vector<std::string_view> fields;
-  std::size_t line_no = 0;
-  std::size_t pos = 0;
-  while (pos < all.size()) {
-    std::size_t nl = all.find('\n', pos);
-    if (nl == std::string_view::npos) nl = all.size();
-    std::string_view line = all.substr(pos, nl - pos);
-    pos = nl + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (header.empty()) {
-      if (trim(line).empty()) continue;
-      if (line.front() == '#') {
-        std::string_view body = trim(line.substr(1));
-        const std::size_t eq = body.find('=');
-        if (eq != std::string_view::npos)
-          data.metadata.emplace_back(std::string(trim(body.substr(0, eq))),
-                                     std::string(trim(body.substr(eq + 1))));
-        continue;
-      }
-      split(line, fields);
-      for (auto f : fields) {
-        if (f.empty()) throw DataError(name, line_no, "", "empty column name in the header");
-        if (std::find(header.begin(), header.end(), f) != header.end())
-          throw DataError(name, line_no, std::string(f), "duplicate column in the header");
-        header.emplace_back(f);
-      }
-      std::vector<std::string> needed = {col::kTime};
-      needed.insert(needed.end(), options.required.begin(), options.required.end());
-      for (const auto& r : needed)
-        if (std::find(header.begin(), header.end(), r) == header.end())
-          throw DataError(name, line_no, r, "required column is missing from the header");
-      num.resize(header.size());
-      txt.resize(header.size());
-      numeric.assign(header.size(), true);
-      for (std::size_t j = 0; j < header.size(); ++j)
-        if (header[j] == col::kPattern) numeric[j] = false;
-      continue;
-    }
-    if (trim(line).empty()) continue;
-    split(line, fields);
-    if (fields.size() != header.size())
-      throw DataError(name, line_no, "",
-                      "expected " + std::to_string(header.size()) + " fields, found " +
-                          std::to_string(fields.size()));
-    for (std::size_t j = 0; j < header.size(); ++j) {
-      const std::string_view f = fields[j];
-      txt[j].emplace_back(f);
-      if (!numeric[j]) continue;
-      double v = kNotMeasured;
-      if (!f.empty() && !parse_double(f, v)) {
-        const bool known = header[j] == col::kTime || header[j] == col::kPressure ||
-                           header[j] == col::kFiber || header[j] == col::kLoad ||
-                           header[j] == col::kLength || header[j] == col::kCommand ||
-                           header[j] == col::kRun ||
-                           std::find(options.required.begin(), options.required.end(), header[j]) !=
-                               options.required.end();
-        if (known)
-          throw DataError(name, line_no, header[j], "expected a number, found " + shown(f));
-        numeric[j] = false;  // an unknown text column, carried through as text
-        continue;
-      }
-      num[j].push_back(v);
-    }
+  options.validate();
+  const std::string_view all = without_bom(text);
+  Parser parser(name, options, all.size());
+  const char* p = all.data();
+  const char* const end = p + all.size();
+  while (p < end) {
+    const auto* nl =
+        static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    const char* le = nl != nullptr ? nl : end;
+    parser.line(p, le);
+    p = le + 1;
   }
-  if (header.empty()) throw DataError(name, line_no, "", "no header line: the file is empty");
-
-  for (std::size_t j = 0; j < header.size(); ++j) {
-    if (numeric[j])
-      data.set_numeric(header[j], std::move(num[j]));
-    else
-      data.set_text(header[j], std::move(txt[j]));
-  }
-  // Validation after parsing: required values finite, time strictly increasing per run.
-  std::vector<std::size_t> row_line;
-  {
-    // Recompute the file line of each data row for messages.
-    std::size_t ln = 0, p = 0;
-    bool seen_header = false;
-    while (p < all.size()) {
-      std::size_t nl = all.find('\n', p);
-      if (nl == std::string_view::npos) nl = all.size();
-      std::string_view line = all.substr(p, nl - p);
-      p = nl + 1;
-      ++ln;
-      if (trim(line).empty()) continue;
-      if (!seen_header) {
-        if (line.front() != '#') seen_header = true;
-        continue;
-      }
-      row_line.push_back(ln);
-    }
-  }
-  std::vector<std::string> needed = {col::kTime};
-  needed.insert(needed.end(), options.required.begin(), options.required.end());
-  for (const auto& r : needed) {
-    const auto& v = data.numeric(r);
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!std::isfinite(v[i]))
-        throw DataError(name, row_line[i], r,
-                        std::isnan(v[i])
-                            ? std::string("expected a finite number, found an empty field")
-                            : "expected a finite number, found " + std::to_string(v[i]));
-  }
-  const auto& t = data.numeric(col::kTime);
-  for (const auto& run : data.runs())
-    for (std::size_t i = run.begin + 1; i < run.end; ++i)
-      if (!(t[i] > t[i - 1]))
-        throw DataError(name, row_line[i], col::kTime,
-                        "time must increase strictly within a run, found " + std::to_string(t[i]) +
-                            " after " + std::to_string(t[i - 1]));
-  return data;
+  return parser.finish();
 }
 
 Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path, 0, "", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_rig_log(ss.str(), path, options);
+  options.validate();
+  auto fail = [&](const std::string& what, int err) {
+    throw DataError(path, 0, "", what + ": " + std::strerror(err));
+  };
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail("cannot open the rig log for reading", errno);
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    fail("cannot read the rig log", errno);
+  }
+  if (S_ISDIR(st.st_mode)) fail("cannot read the rig log", EISDIR);
+  // Read in blocks and parse complete lines as they come: the file is never held whole, and
+  // the block stays in cache while it is parsed.
+  Parser parser(path, options, S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0);
+  const std::size_t max_block = options.max_line_bytes + 2;  // a longest line with its CRLF
+  std::size_t cap = std::min<std::size_t>(std::size_t{1} << 20, max_block);
+  std::unique_ptr<char[]> buf(new char[cap]);
+  std::size_t have = 0;
+  bool first = true;
+  for (bool eof = false; !eof;) {
+    while (have < cap) {
+      const ssize_t n = ::read(fd, buf.get() + have, cap - have);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) fail("cannot read the rig log", errno);
+      if (n == 0) {
+        eof = true;
+        break;
+      }
+      have += static_cast<std::size_t>(n);
+      if (have >= 3 || !first) break;  // parse what is there, but see a whole BOM first
+    }
+    const char* p = buf.get();
+    const char* const end = p + have;
+    if (first) {
+      p = without_bom(std::string_view(p, have)).data();
+      first = false;
+    }
+    for (;;) {
+      const auto* nl =
+          static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+      if (nl == nullptr) break;
+      parser.line(p, nl);
+      p = nl + 1;
+    }
+    const auto rest = static_cast<std::size_t>(end - p);
+    if (eof) {
+      if (rest > 0) parser.line(p, end);
+      break;
+    }
+    std::memmove(buf.get(), p, rest);
+    have = rest;
+    if (have == cap) {  // one line fills the block
+      if (cap >= max_block) parser.line_too_long(buf.get(), have);
+      cap = std::min(cap * 2, max_block);
+      std::unique_ptr<char[]> bigger(new char[cap]);
+      std::memcpy(bigger.get(), buf.get(), have);
+      buf = std::move(bigger);
+    }
+  }
+  return parser.finish();
 }
 
 void write_file_atomically(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) throw IoError("cannot write '" + path + "': " + std::strerror(errno));
-  const bool ok = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size() &&
-                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-  const int err = errno;
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw IoError("cannot write '" + path + "': " + std::strerror(ok ? errno : err));
+  auto fail = [&](const std::string& what, int err) {
+    throw IoError("cannot write '" + path + "': " + what + ": " + std::strerror(err));
+  };
+  if (path.empty()) throw IoError("cannot write '': the path is empty");
+  struct stat old {};
+  const bool exists = ::stat(path.c_str(), &old) == 0;
+  if (exists && S_ISDIR(old.st_mode)) fail("the path is a folder", EISDIR);
+
+  // The temporary file sits beside the target so that rename() is atomic (same file system).
+  static std::atomic<unsigned> counter{0};
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; fd < 0; ++attempt) {
+    tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && (errno != EEXIST || attempt > 100))
+      fail("cannot create a temporary file in its folder", errno);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  auto abandon = [&](const std::string& what, int err) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    fail(what, err);
+  };
+  if (exists && S_ISREG(old.st_mode) && ::fchmod(fd, old.st_mode & 07777) != 0)
+    abandon("cannot keep the permissions of the existing file", errno);
+  const char* p = contents.data();
+  std::size_t left = contents.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      abandon("writing failed (nothing was changed)", errno);
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) abandon("flushing to disk failed (nothing was changed)", errno);
+  if (::close(fd) != 0) {
     const int e = errno;
-    std::remove(tmp.c_str());
-    throw IoError("cannot write '" + path + "': " + std::strerror(e));
+    ::unlink(tmp.c_str());
+    fail("closing failed (nothing was changed)", e);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int e = errno;
+    ::unlink(tmp.c_str());
+    fail("renaming the temporary file into place failed (nothing was changed)", e);
+  }
+  // Make the rename itself durable; the data is already safe, so a failure here is not fatal.
+  const std::size_t slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash + 1);
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    (void)::fsync(dfd);
+    ::close(dfd);
   }
 }
 
+namespace {
+
+bool needs_quotes(std::string_view s) noexcept {
+  if (s.empty()) return false;
+  if (is_space(s.front()) || is_space(s.back()) || s.front() == '#') return true;
+  return s.find_first_of(",\"") != std::string_view::npos;
+}
+
+void append_quoted(std::string& out, std::string_view s) {
+  out += '"';
+  for (const char c : s) {
+    out += c;
+    if (c == '"') out += '"';
+  }
+  out += '"';
+}
+
+}  // namespace
+
 void write_rig_log(const std::string& path, const Dataset& data) {
-  std::string out;
-  out.reserve(data.rows() * 64 + 256);
-  for (const auto& [k, v] : data.metadata) out += "# " + k + "=" + v + "\n";
+  // Everything is checked before the disk is touched: what is written reads back (with only
+  // `time_s` required) to the same dataset.
+  auto refuse = [&](const std::string& column, const std::string& detail) {
+    throw DataError(path, 0, column, "cannot write: " + detail);
+  };
+  for (const auto& [k, v] : data.metadata) {
+    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos)
+      refuse("", "metadata key " + shown(k) + " must be one word without '='");
+    if (v.find_first_of("\r\n") != std::string::npos || trim(v).size() != v.size())
+      refuse("", "metadata value " + shown(v) + " of key '" + k +
+                     "' has a line break or leading/trailing blanks");
+  }
   const auto names = data.column_names();
+  if (!data.has_numeric(col::kTime)) refuse(col::kTime, "the numeric column is missing");
+  for (const auto& n : names) {
+    if (n.empty() || needs_quotes(n) || n.find_first_of("\r\n") != std::string::npos ||
+        invalid_utf8_at(n) != std::string::npos)
+      refuse(n, "column name " + shown(n) +
+                    " must be UTF-8 without ',', '\"', line breaks, leading '#' or blanks");
+    if (data.has_text(n) && (is_standard_numeric(n) || n == col::kRun))
+      refuse(n, "the column is text; the rig-log format holds numbers in it");
+    if (data.has_numeric(n) && n == col::kPattern)
+      refuse(n, "the column is numeric; the rig-log format holds text labels in it");
+  }
+  const std::size_t rows = data.rows();
+  for (const auto& n : names) {
+    if (data.has_text(n)) {
+      const auto& t = data.text(n);
+      for (std::size_t i = 0; i < rows; ++i)
+        if (t[i].find_first_of("\r\n") != std::string::npos ||
+            invalid_utf8_at(t[i]) != std::string::npos)
+          refuse(n, "row " + std::to_string(i) + ": text " + shown(t[i]) +
+                        " has a line break or is not UTF-8");
+      continue;
+    }
+    if (!is_standard_numeric(n) && n != col::kRun) continue;
+    const auto& v = data.numeric(n);
+    for (std::size_t i = 0; i < rows; ++i) {
+      if (std::isinf(v[i]) || (n == col::kTime && std::isnan(v[i])))
+        refuse(n,
+               "row " + std::to_string(i) + ": " + format_number(v[i]) + " is not a finite number");
+      if (n == col::kRun && !(std::trunc(v[i]) == v[i] && std::fabs(v[i]) <= kMaxRunId))
+        refuse(n, "row " + std::to_string(i) + ": run id " + format_number(v[i]) +
+                      " is not an integer of at most 2^53 in magnitude");
+    }
+  }
+  const auto& time_s = data.numeric(col::kTime);
+  std::unordered_set<std::int64_t> seen;
+  for (const auto& r : data.runs()) {
+    if (!seen.insert(r.run).second)
+      refuse(col::kRun, "run " + std::to_string(r.run) + " is split (rows " +
+                            std::to_string(r.begin) + "...); the rows of a run must be contiguous");
+    for (std::size_t i = r.begin + 1; i < r.end; ++i)
+      if (!(time_s[i] > time_s[i - 1]))
+        refuse(col::kTime, "row " + std::to_string(i) + ": time " + format_number(time_s[i]) +
+                               " does not increase after " + format_number(time_s[i - 1]) +
+                               " within run " + std::to_string(r.run));
+  }
+
+  std::string out;
+  out.reserve(rows * names.size() * 12 + 256);
+  for (const auto& [k, v] : data.metadata) out += "# " + k + "=" + v + "\n";
   for (std::size_t j = 0; j < names.size(); ++j) out += (j ? "," : "") + names[j];
   out += '\n';
   std::vector<const std::vector<double>*> num(names.size(), nullptr);
   std::vector<const std::vector<std::string>*> txt(names.size(), nullptr);
+  std::vector<bool> always_quote(names.size(), false);
   for (std::size_t j = 0; j < names.size(); ++j) {
-    if (data.has_numeric(names[j]))
+    if (data.has_numeric(names[j])) {
       num[j] = &data.numeric(names[j]);
-    else
+    } else {
       txt[j] = &data.text(names[j]);
+      // Quoted values keep an unknown text column text on reading, even "007" or "".
+      always_quote[j] = names[j] != col::kPattern;
+    }
   }
   char buf[32];
-  for (std::size_t i = 0; i < data.rows(); ++i) {
+  for (std::size_t i = 0; i < rows; ++i) {
     for (std::size_t j = 0; j < names.size(); ++j) {
       if (j) out += ',';
       if (txt[j]) {
-        out += (*txt[j])[i];
+        const std::string& s = (*txt[j])[i];
+        if (always_quote[j] || needs_quotes(s))
+          append_quoted(out, s);
+        else
+          out += s;
         continue;
       }
       const double v = (*num[j])[i];
       if (std::isnan(v)) continue;  // empty field = not measured
-      const auto r = std::to_chars(buf, buf + sizeof buf, v);
+      const auto r = names[j] == col::kRun
+                         ? std::to_chars(buf, buf + sizeof buf, static_cast<std::int64_t>(v))
+                         : std::to_chars(buf, buf + sizeof buf, v);
       out.append(buf, r.ptr);
     }
     out += '\n';

@@ -53,13 +53,19 @@ Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options =
 Dataset parse_rig_log(const std::string& text, const std::string& name,
                       const RigLogReadOptions& options = {});
 
-/// Writes a dataset as a rig log (metadata as `# key=value` lines, then header and rows).
+/// Formats a dataset as rig-log text (metadata as `# key=value` lines, then header and rows).
 /// Numbers are written in the shortest form that reads back bit-exactly; NaN is an empty field;
-/// text is quoted where needed so that it reads back unchanged and as text. Throws DataError
-/// (before touching the disk) for data the format cannot hold: a column name or metadata key
-/// that cannot be written, text with a line break, a standard numeric column stored as text, a
-/// non-integer `run`. Writes through write_file_atomically(), so a failure (IoError) leaves any
-/// existing file untouched and no partial or temporary file behind.
+/// text (and column names) are quoted where needed so that they read back unchanged and as
+/// text. What is formatted parses back, with only `time_s` required, to an equal dataset.
+/// Throws DataError (file = `name`) for data the format cannot hold: an empty column name, a
+/// metadata key that is not one word, a line break, carriage return, NUL or invalid UTF-8 in
+/// text, a standard numeric column or `run` stored as text, no or a NaN `time_s`, `time_s` not
+/// increasing within a run, an infinite standard value, a non-integer or split `run`.
+std::string format_rig_log(const Dataset& data, const std::string& name = {});
+
+/// Writes format_rig_log(data, path) through write_file_atomically(): a DataError is thrown
+/// before the disk is touched, and an IoError leaves any existing file untouched and no partial
+/// or temporary file behind.
 void write_rig_log(const std::string& path, const Dataset& data);
 
 /// Writes `contents` to `path` atomically: a temporary file beside `path` is written, flushed

@@ -60,7 +60,8 @@ std::string format_number(double v) {
   return std::string(buf, r.ptr);
 }
 
-/// Offset of the first byte that is not part of valid UTF-8 (or is NUL), or npos.
+/// Offset of the first byte that is not part of valid UTF-8, or is NUL or a carriage return
+/// (a CR inside a line could not be written back: it would end the line), or npos.
 std::size_t invalid_utf8_at(std::string_view s) noexcept {
   const auto* p = reinterpret_cast<const unsigned char*>(s.data());
   const std::size_t n = s.size();
@@ -68,7 +69,7 @@ std::size_t invalid_utf8_at(std::string_view s) noexcept {
   while (i < n) {
     const unsigned char c = p[i];
     if (c < 0x80) {
-      if (c == 0) return i;
+      if (c == 0 || c == '\r') return i;
       ++i;
       continue;
     }
@@ -274,8 +275,9 @@ const char* Parser::scan_field(const char* p, const char* le, Field& f, std::siz
 void Parser::check_text(const Field& f, std::size_t j) const {
   const std::size_t bad = invalid_utf8_at(f.view());
   if (bad != std::string_view::npos)
-    fail(column_name(j), "invalid UTF-8 (or a NUL byte) at byte " + std::to_string(bad + 1) +
-                             " of " + shown(f.view()) + "; expected UTF-8 text" + field_of(j));
+    fail(column_name(j), "invalid UTF-8 (or a NUL or carriage-return byte) at byte " +
+                             std::to_string(bad + 1) + " of " + shown(f.view()) +
+                             "; expected UTF-8 text" + field_of(j));
 }
 
 void Parser::comment(const char* p, const char* le) {
@@ -289,8 +291,8 @@ void Parser::comment(const char* p, const char* le) {
   for (const std::string_view s : {key, value}) {
     const std::size_t bad = invalid_utf8_at(s);
     if (bad != std::string_view::npos)
-      fail("", "invalid UTF-8 (or a NUL byte) in the metadata line at " + shown(s.substr(bad)) +
-                   "; expected UTF-8 text");
+      fail("", "invalid UTF-8 (or a NUL or carriage-return byte) in the metadata line at " +
+                   shown(s.substr(bad)) + "; expected UTF-8 text");
   }
   metadata_.emplace_back(std::string(key), std::string(value));
 }
@@ -309,7 +311,8 @@ void Parser::header(const char* p, const char* le) {
       fail("", "empty column name" + where + "; expected a name such as 'time_s'");
     const std::size_t bad = invalid_utf8_at(c.name);
     if (bad != std::string_view::npos)
-      fail("", "invalid UTF-8 (or a NUL byte) in the column name " + shown(c.name) + where);
+      fail("", "invalid UTF-8 (or a NUL or carriage-return byte) in the column name " +
+                   shown(c.name) + where);
     const auto [it, added] = seen.emplace(c.name, j);
     if (!added)
       fail(c.name, "duplicate column: field " + std::to_string(j + 1) +
@@ -724,26 +727,27 @@ void append_quoted(std::string& out, std::string_view s) {
 
 }  // namespace
 
-void write_rig_log(const std::string& path, const Dataset& data) {
-  // Everything is checked before the disk is touched: what is written reads back (with only
-  // `time_s` required) to the same dataset.
+std::string format_rig_log(const Dataset& data, const std::string& name) {
+  const std::string& path = name;
+  // Everything is checked first: what is written reads back (with only `time_s` required) to
+  // the same dataset.
   auto refuse = [&](const std::string& column, const std::string& detail) {
     throw DataError(path, 0, column, "cannot write: " + detail);
   };
   for (const auto& [k, v] : data.metadata) {
-    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos)
+    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
+        invalid_utf8_at(k) != std::string::npos)
       refuse("", "metadata key " + shown(k) + " must be one word without '='");
-    if (v.find_first_of("\r\n") != std::string::npos || trim(v).size() != v.size())
+    if (v.find('\n') != std::string::npos || trim(v).size() != v.size() ||
+        invalid_utf8_at(v) != std::string::npos)
       refuse("", "metadata value " + shown(v) + " of key '" + k +
-                     "' has a line break or leading/trailing blanks");
+                     "' has a line break, leading/trailing blanks or is not UTF-8");
   }
   const auto names = data.column_names();
   if (!data.has_numeric(col::kTime)) refuse(col::kTime, "the numeric column is missing");
   for (const auto& n : names) {
-    if (n.empty() || needs_quotes(n) || n.find_first_of("\r\n") != std::string::npos ||
-        invalid_utf8_at(n) != std::string::npos)
-      refuse(n, "column name " + shown(n) +
-                    " must be UTF-8 without ',', '\"', line breaks, leading '#' or blanks");
+    if (n.empty() || n.find('\n') != std::string::npos || invalid_utf8_at(n) != std::string::npos)
+      refuse(n, "column name " + shown(n) + " must be non-empty UTF-8 without line breaks");
     if (data.has_text(n) && (is_standard_numeric(n) || n == col::kRun))
       refuse(n, "the column is text; the rig-log format holds numbers in it");
     if (data.has_numeric(n) && n == col::kPattern)
@@ -754,8 +758,7 @@ void write_rig_log(const std::string& path, const Dataset& data) {
     if (data.has_text(n)) {
       const auto& t = data.text(n);
       for (std::size_t i = 0; i < rows; ++i)
-        if (t[i].find_first_of("\r\n") != std::string::npos ||
-            invalid_utf8_at(t[i]) != std::string::npos)
+        if (t[i].find('\n') != std::string::npos || invalid_utf8_at(t[i]) != std::string::npos)
           refuse(n, "row " + std::to_string(i) + ": text " + shown(t[i]) +
                         " has a line break or is not UTF-8");
       continue;
@@ -787,7 +790,13 @@ void write_rig_log(const std::string& path, const Dataset& data) {
   std::string out;
   out.reserve(rows * names.size() * 12 + 256);
   for (const auto& [k, v] : data.metadata) out += "# " + k + "=" + v + "\n";
-  for (std::size_t j = 0; j < names.size(); ++j) out += (j ? "," : "") + names[j];
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    if (j) out += ',';
+    if (needs_quotes(names[j]))
+      append_quoted(out, names[j]);
+    else
+      out += names[j];
+  }
   out += '\n';
   std::vector<const std::vector<double>*> num(names.size(), nullptr);
   std::vector<const std::vector<std::string>*> txt(names.size(), nullptr);
@@ -822,7 +831,11 @@ void write_rig_log(const std::string& path, const Dataset& data) {
     }
     out += '\n';
   }
-  write_file_atomically(path, out);
+  return out;
+}
+
+void write_rig_log(const std::string& path, const Dataset& data) {
+  write_file_atomically(path, format_rig_log(data, path));
 }
 
 }  // namespace pamctl

@@ -196,6 +196,17 @@ TEST(RigLog, NumbersReadBackBitExactly) {
       EXPECT_TRUE(same_bits(d.numeric(c)[i], back.numeric(c)[i])) << c << "[" << i << "]";
 }
 
+TEST(RigLog, AwkwardColumnNamesAreQuotedAndRoundTrip) {
+  Dataset d;
+  d.set_numeric("#first", {1.0, 2.0});  // would read as a comment line if not quoted
+  d.set_numeric("time_s", {0.0, 1.0});
+  d.set_numeric("force, N", {3.0, 4.0});
+  d.set_text(" say \"x\" ", {"a", "b"});
+  const std::string text = format_rig_log(d, "names.csv");
+  EXPECT_EQ(text.substr(0, text.find('\n')), "\"#first\",time_s,\"force, N\",\" say \"\"x\"\" \"");
+  expect_same(d, parse_rig_log(text, "names.csv", kOnlyTime));
+}
+
 TEST(RigLog, ColumnOrderIsFreeAndUnknownColumnsAreCarried) {
   const Dataset d = parse_rig_log(
       "fiber,strain,time_s,operator,pressure_kpa\n"
@@ -546,8 +557,14 @@ TEST(RigLogWrite, RefusesDataTheFormatCannotHoldBeforeTouchingTheDisk) {
   d.set_text("fiber", std::vector<std::string>(d.rows(), "x"));
   EXPECT_TRUE(refused(d, "fiber"));
   d = rich_dataset();
-  d.set_numeric("bad,name", std::vector<double>(d.rows(), 1.0));
-  EXPECT_TRUE(refused(d, "bad,name"));
+  d.set_numeric("bad\nname", std::vector<double>(d.rows(), 1.0));
+  EXPECT_TRUE(refused(d, "bad\nname"));
+  d = rich_dataset();
+  d.set_text("pattern", std::vector<std::string>(d.rows(), "caf\xE9"));
+  EXPECT_TRUE(refused(d, "pattern"));
+  d = rich_dataset();
+  d.numeric("time_s")[0] = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(refused(d, "time_s"));
   Dataset no_time;
   no_time.set_numeric("fiber", {1.0});
   EXPECT_TRUE(refused(no_time, "time_s"));

@@ -30,5 +30,6 @@ add_test(NAME install_consumer
     -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DCONSUMER_BINARY_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-build
     -DREADME=${PROJECT_SOURCE_DIR}/README.md
+    "-DSANITIZE=${PAMCTL_SANITIZE}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

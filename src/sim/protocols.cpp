@@ -1,0 +1,234 @@
+#include <pamctl/protocols.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+/// Uniform in [0, 1) from 53 bits: the same on every standard library.
+double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+}
+
+double step_at(double t) {
+  const double tc = std::fmod(t, kStepPeriodS);
+  const int k = static_cast<int>(std::floor(tc / kStepDurationS + 1e-9));      // 0..12
+  const int up_levels = static_cast<int>(kPatternMaxKpa / kStepIncrementKpa);  // 6
+  const int level = k <= up_levels ? k : 2 * up_levels - k;
+  return kStepIncrementKpa * std::clamp(level, 0, up_levels);
+}
+
+double triangle_at(double t) {
+  const double half = kTrianglePeriodS / 2.0;
+  const double tc = std::fmod(t, kTrianglePeriodS);
+  return kPatternMaxKpa * (1.0 - std::abs(tc / half - 1.0));
+}
+
+/// A hand on a regulator lever: the pressure glides between random targets, each reached
+/// along a smooth (cosine) path over a random 2-6 s, with short pauses now and then.
+std::vector<double> manual_profile(std::size_t n, double rate_hz, std::mt19937_64& rng) {
+  std::vector<double> out(n);
+  double t0 = 0.0, p0 = 0.0;
+  double t1 = 2.0 + 4.0 * uniform01(rng), p1 = kPatternMaxKpa * uniform01(rng);
+  double pause_until = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / rate_hz;
+    while (t >= t1) {
+      t0 = t1;
+      p0 = p1;
+      // Sometimes the hand rests before the next move.
+      pause_until = uniform01(rng) < 0.3 ? t0 + 1.0 + 2.0 * uniform01(rng) : t0;
+      t1 = pause_until + 2.0 + 4.0 * uniform01(rng);
+      p1 = kPatternMaxKpa * uniform01(rng);
+    }
+    if (t < pause_until) {
+      out[k] = p0;
+    } else {
+      const double u = (t - pause_until) / (t1 - pause_until);
+      out[k] = p0 + (p1 - p0) * 0.5 * (1.0 - std::cos(kPi * u));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* to_string(Pattern p) noexcept {
+  switch (p) {
+    case Pattern::kStep:
+      return "step";
+    case Pattern::kTriangle:
+      return "triangle";
+    case Pattern::kRandom:
+      return "random";
+    case Pattern::kManual:
+      return "manual";
+  }
+  return "unknown";
+}
+
+Pattern pattern_from_string(std::string_view name) {
+  for (Pattern p : {Pattern::kStep, Pattern::kTriangle, Pattern::kRandom, Pattern::kManual})
+    if (name == to_string(p)) return p;
+  throw ConfigError("pattern", "unknown pattern '" + std::string(name) +
+                                   "', expected step, triangle, random or manual");
+}
+
+double run_duration_s(Pattern p) noexcept {
+  switch (p) {
+    case Pattern::kStep:
+      return kStepPeriodS;
+    case Pattern::kTriangle:
+    case Pattern::kRandom:
+      return kRunDurationS;
+    case Pattern::kManual:
+      return kManualDurationS;
+  }
+  return kRunDurationS;
+}
+
+std::vector<double> command_profile(Pattern p, double duration_s, double rate_hz,
+                                    std::uint64_t seed) {
+  if (!std::isfinite(duration_s) || duration_s <= 0.0)
+    throw ConfigError("duration_s", "expected a finite duration > 0 s, got " + num(duration_s));
+  if (!std::isfinite(rate_hz) || rate_hz <= 0.0)
+    throw ConfigError("rate_hz", "expected a finite rate > 0 Hz, got " + num(rate_hz));
+  const double n_real = std::round(duration_s * rate_hz);
+  if (n_real > 1e9) throw ConfigError("duration_s", "duration * rate gives more than 1e9 samples");
+  const auto n = static_cast<std::size_t>(std::max(1.0, n_real));
+  std::mt19937_64 rng(seed);
+  std::vector<double> out(n);
+  switch (p) {
+    case Pattern::kStep:
+      for (std::size_t k = 0; k < n; ++k) out[k] = step_at(static_cast<double>(k) / rate_hz);
+      break;
+    case Pattern::kTriangle:
+      for (std::size_t k = 0; k < n; ++k) out[k] = triangle_at(static_cast<double>(k) / rate_hz);
+      break;
+    case Pattern::kRandom: {
+      long segment = -1;
+      double level = 0.0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double t = static_cast<double>(k) / rate_hz;
+        const auto s = static_cast<long>(std::floor(t / kRandomHoldS + 1e-9));
+        while (segment < s) {
+          level = kRandomMinKpa + (kPatternMaxKpa - kRandomMinKpa) * uniform01(rng);
+          ++segment;
+        }
+        out[k] = level;
+      }
+      break;
+    }
+    case Pattern::kManual:
+      out = manual_profile(n, rate_hz, rng);
+      break;
+  }
+  return out;
+}
+
+const char* to_string(ProtocolSet s) noexcept {
+  switch (s) {
+    case ProtocolSet::kTrain:
+      return "train";
+    case ProtocolSet::kTest:
+      return "test";
+    case ProtocolSet::kManual:
+      return "manual";
+  }
+  return "unknown";
+}
+
+ProtocolSet protocol_set_from_string(std::string_view name) {
+  for (ProtocolSet s : {ProtocolSet::kTrain, ProtocolSet::kTest, ProtocolSet::kManual})
+    if (name == to_string(s)) return s;
+  throw ConfigError("protocol", "unknown protocol set '" + std::string(name) +
+                                    "', expected train, test or manual");
+}
+
+std::vector<RunSpec> protocol_runs(ProtocolSet set) {
+  std::vector<double> loads;
+  std::vector<Pattern> patterns{Pattern::kStep, Pattern::kTriangle, Pattern::kRandom};
+  switch (set) {
+    case ProtocolSet::kTrain:
+      loads = {1.2, 1.7, 2.1, 2.6};
+      break;
+    case ProtocolSet::kTest:
+      loads = {1.4, 1.9, 2.4};
+      break;
+    case ProtocolSet::kManual:
+      loads = {1.5};
+      patterns = {Pattern::kManual};
+      break;
+  }
+  std::vector<RunSpec> runs;
+  for (Pattern p : patterns)
+    for (double f : loads) runs.push_back({p, f});
+  return runs;
+}
+
+void SimulateOptions::validate() const {
+  params.validate();
+  if (!std::isfinite(rate_hz) || rate_hz <= 0.0 || rate_hz > params.internal_rate_hz)
+    throw ConfigError("SimulateOptions.rate_hz",
+                      "value " + num(rate_hz) + " out of range, expected (0, " +
+                          num(params.internal_rate_hz) + "] Hz (the internal rate)");
+  if (!std::isfinite(rest_s) || rest_s < 0.0 || rest_s > 3600.0)
+    throw ConfigError("SimulateOptions.rest_s",
+                      "value " + num(rest_s) + " out of range, expected [0, 3600] s");
+}
+
+Dataset simulate_set(ProtocolSet set, const SimulateOptions& options) {
+  return simulate_set(set, options, SimulateProgress{});
+}
+
+Dataset simulate_set(ProtocolSet set, const SimulateOptions& options,
+                     const SimulateProgress& progress) {
+  options.validate();
+  const std::vector<RunSpec> runs = protocol_runs(set);
+  RigSimulator sim(options.params, options.seed);
+  const double dt = 1.0 / options.rate_hz;
+  Dataset data;
+  std::string run_list;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunSpec& spec = runs[i];
+    // Each run has its own pattern seed, derived from the set seed and the run index.
+    const std::uint64_t pattern_seed =
+        options.seed * 0x9E3779B97F4A7C15ull + 0xD1B54A32D192ED03ull * (i + 1);
+    const std::vector<double> cmd =
+        command_profile(spec.pattern, run_duration_s(spec.pattern), options.rate_hz, pattern_seed);
+    sim.set_load(spec.load_n);
+    if (options.rest_s > 0.0) (void)sim.step(0.0, options.rest_s);
+    const std::string label = to_string(spec.pattern);
+    for (std::size_t k = 0; k < cmd.size(); ++k) {
+      Sample s = sim.step(cmd[k], k == 0 ? 0.0 : dt);
+      s.time_s = static_cast<double>(k) / options.rate_hz;  // run time, restarting at 0
+      data.append(s, static_cast<std::int64_t>(i), label);
+    }
+    if (!run_list.empty()) run_list += ",";
+    run_list += label + "@" + num(spec.load_n) + "N";
+    if (progress) progress(i + 1, runs.size());
+  }
+  data.metadata.emplace_back("source", "pamctl RigSimulator");
+  data.metadata.emplace_back("set", to_string(set));
+  data.metadata.emplace_back("sim_seed", std::to_string(options.seed));
+  data.metadata.emplace_back("rate_hz", num(options.rate_hz));
+  data.metadata.emplace_back("rest_s", num(options.rest_s));
+  data.metadata.emplace_back("runs", run_list);
+  return data;
+}
+
+}  // namespace pamctl

@@ -1,0 +1,178 @@
+#pragma once
+// Internal to the NN engine (not installed): parameter layout, the network's implementation
+// struct and the batch kernels (forward and backpropagation through time) templated on the
+// scalar so that tests can run them in double precision against finite differences.
+
+// GCC 12 reports a false -Wmaybe-uninitialized inside avx512fintrin.h for Eigen's AVX-512
+// packets (a GCC bug, the intrinsic's undefined source operand); it fires at the end of the
+// translation unit, so it is silenced for every file that includes the kernels.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <pamctl/estimators/nn.hpp>
+
+namespace pamctl::nn {
+
+/// One named block of the flat parameter (or buffer) array; values row-major.
+struct Block {
+  std::string name;
+  std::vector<int> shape;
+  std::size_t offset = 0;
+  std::size_t size = 0;
+  int rows() const { return shape[0]; }
+  int cols() const { return shape.size() > 1 ? shape[1] : 1; }
+};
+
+/// Where every tensor lives in the flat arrays. Trainable parameters come first in
+/// Network::parameters() order, then the buffers.
+struct Layout {
+  std::vector<Block> params;   // trainable
+  std::vector<Block> buffers;  // BN running statistics
+  std::size_t param_size = 0;
+  std::size_t buffer_size = 0;
+  // Block indices into params (-1 when absent). MLP layers use w_ih for the dense weight.
+  std::vector<int> w_ih, w_hh, bias;
+  int bn_w = -1, bn_b = -1, alpha = -1, out_w = -1, out_b = -1;
+  // Block indices into buffers.
+  int bn_mean = -1, bn_var = -1;
+};
+
+Layout make_layout(const NetworkSpec& spec);
+
+inline constexpr double kBnEps = 1e-5;      // PyTorch BatchNorm1d default
+inline constexpr double kBnMomentum = 0.1;  // PyTorch convention: new = (1-m) old + m batch
+
+/// Input width of layer l.
+inline int layer_input(const NetworkSpec& spec, std::size_t l) {
+  return l == 0 ? spec.inputs : spec.hidden[l - 1];
+}
+
+struct Network::Impl {
+  NetworkSpec spec;
+  Layout layout;
+  std::vector<float> params;   // flat, layout.params
+  std::vector<float> buffers;  // flat, layout.buffers
+  bool hard_sigmoid = false;
+
+  // Inference caches, rebuilt by refresh() whenever params/buffers change.
+  std::vector<Eigen::MatrixXf> w_ih_cm;  // [4H x D] (MLP: [H x D]) column-major
+  std::vector<Eigen::MatrixXf> w_hh_cm;  // [4H x H] column-major
+  std::vector<Eigen::VectorXf> bias;
+  Eigen::VectorXf bn_scale, bn_shift;  // BN folded: y = scale * h + shift
+  Eigen::VectorXf alpha;
+  Eigen::MatrixXf out_w;  // [O x H]
+  Eigen::VectorXf out_b;
+  std::size_t scratch_floats = 0;  // Workspace size
+
+  void refresh();
+};
+
+/// Friend of Network: gives the training code the implementation.
+struct NetworkAccess {
+  static Network::Impl& impl(Network& n) { return *n.impl_; }
+  static const Network::Impl& impl(const Network& n) { return *n.impl_; }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Batch kernels (training, gradients, reference forward). Column-major activations: the column
+// of window b at step t is t * n + b.
+
+template <typename S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+template <typename S>
+using RowMap = Eigen::Map<const Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+template <typename S>
+using RowMapMut = Eigen::Map<Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+template <typename S>
+using VecMap = Eigen::Map<const Vec<S>>;
+template <typename S>
+using VecMapMut = Eigen::Map<Vec<S>>;
+
+/// Everything one thread's forward pass keeps for its backward pass.
+template <typename S>
+struct Tape {
+  int n = 0;                   // windows in this sub-batch
+  Mat<S> x0;                   // [D0 x T n]
+  std::vector<Mat<S>> gates;   // LSTM: activated i, f, g, o [4H x T n]
+  std::vector<Mat<S>> cells;   // LSTM: c [H x T n]
+  std::vector<Mat<S>> tanh_c;  // LSTM: tanh(c) [H x T n]
+  std::vector<Mat<S>> hout;    // layer outputs [H x T n] (MLP: [H x n])
+  // Backward scratch.
+  Mat<S> dh_a, dh_b;  // gradient w.r.t. a layer's output [H x T n]
+  Mat<S> dgates;      // [4H x T n] (MLP: [H x n])
+  Mat<S> dh_rec, dc;  // [H x n]
+};
+
+/// Everything the head (BN, PReLU, dense) computed on the whole batch.
+template <typename S>
+struct HeadTape {
+  Mat<S> feat;  // last-step features [H x N]
+  Mat<S> xhat;  // BN normalised
+  Vec<S> inv_std;
+  Mat<S> y;                      // after BN
+  Mat<S> z;                      // after PReLU
+  Mat<S> out;                    // [O x N]
+  Mat<S> dfeat;                  // d loss / d feat
+  Vec<S> batch_mean, batch_var;  // biased batch variance
+};
+
+/// Forward pass of the body (LSTM or dense layers) for windows idx[0..n) of `windows`.
+template <typename S>
+void body_forward(const Network::Impl& net, const S* params, const float* windows,
+                  const std::size_t* idx, int n, Tape<S>& tape);
+/// Backpropagation (through time) of the body. `dlast` [H x n]: d loss / d last-step output.
+/// Writes the body's parameter gradients into `grad` (flat, layout.params; other blocks
+/// untouched).
+template <typename S>
+void body_backward(const Network::Impl& net, const S* params, const Tape<S>& fwd,
+                   const Eigen::Ref<const Mat<S>>& dlast, Tape<S>& tape, S* grad);
+/// Head on `head.feat`: training mode uses batch statistics, otherwise the running ones. With
+/// targets: returns the MSE and, if grad is not null, writes the head's gradients and head.dfeat.
+template <typename S>
+S head_forward_backward(const Network::Impl& net, const S* params, const S* buffers, bool training,
+                        const float* targets, const std::size_t* idx, HeadTape<S>& head, S* grad);
+
+/// The last-step block of a layer's output in a tape.
+template <typename S>
+Eigen::Block<const Mat<S>> last_step(const Network::Impl& net, const Tape<S>& tape) {
+  const Mat<S>& h = tape.hout.back();
+  const int steps = net.spec.arch == Arch::kLstm ? net.spec.lookback : 1;
+  return Eigen::Block<const Mat<S>>(h, 0, (steps - 1) * tape.n, h.rows(), tape.n);
+}
+
+/// Single-threaded loss and gradients in precision S (params/buffers converted from the
+/// network); the reference for tests. `grad` is resized to layout.param_size.
+template <typename S>
+S reference_loss_and_gradients(const Network::Impl& net, const std::vector<S>& params,
+                               const std::vector<S>& buffers, const float* windows,
+                               const float* targets, std::size_t count, std::vector<S>* grad);
+/// Forward pass in precision S with BN in inference mode; out: count x outputs.
+template <typename S>
+void reference_forward(const Network::Impl& net, const std::vector<S>& params,
+                       const std::vector<S>& buffers, const float* windows, std::size_t count,
+                       std::vector<S>* out);
+
+/// PyTorch's Adam (no weight decay, no amsgrad) over a flat array.
+template <typename S>
+struct Adam {
+  std::vector<S> m, v;
+  long step = 0;
+  void reset(std::size_t size) {
+    m.assign(size, S(0));
+    v.assign(size, S(0));
+    step = 0;
+  }
+  void update(S* p, const S* g, std::size_t size, double lr, double beta1, double beta2,
+              double eps);
+};
+
+}  // namespace pamctl::nn

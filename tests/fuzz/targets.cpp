@@ -1,0 +1,140 @@
+#include "targets.hpp"
+
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include <pamctl/error.hpp>
+#include <pamctl/rig_log.hpp>
+
+namespace pamctl::fuzz {
+namespace {
+
+[[noreturn]] void finding(const std::string& what) { throw FuzzFinding(what); }
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expect_equal(const Dataset& a, const Dataset& b, const std::string& what) {
+  if (a.column_names() != b.column_names() || a.rows() != b.rows() || a.metadata != b.metadata)
+    finding(what + ": different columns, rows or metadata");
+  for (const auto& n : a.column_names()) {
+    if (a.has_text(n) != b.has_text(n)) finding(what + ": column '" + n + "' changed kind");
+    if (a.has_text(n)) {
+      if (a.text(n) != b.text(n)) finding(what + ": text of column '" + n + "' changed");
+      continue;
+    }
+    const auto& x = a.numeric(n);
+    const auto& y = b.numeric(n);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (!(std::isnan(x[i]) && std::isnan(y[i])) && !same_bits(x[i], y[i]))
+        finding(what + ": value " + std::to_string(i) + " of column '" + n + "' changed");
+  }
+}
+
+/// What parsing gave: a dataset, or the error's line, column and message without the file.
+struct Outcome {
+  std::optional<Dataset> data;
+  std::size_t line = 0;
+  std::string column, message;
+};
+
+template <class Parse>
+Outcome outcome_of(Parse parse) {
+  Outcome o;
+  try {
+    o.data = parse();
+  } catch (const DataError& e) {
+    const std::string what = e.what();
+    if (what.rfind(e.file(), 0) != 0) finding("a DataError message does not start with the file");
+    if (what.find('\n') != std::string::npos) finding("a DataError message has a line break");
+    o.line = e.line();
+    o.column = e.column();
+    o.message = what.substr(e.file().size());
+  }
+  return o;
+}
+
+void rig_log(const std::string& bytes) {
+  // The default requirements: only DataError may come out.
+  (void)outcome_of([&] { return parse_rig_log(bytes, "fuzz.csv"); });
+
+  // A small line limit, so that a file is read in blocks of a few dozen bytes: reading a file
+  // and parsing the same bytes in memory must agree, on the data or on the error.
+  RigLogReadOptions small = RigLogReadOptions::requiring({});
+  small.max_line_bytes = 64;
+  const Outcome mem = outcome_of([&] { return parse_rig_log(bytes, "fuzz.csv", small); });
+  Outcome file;
+  with_file(bytes, [&](const std::string& path) {
+    file = outcome_of([&] { return read_rig_log(path, small); });
+  });
+  if (mem.data.has_value() != file.data.has_value())
+    finding("read_rig_log and parse_rig_log disagree on accepting the input: " + mem.message +
+            file.message);
+  if (mem.data) {
+    expect_equal(*mem.data, *file.data, "read_rig_log vs parse_rig_log");
+  } else if (mem.line != file.line || mem.column != file.column || mem.message != file.message) {
+    finding("read_rig_log and parse_rig_log give different errors: '" + mem.message + "' vs '" +
+            file.message + "'");
+  }
+
+  // Whatever parses (only time_s required) formats, and reads back to the same data.
+  Dataset d;
+  try {
+    d = parse_rig_log(bytes, "fuzz.csv", RigLogReadOptions::requiring({}));
+  } catch (const DataError&) {
+    return;
+  }
+  for (const auto& run : d.runs()) {
+    const auto& t = d.numeric("time_s");
+    for (std::size_t i = run.begin; i < run.end; ++i)
+      if (!std::isfinite(t[i]) || (i > run.begin && !(t[i] > t[i - 1])))
+        finding("accepted a time_s that is not finite and increasing within a run");
+  }
+  std::string once;
+  try {
+    once = format_rig_log(d, "fuzz.csv");
+  } catch (const DataError& e) {
+    finding(std::string("format_rig_log refused data the reader accepted: ") + e.what());
+  }
+  Dataset back;
+  try {
+    back = parse_rig_log(once, "again.csv", RigLogReadOptions::requiring({}));
+  } catch (const DataError& e) {
+    finding(std::string("the reader refused what format_rig_log wrote: ") + e.what());
+  }
+  expect_equal(d, back, "parse -> format -> parse");
+  if (format_rig_log(back, "again.csv") != once) finding("formatting is not stable");
+}
+
+}  // namespace
+
+const std::vector<FuzzTarget>& targets() {
+  // To fuzz another loader, add one line here (and its #include above), e.g.
+  //   {"model_file", [](const std::string& b) { with_file(b, [](const std::string& p) {
+  //        try { (void)load_estimator(p); } catch (const ModelError&) {} }); }},
+  // and put a few valid files in tests/fuzz/corpus/<name>/.
+  static const std::vector<FuzzTarget> all = {
+      {"rig_log", rig_log},
+  };
+  return all;
+}
+
+void with_file(const std::string& bytes, const std::function<void(const std::string&)>& load) {
+  const int fd = ::memfd_create("pamctl-fuzz", MFD_CLOEXEC);
+  if (fd < 0) throw std::runtime_error("memfd_create failed");
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n <= 0) throw std::runtime_error("writing the in-memory file failed");
+    done += static_cast<std::size_t>(n);
+  }
+  load("/proc/self/fd/" + std::to_string(fd));
+}
+
+}  // namespace pamctl::fuzz

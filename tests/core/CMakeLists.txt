@@ -1,3 +1,7 @@
 pamctl_add_test(test_core SOURCES test_dataset.cpp test_rig_log.cpp LIBS pamctl_core)
 # The rig-log tests read the example in docs/rig-log.md, so the documented example stays valid.
 target_compile_definitions(test_core PRIVATE PAMCTL_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")
+
+# What the `pamctl` tool shows for output errors (exit code 2, one line, nothing lost).
+pamctl_add_test(test_core_tool SOURCES test_tool_errors.cpp)
+add_dependencies(test_core_tool pamctl_tool)

@@ -436,10 +436,11 @@ void Parser::row(const char* p, const char* le) {
                              "; comments and metadata belong before the header line");
   if (!reserved_) {
     // Size the columns once from the first row's length; they still grow if rows get shorter.
+    // The cap keeps the reservation within 4x the file size whatever the first row looks like.
     reserved_ = true;
     const std::size_t rest = size_hint_ > bytes_seen_ ? size_hint_ - bytes_seen_ : 0;
     const std::size_t rows =
-        std::min(rest / (static_cast<std::size_t>(le - p) + 1) + 16, rest / cols_.size() + 1);
+        std::min(rest / (static_cast<std::size_t>(le - p) + 1), rest / (2 * cols_.size())) + 16;
     for (auto& c : cols_) {
       if (c.kind == Kind::kText) c.text.reserve(rows);
       if (c.kind == Kind::kAuto) c.ends.reserve(rows);

@@ -671,17 +671,24 @@ TEST(RigLogWrite, FullDiskLeavesTheExistingFileUntouched) {
 
 TEST(RigLog, MillionRowsRead) {
   constexpr std::size_t kRows = 1000000;
-  Dataset d;
+  // Columns are filled directly (append() per row would dominate the test's time under ASan).
+  std::vector<double> time_s(kRows), pressure(kRows), fiber(kRows), length(kRows), run(kRows);
+  std::vector<std::string> pattern(kRows);
   for (std::size_t i = 0; i < kRows; ++i) {
-    Sample s;
-    s.time_s = 0.01 * static_cast<double>(i % 100000);
-    s.pressure_kpa = static_cast<double>(i % 300) + 0.25;
-    s.fiber = 1.0 + 1e-6 * static_cast<double>(i % 1000);
-    s.load_n = 1.2;
-    s.length_mm = 100.0 - 0.05 * static_cast<double>(i % 300);
-    s.command_kpa = static_cast<double>(i % 300);
-    d.append(s, static_cast<std::int64_t>(i / 100000), i % 2 ? "step" : "random");
+    time_s[i] = 0.01 * static_cast<double>(i % 100000);
+    pressure[i] = static_cast<double>(i % 300) + 0.25;
+    fiber[i] = 1.0 + 1e-6 * static_cast<double>(i % 1000);
+    length[i] = 100.0 - 0.05 * static_cast<double>(i % 300);
+    run[i] = static_cast<double>(i / 100000);
+    pattern[i] = i % 2 ? "step" : "random";
   }
+  Dataset d;
+  d.set_numeric("time_s", time_s);
+  d.set_numeric("pressure_kpa", pressure);
+  d.set_numeric("fiber", fiber);
+  d.set_numeric("length_mm", length);
+  d.set_text("pattern", pattern);
+  d.set_numeric("run", run);
   TempDir dir;
   write_rig_log(dir.file("big.csv"), d);
   const Dataset back = read_rig_log(dir.file("big.csv"));

@@ -115,7 +115,8 @@ const std::vector<FuzzTarget>& targets() {
   // To fuzz another loader, add one line here (and its #include above), e.g.
   //   {"model_file", [](const std::string& b) { with_file(b, [](const std::string& p) {
   //        try { (void)load_estimator(p); } catch (const ModelError&) {} }); }},
-  // and put a few valid files in tests/fuzz/corpus/<name>/.
+  // link its library to pamctl_fuzz_targets (tests/fuzz/CMakeLists.txt) and put a few valid
+  // files in tests/fuzz/corpus/<name>/.
   static const std::vector<FuzzTarget> all = {
       {"rig_log", rig_log},
   };

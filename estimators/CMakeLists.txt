@@ -1,6 +1,14 @@
 # The estimators component. The neural-network kernels list their sources in src/nn/sources.cmake.
 set(PAMCTL_ESTIMATORS_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/truth_estimator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/model_estimator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/model_file.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/training_data.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/linear_estimator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/neural_estimator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/load_estimator.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/training.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/evaluation.cpp
 )
 include(src/nn/sources.cmake)
 pamctl_add_library(pamctl_estimators estimators SOURCES ${PAMCTL_ESTIMATORS_SOURCES})

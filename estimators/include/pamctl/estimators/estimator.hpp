@@ -41,6 +41,29 @@ class Estimator {
   virtual std::vector<double> predict(const Dataset& data) const = 0;
   /// Writes the model file (docs/model-format.md) atomically. Throws IoError.
   virtual void save(const std::string& path) const = 0;
+
+  /// Names of the values update(const double*, ...) takes, in order (rig-log column names).
+  virtual std::vector<std::string> input_names() const { return {col::kPressure, col::kFiber}; }
+  /// Names of the values the estimator produces, in order; the first is Estimate::length_mm.
+  virtual std::vector<std::string> target_names() const { return {col::kLength}; }
+  /// Feeds the inputs in the order of input_names() (`n` values) and writes one estimate per
+  /// target into `outputs` (if not null; target_names().size() values). Returns the status;
+  /// Estimate::length_mm carries the first target. Real-time safe like update(const Sample&).
+  /// The default maps the paper's inputs (pressure_kpa, fiber) onto a Sample.
+  virtual Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept {
+    if (inputs == nullptr || n != 2) return Estimate{kNotMeasured, Status::kInvalidInput};
+    Sample s;
+    s.pressure_kpa = inputs[0];
+    s.fiber = inputs[1];
+    const Estimate e = update(s);
+    if (outputs != nullptr) outputs[0] = e.length_mm;
+    return e;
+  }
+  /// Offline estimates for every row and target: `result[t][row]` for target t of
+  /// target_names(). The default wraps predict().
+  virtual std::vector<std::vector<double>> predict_targets(const Dataset& data) const {
+    return {predict(data)};
+  }
 };
 
 /// Passes the simulator's true length through (for testing loops without a model). Reports
@@ -53,6 +76,10 @@ class TruthEstimator final : public Estimator {
   std::size_t lookback() const noexcept override { return 1; }
   std::vector<double> predict(const Dataset& data) const override;
   void save(const std::string& path) const override;
+  /// The truth estimator's one input is the ground truth itself.
+  std::vector<std::string> input_names() const override { return {col::kLength}; }
+  /// Feeds {length_mm}; see Estimator::update(const double*, std::size_t, double*).
+  Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
 
  private:
   double last_mm_ = kNotMeasured;

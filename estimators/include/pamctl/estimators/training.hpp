@@ -1,0 +1,121 @@
+#pragma once
+/// @file
+/// Training an estimator natively (no Python): settings with the paper's preset, and the
+/// factory that loads any model file.
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <pamctl/dataset.hpp>
+#include <pamctl/estimators/estimator.hpp>
+#include <pamctl/estimators/model_estimator.hpp>
+
+namespace pamctl {
+
+/// The estimator kinds that can be trained.
+enum class EstimatorKind { kLinear, kMlp, kLstm };
+
+/// "linear", "mlp", "lstm".
+const char* to_string(EstimatorKind kind) noexcept;
+/// Parses "linear", "mlp" or "lstm"; throws ConfigError("model", ...) otherwise.
+EstimatorKind parse_estimator_kind(std::string_view name);
+
+/// Learning-rate schedule over the epochs.
+enum class LrSchedule {
+  kConstant,  ///< lr throughout (the paper)
+  kCosine,    ///< cosine decay from lr to lr_min over the epochs
+};
+
+/// What the training reports after each epoch (neural kinds).
+struct EpochProgress {
+  int epoch = 0;            ///< 1-based
+  int epochs = 0;           ///< planned epochs
+  double train_loss = 0.0;  ///< MSE in normalised units
+  double val_loss = 0.0;    ///< MSE in normalised units on the validation windows
+  double val_rmse = 0.0;    ///< validation RMSE of the first target in its unit (e.g. mm)
+  double elapsed_s = 0.0;   ///< since training started
+  double lr = 0.0;          ///< learning rate used in this epoch
+  bool best = false;        ///< this epoch has the best validation loss so far
+};
+
+/// Settings of train_estimator(). Defaults are the paper's (Table 1), see paper().
+struct TrainSettings {
+  /// Input columns in model order (paper: pressure and fiber sensor).
+  std::vector<std::string> inputs = {col::kPressure, col::kFiber};
+  /// Target columns (paper: the laser-measured length).
+  std::vector<std::string> targets = {col::kLength};
+  /// Causal moving-average window [samples] on the inputs (1 = off), >= 1.
+  std::size_t filter_window = 3;
+  /// Lookback window [samples] of the LSTM (Table 1: 30); linear and MLP use 1. 1..10000.
+  std::size_t lookback = 30;
+  /// Units per hidden layer (Table 1: three layers of 150). Each 1..4096, 1..16 layers.
+  std::vector<int> hidden = {150, 150, 150};
+  bool batchnorm = true;   ///< BatchNorm after the last hidden layer (Fig. 7)
+  bool prelu = true;       ///< PReLU after the BatchNorm (Fig. 7)
+  int epochs = 1000;       ///< Table 1: 1000; >= 1
+  int batch = 256;         ///< Table 1: 256; >= 1
+  double lr = 1e-4;        ///< Adam learning rate (Table 1), (0, 1]
+  double beta1 = 0.9;      ///< Adam, [0, 1)
+  double beta2 = 0.999;    ///< Adam, [0, 1)
+  double val_split = 0.1;  ///< Table 1 "data split rate 0.9": shuffled windows held out, [0, 0.5]
+  int patience = 0;        ///< stop after this many epochs without improvement (0 = never)
+  LrSchedule lr_schedule = LrSchedule::kConstant;
+  double lr_min = 0.0;     ///< final lr of the cosine schedule, [0, lr]
+  std::uint64_t seed = 1;  ///< initialisation, shuffling, split; same seed + threads = same model
+  int threads = 2;         ///< worker threads, 1..64
+  /// Called after every epoch (from the training thread); may be empty.
+  std::function<void(const EpochProgress&)> on_epoch;
+  /// When set and it becomes true, training stops after the current batch and the best
+  /// weights so far are kept.
+  std::atomic<bool>* stop = nullptr;
+
+  /// Table 1 of the paper: 3 x 150 units, 1000 epochs, batch 256, lr 1e-4, split 0.9,
+  /// lookback 30, Adam, MSE.
+  static TrainSettings paper();
+  /// Minutes on two cores: 2 x 48 units, lr 3e-3 with cosine decay, 60 epochs, patience 15.
+  static TrainSettings fast();
+  /// Throws ConfigError naming the field ("TrainSettings.lr") and its allowed range.
+  void validate() const;
+};
+
+/// What train_estimator() reports besides the model.
+struct TrainSummary {
+  std::size_t windows = 0;     ///< training + validation windows
+  int epochs_run = 0;          ///< 0 for linear
+  int best_epoch = 0;          ///< epoch whose weights were kept (0 for linear)
+  double best_val_loss = 0.0;  ///< normalised MSE
+  double best_val_rmse = 0.0;  ///< first target, its unit
+  bool stopped_early = false;  ///< patience ran out
+  bool interrupted = false;    ///< `stop` was raised
+  double elapsed_s = 0.0;
+};
+
+/// Trains an estimator of `kind` on `train_data` (every run; windows never cross runs).
+/// Rows with a non-finite target are not used as window ends. Throws ConfigError for bad
+/// settings and DataError for a missing column or too little data.
+std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Dataset& train_data,
+                                                const TrainSettings& settings,
+                                                TrainSummary* summary = nullptr);
+
+/// Reads one or more rig logs for training or scoring: each must have `time_s` and the
+/// `columns` (finite in every row); `pattern`, `run` and `load_n` are kept when present, other
+/// columns are dropped. Run ids are renumbered so that runs of different files never merge.
+/// Throws DataError naming the file, line and column.
+Dataset read_rig_logs(const std::vector<std::string>& paths,
+                      const std::vector<std::string>& columns);
+
+/// Loads any model file (linear, mlp, lstm, truth). Throws ModelError naming the file and the
+/// field for a wrong format or version, a missing field, a wrong shape, a non-finite value or
+/// a truncated file; nothing is returned half-loaded. IoError if it cannot be read.
+std::unique_ptr<Estimator> load_estimator(const std::string& path);
+
+/// Parses model-file text already in memory (`name` is used in messages in place of a path).
+std::unique_ptr<Estimator> parse_estimator(const std::string& text, const std::string& name);
+
+}  // namespace pamctl

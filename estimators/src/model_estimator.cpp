@@ -1,0 +1,246 @@
+#include <algorithm>
+#include <cmath>
+#include <pamctl/error.hpp>
+#include <pamctl/estimators/model_estimator.hpp>
+#include <thread>
+
+namespace pamctl {
+namespace {
+
+bool ends_with(std::string_view s, std::string_view suffix) {
+  return s.size() > suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+// The Sample field a standard column name refers to, or nullptr.
+double Sample::*sample_field(const std::string& name) {
+  if (name == col::kTime) return &Sample::time_s;
+  if (name == col::kPressure) return &Sample::pressure_kpa;
+  if (name == col::kFiber) return &Sample::fiber;
+  if (name == col::kLoad) return &Sample::load_n;
+  if (name == col::kLength) return &Sample::length_mm;
+  if (name == col::kCommand) return &Sample::command_kpa;
+  return nullptr;
+}
+
+void check_vector(const std::vector<double>& v, std::size_t n, bool positive,
+                  const std::string& file, const std::string& field) {
+  if (v.size() != n)
+    throw ModelError(
+        file, field,
+        "expected " + std::to_string(n) + " values, found " + std::to_string(v.size()));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i]) || (positive && !(v[i] > 0.0)))
+      throw ModelError(file, field + "[" + std::to_string(i) + "]",
+                       std::string("expected a finite") + (positive ? " positive" : "") +
+                           " number, found " + std::to_string(v[i]));
+  }
+}
+
+}  // namespace
+
+std::string unit_from_name(std::string_view name) {
+  static const std::pair<const char*, const char*> kUnits[] = {
+      {"_mm", "mm"},   {"_kpa", "kPa"}, {"_n", "N"},   {"_s", "s"}, {"_v", "V"},
+      {"_deg", "deg"}, {"_c", "degC"},  {"_pa", "Pa"}, {"_m", "m"}, {"_hz", "Hz"}};
+  for (const auto& [suffix, unit] : kUnits)
+    if (ends_with(name, suffix)) return unit;
+  return {};
+}
+
+std::string estimate_column_name(std::string_view target) {
+  const std::string unit = unit_from_name(target);
+  if (unit.empty()) return std::string(target) + "_est";
+  const std::size_t cut = target.rfind('_');
+  return std::string(target.substr(0, cut)) + "_est" + std::string(target.substr(cut));
+}
+
+std::vector<Signal> signals_from_names(const std::vector<std::string>& names) {
+  std::vector<Signal> out;
+  out.reserve(names.size());
+  for (const auto& n : names) out.push_back(Signal{n, unit_from_name(n)});
+  return out;
+}
+
+void ModelInfo::validate(const std::string& file) const {
+  if (inputs.empty()) throw ModelError(file, "inputs", "expected at least one input");
+  if (targets.empty()) throw ModelError(file, "targets", "expected at least one target");
+  for (std::size_t i = 0; i < inputs.size(); ++i)
+    if (inputs[i].name.empty())
+      throw ModelError(file, "inputs[" + std::to_string(i) + "].name", "empty name");
+  for (std::size_t i = 0; i < targets.size(); ++i)
+    if (targets[i].name.empty())
+      throw ModelError(file, "targets[" + std::to_string(i) + "].name", "empty name");
+  if (lookback < 1 || lookback > 100000)
+    throw ModelError(file, "lookback", "expected 1..100000, found " + std::to_string(lookback));
+  const Preprocessing& p = preprocessing;
+  if (p.filter_window < 1 || p.filter_window > 10000)
+    throw ModelError(file, "preprocessing.filter.window",
+                     "expected 1..10000, found " + std::to_string(p.filter_window));
+  check_vector(p.input_mean, inputs.size(), false, file, "preprocessing.input_mean");
+  check_vector(p.input_std, inputs.size(), true, file, "preprocessing.input_std");
+  check_vector(p.target_mean, targets.size(), false, file, "preprocessing.target_mean");
+  check_vector(p.target_std, targets.size(), true, file, "preprocessing.target_std");
+}
+
+InputPipeline::InputPipeline(const ModelInfo& info)
+    : n_in_(info.inputs.size()),
+      lookback_(info.lookback),
+      filter_window_(info.preprocessing.filter_window),
+      mean_(info.preprocessing.input_mean),
+      inv_std_(info.inputs.size()),
+      filter_(info.preprocessing.filter_window * info.inputs.size(), 0.0),
+      window_(2 * info.lookback * info.inputs.size(), 0.0f) {
+  for (std::size_t i = 0; i < n_in_; ++i) inv_std_[i] = 1.0 / info.preprocessing.input_std[i];
+}
+
+void InputPipeline::reset() noexcept {
+  samples_ = 0;
+  filter_pos_ = 0;
+  pos_ = 0;
+}
+
+bool InputPipeline::push(const double* x) noexcept {
+  for (std::size_t i = 0; i < n_in_; ++i)
+    if (!std::isfinite(x[i])) return false;
+  if (samples_ == 0) {
+    // A run starts as if its first sample had always been there (filter and window).
+    for (std::size_t k = 0; k < filter_window_; ++k)
+      std::copy(x, x + n_in_, filter_.begin() + static_cast<std::ptrdiff_t>(k * n_in_));
+    filter_pos_ = 0;
+  } else {
+    filter_pos_ = (filter_pos_ + 1) % filter_window_;
+    std::copy(x, x + n_in_, filter_.begin() + static_cast<std::ptrdiff_t>(filter_pos_ * n_in_));
+  }
+  // The moving average is summed afresh each time (no running sum drifting over a long run).
+  float* row = window_.data() + pos_ * n_in_;
+  if (samples_ > 0) {
+    pos_ = (pos_ + 1) % lookback_;
+    row = window_.data() + pos_ * n_in_;
+  }
+  for (std::size_t i = 0; i < n_in_; ++i) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < filter_window_; ++k) sum += filter_[k * n_in_ + i];
+    const double mean = sum / static_cast<double>(filter_window_);
+    row[i] = static_cast<float>((mean - mean_[i]) * inv_std_[i]);
+  }
+  // Each row lives at pos and pos + lookback so that the window is one contiguous block.
+  std::copy(row, row + n_in_, window_.data() + (pos_ + lookback_) * n_in_);
+  if (samples_ == 0) {
+    for (std::size_t k = 0; k < 2 * lookback_; ++k)
+      std::copy(row, row + n_in_, window_.data() + k * n_in_);
+  }
+  ++samples_;
+  return true;
+}
+
+ModelEstimator::ModelEstimator(ModelInfo info)
+    : info_((info.validate(), std::move(info))),
+      pipeline_(info_),
+      sample_inputs_(info_.inputs.size()),
+      out_norm_(info_.targets.size()),
+      last_(info_.preprocessing.target_mean) {
+  maps_sample_ = true;
+  for (const auto& s : info_.inputs) {
+    sample_fields_.push_back(sample_field(s.name));
+    if (sample_fields_.back() == nullptr) maps_sample_ = false;
+  }
+}
+
+std::vector<std::string> ModelEstimator::input_names() const {
+  std::vector<std::string> out;
+  for (const auto& s : info_.inputs) out.push_back(s.name);
+  return out;
+}
+
+std::vector<std::string> ModelEstimator::target_names() const {
+  std::vector<std::string> out;
+  for (const auto& s : info_.targets) out.push_back(s.name);
+  return out;
+}
+
+Estimate ModelEstimator::update(const Sample& sample) noexcept {
+  if (!maps_sample_) return Estimate{last_[0], Status::kNotConfigured};
+  for (std::size_t i = 0; i < sample_fields_.size(); ++i)
+    sample_inputs_[i] = sample.*sample_fields_[i];
+  return update(sample_inputs_.data(), sample_inputs_.size(), nullptr);
+}
+
+Estimate ModelEstimator::update(const double* inputs, std::size_t n, double* outputs) noexcept {
+  const std::size_t n_out = last_.size();
+  Status status = Status::kInvalidInput;
+  if (inputs != nullptr && n == info_.inputs.size() && pipeline_.push(inputs)) {
+    infer(pipeline_.window(), out_norm_.data());
+    const Preprocessing& p = info_.preprocessing;
+    for (std::size_t t = 0; t < n_out; ++t)
+      last_[t] = static_cast<double>(out_norm_[t]) * p.target_std[t] + p.target_mean[t];
+    status = pipeline_.samples() < pipeline_.warm_up() ? Status::kWarmingUp : Status::kOk;
+  }
+  if (outputs != nullptr) std::copy(last_.begin(), last_.end(), outputs);
+  return Estimate{last_[0], status};
+}
+
+void ModelEstimator::reset() noexcept {
+  pipeline_.reset();
+  std::copy(info_.preprocessing.target_mean.begin(), info_.preprocessing.target_mean.end(),
+            last_.begin());
+}
+
+std::vector<double> ModelEstimator::predict(const Dataset& data) const {
+  return predict_targets(data).front();
+}
+
+std::vector<std::vector<double>> ModelEstimator::predict_targets(const Dataset& data) const {
+  const std::size_t n_in = info_.inputs.size();
+  const std::size_t n_out = info_.targets.size();
+  const std::size_t window_size = info_.lookback * n_in;
+  std::vector<const std::vector<double>*> columns;
+  for (const auto& s : info_.inputs) {
+    if (!data.has_numeric(s.name))
+      throw DataError("", 0, s.name, "the model's input column is missing from the data");
+    columns.push_back(&data.numeric(s.name));
+  }
+  std::vector<std::vector<double>> result(n_out, std::vector<double>(data.rows()));
+  const Preprocessing& p = info_.preprocessing;
+  const int threads =
+      threads_ > 0 ? threads_ : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Windows are built and inferred in chunks to bound memory on long logs.
+  constexpr std::size_t kChunk = 4096;
+  std::vector<float> windows;
+  std::vector<float> out;
+  std::vector<std::size_t> chunk_rows;
+  std::vector<double> x(n_in);
+  InputPipeline pipeline(info_);
+  for (const RunRange& run : data.runs()) {
+    pipeline.reset();
+    std::vector<double> held(p.target_mean);
+    std::size_t r = run.begin;
+    while (r < run.end) {
+      windows.clear();
+      chunk_rows.clear();
+      std::size_t r_end = r;
+      for (; r_end < run.end && chunk_rows.size() < kChunk; ++r_end) {
+        for (std::size_t i = 0; i < n_in; ++i) x[i] = (*columns[i])[r_end];
+        if (pipeline.push(x.data())) {
+          chunk_rows.push_back(r_end);
+          windows.insert(windows.end(), pipeline.window(), pipeline.window() + window_size);
+        }
+      }
+      out.assign(chunk_rows.size() * n_out, 0.0f);
+      if (!chunk_rows.empty()) infer_batch(windows.data(), chunk_rows.size(), out.data(), threads);
+      // Rows whose inputs were not finite hold the last valid estimate, as update() does.
+      std::size_t k = 0;
+      for (std::size_t row = r; row < r_end; ++row) {
+        if (k < chunk_rows.size() && chunk_rows[k] == row) {
+          for (std::size_t t = 0; t < n_out; ++t)
+            held[t] = static_cast<double>(out[k * n_out + t]) * p.target_std[t] + p.target_mean[t];
+          ++k;
+        }
+        for (std::size_t t = 0; t < n_out; ++t) result[t][row] = held[t];
+      }
+      r = r_end;
+    }
+  }
+  return result;
+}
+
+}  // namespace pamctl

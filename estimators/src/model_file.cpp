@@ -1,0 +1,232 @@
+#include "model_file.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <pamctl/error.hpp>
+#include <pamctl/rig_log.hpp>
+#include <utility>
+
+namespace pamctl::model_file {
+namespace {
+
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+const char* type_name(const Json& j) { return j.type_name(); }
+
+}  // namespace
+
+void Reader::fail(const std::string& field, const std::string& detail) const {
+  throw ModelError(file_, field, detail);
+}
+
+const Json& Reader::at(const Json& j, const std::string& key, const std::string& path) const {
+  if (!j.is_object()) fail(path, std::string("expected an object, found ") + type_name(j));
+  const auto it = j.find(key);
+  if (it == j.end()) fail(join(path, key), "missing field");
+  return *it;
+}
+
+std::string Reader::string_at(const Json& j, const std::string& key,
+                              const std::string& path) const {
+  const Json& v = at(j, key, path);
+  if (!v.is_string())
+    fail(join(path, key), std::string("expected a string, found ") + type_name(v));
+  return v.get<std::string>();
+}
+
+double Reader::number_at(const Json& j, const std::string& key, const std::string& path) const {
+  const Json& v = at(j, key, path);
+  if (!v.is_number())
+    fail(join(path, key), std::string("expected a number, found ") + type_name(v));
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) fail(join(path, key), "expected a finite number");
+  return d;
+}
+
+long long Reader::integer_at(const Json& j, const std::string& key, const std::string& path,
+                             long long min, long long max) const {
+  const Json& v = at(j, key, path);
+  if (!v.is_number_integer())
+    fail(join(path, key), std::string("expected an integer, found ") + v.dump());
+  const long long i = v.get<long long>();
+  if (i < min || i > max)
+    fail(join(path, key), "expected " + std::to_string(min) + ".." + std::to_string(max) +
+                              ", found " + std::to_string(i));
+  return i;
+}
+
+bool Reader::bool_at(const Json& j, const std::string& key, const std::string& path) const {
+  const Json& v = at(j, key, path);
+  if (!v.is_boolean())
+    fail(join(path, key), std::string("expected true or false, found ") + v.dump());
+  return v.get<bool>();
+}
+
+std::vector<double> Reader::numbers_at(const Json& j, const std::string& key,
+                                       const std::string& path) const {
+  const Json& v = at(j, key, path);
+  const std::string field = join(path, key);
+  if (!v.is_array()) fail(field, std::string("expected an array, found ") + type_name(v));
+  std::vector<double> out;
+  out.reserve(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+      fail(field + "[" + std::to_string(i) + "]", "expected a finite number, found " + v[i].dump());
+    out.push_back(v[i].get<double>());
+  }
+  return out;
+}
+
+Json parse_document(const std::string& text, const Reader& reader) {
+  Json doc;
+  try {
+    doc = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    reader.fail("",
+                std::string("not a complete JSON document (truncated or corrupt?): ") + e.what());
+  }
+  if (!doc.is_object()) reader.fail("", "expected a JSON object at the top level");
+  const std::string format = reader.string_at(doc, "format", "");
+  if (format != kModelFormatName)
+    reader.fail("format", "expected \"" + std::string(kModelFormatName) + "\", found \"" + format +
+                              "\" (not a pamctl model file)");
+  const Json& version = reader.at(doc, "version", "");
+  if (!version.is_number_integer() || version.get<long long>() != kModelFormatVersion)
+    reader.fail("version", "this pamctl reads model format version " +
+                               std::to_string(kModelFormatVersion) + ", found " + version.dump());
+  reader.string_at(doc, "kind", "");
+  return doc;
+}
+
+Json info_to_json(const ModelInfo& info) {
+  auto signals = [](const std::vector<Signal>& v) {
+    Json a = Json::array();
+    for (const auto& s : v) a.push_back({{"name", s.name}, {"unit", s.unit}});
+    return a;
+  };
+  const Preprocessing& p = info.preprocessing;
+  Json training = Json::object();
+  for (const auto& [k, v] : info.training) training[k] = v;
+  return Json{
+      {"format", kModelFormatName},
+      {"version", kModelFormatVersion},
+      {"kind", info.kind},
+      {"inputs", signals(info.inputs)},
+      {"targets", signals(info.targets)},
+      {"preprocessing",
+       {{"filter", {{"type", "moving_average"}, {"window", p.filter_window}}},
+        {"input_mean", p.input_mean},
+        {"input_std", p.input_std},
+        {"target_mean", p.target_mean},
+        {"target_std", p.target_std}}},
+      {"lookback", info.lookback},
+      {"training", training},
+  };
+}
+
+ModelInfo info_from_json(const Json& doc, const Reader& r) {
+  ModelInfo info;
+  info.kind = r.string_at(doc, "kind", "");
+  auto signals = [&](const std::string& key) {
+    const Json& a = r.at(doc, key, "");
+    if (!a.is_array() || a.empty()) r.fail(key, "expected a non-empty array of {name, unit}");
+    std::vector<Signal> out;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string path = key + "[" + std::to_string(i) + "]";
+      Signal s;
+      s.name = r.string_at(a[i], "name", path);
+      if (s.name.empty()) r.fail(path + ".name", "empty name");
+      s.unit = r.string_at(a[i], "unit", path);
+      out.push_back(std::move(s));
+    }
+    return out;
+  };
+  info.inputs = signals("inputs");
+  info.targets = signals("targets");
+  const Json& pre = r.at(doc, "preprocessing", "");
+  const Json& filter = r.at(pre, "filter", "preprocessing");
+  const std::string type = r.string_at(filter, "type", "preprocessing.filter");
+  if (type != "moving_average")
+    r.fail("preprocessing.filter.type", "expected \"moving_average\", found \"" + type + "\"");
+  info.preprocessing.filter_window =
+      static_cast<std::size_t>(r.integer_at(filter, "window", "preprocessing.filter", 1, 10000));
+  info.preprocessing.input_mean = r.numbers_at(pre, "input_mean", "preprocessing");
+  info.preprocessing.input_std = r.numbers_at(pre, "input_std", "preprocessing");
+  info.preprocessing.target_mean = r.numbers_at(pre, "target_mean", "preprocessing");
+  info.preprocessing.target_std = r.numbers_at(pre, "target_std", "preprocessing");
+  info.lookback = static_cast<std::size_t>(r.integer_at(doc, "lookback", "", 1, 100000));
+  const auto it = doc.find("training");
+  if (it != doc.end() && it->is_object())
+    for (const auto& [k, v] : it->items())
+      info.training.emplace_back(k, v.is_string() ? v.get<std::string>() : v.dump());
+  info.validate(r.file());
+  return info;
+}
+
+std::vector<TensorData> tensors_from_json(const Json& doc, const Reader& r) {
+  const Json& w = r.at(doc, "weights", "");
+  if (!w.is_array()) r.fail("weights", "expected an array of {name, shape, values}");
+  std::vector<TensorData> out;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    std::string path = "weights[" + std::to_string(i) + "]";
+    TensorData t;
+    t.name = r.string_at(w[i], "name", path);
+    path = "weights[" + std::to_string(i) + "] (" + t.name + ")";
+    const Json& shape = r.at(w[i], "shape", path);
+    if (!shape.is_array()) r.fail(path + ".shape", "expected an array of sizes");
+    std::size_t n = 1;
+    for (const auto& d : shape) {
+      if (!d.is_number_integer() || d.get<long long>() < 1 || d.get<long long>() > 100000000)
+        r.fail(path + ".shape", "expected positive integer sizes, found " + shape.dump());
+      t.shape.push_back(d.get<int>());
+      n *= static_cast<std::size_t>(d.get<long long>());
+    }
+    const Json& values = r.at(w[i], "values", path);
+    if (!values.is_array()) r.fail(path + ".values", "expected an array of numbers");
+    if (values.size() != n)
+      r.fail(path + ".values", "shape " + shape.dump() + " needs " + std::to_string(n) +
+                                   " values, found " + std::to_string(values.size()));
+    t.values.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Json& v = values[k];
+      // A float overflow (e.g. 1e39) is as non-finite as an explicit NaN.
+      const double d = v.is_number() ? v.get<double>() : std::nan("");
+      const float f = static_cast<float>(d);
+      if (!std::isfinite(f))
+        r.fail(path + ".values[" + std::to_string(k) + "]",
+               "expected a finite float, found " + v.dump());
+      t.values.push_back(f);
+    }
+    for (const auto& prev : out)
+      if (prev.name == t.name) r.fail(path + ".name", "duplicate tensor name '" + t.name + "'");
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+void write_model(const std::string& path, const Json& header,
+                 const std::vector<TensorData>& tensors) {
+  std::string text = header.dump(2);
+  // Close the header object by hand so that the weights can follow in a compact form.
+  text.erase(text.find_last_of('}'));
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  text += ",\n  \"weights\": [";
+  char buf[32];
+  for (std::size_t i = 0; i < tensors.size(); ++i) {
+    const TensorData& t = tensors[i];
+    text += i == 0 ? "\n    " : ",\n    ";
+    text += "{\"name\": " + Json(t.name).dump() + ", \"shape\": " + Json(t.shape).dump() +
+            ", \"values\": [";
+    for (std::size_t k = 0; k < t.values.size(); ++k) {
+      std::snprintf(buf, sizeof buf, k == 0 ? "%.9g" : ",%.9g", static_cast<double>(t.values[k]));
+      text += buf;
+    }
+    text += "]}";
+  }
+  text += tensors.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  write_file_atomically(path, text);
+}
+
+}  // namespace pamctl::model_file

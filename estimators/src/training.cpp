@@ -1,0 +1,176 @@
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <pamctl/error.hpp>
+#include <pamctl/estimators/linear_estimator.hpp>
+#include <pamctl/estimators/training.hpp>
+#include <pamctl/rig_log.hpp>
+
+#include "neural_loader.hpp"
+#include "training_data.hpp"
+
+namespace pamctl {
+namespace {
+
+void check(bool ok, const char* field, const std::string& detail) {
+  if (!ok) throw ConfigError(std::string("TrainSettings.") + field, detail);
+}
+
+std::string show(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+void check_names(const std::vector<std::string>& names, const char* field) {
+  check(!names.empty(), field, "expected at least one column name");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    check(!names[i].empty(), field, "empty column name at position " + std::to_string(i + 1));
+    for (std::size_t j = 0; j < i; ++j)
+      check(names[i] != names[j], field, "column '" + names[i] + "' is listed twice");
+  }
+}
+
+}  // namespace
+
+const char* to_string(EstimatorKind kind) noexcept {
+  switch (kind) {
+    case EstimatorKind::kLinear:
+      return "linear";
+    case EstimatorKind::kMlp:
+      return "mlp";
+    case EstimatorKind::kLstm:
+      return "lstm";
+  }
+  return "unknown";
+}
+
+EstimatorKind parse_estimator_kind(std::string_view name) {
+  if (name == "linear") return EstimatorKind::kLinear;
+  if (name == "mlp") return EstimatorKind::kMlp;
+  if (name == "lstm") return EstimatorKind::kLstm;
+  throw ConfigError("model", "expected linear, mlp or lstm, found '" + std::string(name) + "'");
+}
+
+TrainSettings TrainSettings::paper() { return TrainSettings{}; }
+
+TrainSettings TrainSettings::fast() {
+  TrainSettings s;
+  s.hidden = {48, 48};
+  s.epochs = 60;
+  s.batch = 128;
+  s.lr = 3e-3;
+  s.lr_schedule = LrSchedule::kCosine;
+  s.lr_min = 1e-4;
+  s.patience = 15;
+  return s;
+}
+
+void TrainSettings::validate() const {
+  check_names(inputs, "inputs");
+  check_names(targets, "targets");
+  for (const auto& t : targets)
+    for (const auto& i : inputs)
+      check(t != i, "targets", "column '" + t + "' cannot be both an input and a target");
+  check(filter_window >= 1 && filter_window <= 10000, "filter_window",
+        "expected 1..10000 samples, found " + std::to_string(filter_window));
+  check(lookback >= 1 && lookback <= 10000, "lookback",
+        "expected 1..10000 samples, found " + std::to_string(lookback));
+  check(!hidden.empty() && hidden.size() <= 16, "hidden",
+        "expected 1..16 hidden layers, found " + std::to_string(hidden.size()));
+  for (int h : hidden)
+    check(h >= 1 && h <= 4096, "hidden",
+          "expected 1..4096 units per layer, found " + std::to_string(h));
+  check(epochs >= 1 && epochs <= 1000000, "epochs",
+        "expected 1..1000000, found " + std::to_string(epochs));
+  check(batch >= 1 && batch <= 1000000, "batch", "expected >= 1, found " + std::to_string(batch));
+  check(lr > 0.0 && lr <= 1.0, "lr", "expected a value in (0, 1], found " + show(lr));
+  check(beta1 >= 0.0 && beta1 < 1.0, "beta1", "expected [0, 1), found " + show(beta1));
+  check(beta2 >= 0.0 && beta2 < 1.0, "beta2", "expected [0, 1), found " + show(beta2));
+  check(val_split >= 0.0 && val_split <= 0.5, "val_split",
+        "expected [0, 0.5], found " + show(val_split));
+  check(patience >= 0, "patience", "expected >= 0 (0 = off), found " + std::to_string(patience));
+  check(lr_min >= 0.0 && lr_min <= lr, "lr_min",
+        "expected [0, lr=" + show(lr) + "], found " + show(lr_min));
+  check(threads >= 1 && threads <= 64, "threads",
+        "expected 1..64, found " + std::to_string(threads));
+  check(patience == 0 || val_split > 0.0, "patience",
+        "early stopping needs a validation split (val_split > 0)");
+}
+
+std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Dataset& train_data,
+                                                const TrainSettings& settings,
+                                                TrainSummary* summary) {
+  settings.validate();
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<ModelEstimator> model;
+  if (kind == EstimatorKind::kLinear) {
+    ModelInfo info =
+        detail::make_info("linear", settings.inputs, settings.targets, settings.filter_window, 1);
+    info.training = {{"rows", std::to_string(train_data.rows())},
+                     {"runs", std::to_string(train_data.runs().size())},
+                     {"method", "least squares (column-pivoting QR), one fit per target"}};
+    model = LinearEstimator::fit(train_data, std::move(info));
+    if (summary != nullptr) *summary = TrainSummary{};
+  } else {
+    model = detail::train_neural(kind, train_data, settings, summary);
+  }
+  if (summary != nullptr) {
+    summary->elapsed_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (kind == EstimatorKind::kLinear) summary->windows = train_data.rows();
+  }
+  return model;
+}
+
+}  // namespace pamctl
+
+namespace pamctl {
+
+Dataset read_rig_logs(const std::vector<std::string>& paths,
+                      const std::vector<std::string>& columns) {
+  if (paths.empty()) throw DataError("no data file given");
+  Dataset out;
+  std::vector<std::string> numeric = {col::kTime};
+  for (const auto& c : columns)
+    if (std::find(numeric.begin(), numeric.end(), c) == numeric.end()) numeric.push_back(c);
+  // load_n is kept for per-load scores where every file has it.
+  std::vector<Dataset> parts;
+  bool all_have_load = true, all_have_pattern = true;
+  for (const auto& path : paths) {
+    RigLogReadOptions options;
+    options.required = columns;
+    parts.push_back(read_rig_log(path, options));
+    all_have_load = all_have_load && parts.back().has_numeric(col::kLoad);
+    all_have_pattern = all_have_pattern && parts.back().has_text(col::kPattern);
+  }
+  if (all_have_load && std::find(numeric.begin(), numeric.end(), col::kLoad) == numeric.end())
+    numeric.push_back(col::kLoad);
+  std::vector<std::vector<double>> num(numeric.size());
+  std::vector<double> run_ids;
+  std::vector<std::string> patterns;
+  double next_run = 0.0;
+  for (const Dataset& d : parts) {
+    for (std::size_t j = 0; j < numeric.size(); ++j) {
+      const auto& v = d.numeric(numeric[j]);
+      num[j].insert(num[j].end(), v.begin(), v.end());
+    }
+    // Each run of each file gets a fresh id, in order.
+    for (const RunRange& run : d.runs()) {
+      run_ids.insert(run_ids.end(), run.size(), next_run);
+      next_run += 1.0;
+    }
+    if (all_have_pattern) {
+      const auto& p = d.text(col::kPattern);
+      patterns.insert(patterns.end(), p.begin(), p.end());
+    }
+  }
+  for (std::size_t j = 0; j < numeric.size(); ++j) out.set_numeric(numeric[j], std::move(num[j]));
+  out.set_numeric(col::kRun, std::move(run_ids));
+  if (all_have_pattern) out.set_text(col::kPattern, std::move(patterns));
+  out.metadata = parts.front().metadata;
+  return out;
+}
+
+}  // namespace pamctl

@@ -1,0 +1,149 @@
+// `pamctl train`: fits a linear, MLP or LSTM estimator on rig logs and writes its model file.
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <pamctl/estimators/training.hpp>
+#include <pamctl/rig_log.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tool.hpp"
+
+namespace pamctl::tool {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_sigint(int) {
+  g_stop.store(true);
+  // A second Ctrl-C ends the process the usual way.
+  std::signal(SIGINT, SIG_DFL);
+}
+
+struct TrainArgs {
+  std::string model;
+  std::vector<std::string> data;
+  std::string out;
+  std::string preset = "paper";
+  int epochs = 0;
+  int batch = 0;
+  double lr = 0.0;
+  int hidden = 0;
+  int layers = 0;
+  int lookback = 0;
+  int filter = 0;
+  double val_split = -1.0;
+  int patience = -1;
+  long long seed = -1;
+  int threads = 0;
+  std::vector<std::string> inputs;
+  std::vector<std::string> targets;
+};
+
+std::string format_num(double v, const char* fmt) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+void run_train(const TrainArgs& a) {
+  const EstimatorKind kind = parse_estimator_kind(a.model);
+  TrainSettings s;
+  if (a.preset == "paper")
+    s = TrainSettings::paper();
+  else if (a.preset == "fast")
+    s = TrainSettings::fast();
+  else
+    throw UsageError("--preset: expected paper or fast, found '" + a.preset + "'");
+  if (!a.inputs.empty()) s.inputs = a.inputs;
+  if (!a.targets.empty()) s.targets = a.targets;
+  if (a.epochs > 0) s.epochs = a.epochs;
+  if (a.batch > 0) s.batch = a.batch;
+  if (a.lr > 0.0) {
+    s.lr = a.lr;
+    if (s.lr_min > s.lr) s.lr_min = s.lr;
+  }
+  if (a.layers > 0) s.hidden.resize(static_cast<std::size_t>(a.layers), s.hidden.back());
+  if (a.hidden > 0)
+    for (int& h : s.hidden) h = a.hidden;
+  if (a.lookback > 0) s.lookback = static_cast<std::size_t>(a.lookback);
+  if (a.filter > 0) s.filter_window = static_cast<std::size_t>(a.filter);
+  if (a.val_split >= 0.0) s.val_split = a.val_split;
+  if (a.patience >= 0) s.patience = a.patience;
+  if (a.seed >= 0) s.seed = static_cast<std::uint64_t>(a.seed);
+  if (a.threads > 0) s.threads = a.threads;
+  s.validate();
+
+  std::vector<std::string> needed = s.inputs;
+  needed.insert(needed.end(), s.targets.begin(), s.targets.end());
+  const Dataset data = read_rig_logs(a.data, needed);
+  std::fprintf(stderr, "train: %s on %zu rows in %zu runs from %zu file(s)\n", a.model.c_str(),
+               data.rows(), data.runs().size(), a.data.size());
+
+  std::unique_ptr<Progress> progress;
+  const std::string unit = unit_from_name(s.targets.front());
+  if (kind != EstimatorKind::kLinear) {
+    progress = std::make_unique<Progress>("train " + a.model, static_cast<std::size_t>(s.epochs));
+    s.on_epoch = [&](const EpochProgress& e) {
+      std::string extra = "loss " + format_num(e.train_loss, "%.4g") + "  val_rmse " +
+                          format_num(e.val_rmse, "%.3f") + (unit.empty() ? "" : " " + unit) +
+                          "  lr " + format_num(e.lr, "%.2g") + (e.best ? "  *" : "");
+      progress->update(static_cast<std::size_t>(e.epoch), extra);
+    };
+    g_stop.store(false);
+    s.stop = &g_stop;
+    std::signal(SIGINT, on_sigint);
+  }
+  TrainSummary summary;
+  const auto model = train_estimator(kind, data, s, &summary);
+  std::signal(SIGINT, SIG_DFL);
+  if (progress) progress->finish();
+  model->save(a.out);
+  std::ostringstream msg;
+  msg << "train: wrote " << a.out << " (" << a.model;
+  if (kind != EstimatorKind::kLinear) {
+    msg << ", " << summary.epochs_run << " epochs, best epoch " << summary.best_epoch
+        << ", validation RMSE " << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
+    if (summary.interrupted) msg << ", interrupted: best weights so far";
+    if (summary.stopped_early) msg << ", stopped early";
+  }
+  msg << ", " << format_num(summary.elapsed_s, "%.1f") << " s)";
+  std::fprintf(stderr, "%s\n", msg.str().c_str());
+}
+
+void setup_train(CLI::App& app) {
+  auto a = std::make_shared<TrainArgs>();
+  CLI::App* c = app.add_subcommand("train", "Train a length estimator on rig logs");
+  c->add_option("--model", a->model, "linear | mlp | lstm")
+      ->required()
+      ->check(CLI::IsMember({"linear", "mlp", "lstm"}));
+  c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c->add_option("--out", a->out, "model file to write (JSON)")->required();
+  c->add_option("--preset", a->preset, "paper (Table 1, default) or fast");
+  c->add_option("--epochs", a->epochs, "training epochs");
+  c->add_option("--batch", a->batch, "minibatch size");
+  c->add_option("--lr", a->lr, "Adam learning rate");
+  c->add_option("--hidden", a->hidden, "units per hidden layer");
+  c->add_option("--layers", a->layers, "number of hidden layers");
+  c->add_option("--lookback", a->lookback, "LSTM lookback window [samples]");
+  c->add_option("--filter", a->filter, "moving-average window on the inputs [samples]");
+  c->add_option("--val-split", a->val_split, "fraction of windows held out for validation");
+  c->add_option("--patience", a->patience, "early stopping after N epochs without gain (0 off)");
+  c->add_option("--seed", a->seed, "random seed");
+  c->add_option("--threads", a->threads, "worker threads");
+  c->add_option("--inputs", a->inputs, "input columns (default pressure_kpa,fiber)")
+      ->delimiter(',');
+  c->add_option("--target", a->targets, "target columns (default length_mm)")->delimiter(',');
+  c->callback([a] { run_train(*a); });
+}
+
+}  // namespace
+}  // namespace pamctl::tool
+
+PAMCTL_REGISTER_COMMAND("train", pamctl::tool::setup_train)

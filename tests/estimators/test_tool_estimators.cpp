@@ -1,0 +1,146 @@
+// The train, predict and evaluate commands of the pamctl tool, run as a user would.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <pamctl/rig_log.hpp>
+#include <sstream>
+#include <string>
+
+#include "synthetic.hpp"
+
+namespace pamctl::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class ToolEstimators : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("pamctl_tool_est_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    write_rig_log(p("train.csv"), muscle_data({1.2, 2.6}, 120, 1, 0.0005));
+    write_rig_log(p("test.csv"), muscle_data({1.9}, 100, 2, 0.0005));
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string p(const std::string& name) const { return (dir_ / name).string(); }
+
+  Result run(const std::string& args) const {
+    const std::string out = p("stdout.txt"), err = p("stderr.txt");
+    const std::string cmd = std::string(PAMCTL_TOOL_PATH) + " " + args + " >" + out + " 2>" + err;
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(out);
+    r.err = slurp(err);
+    return r;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(ToolEstimators, TrainPredictEvaluateLinear) {
+  Result r = run("train --model linear --data " + p("train.csv") + " --out " + p("lin.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(p("lin.json")));
+
+  r = run("predict --model " + p("lin.json") + " --data " + p("test.csv") + " --out " +
+          p("pred.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Dataset pred = read_rig_log(p("pred.csv"));
+  ASSERT_TRUE(pred.has_numeric("length_est_mm"));
+  EXPECT_TRUE(pred.has_text("pattern"));  // input columns are carried through
+  EXPECT_EQ(pred.rows(), 300u);
+
+  r = run("evaluate --model " + p("lin.json") + " --data " + p("test.csv") + " --format json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* k : {"step", "triangle", "random", "all"}) {
+    ASSERT_TRUE(j["rmse_mm"].contains(k)) << k;
+    EXPECT_GT(j["rmse_mm"][k].get<double>(), 0.0);
+  }
+  EXPECT_EQ(j["rows"].get<int>(), 300);
+  // The same RMSE as computing Eq. 3 from predict's output.
+  double sum2 = 0.0;
+  const auto& est = pred.numeric("length_est_mm");
+  const auto& truth = pred.numeric("length_mm");
+  for (std::size_t i = 0; i < pred.rows(); ++i) sum2 += (est[i] - truth[i]) * (est[i] - truth[i]);
+  EXPECT_NEAR(j["rmse_mm"]["all"].get<double>(), std::sqrt(sum2 / 300.0), 1e-6);
+
+  r = run("evaluate --model " + p("lin.json") + " --data " + p("test.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("Triangle Wave"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("linear"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1.9 N"), std::string::npos) << r.out;
+}
+
+TEST_F(ToolEstimators, DataLackingAModelInputIsRefusedWithExitCode2) {
+  ASSERT_EQ(run("train --model linear --data " + p("train.csv") + " --out " + p("lin.json")).code,
+            0);
+  std::ofstream(p("nofiber.csv")) << "time_s,pressure_kpa,length_mm\n0,1,100\n0.1,2,99\n";
+  Result r = run("predict --model " + p("lin.json") + " --data " + p("nofiber.csv") + " --out " +
+                 p("x.csv"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("fiber"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs input column"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(p("x.csv")));
+  r = run("evaluate --model " + p("lin.json") + " --data " + p("nofiber.csv"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("fiber"), std::string::npos) << r.err;
+}
+
+TEST_F(ToolEstimators, OnlyTheColumnsAModelUsesAreRequired) {
+  // A log with other sensors only: train on them and predict with them.
+  Dataset d = play_system_data(3, 60, 5);
+  write_rig_log(p("synth.csv"), d);
+  Result r = run("train --model linear --data " + p("synth.csv") +
+                 " --inputs a_v,b_v,c_kpa --target y1_mm,y2_deg --out " + p("m.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("predict --model " + p("m.json") + " --data " + p("synth.csv") + " --out " + p("o.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Dataset o = read_rig_log(p("o.csv"), RigLogReadOptions{{"y1_est_mm", "y2_est_deg"}});
+  EXPECT_EQ(o.rows(), d.rows());
+  r = run("evaluate --model " + p("m.json") + " --data " + p("synth.csv") + " --format json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["targets"].size(), 2u);
+  EXPECT_EQ(j["targets"][1]["name"], "y2_deg");
+  EXPECT_EQ(j["targets"][1]["unit"], "deg");
+  EXPECT_EQ(j["targets"][0]["group_column"], "run");  // no pattern column: per run
+  EXPECT_TRUE(j["targets"][0]["rmse"].contains("2"));
+}
+
+TEST_F(ToolEstimators, BadOptionsAreUsageErrors) {
+  EXPECT_EQ(run("train --model gru --data " + p("train.csv") + " --out " + p("m.json")).code, 2);
+  EXPECT_EQ(run("train --model linear --data " + p("train.csv") + " --out " + p("m.json") +
+                " --preset slow")
+                .code,
+            2);
+  const Result r = run("train --model linear --data " + p("train.csv") + " --out " + p("m.json") +
+                       " --inputs fiber --target fiber");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("TrainSettings.targets"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace pamctl::test

@@ -1,0 +1,50 @@
+#pragma once
+/// @file
+/// The Fast DDS transport (target pamctl::transport_fastdds, built when Fast DDS is found).
+/// One DomainParticipant per transport; its publishers and subscriptions are DataWriters and
+/// DataReaders with the QoS of docs/transport.md. Fast DDS headers stay inside the library.
+
+#include <memory>
+#include <string>
+
+#include <pamctl/error.hpp>
+#include <pamctl/transport.hpp>
+
+namespace pamctl::transport {
+
+/// Which network a participant uses.
+enum class DdsProfile : std::uint8_t {
+  kDefault,   ///< Fast DDS defaults: UDPv4 multicast discovery and shared memory on one host
+  kLoopback,  ///< UDPv4 on 127.0.0.1 only, discovery through initial peers, builtin
+              ///< transports (shared memory) and data-sharing off: nothing in /dev/shm
+};
+
+/// "default" or "loopback".
+const char* to_string(DdsProfile profile) noexcept;
+/// Parses "default" or "loopback"; throws ConfigError naming `field` otherwise.
+DdsProfile parse_dds_profile(const std::string& text, const char* field = "transport");
+
+/// Settings of one Fast DDS participant.
+struct FastDdsOptions {
+  int domain_id = 0;                          ///< DDS domain, [0, 232]
+  DdsProfile profile = DdsProfile::kDefault;  ///< network profile
+  int loopback_participants = 8;  ///< kLoopback: participant ids 0..n-1 probed as peers, [1, 120]
+  std::string participant_name = "pamctl";  ///< shown by DDS tools, 1..64 characters
+
+  /// Throws ConfigError naming the field and its allowed range.
+  void validate() const;
+};
+
+/// A Fast DDS failure that is not a bad setting (participant or endpoint creation refused).
+class TransportError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A participant on `dds.domain_id` with the rig topics of `options`. Throws ConfigError for
+/// invalid options, TransportError when Fast DDS refuses the participant. Deleting the
+/// transport deletes the participant (after its publishers and subscriptions are gone).
+std::unique_ptr<Transport> make_fastdds_transport(const TransportOptions& options,
+                                                  const FastDdsOptions& dds);
+
+}  // namespace pamctl::transport

@@ -161,6 +161,21 @@ void reference_forward(const Network::Impl& net, const std::vector<S>& params,
                        const std::vector<S>& buffers, const float* windows, std::size_t count,
                        std::vector<S>* out);
 
+template <typename S>
+struct Adam;
+
+/// One training step in precision S on windows 0..count as one batch: loss and gradients with
+/// BN in training mode, BN running statistics updated (momentum 0.1, unbiased variance), then
+/// one Adam step. The single-threaded reference of train()'s batch step. Returns the loss.
+template <typename S>
+S reference_train_step(const Network::Impl& net, std::vector<S>& params, std::vector<S>& buffers,
+                       Adam<S>& adam, const float* windows, const float* targets, std::size_t count,
+                       double lr, double beta1, double beta2, double eps);
+
+/// BN running statistics after a training-mode batch of n windows (PyTorch's rule).
+template <typename S>
+void update_running_stats(const Network::Impl& net, S* buffers, const HeadTape<S>& head, int n);
+
 /// PyTorch's Adam (no weight decay, no amsgrad) over a flat array.
 template <typename S>
 struct Adam {

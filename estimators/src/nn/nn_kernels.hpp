@@ -7,14 +7,14 @@
 
 namespace pamctl::nn {
 
-/// In-place gate activation on a segment: sigmoid as 0.5 tanh(x / 2) + 0.5 (exact identity; uses
-/// Eigen's vectorised tanh) or hard_sigmoid clip(0.2 x + 0.5, 0, 1).
+/// In-place gate activation on a segment: the logistic sigmoid (Eigen's vectorised rational
+/// approximation, a few ulp) or hard_sigmoid clip(0.2 x + 0.5, 0, 1).
 template <typename Seg>
 inline void gate_activation(Seg&& z, bool hard) {
   if (hard)
     z = (z * 0.2f + 0.5f).cwiseMax(0.0f).cwiseMin(1.0f);
   else
-    z = (z * 0.5f).tanh() * 0.5f + 0.5f;
+    z = z.logistic();
 }
 
 /// One window through the network. Buffers come from the workspace: proj [4H x T],

@@ -1,10 +1,26 @@
-# The controllers component: PID, MPC (Ipopt, private), the closed loop.
-add_library(pamctl_controllers INTERFACE)
-add_library(pamctl::controllers ALIAS pamctl_controllers)
-set_target_properties(pamctl_controllers PROPERTIES EXPORT_NAME controllers)
-target_include_directories(pamctl_controllers INTERFACE
+# The controllers component: PID, MPC (Ipopt, private behind a pimpl), the safety policy,
+# reference sources, the identified plant model and the closed loop.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+pamctl_add_library(pamctl_controllers controllers SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/closed_loop.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/pid.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_model.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/reference.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/safety.cpp
+)
+target_include_directories(pamctl_controllers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(pamctl_controllers INTERFACE pamctl_estimators)
-install(TARGETS pamctl_controllers EXPORT pamctlTargets)
+# Ipopt is private: no public header includes it (MpcController is a pimpl).
+target_link_libraries(pamctl_controllers PUBLIC pamctl_estimators
+                                         PRIVATE PkgConfig::IPOPT nlohmann_json::nlohmann_json)
 install(DIRECTORY include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# GCC 12 reports a false -Wmaybe-uninitialized inside its AVX-512 intrinsics when Eigen's
+# dense solvers are inlined with -march=native (a GCC bug; the location is in the compiler's
+# own header, so a pragma in our file cannot silence it).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/plant_model.cpp PROPERTIES
+    COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+endif()

@@ -2,6 +2,7 @@
 /// @file
 /// The one interface behind which every length controller (PID, MPC) sits.
 
+#include <cstddef>
 #include <string_view>
 
 #include <pamctl/status.hpp>
@@ -17,6 +18,11 @@ struct ControlInput {
   double pressure_kpa = 0.0;             ///< measured muscle pressure [kPa]
   double load_n = 0.0;                   ///< measured or nominal load [N] (NaN when unknown)
   Status estimate_status = Status::kOk;  ///< status of the estimate
+  /// Reference preview: preview_mm[k] is the wanted length at time_s + (k + 1) * dt_s [mm],
+  /// k < preview_size. May be null (size 0): a controller then holds reference_mm. The caller
+  /// owns the buffer; it must stay valid during update(). Used by MPC, ignored by PID.
+  const double* preview_mm = nullptr;
+  std::size_t preview_size = 0;  ///< number of entries in preview_mm
 };
 
 /// What a controller commands at one tick.
@@ -33,6 +39,8 @@ class Controller {
   /// One tick. Real-time safe: never throws, allocates or prints.
   virtual ControlOutput update(const ControlInput& in) noexcept = 0;
   /// Forgets history; the next command starts from `initial_command_kpa` (bumpless transfer).
+  /// NaN means a cold start: no previous command, the controller starts from its own state
+  /// (PID: zero integral). Real-time safe.
   virtual void reset(double initial_command_kpa = 0.0) noexcept = 0;
   /// "pid", "mpc", ...
   virtual std::string_view kind() const noexcept = 0;

@@ -1,0 +1,114 @@
+#pragma once
+/// @file
+/// PID length controller for a muscle whose length falls as pressure rises.
+///
+/// With the length error e = y - r (positive when the muscle is too long, so more pressure is
+/// needed) the command is
+///   u = u_ff(r, F) + g [kp (y - r0 - b (r - r0)) + kd D] + I,   I' = g ki (y - r),
+///   D = filtered d/dt (y - c r)   (c = 0: derivative on measurement, no kick on steps)
+/// with r0 the reference at the first tick after reset and g the optional gain schedule
+/// (1 by default).
+/// with D a first-order filtered backward difference (time constant derivative_filter_s),
+/// the integral clamped to [integral_min_kpa, integral_max_kpa], the output clamped to
+/// [min_kpa, max_kpa] and slew-limited, and anti-windup by back-calculation
+/// (I' += (u_applied - u_unlimited) / tracking_time_s) or by conditional integration (no
+/// integration while the output is limited and the error would drive it further).
+/// u_ff is optional: the pressure whose static length at the current load is r (the
+/// inverse of the identified static map, PlantModel::inverse_static_kpa).
+///
+/// Example:
+/// @code
+///   pamctl::PidController pid(pamctl::PidGains::simulated_rig(), pamctl::PlantModel::nominal());
+///   pamctl::ControlInput in;  in.reference_mm = 92.0;  in.length_est_mm = 97.0;  in.load_n = 1.7;
+///   const pamctl::ControlOutput out = pid.update(in);  // out.command_kpa > 0
+/// @endcode
+
+#include <limits>
+#include <optional>
+#include <string_view>
+
+#include <pamctl/controllers/controller.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+
+namespace pamctl {
+
+/// How the PID keeps its integral from winding up while the output is limited.
+enum class AntiWindup {
+  kBackCalculation,  ///< feed the limited-minus-unlimited output back into the integral
+  kConditional,      ///< stop integrating while limited in the direction of the error
+};
+
+/// PID gains and limits. All gains are >= 0; the sign of the plant is handled inside.
+struct PidGains {
+  double kp_kpa_per_mm = 10.0;       ///< proportional gain [kPa/mm]
+  double ki_kpa_per_mm_s = 10.0;     ///< integral gain [kPa/(mm s)]
+  double kd_kpa_s_per_mm = 0.0;      ///< derivative gain [kPa s/mm]
+  double derivative_filter_s = 0.1;  ///< derivative low-pass time constant [s]
+  /// b: share of the reference's change (since the first tick after reset) in the P term,
+  /// [0, 1]. Lengths are absolute (~90 mm), so weighting the absolute reference would put a
+  /// constant kp (1 - b) r offset into the integral; weighting its change does not.
+  double setpoint_weight_p = 1.0;
+  double setpoint_weight_d = 0.0;  ///< c: same for the D term, [0, 1] (0: on measurement)
+  double min_kpa = 0.0;            ///< output lower limit [kPa]
+  double max_kpa = 300.0;          ///< output upper limit [kPa]
+  double slew_kpa_per_s = std::numeric_limits<double>::infinity();  ///< output rate limit
+  double integral_min_kpa = -300.0;                                 ///< integral clamp, lower [kPa]
+  double integral_max_kpa = 300.0;                                  ///< integral clamp, upper [kPa]
+  AntiWindup anti_windup = AntiWindup::kBackCalculation;            ///< anti-windup scheme
+  double tracking_time_s = 0.5;  ///< back-calculation time constant [s]
+  bool feedforward = true;       ///< add the inverse static map (needs a PlantModel)
+  /// Gain scheduling (needs a PlantModel): P, D and the integral's increments are scaled by
+  /// schedule_slope_mm_per_kpa / |d l_ss / dp| at the feedforward pressure, clamped to
+  /// [1 / schedule_max_scale, schedule_max_scale], so that the loop gain stays about constant
+  /// although the muscle is ~5x less sensitive at 250 kPa than at 50 kPa (Figure 4).
+  bool gain_schedule = false;
+  double schedule_slope_mm_per_kpa = 0.1;  ///< plant slope for which the gains are given
+  double schedule_max_scale = 6.0;         ///< bound of the schedule factor, >= 1
+  double nominal_load_n = 1.9;             ///< load used by the feedforward when input load is NaN
+
+  /// Throws ConfigError naming the field and its allowed range: gains >= 0 and finite,
+  /// derivative_filter_s >= 0, weights in [0, 1], min_kpa < max_kpa, slew_kpa_per_s > 0,
+  /// integral_min_kpa <= 0 <= integral_max_kpa, tracking_time_s > 0, nominal_load_n >= 0,
+  /// schedule_slope_mm_per_kpa > 0, schedule_max_scale >= 1.
+  void validate() const;
+
+  /// Gains tuned on the rig simulator (SimulatorParams::paper()) at 10 Hz with feedforward
+  /// from an identified model (docs/controllers.md has the tuning runs).
+  static PidGains simulated_rig();
+};
+
+/// The PID controller. Real-time safe update(); all state is a handful of doubles.
+class PidController final : public Controller {
+ public:
+  /// Throws ConfigError for invalid gains, and if gains.feedforward is set without a model.
+  explicit PidController(const PidGains& gains, std::optional<PlantModel> model = std::nullopt);
+  ControlOutput update(const ControlInput& in) noexcept override;
+  void reset(double initial_command_kpa = 0.0) noexcept override;
+  std::string_view kind() const noexcept override { return "pid"; }
+
+  const PidGains& gains() const noexcept { return gains_; }
+  /// Replaces the gains (throws ConfigError if invalid); the state is kept (bumpless).
+  void set_gains(const PidGains& gains);
+  /// The integral term [kPa] (for tests and logs).
+  double integral_kpa() const noexcept { return integral_kpa_; }
+  /// The feedforward term of the last update [kPa] (0 without feedforward).
+  double feedforward_kpa() const noexcept { return ff_kpa_; }
+  /// The gain-schedule factor of the last update (1 without scheduling).
+  double schedule_factor() const noexcept { return schedule_; }
+
+ private:
+  PidGains gains_;
+  std::optional<PlantModel> model_;
+  double integral_kpa_ = 0.0;
+  double derivative_ = 0.0;  // filtered d/dt (y - c r) [mm/s]
+  double prev_d_signal_mm_ = 0.0;
+  double prev_command_kpa_ = kNotMeasured;
+  double ff_kpa_ = 0.0;
+  double schedule_ = 1.0;
+  double r0_mm_ = 0.0;  // reference at the first tick after reset (setpoint weighting)
+  bool initialised_ = false;
+  bool bumpless_ = false;
+  double initial_command_kpa_ = 0.0;
+};
+
+}  // namespace pamctl

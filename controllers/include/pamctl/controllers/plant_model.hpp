@@ -1,0 +1,131 @@
+#pragma once
+/// @file
+/// The grey-box prediction model of the rig that MPC predicts with and PID's feedforward
+/// inverts, identified from a rig log by `pamctl identify` (file format: docs/plant-format.md).
+///
+/// Model (continuous time, controller-rate discretisation in the MPC):
+///   regulator   dp/dt = (u(t - dead_time_s) - p) / pressure_lag_s
+///   length      dl/dt = (l_ss(p, F) - l) / length_lag_s
+///   static map  l_ss(p, F) = offset_mm + load_slope_mm_per_n * F
+///                            - sum_j [ (1 - f) a_j + f b_j ] * (sigma((p - c_j) / w) - sigma(-c_j
+///                            / w))
+/// with f = clamp(F / load_ref_n, 0, 1), a_j, b_j >= 0 and sigma the logistic function, so
+/// l_ss is smooth and non-increasing in p at every load (more pressure, shorter muscle;
+/// Section 2.4, Figure 4). Hysteresis is not modelled: the MPC's output-disturbance estimate
+/// absorbs it.
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <pamctl/dataset.hpp>
+#include <pamctl/plant.hpp>
+
+namespace pamctl {
+
+/// The identified model's parameters (units in the names).
+struct PlantModel {
+  double dead_time_s = 0.05;         ///< regulator dead time [s]
+  double pressure_lag_s = 0.2;       ///< regulator + line first-order lag [s]
+  double length_lag_s = 0.05;        ///< first-order length dynamics [s]
+  double offset_mm = 100.0;          ///< l_ss at 0 kPa and 0 N [mm]
+  double load_slope_mm_per_n = 0.5;  ///< l_ss change per newton of load at 0 kPa [mm/N]
+  double load_ref_n = 3.0;           ///< load at which the b_j weights apply fully [N]
+  double width_kpa = 40.0;           ///< logistic width w [kPa]
+  std::vector<double> centers_kpa;   ///< logistic centres c_j [kPa]
+  std::vector<double> low_load_mm;   ///< a_j [mm], >= 0 (weights at F = 0)
+  std::vector<double> high_load_mm;  ///< b_j [mm], >= 0 (weights at F = load_ref_n)
+
+  /// Fit quality recorded by identify() (informative; NaN when unknown).
+  double fit_static_rmse_mm = kNotMeasured;      ///< l_ss residual on the data [mm]
+  double fit_simulation_rmse_mm = kNotMeasured;  ///< free-run length error on the data [mm]
+  double fit_pressure_rmse_kpa = kNotMeasured;   ///< one-step regulator error [kPa]
+  std::string source;                            ///< the data file it came from
+
+  /// A smooth, hand-made model of a McKibben muscle like the paper's (100 mm at rest, about
+  /// 83 mm at 300 kPa, Section 2.4): for tests and as a fallback before identification.
+  static PlantModel nominal();
+  /// The model identified by `pamctl identify` on the rig simulator's training set
+  /// (SimulatorParams::paper(), `pamctl simulate --protocol train --seed 1`); the default
+  /// prediction model of `pamctl track` and the PID feedforward.
+  static PlantModel simulated_rig();
+
+  /// Throws ModelError(file = `source`, field) unless the lags are > 0 and finite, the dead
+  /// time is in [0, 5] s, the basis vectors have equal non-zero size, weights are >= 0 and
+  /// finite, width > 0 and load_ref_n > 0.
+  void validate() const;
+
+  /// l_ss(p, F) [mm]. Real-time safe.
+  double static_length_mm(double pressure_kpa, double load_n) const noexcept;
+  /// d l_ss / dp [mm/kPa] (<= 0). Real-time safe.
+  double static_slope_mm_per_kpa(double pressure_kpa, double load_n) const noexcept;
+  /// d^2 l_ss / dp^2 [mm/kPa^2]. Real-time safe.
+  double static_curvature_mm_per_kpa2(double pressure_kpa, double load_n) const noexcept;
+  /// The pressure in [min_kpa, max_kpa] whose static length at `load_n` is closest to
+  /// `length_mm` (the inverse static map, for feedforward). Real-time safe (bisection, 60
+  /// iterations at most).
+  double inverse_static_kpa(double length_mm, double load_n, double min_kpa = 0.0,
+                            double max_kpa = 300.0) const noexcept;
+};
+
+/// Reads a plant file (docs/plant-format.md). Throws ModelError naming the file and the
+/// offending field (missing, wrong type, out of range) and IoError if it cannot be read.
+PlantModel load_plant_model(const std::string& path);
+/// Parses plant-file text; `name` is used as the file in errors.
+PlantModel parse_plant_model(const std::string& text, const std::string& name);
+/// The plant-file text of `model`.
+std::string to_json(const PlantModel& model);
+/// Writes `model` to `path` atomically. Throws IoError.
+void save_plant_model(const PlantModel& model, const std::string& path);
+
+/// Settings of identify().
+struct IdentifySettings {
+  double max_dead_time_s = 1.0;  ///< dead-time search range [0, max] [s]
+  int basis_size = 9;            ///< number of logistic basis functions
+  double ridge = 1e-6;           ///< ridge on the basis weights (relative to the data scale)
+  /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
+  /// ridge >= 0.
+  void validate() const;
+};
+
+/// Fits the grey-box model to a rig log with columns time_s, command_kpa, pressure_kpa,
+/// load_n, length_mm (runs respected: nothing crosses a run boundary). Regulator dead time by
+/// grid search and lag by least squares on the measured pressure; the static map by
+/// non-negative least squares for each candidate length lag, keeping the lag whose free-run
+/// simulation (driven by the measured pressure) best matches the measured length. Throws
+/// DataError naming `name` and the column if a column is missing or the data are too short or
+/// do not excite the pressure range.
+PlantModel identify_plant(const Dataset& data, const std::string& name,
+                          const IdentifySettings& settings = {});
+
+/// A Plant that simulates a PlantModel at 1 kHz, with optional measurement noise: the
+/// model-exact plant for tests (e.g. MPC against its own model) and for quick studies. The
+/// fiber field is NaN (this plant has no fiber model; use the truth estimator).
+class ModelPlant final : public Plant {
+ public:
+  /// Throws ModelError if `model` is invalid. `length_noise_mm` and `pressure_noise_kpa` are
+  /// standard deviations of Gaussian noise on the returned length and pressure.
+  explicit ModelPlant(PlantModel model, double length_noise_mm = 0.0,
+                      double pressure_noise_kpa = 0.0);
+  void reset(std::uint64_t seed) override;
+  Sample step(double command_kpa, double dt_s) noexcept override;
+  void set_load(double load_n) override { profile_ = LoadProfile(load_n); }
+  void set_load_profile(const LoadProfile& profile) override { profile_ = profile; }
+  double time_s() const noexcept override { return time_s_; }
+
+ private:
+  PlantModel model_;
+  double length_noise_mm_;
+  double pressure_noise_kpa_;
+  LoadProfile profile_{1.2};
+  std::vector<double> delay_;  // ring buffer of commands, one per 1 ms
+  std::size_t delay_head_ = 0;
+  double time_s_ = 0.0;
+  double pressure_kpa_ = 0.0;
+  double length_mm_ = 0.0;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace pamctl

@@ -1,0 +1,124 @@
+#pragma once
+/// @file
+/// Reference sources: the wanted muscle length over time (step, triangle, sine, random steps,
+/// smooth random, CSV). Used by ClosedLoop, `pamctl track` and the DDS control node. Every
+/// query is const, real-time safe and deterministic (random levels come from a counter-based
+/// hash of the seed, so nothing is stored or drawn at run time).
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace pamctl {
+
+/// A wanted length over time.
+class ReferenceSource {
+ public:
+  virtual ~ReferenceSource() = default;
+  /// The wanted length at `time_s` [mm]. Real-time safe.
+  virtual double at(double time_s) const noexcept = 0;
+  /// True if the reference jumps somewhere in (t0_s, t1_s] (a step for the step metrics).
+  /// Real-time safe.
+  virtual bool jumps_between(double t0_s, double t1_s) const noexcept = 0;
+  /// "step", "triangle", "sine", "random", "smooth-random", "csv".
+  virtual std::string_view kind() const noexcept = 0;
+  /// Fills out[k] = at(t0_s + (k + 1) * dt_s) for k < n. Real-time safe.
+  void preview(double t0_s, double dt_s, std::size_t n, double* out) const noexcept;
+};
+
+/// Settings shared by the built-in references. Defaults: inside 85–99 mm (issue targets).
+struct ReferenceSettings {
+  double min_mm = 85.0;        ///< lowest wanted length [mm]
+  double max_mm = 99.0;        ///< highest wanted length [mm]
+  double frequency_hz = 0.05;  ///< triangle and sine frequency [Hz]
+  double hold_s = 6.0;         ///< step and random-step dwell time [s]
+  std::uint64_t seed = 1;      ///< random and smooth-random levels
+  /// Throws ConfigError naming the field: 20 <= min_mm < max_mm <= 200, 0 < frequency_hz <= 10,
+  /// 0.05 <= hold_s <= 3600.
+  void validate() const;
+};
+
+/// Steps through a fixed cycle of levels spread over [min_mm, max_mm], `hold_s` each:
+/// max, mid-low, high, min, mid, ... (both directions, several sizes).
+class StepReference final : public ReferenceSource {
+ public:
+  explicit StepReference(const ReferenceSettings& s = {});
+  double at(double time_s) const noexcept override;
+  bool jumps_between(double t0_s, double t1_s) const noexcept override;
+  std::string_view kind() const noexcept override { return "step"; }
+
+ private:
+  ReferenceSettings s_;
+};
+
+/// Triangle wave between min_mm and max_mm, starting at max_mm going down.
+class TriangleReference final : public ReferenceSource {
+ public:
+  explicit TriangleReference(const ReferenceSettings& s = {});
+  double at(double time_s) const noexcept override;
+  bool jumps_between(double, double) const noexcept override { return false; }
+  std::string_view kind() const noexcept override { return "triangle"; }
+
+ private:
+  ReferenceSettings s_;
+};
+
+/// Cosine wave between min_mm and max_mm, starting at max_mm.
+class SineReference final : public ReferenceSource {
+ public:
+  explicit SineReference(const ReferenceSettings& s = {});
+  double at(double time_s) const noexcept override;
+  bool jumps_between(double, double) const noexcept override { return false; }
+  std::string_view kind() const noexcept override { return "sine"; }
+
+ private:
+  ReferenceSettings s_;
+};
+
+/// Random levels uniform in [min_mm, max_mm], a new one every `hold_s` (like the paper's random
+/// pressure pattern, Section 3.1). With `smooth`, consecutive levels are joined by a raised
+/// cosine over the whole dwell (continuous slope, "smooth random"); otherwise they are steps.
+class RandomReference final : public ReferenceSource {
+ public:
+  RandomReference(const ReferenceSettings& s = {}, bool smooth = false);
+  double at(double time_s) const noexcept override;
+  bool jumps_between(double t0_s, double t1_s) const noexcept override;
+  std::string_view kind() const noexcept override { return smooth_ ? "smooth-random" : "random"; }
+  /// The k-th level [mm] (k = 0 is the start). Real-time safe.
+  double level(std::int64_t k) const noexcept;
+
+ private:
+  ReferenceSettings s_;
+  bool smooth_;
+};
+
+/// A reference read from a CSV with columns `time_s,reference_mm` (header required, `#` lines
+/// ignored). Times must not decrease; two rows with the same time make a jump. Linear between
+/// rows, held before the first and after the last.
+class CsvReference final : public ReferenceSource {
+ public:
+  /// Reads `path`. Throws DataError naming file, line, column and value for a missing file,
+  /// header or column, an unparsable or non-finite value, or decreasing time.
+  explicit CsvReference(const std::string& path);
+  /// Builds from points already in memory (same rules; `name` is used in errors).
+  CsvReference(std::vector<std::pair<double, double>> points, const std::string& name);
+  double at(double time_s) const noexcept override;
+  bool jumps_between(double t0_s, double t1_s) const noexcept override;
+  std::string_view kind() const noexcept override { return "csv"; }
+  const std::vector<std::pair<double, double>>& points() const noexcept { return points_; }
+
+ private:
+  std::vector<std::pair<double, double>> points_;
+};
+
+/// Makes a reference from a spec: "step", "triangle", "sine", "random", "smooth-random", or a
+/// path to a CSV file (anything else). Throws ConfigError for invalid settings and DataError
+/// for a bad CSV.
+std::unique_ptr<ReferenceSource> make_reference(const std::string& spec,
+                                                const ReferenceSettings& settings = {});
+
+}  // namespace pamctl

@@ -1,0 +1,98 @@
+#pragma once
+/// @file
+/// The safety policy every pressure command passes through, in the closed loop and in a DDS
+/// control node alike: a defined safe command when the estimate or the controller fails (hold
+/// the last valid command, then vent to 0 kPa), clamping to the regulator's range and a rate
+/// limit. Real-time safe: no allocation after construction.
+
+#include <limits>
+
+#include <pamctl/controllers/controller.hpp>
+#include <pamctl/status.hpp>
+
+namespace pamctl {
+
+/// Settings of the safety policy. The defaults suit the paper's rig (0–300 kPa regulator).
+struct SafetySettings {
+  double min_kpa = 0.0;    ///< lowest command [kPa]; also the vent pressure
+  double max_kpa = 300.0;  ///< highest command [kPa] (the paper's maximum, Section 2.4)
+  /// Largest command change per second [kPa/s]; infinity disables the limit. Venting is not
+  /// rate-limited (it is the safe action); the ramp back up after a vent is.
+  double rate_kpa_per_s = 2000.0;
+  /// How long the last valid command is held while the input is invalid [s] before venting.
+  double hold_s = 0.5;
+
+  /// Throws ConfigError naming the field: 0 <= min_kpa < max_kpa <= 1000, rate_kpa_per_s > 0,
+  /// 0 <= hold_s <= 3600 (all finite except rate_kpa_per_s, which may be infinite).
+  void validate() const;
+};
+
+/// The shaped command of one tick.
+struct ShapedCommand {
+  double command_kpa = 0.0;     ///< what goes to the regulator [kPa]
+  Status status = Status::kOk;  ///< kOk, kSaturated (clamped or rate-limited), kHolding, kVented
+  bool clamped = false;         ///< the request lay outside [min_kpa, max_kpa]
+};
+
+/// Turns requested commands into safe ones. One instance per regulator channel.
+///
+/// Policy per tick (`dt_s` since the previous tick):
+///   - valid, finite request: clamp to [min_kpa, max_kpa], then limit the change from the last
+///     command to rate_kpa_per_s * dt_s; status kSaturated if either changed the request.
+///   - invalid or non-finite request: hold the last command (kHolding) while the time since
+///     the last valid request is <= hold_s, then command min_kpa (kVented) until a valid
+///     request arrives; from there the command ramps up at the rate limit.
+class CommandShaper {
+ public:
+  /// Throws ConfigError if `settings` is invalid.
+  explicit CommandShaper(const SafetySettings& settings = {});
+  /// Starts from `command_kpa` (clamped) as the last command, with no invalid time.
+  void reset(double command_kpa = 0.0) noexcept;
+  /// One tick. Real-time safe.
+  ShapedCommand shape(double requested_kpa, bool request_valid, double dt_s) noexcept;
+  /// The last command returned [kPa].
+  double last_command_kpa() const noexcept { return last_kpa_; }
+  /// Time since the last valid request [s] (0 while requests are valid).
+  double invalid_time_s() const noexcept { return invalid_s_; }
+  /// True after the hold time ran out and until the next valid request.
+  bool vented() const noexcept { return vented_; }
+  const SafetySettings& settings() const noexcept { return settings_; }
+
+ private:
+  SafetySettings settings_;
+  double last_kpa_ = 0.0;
+  double invalid_s_ = 0.0;
+  bool vented_ = false;
+};
+
+/// A controller behind the safety policy: the per-tick piece shared by ClosedLoop and the DDS
+/// control node. It skips the controller while the estimate is unusable, resets it bumplessly
+/// (to the command actually applied) when the estimate returns, and shapes every command.
+class SafeController {
+ public:
+  /// `controller` must outlive this object. Throws ConfigError if `settings` is invalid.
+  SafeController(Controller& controller, const SafetySettings& settings = {});
+  /// Resets the controller and the shaper to `initial_command_kpa`.
+  void reset(double initial_command_kpa = 0.0) noexcept;
+  /// One tick: `in.estimate_status` and `in.length_est_mm` decide whether the estimate is
+  /// usable. Returns the shaped command; `status` is the shaper's status when it overrides
+  /// (kHolding, kVented, kSaturated), otherwise the controller's (kOk, kSolverFailed,
+  /// kDeadlineMissed, ...); `solve_ms` is the controller's. Real-time safe.
+  ControlOutput update(const ControlInput& in) noexcept;
+  /// The controller's own status of the last tick (kInvalidInput when it was skipped).
+  Status controller_status() const noexcept { return controller_status_; }
+  /// The last shaped command, with its clamp flag.
+  const ShapedCommand& last() const noexcept { return last_; }
+  const CommandShaper& shaper() const noexcept { return shaper_; }
+  Controller& controller() noexcept { return controller_; }
+  const Controller& controller() const noexcept { return controller_; }
+
+ private:
+  Controller& controller_;
+  CommandShaper shaper_;
+  ShapedCommand last_;
+  Status controller_status_ = Status::kOk;
+  bool was_invalid_ = false;
+};
+
+}  // namespace pamctl

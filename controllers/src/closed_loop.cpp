@@ -1,0 +1,268 @@
+#include <pamctl/controllers/closed_loop.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+
+void ClosedLoopSettings::validate() const {
+  auto fail = [](const char* field, double v, const char* range) {
+    throw ConfigError(std::string("ClosedLoopSettings.") + field,
+                      "got " + std::to_string(v) + ", expected " + range);
+  };
+  if (!std::isfinite(rate_hz) || rate_hz < 0.1 || rate_hz > 1000.0)
+    fail("rate_hz", rate_hz, "0.1 <= rate_hz <= 1000");
+  if (!std::isfinite(duration_s) || duration_s <= 0.0 || duration_s > 1e6)
+    fail("duration_s", duration_s, "0 < duration_s <= 1e6");
+  if (!std::isfinite(preroll_s) || preroll_s < 0.0 || preroll_s > 600.0)
+    fail("preroll_s", preroll_s, "0 <= preroll_s <= 600");
+  if (!std::isfinite(preroll_command_kpa))
+    fail("preroll_command_kpa", preroll_command_kpa, "finite");
+  if (preview_ticks > 10000) fail("preview_ticks", static_cast<double>(preview_ticks), "<= 10000");
+  if (!(settle_fraction > 0.0 && settle_fraction < 1.0))
+    fail("settle_fraction", settle_fraction, "0 < settle_fraction < 1");
+  if (!std::isfinite(settle_floor_mm) || settle_floor_mm < 0.0)
+    fail("settle_floor_mm", settle_floor_mm, ">= 0");
+  safety.validate();
+}
+
+namespace {
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto i = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t j = std::min(i + 1, v.size() - 1);
+  return v[i] + (v[j] - v[i]) * (pos - static_cast<double>(i));
+}
+
+}  // namespace
+
+LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<double>& step_times_s,
+                      double settle_fraction, double settle_floor_mm) {
+  LoopSummary s;
+  s.ticks = log.size();
+  double se_track = 0.0;
+  double se_est = 0.0;
+  std::size_t n_track = 0;
+  std::size_t n_est = 0;
+  double max_err = 0.0;
+  std::vector<double> solve;
+  solve.reserve(log.size());
+  const double dt = log.size() >= 2 ? log[1].time_s - log[0].time_s : 0.0;
+  for (const TickRecord& r : log) {
+    if (std::isfinite(r.length_mm)) {
+      const double e = r.length_mm - r.reference_mm;
+      se_track += e * e;
+      max_err = std::max(max_err, std::abs(e));
+      ++n_track;
+      if (std::isfinite(r.length_est_mm)) {
+        const double ee = r.length_est_mm - r.length_mm;
+        se_est += ee * ee;
+        ++n_est;
+      }
+    }
+    if (r.saturated) s.saturation_s += dt;
+    solve.push_back(r.solve_ms);
+    s.solve_ms_max = std::max(s.solve_ms_max, r.solve_ms);
+    if (r.status == Status::kSolverFailed || r.status == Status::kDeadlineMissed)
+      ++s.fallback_ticks;
+    if (r.status == Status::kHolding || r.status == Status::kVented) ++s.safety_ticks;
+  }
+  if (n_track) {
+    s.tracking_rmse_mm = std::sqrt(se_track / static_cast<double>(n_track));
+    s.max_error_mm = max_err;
+  }
+  if (n_est) s.estimation_rmse_mm = std::sqrt(se_est / static_cast<double>(n_est));
+  s.solve_ms_median = percentile(solve, 0.5);
+  s.solve_ms_p99 = percentile(solve, 0.99);
+
+  // Per-step metrics: each step lasts until the next one (or the end of the log).
+  std::size_t i = 0;
+  for (std::size_t k = 0; k < step_times_s.size(); ++k) {
+    const double t0 = step_times_s[k];
+    const double t1 =
+        k + 1 < step_times_s.size() ? step_times_s[k + 1] : std::numeric_limits<double>::infinity();
+    while (i < log.size() && log[i].time_s < t0) ++i;
+    if (i >= log.size()) break;
+    StepMetrics m;
+    m.time_s = log[i].time_s;
+    m.to_mm = log[i].reference_mm;
+    m.from_mm = i > 0 ? log[i - 1].reference_mm : log[i].reference_mm;
+    const double size = m.to_mm - m.from_mm;
+    const double dir = size >= 0.0 ? 1.0 : -1.0;
+    const double band = std::max(settle_fraction * std::abs(size), settle_floor_mm);
+    double last_outside = m.time_s;
+    bool any = false;
+    bool settled_at_end = false;
+    std::size_t j = i;
+    for (; j < log.size() && log[j].time_s < t1; ++j) {
+      const double y = log[j].length_mm;
+      if (!std::isfinite(y)) continue;
+      any = true;
+      m.overshoot_mm = std::max(m.overshoot_mm, dir * (y - m.to_mm));
+      if (std::abs(y - m.to_mm) > band) {
+        last_outside = log[j].time_s;
+        settled_at_end = false;
+      } else {
+        settled_at_end = true;
+      }
+    }
+    if (any && settled_at_end) {
+      // Settled from the first tick after the last one outside the band.
+      m.settling_s = last_outside == m.time_s && std::abs(log[i].length_mm - m.to_mm) <= band
+                         ? 0.0
+                         : last_outside - m.time_s + dt;
+    }
+    s.steps.push_back(m);
+  }
+  if (!s.steps.empty()) {
+    s.max_overshoot_mm = 0.0;
+    s.max_settling_s = 0.0;
+    for (const StepMetrics& m : s.steps) {
+      s.max_overshoot_mm = std::max(s.max_overshoot_mm, m.overshoot_mm);
+      if (std::isnan(m.settling_s) || std::isnan(s.max_settling_s))
+        s.max_settling_s = kNotMeasured;
+      else
+        s.max_settling_s = std::max(s.max_settling_s, m.settling_s);
+    }
+  }
+  return s;
+}
+
+ClosedLoop::ClosedLoop(Plant& plant, Estimator& estimator, Controller& controller,
+                       const ReferenceSource& reference, const ClosedLoopSettings& settings)
+    : plant_(plant),
+      estimator_(estimator),
+      reference_(reference),
+      settings_(settings),
+      safe_(controller, settings.safety),
+      dt_s_(1.0 / settings.rate_hz) {
+  settings_.validate();
+  preview_.assign(settings_.preview_ticks, 0.0);
+  const auto ticks = static_cast<std::size_t>(std::ceil(settings_.duration_s * settings_.rate_hz));
+  log_.reserve(ticks + 1);
+  step_times_s_.reserve(ticks + 1);
+}
+
+void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
+  plant_.set_load_profile(load);
+  plant_.reset(seed);
+  estimator_.reset();
+  log_.clear();
+  step_times_s_.clear();
+  // Cold start of the controller (no bumpless: it never commanded this plant); the shaper's
+  // rate limit starts from the pre-roll command.
+  safe_.reset(settings_.preroll_command_kpa);
+  safe_.controller().reset(kNotMeasured);
+  last_sample_ = plant_.step(settings_.preroll_command_kpa, dt_s_);
+  const auto pre = static_cast<long>(std::lround(settings_.preroll_s * settings_.rate_hz));
+  const double r0 = reference_.at(0.0);
+  for (long k = 0; k < pre; ++k) {
+    const double t = -static_cast<double>(pre - k) * dt_s_;
+    double u = settings_.preroll_command_kpa;
+    if (settings_.preroll_closed_loop) {
+      u = control(t, r0, false).command_kpa;
+    } else {
+      (void)estimator_.update(last_sample_);
+    }
+    last_sample_ = plant_.step(u, dt_s_);
+  }
+  loop_time_s_ = 0.0;
+  tick_index_ = 0;
+}
+
+ControlOutput ClosedLoop::control(double t, double reference_mm, bool use_preview) noexcept {
+  last_estimate_ = estimator_.update(last_sample_);
+  ControlInput in;
+  in.time_s = t;
+  in.dt_s = dt_s_;
+  in.reference_mm = reference_mm;
+  in.length_est_mm = last_estimate_.length_mm;
+  in.pressure_kpa = last_sample_.pressure_kpa;
+  in.load_n = last_sample_.load_n;
+  in.estimate_status = last_estimate_.status;
+  if (use_preview)
+    reference_.preview(t, dt_s_, preview_.size(), preview_.data());
+  else
+    std::fill(preview_.begin(), preview_.end(), reference_mm);
+  in.preview_mm = preview_.data();
+  in.preview_size = preview_.size();
+  return safe_.update(in);
+}
+
+const TickRecord& ClosedLoop::tick() noexcept {
+  const double t = loop_time_s_;
+  const double reference_mm = reference_.at(t);
+  if (!log_.empty() && reference_.jumps_between(t - dt_s_, t) &&
+      step_times_s_.size() < step_times_s_.capacity())
+    step_times_s_.push_back(t);
+  const ControlOutput out = control(t, reference_mm, true);
+  TickRecord rec;
+  rec.time_s = t;
+  rec.reference_mm = reference_mm;
+  rec.length_mm = last_sample_.length_mm;
+  rec.length_est_mm = last_estimate_.length_mm;
+  rec.command_kpa = out.command_kpa;
+  rec.pressure_kpa = last_sample_.pressure_kpa;
+  rec.fiber = last_sample_.fiber;
+  rec.load_n = last_sample_.load_n;
+  rec.solve_ms = out.solve_ms;
+  rec.status = out.status;
+  rec.saturated = safe_.last().clamped;
+  if (log_.size() < log_.capacity()) log_.push_back(rec);  // never reallocates
+  last_record_ = rec;
+
+  last_sample_ = plant_.step(out.command_kpa, dt_s_);
+  ++tick_index_;
+  loop_time_s_ = static_cast<double>(tick_index_) * dt_s_;  // no drift from summing dt
+  return last_record_;
+}
+
+LoopSummary ClosedLoop::run(std::uint64_t seed, const LoadProfile& load) {
+  reset(seed, load);
+  const auto ticks = static_cast<std::size_t>(std::ceil(settings_.duration_s * settings_.rate_hz));
+  for (std::size_t k = 0; k < ticks; ++k) (void)tick();
+  return summary();
+}
+
+LoopSummary ClosedLoop::summary() const {
+  return summarize(log_, step_times_s_, settings_.settle_fraction, settings_.settle_floor_mm);
+}
+
+Dataset ClosedLoop::log_dataset() const {
+  const std::size_t n = log_.size();
+  std::vector<double> c[9];
+  for (auto& v : c) v.reserve(n);
+  std::vector<std::string> status;
+  status.reserve(n);
+  for (const TickRecord& r : log_) {
+    c[0].push_back(r.time_s);
+    c[1].push_back(r.reference_mm);
+    c[2].push_back(r.length_mm);
+    c[3].push_back(r.length_est_mm);
+    c[4].push_back(r.command_kpa);
+    c[5].push_back(r.pressure_kpa);
+    c[6].push_back(r.fiber);
+    c[7].push_back(r.load_n);
+    c[8].push_back(r.solve_ms);
+    status.emplace_back(to_string(r.status));
+  }
+  Dataset d;
+  const char* names[9] = {"time_s",        "reference_mm", "length_mm",
+                          "length_est_mm", "command_kpa",  "pressure_kpa",
+                          "fiber",         "load_n",       "solve_ms"};
+  for (int i = 0; i < 9; ++i) d.set_numeric(names[i], std::move(c[i]));
+  d.set_text("status", std::move(status));
+  d.metadata.emplace_back("rate_hz", std::to_string(settings_.rate_hz));
+  d.metadata.emplace_back("reference", std::string(reference_.kind()));
+  d.metadata.emplace_back("estimator", std::string(estimator_.kind()));
+  d.metadata.emplace_back("controller", std::string(safe_.controller().kind()));
+  return d;
+}
+
+}  // namespace pamctl

@@ -1,0 +1,164 @@
+#include <pamctl/controllers/pid.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+namespace {
+
+void check(bool ok, const char* field, double value, const char* range) {
+  if (!ok)
+    throw ConfigError(std::string("PidGains.") + field,
+                      "got " + std::to_string(value) + ", expected " + range);
+}
+
+}  // namespace
+
+void PidGains::validate() const {
+  check(std::isfinite(kp_kpa_per_mm) && kp_kpa_per_mm >= 0.0, "kp_kpa_per_mm", kp_kpa_per_mm,
+        "a finite value >= 0");
+  check(std::isfinite(ki_kpa_per_mm_s) && ki_kpa_per_mm_s >= 0.0, "ki_kpa_per_mm_s",
+        ki_kpa_per_mm_s, "a finite value >= 0");
+  check(std::isfinite(kd_kpa_s_per_mm) && kd_kpa_s_per_mm >= 0.0, "kd_kpa_s_per_mm",
+        kd_kpa_s_per_mm, "a finite value >= 0");
+  check(std::isfinite(derivative_filter_s) && derivative_filter_s >= 0.0, "derivative_filter_s",
+        derivative_filter_s, "a finite value >= 0 s");
+  check(setpoint_weight_p >= 0.0 && setpoint_weight_p <= 1.0, "setpoint_weight_p",
+        setpoint_weight_p, "a value in [0, 1]");
+  check(setpoint_weight_d >= 0.0 && setpoint_weight_d <= 1.0, "setpoint_weight_d",
+        setpoint_weight_d, "a value in [0, 1]");
+  check(std::isfinite(min_kpa), "min_kpa", min_kpa, "a finite value");
+  check(std::isfinite(max_kpa) && max_kpa > min_kpa, "max_kpa", max_kpa, "finite and > min_kpa");
+  check(!std::isnan(slew_kpa_per_s) && slew_kpa_per_s > 0.0, "slew_kpa_per_s", slew_kpa_per_s,
+        "> 0 kPa/s (inf: no limit)");
+  check(std::isfinite(integral_min_kpa) && integral_min_kpa <= 0.0, "integral_min_kpa",
+        integral_min_kpa, "a finite value <= 0");
+  check(std::isfinite(integral_max_kpa) && integral_max_kpa >= 0.0, "integral_max_kpa",
+        integral_max_kpa, "a finite value >= 0");
+  check(std::isfinite(tracking_time_s) && tracking_time_s > 0.0, "tracking_time_s", tracking_time_s,
+        "a finite value > 0 s");
+  check(std::isfinite(schedule_slope_mm_per_kpa) && schedule_slope_mm_per_kpa > 0.0,
+        "schedule_slope_mm_per_kpa", schedule_slope_mm_per_kpa, "a finite value > 0");
+  check(std::isfinite(schedule_max_scale) && schedule_max_scale >= 1.0, "schedule_max_scale",
+        schedule_max_scale, "a finite value >= 1");
+  check(std::isfinite(nominal_load_n) && nominal_load_n >= 0.0, "nominal_load_n", nominal_load_n,
+        "a finite value >= 0 N");
+}
+
+PidGains PidGains::simulated_rig() {
+  // Grid search on the simulator (truth estimator, triangle / smooth-random / step references
+  // at 1.2 and 2.6 N, 10 Hz): see docs/controllers.md.
+  PidGains g;
+  g.kp_kpa_per_mm = 12.0;
+  g.ki_kpa_per_mm_s = 40.0;
+  g.kd_kpa_s_per_mm = 1.0;
+  g.derivative_filter_s = 0.1;
+  g.setpoint_weight_p = 1.0;
+  g.tracking_time_s = 0.3;
+  g.feedforward = true;
+  g.gain_schedule = true;
+  return g;
+}
+
+PidController::PidController(const PidGains& gains, std::optional<PlantModel> model)
+    : gains_(gains), model_(std::move(model)) {
+  gains_.validate();
+  if (gains_.feedforward && !model_)
+    throw ConfigError("PidGains.feedforward", "feedforward needs a plant model (PlantModel)");
+  if (gains_.gain_schedule && !model_)
+    throw ConfigError("PidGains.gain_schedule", "gain scheduling needs a plant model");
+  if (model_) model_->validate();
+}
+
+void PidController::set_gains(const PidGains& gains) {
+  gains.validate();
+  if (gains.feedforward && !model_)
+    throw ConfigError("PidGains.feedforward", "feedforward needs a plant model (PlantModel)");
+  if (gains.gain_schedule && !model_)
+    throw ConfigError("PidGains.gain_schedule", "gain scheduling needs a plant model");
+  gains_ = gains;
+}
+
+void PidController::reset(double initial_command_kpa) noexcept {
+  initialised_ = false;
+  bumpless_ = std::isfinite(initial_command_kpa);
+  initial_command_kpa_ = bumpless_ ? initial_command_kpa : 0.0;
+  prev_command_kpa_ = initial_command_kpa;  // NaN: no slew limit on the first tick
+  integral_kpa_ = 0.0;
+  derivative_ = 0.0;
+  ff_kpa_ = 0.0;
+}
+
+ControlOutput PidController::update(const ControlInput& in) noexcept {
+  ControlOutput out;
+  const double y = in.length_est_mm;
+  const double r = in.reference_mm;
+  const double dt = in.dt_s;
+  if (!std::isfinite(y) || !std::isfinite(r) || !std::isfinite(dt) || dt <= 0.0) {
+    out.command_kpa = std::isfinite(prev_command_kpa_) ? prev_command_kpa_ : kNotMeasured;
+    out.status = Status::kInvalidInput;
+    return out;
+  }
+  const PidGains& g = gains_;
+  ff_kpa_ = 0.0;
+  schedule_ = 1.0;
+  if (model_ && (g.feedforward || g.gain_schedule)) {
+    const double load = std::isfinite(in.load_n) ? in.load_n : g.nominal_load_n;
+    const double p_ss = model_->inverse_static_kpa(r, load, g.min_kpa, g.max_kpa);
+    if (g.feedforward) ff_kpa_ = p_ss;
+    if (g.gain_schedule) {
+      const double slope = std::abs(model_->static_slope_mm_per_kpa(p_ss, load));
+      const double lo = g.schedule_slope_mm_per_kpa / g.schedule_max_scale;
+      schedule_ = std::clamp(g.schedule_slope_mm_per_kpa / std::max(slope, lo),
+                             1.0 / g.schedule_max_scale, g.schedule_max_scale);
+    }
+  }
+  if (!initialised_) r0_mm_ = r;
+  const double d_signal = y - g.setpoint_weight_d * r;
+  if (!initialised_) {
+    prev_d_signal_mm_ = d_signal;  // no derivative kick on the first tick
+    derivative_ = 0.0;
+  }
+  // First-order filtered backward difference (Tustin would ring at the Nyquist rate).
+  const double tf = g.derivative_filter_s;
+  derivative_ = (tf * derivative_ + (d_signal - prev_d_signal_mm_)) / (tf + dt);
+  prev_d_signal_mm_ = d_signal;
+
+  const double p_term =
+      schedule_ * g.kp_kpa_per_mm * (y - r0_mm_ - g.setpoint_weight_p * (r - r0_mm_));
+  const double d_term = schedule_ * g.kd_kpa_s_per_mm * derivative_;
+  if (!initialised_ && bumpless_) {
+    // Bumpless: choose the integral so that this tick commands what was applied before.
+    integral_kpa_ = std::clamp(initial_command_kpa_ - ff_kpa_ - p_term - d_term, g.integral_min_kpa,
+                               g.integral_max_kpa);
+  }
+  initialised_ = true;
+  const double error = y - r;  // > 0: too long, needs more pressure
+  const double unlimited = ff_kpa_ + p_term + integral_kpa_ + d_term;
+  double u = std::clamp(unlimited, g.min_kpa, g.max_kpa);
+  if (std::isfinite(prev_command_kpa_)) {
+    const double max_step = g.slew_kpa_per_s * dt;
+    u = std::clamp(u, prev_command_kpa_ - max_step, prev_command_kpa_ + max_step);
+  }
+  const bool limited = u != unlimited;
+
+  // Integrate for the next tick.
+  if (g.anti_windup == AntiWindup::kBackCalculation) {
+    integral_kpa_ +=
+        schedule_ * g.ki_kpa_per_mm_s * error * dt + (u - unlimited) * dt / g.tracking_time_s;
+  } else {
+    const bool pushing_further = (unlimited > u && error > 0.0) || (unlimited < u && error < 0.0);
+    if (!(limited && pushing_further)) integral_kpa_ += schedule_ * g.ki_kpa_per_mm_s * error * dt;
+  }
+  integral_kpa_ = std::clamp(integral_kpa_, g.integral_min_kpa, g.integral_max_kpa);
+
+  prev_command_kpa_ = u;
+  out.command_kpa = u;
+  out.status = limited ? Status::kSaturated : Status::kOk;
+  return out;
+}
+
+}  // namespace pamctl

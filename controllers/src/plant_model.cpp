@@ -1,0 +1,607 @@
+#include <pamctl/controllers/plant_model.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <pamctl/error.hpp>
+#include <pamctl/rig_log.hpp>
+
+namespace pamctl {
+namespace {
+
+double sigmoid(double x) noexcept { return 1.0 / (1.0 + std::exp(-x)); }
+
+double load_fraction(const PlantModel& m, double load_n) noexcept {
+  const double f = std::isfinite(load_n) ? load_n / m.load_ref_n : 0.0;
+  return std::clamp(f, 0.0, 1.0);
+}
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+PlantModel PlantModel::nominal() {
+  PlantModel m;
+  m.dead_time_s = 0.05;
+  m.pressure_lag_s = 0.15;
+  m.length_lag_s = 0.08;
+  m.offset_mm = 100.0;
+  m.load_slope_mm_per_n = 0.6;
+  m.load_ref_n = 3.0;
+  m.width_kpa = 37.5;
+  const double shape[] = {0.2, 1.6, 2.4, 2.2, 1.8, 1.4, 1.0, 0.7, 0.5};  // early contraction
+  for (int j = 0; j < 9; ++j) m.centers_kpa.push_back(37.5 * j);
+  m.low_load_mm.assign(std::begin(shape), std::end(shape));
+  m.high_load_mm.assign(std::begin(shape), std::end(shape));
+  // Scale so that l_ss(300 kPa) = 83 mm at 0 N (Section 2.4) and contraction is 15 % smaller
+  // at 3 N.
+  m.low_load_mm.assign(9, 0.0);
+  m.high_load_mm.assign(9, 0.0);
+  double unit = 0.0;
+  for (int j = 0; j < 9; ++j) {
+    m.low_load_mm[j] = shape[j];
+    unit += shape[j] * (sigmoid((300.0 - m.centers_kpa[j]) / m.width_kpa) -
+                        sigmoid(-m.centers_kpa[j] / m.width_kpa));
+  }
+  for (int j = 0; j < 9; ++j) {
+    m.low_load_mm[j] *= 17.0 / unit;
+    m.high_load_mm[j] = 0.85 * m.low_load_mm[j];
+  }
+  m.source = "nominal";
+  return m;
+}
+
+PlantModel PlantModel::simulated_rig() {
+  // `pamctl simulate --protocol train --seed 1 --rate-hz 100 --out train100.csv` then
+  // `pamctl identify --data train100.csv --out plant.json` (100 Hz resolves the 80 ms dead
+  // time; the fit: one-step pressure RMSE 0.30 kPa, free-run length RMSE 1.03 mm, mostly
+  // the braid hysteresis that the model leaves to the disturbance estimate).
+  PlantModel m;
+  m.dead_time_s = 0.08;
+  m.pressure_lag_s = 0.285824;
+  m.length_lag_s = 0.330475;
+  m.offset_mm = 100.10395;
+  m.load_slope_mm_per_n = 0.328867;
+  m.load_ref_n = 2.62108;
+  m.width_kpa = 37.575;
+  m.centers_kpa = {0, 37.575, 75.15, 112.725, 150.3, 187.875, 225.45, 263.025, 300.6};
+  m.low_load_mm = {0, 4.3396, 14.449, 0, 0, 0, 1.34689, 0.795074, 0};
+  m.high_load_mm = {11.8749, 0, 8.26274, 1.01023, 0, 0, 2.48643, 0.714847, 0};
+  m.fit_static_rmse_mm = 1.157;
+  m.fit_simulation_rmse_mm = 1.029;
+  m.fit_pressure_rmse_kpa = 0.3036;
+  m.source = "simulated_rig";
+  return m;
+}
+
+void PlantModel::validate() const {
+  auto fail = [&](const std::string& field, const std::string& what) {
+    throw ModelError(source, field, what);
+  };
+  if (!std::isfinite(dead_time_s) || dead_time_s < 0.0 || dead_time_s > 5.0)
+    fail("regulator.dead_time_s", "got " + num(dead_time_s) + ", expected 0 <= value <= 5 s");
+  if (!std::isfinite(pressure_lag_s) || pressure_lag_s <= 0.0 || pressure_lag_s > 100.0)
+    fail("regulator.lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(length_lag_s) || length_lag_s <= 0.0 || length_lag_s > 100.0)
+    fail("length.lag_s", "got " + num(length_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(offset_mm)) fail("static_map.offset_mm", "expected a finite number");
+  if (!std::isfinite(load_slope_mm_per_n))
+    fail("static_map.load_slope_mm_per_n", "expected a finite number");
+  if (!std::isfinite(load_ref_n) || load_ref_n <= 0.0)
+    fail("static_map.load_ref_n", "got " + num(load_ref_n) + ", expected > 0 N");
+  if (!std::isfinite(width_kpa) || width_kpa <= 0.0)
+    fail("static_map.width_kpa", "got " + num(width_kpa) + ", expected > 0 kPa");
+  if (centers_kpa.empty()) fail("static_map.centers_kpa", "expected at least one centre");
+  if (low_load_mm.size() != centers_kpa.size())
+    fail("static_map.low_load_mm", "expected " + std::to_string(centers_kpa.size()) +
+                                       " weights (one per centre), got " +
+                                       std::to_string(low_load_mm.size()));
+  if (high_load_mm.size() != centers_kpa.size())
+    fail("static_map.high_load_mm", "expected " + std::to_string(centers_kpa.size()) +
+                                        " weights (one per centre), got " +
+                                        std::to_string(high_load_mm.size()));
+  for (std::size_t j = 0; j < centers_kpa.size(); ++j) {
+    const std::string idx = "[" + std::to_string(j) + "]";
+    if (!std::isfinite(centers_kpa[j])) fail("static_map.centers_kpa" + idx, "not finite");
+    if (!std::isfinite(low_load_mm[j]) || low_load_mm[j] < 0.0)
+      fail("static_map.low_load_mm" + idx,
+           "got " + num(low_load_mm[j]) + ", expected a finite weight >= 0 (monotone map)");
+    if (!std::isfinite(high_load_mm[j]) || high_load_mm[j] < 0.0)
+      fail("static_map.high_load_mm" + idx,
+           "got " + num(high_load_mm[j]) + ", expected a finite weight >= 0 (monotone map)");
+  }
+}
+
+double PlantModel::static_length_mm(double p, double load_n) const noexcept {
+  const double f = load_fraction(*this, load_n);
+  const double load = std::isfinite(load_n) ? load_n : 0.0;
+  double l = offset_mm + load_slope_mm_per_n * load;
+  for (std::size_t j = 0; j < centers_kpa.size(); ++j) {
+    const double w = (1.0 - f) * low_load_mm[j] + f * high_load_mm[j];
+    l -= w * (sigmoid((p - centers_kpa[j]) / width_kpa) - sigmoid(-centers_kpa[j] / width_kpa));
+  }
+  return l;
+}
+
+double PlantModel::static_slope_mm_per_kpa(double p, double load_n) const noexcept {
+  const double f = load_fraction(*this, load_n);
+  double d = 0.0;
+  for (std::size_t j = 0; j < centers_kpa.size(); ++j) {
+    const double w = (1.0 - f) * low_load_mm[j] + f * high_load_mm[j];
+    const double s = sigmoid((p - centers_kpa[j]) / width_kpa);
+    d -= w * s * (1.0 - s) / width_kpa;
+  }
+  return d;
+}
+
+double PlantModel::static_curvature_mm_per_kpa2(double p, double load_n) const noexcept {
+  const double f = load_fraction(*this, load_n);
+  double d = 0.0;
+  for (std::size_t j = 0; j < centers_kpa.size(); ++j) {
+    const double w = (1.0 - f) * low_load_mm[j] + f * high_load_mm[j];
+    const double s = sigmoid((p - centers_kpa[j]) / width_kpa);
+    d -= w * s * (1.0 - s) * (1.0 - 2.0 * s) / (width_kpa * width_kpa);
+  }
+  return d;
+}
+
+double PlantModel::inverse_static_kpa(double length_mm, double load_n, double min_kpa,
+                                      double max_kpa) const noexcept {
+  if (!std::isfinite(length_mm)) return min_kpa;
+  double lo = min_kpa;
+  double hi = max_kpa;
+  // l_ss is non-increasing in p: above l_ss(lo) -> lo, below l_ss(hi) -> hi.
+  if (length_mm >= static_length_mm(lo, load_n)) return lo;
+  if (length_mm <= static_length_mm(hi, load_n)) return hi;
+  for (int i = 0; i < 60 && hi - lo > 1e-9; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (static_length_mm(mid, load_n) > length_mm)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// ---------------------------------------------------------------- JSON plant files
+
+std::string to_json(const PlantModel& m) {
+  nlohmann::json j;
+  j["format"] = "pamctl-plant";
+  j["version"] = 1;
+  j["regulator"] = {{"dead_time_s", m.dead_time_s}, {"lag_s", m.pressure_lag_s}};
+  j["length"] = {{"lag_s", m.length_lag_s}};
+  j["static_map"] = {{"form", "logistic-basis"},
+                     {"offset_mm", m.offset_mm},
+                     {"load_slope_mm_per_n", m.load_slope_mm_per_n},
+                     {"load_ref_n", m.load_ref_n},
+                     {"width_kpa", m.width_kpa},
+                     {"centers_kpa", m.centers_kpa},
+                     {"low_load_mm", m.low_load_mm},
+                     {"high_load_mm", m.high_load_mm}};
+  nlohmann::json fit;
+  auto put = [&](const char* k, double v) {
+    if (std::isfinite(v)) fit[k] = v;
+  };
+  put("static_rmse_mm", m.fit_static_rmse_mm);
+  put("simulation_rmse_mm", m.fit_simulation_rmse_mm);
+  put("pressure_rmse_kpa", m.fit_pressure_rmse_kpa);
+  if (!m.source.empty()) fit["source"] = m.source;
+  j["fit"] = fit;
+  return j.dump(2) + "\n";
+}
+
+void save_plant_model(const PlantModel& model, const std::string& path) {
+  write_file_atomically(path, to_json(model));
+}
+
+PlantModel parse_plant_model(const std::string& text, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ModelError(name, "", std::string("not valid JSON: ") + e.what());
+  }
+  auto at = [&](const nlohmann::json& obj, const std::string& path,
+                const char* key) -> const nlohmann::json& {
+    if (!obj.is_object() || !obj.contains(key)) throw ModelError(name, path + key, "missing field");
+    return obj.at(key);
+  };
+  auto number = [&](const nlohmann::json& obj, const std::string& path, const char* key) {
+    const nlohmann::json& v = at(obj, path, key);
+    if (!v.is_number()) throw ModelError(name, path + key, "expected a number, got " + v.dump());
+    return v.get<double>();
+  };
+  auto vec = [&](const nlohmann::json& obj, const std::string& path, const char* key) {
+    const nlohmann::json& v = at(obj, path, key);
+    if (!v.is_array()) throw ModelError(name, path + key, "expected an array of numbers");
+    std::vector<double> out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number())
+        throw ModelError(name, path + key + "[" + std::to_string(i) + "]",
+                         "expected a number, got " + v[i].dump());
+      out.push_back(v[i].get<double>());
+    }
+    return out;
+  };
+  if (!j.is_object()) throw ModelError(name, "", "expected a JSON object");
+  const nlohmann::json& fmt = at(j, "", "format");
+  if (!fmt.is_string() || fmt.get<std::string>() != "pamctl-plant")
+    throw ModelError(name, "format", "expected \"pamctl-plant\", got " + fmt.dump());
+  const double version = number(j, "", "version");
+  if (version != 1.0)
+    throw ModelError(name, "version", "got " + num(version) + ", this build reads version 1");
+  PlantModel m;
+  m.source = name;
+  const auto& reg = at(j, "", "regulator");
+  m.dead_time_s = number(reg, "regulator.", "dead_time_s");
+  m.pressure_lag_s = number(reg, "regulator.", "lag_s");
+  m.length_lag_s = number(at(j, "", "length"), "length.", "lag_s");
+  const auto& sm = at(j, "", "static_map");
+  const nlohmann::json& form = at(sm, "static_map.", "form");
+  if (!form.is_string() || form.get<std::string>() != "logistic-basis")
+    throw ModelError(name, "static_map.form", "expected \"logistic-basis\", got " + form.dump());
+  m.offset_mm = number(sm, "static_map.", "offset_mm");
+  m.load_slope_mm_per_n = number(sm, "static_map.", "load_slope_mm_per_n");
+  m.load_ref_n = number(sm, "static_map.", "load_ref_n");
+  m.width_kpa = number(sm, "static_map.", "width_kpa");
+  m.centers_kpa = vec(sm, "static_map.", "centers_kpa");
+  m.low_load_mm = vec(sm, "static_map.", "low_load_mm");
+  m.high_load_mm = vec(sm, "static_map.", "high_load_mm");
+  if (j.contains("fit") && j["fit"].is_object()) {
+    const auto& fit = j["fit"];
+    auto opt = [&](const char* k, double& dst) {
+      if (fit.contains(k) && fit[k].is_number()) dst = fit[k].get<double>();
+    };
+    opt("static_rmse_mm", m.fit_static_rmse_mm);
+    opt("simulation_rmse_mm", m.fit_simulation_rmse_mm);
+    opt("pressure_rmse_kpa", m.fit_pressure_rmse_kpa);
+  }
+  m.validate();
+  return m;
+}
+
+PlantModel load_plant_model(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot read plant file '" + path + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_plant_model(ss.str(), path);
+}
+
+// ---------------------------------------------------------------- identification
+
+void IdentifySettings::validate() const {
+  if (!std::isfinite(max_dead_time_s) || max_dead_time_s < 0.0 || max_dead_time_s > 5.0)
+    throw ConfigError("IdentifySettings.max_dead_time_s",
+                      "got " + num(max_dead_time_s) + ", expected 0 <= value <= 5 s");
+  if (basis_size < 2 || basis_size > 40)
+    throw ConfigError("IdentifySettings.basis_size",
+                      "got " + std::to_string(basis_size) + ", expected 2 ... 40");
+  if (!std::isfinite(ridge) || ridge < 0.0)
+    throw ConfigError("IdentifySettings.ridge", "got " + num(ridge) + ", expected >= 0");
+}
+
+namespace {
+
+// min 0.5 x'Gx - b'x with x_i >= 0 for i >= n_free (Lawson-Hanson active set on the normal
+// equations; the first n_free variables are unconstrained).
+Eigen::VectorXd nnls(const Eigen::MatrixXd& G, const Eigen::VectorXd& b, int n_free) {
+  const int n = static_cast<int>(b.size());
+  std::vector<bool> passive(static_cast<std::size_t>(n), false);
+  for (int i = 0; i < n_free; ++i) passive[static_cast<std::size_t>(i)] = true;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+  auto solve_passive = [&]() {
+    std::vector<int> idx;
+    for (int i = 0; i < n; ++i)
+      if (passive[static_cast<std::size_t>(i)]) idx.push_back(i);
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(n);
+    if (idx.empty()) return s;
+    const int k = static_cast<int>(idx.size());
+    Eigen::MatrixXd Gp(k, k);
+    Eigen::VectorXd bp(k);
+    for (int a = 0; a < k; ++a) {
+      bp(a) = b(idx[static_cast<std::size_t>(a)]);
+      for (int c = 0; c < k; ++c)
+        Gp(a, c) = G(idx[static_cast<std::size_t>(a)], idx[static_cast<std::size_t>(c)]);
+    }
+    const Eigen::VectorXd sp = Gp.ldlt().solve(bp);
+    for (int a = 0; a < k; ++a) s(idx[static_cast<std::size_t>(a)]) = sp(a);
+    return s;
+  };
+  x = solve_passive();
+  const double tol = 1e-12 * (1.0 + b.cwiseAbs().maxCoeff());
+  for (int outer = 0; outer < 10 * n; ++outer) {
+    const Eigen::VectorXd w = b - G * x;
+    int best = -1;
+    double best_w = tol;
+    for (int i = n_free; i < n; ++i)
+      if (!passive[static_cast<std::size_t>(i)] && w(i) > best_w) {
+        best_w = w(i);
+        best = i;
+      }
+    if (best < 0) break;
+    passive[static_cast<std::size_t>(best)] = true;
+    for (int inner = 0; inner < 10 * n; ++inner) {
+      const Eigen::VectorXd s = solve_passive();
+      double alpha = 1.0;
+      int drop = -1;
+      for (int i = n_free; i < n; ++i) {
+        if (passive[static_cast<std::size_t>(i)] && s(i) <= 0.0) {
+          const double a = x(i) / (x(i) - s(i));
+          if (a < alpha) {
+            alpha = a;
+            drop = i;
+          }
+        }
+      }
+      if (drop < 0) {
+        x = s;
+        break;
+      }
+      x += alpha * (s - x);
+      for (int i = n_free; i < n; ++i)
+        if (passive[static_cast<std::size_t>(i)] && x(i) <= 1e-14) {
+          passive[static_cast<std::size_t>(i)] = false;
+          x(i) = 0.0;
+        }
+    }
+  }
+  for (int i = n_free; i < n; ++i) x(i) = std::max(0.0, x(i));
+  return x;
+}
+
+struct RunData {
+  std::vector<double> t, u, p, f, l;
+};
+
+// One-step pressure prediction for a dead time d and lag tau at period ts (ZOH command, exact).
+double pressure_residual(const std::vector<RunData>& runs, double ts, double d, double tau,
+                         std::size_t* count) {
+  const double a = std::exp(-ts / tau);
+  const int m = static_cast<int>(std::floor(d / ts + 1e-9));
+  const double phi = d / ts - m;
+  const double a1 = std::pow(a, 1.0 - phi);
+  double sse = 0.0;
+  std::size_t n = 0;
+  for (const RunData& r : runs) {
+    // Rig-log convention (pamctl/sample.hpp): row k+1's command is the one applied during
+    // (t_k, t_k+1]. Delayed by d = (m + phi) periods, the regulator sees u[k-m] for the first
+    // phi of the interval and u[k+1-m] for the rest.
+    for (std::size_t k = static_cast<std::size_t>(m); k + 1 < r.p.size(); ++k) {
+      const double u_new = r.u[k + 1 - static_cast<std::size_t>(m)];
+      const double u_old = r.u[k - static_cast<std::size_t>(m)];
+      const double pred = a * r.p[k] + (a1 - a) * u_old + (1.0 - a1) * u_new;
+      const double e = r.p[k + 1] - pred;
+      sse += e * e;
+      ++n;
+    }
+  }
+  if (count) *count = n;
+  return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+PlantModel identify_plant(const Dataset& data, const std::string& name,
+                          const IdentifySettings& settings) {
+  settings.validate();
+  for (const char* c : {col::kTime, col::kCommand, col::kPressure, col::kLoad, col::kLength})
+    if (!data.has_numeric(c))
+      throw DataError(name, 0, c, "identification needs column '" + std::string(c) + "'");
+  const auto& t = data.numeric(col::kTime);
+  const auto& u = data.numeric(col::kCommand);
+  const auto& p = data.numeric(col::kPressure);
+  const auto& f = data.numeric(col::kLoad);
+  const auto& l = data.numeric(col::kLength);
+  std::vector<RunData> runs;
+  std::vector<double> dts;
+  double p_max = 0.0;
+  double f_max = 0.0;
+  for (const RunRange& rr : data.runs()) {
+    RunData r;
+    for (std::size_t i = rr.begin; i < rr.end; ++i) {
+      const char* bad = !std::isfinite(t[i])   ? col::kTime
+                        : !std::isfinite(u[i]) ? col::kCommand
+                        : !std::isfinite(p[i]) ? col::kPressure
+                        : !std::isfinite(f[i]) ? col::kLoad
+                        : !std::isfinite(l[i]) ? col::kLength
+                                               : nullptr;
+      if (bad)
+        throw DataError(name, i + 1, bad, "identification needs a finite value in every row");
+      r.t.push_back(t[i]);
+      r.u.push_back(u[i]);
+      r.p.push_back(p[i]);
+      r.f.push_back(f[i]);
+      r.l.push_back(l[i]);
+      if (i > rr.begin) dts.push_back(t[i] - t[i - 1]);
+      p_max = std::max(p_max, p[i]);
+      f_max = std::max(f_max, f[i]);
+    }
+    if (r.t.size() >= 3) runs.push_back(std::move(r));
+  }
+  if (dts.size() < 50)
+    throw DataError(
+        name, 0, col::kTime,
+        "identification needs at least 50 rows, got " + std::to_string(dts.size() + runs.size()));
+  std::nth_element(dts.begin(), dts.begin() + static_cast<long>(dts.size() / 2), dts.end());
+  const double ts = dts[dts.size() / 2];
+  if (!(ts > 0.0)) throw DataError(name, 0, col::kTime, "time_s does not increase");
+  if (p_max < 50.0)
+    throw DataError(name, 0, col::kPressure,
+                    "the pressure never exceeds " + num(p_max) +
+                        " kPa; identification needs data spanning at least 0-50 kPa");
+
+  PlantModel m;
+  m.source = name;
+  // --- Regulator: grid over dead time (quarter periods) and lag, then golden-section refine.
+  double best_sse = std::numeric_limits<double>::infinity();
+  double best_d = 0.0;
+  double best_tau = 0.1;
+  const int n_d = static_cast<int>(std::floor(settings.max_dead_time_s / (ts / 4.0))) + 1;
+  for (int i = 0; i < n_d; ++i) {
+    const double d = i * ts / 4.0;
+    for (int k = 0; k < 50; ++k) {
+      const double tau = 0.005 * std::pow(5.0 / 0.005, k / 49.0);
+      const double sse = pressure_residual(runs, ts, d, tau, nullptr);
+      if (sse < best_sse) {
+        best_sse = sse;
+        best_d = d;
+        best_tau = tau;
+      }
+    }
+  }
+  {
+    double lo = std::log(best_tau) - 0.15;
+    double hi = std::log(best_tau) + 0.15;
+    for (int it = 0; it < 40; ++it) {
+      const double a = lo + 0.382 * (hi - lo);
+      const double b = lo + 0.618 * (hi - lo);
+      if (pressure_residual(runs, ts, best_d, std::exp(a), nullptr) <
+          pressure_residual(runs, ts, best_d, std::exp(b), nullptr))
+        hi = b;
+      else
+        lo = a;
+    }
+    best_tau = std::exp(0.5 * (lo + hi));
+    best_sse = pressure_residual(runs, ts, best_d, best_tau, nullptr);
+  }
+  m.dead_time_s = best_d;
+  m.pressure_lag_s = best_tau;
+  m.fit_pressure_rmse_kpa = std::sqrt(best_sse);
+
+  // --- Static map and length lag.
+  const int nb = settings.basis_size;
+  m.centers_kpa.resize(static_cast<std::size_t>(nb));
+  for (int j = 0; j < nb; ++j) m.centers_kpa[static_cast<std::size_t>(j)] = p_max * j / (nb - 1);
+  m.width_kpa = p_max / (nb - 1);
+  m.load_ref_n = std::max(0.5, f_max);
+  const int nx = 2 + 2 * nb;
+  auto features = [&](double pk, double fk, double* row) {
+    const double fr = std::clamp(fk / m.load_ref_n, 0.0, 1.0);
+    row[0] = 1.0;
+    row[1] = fk;
+    for (int j = 0; j < nb; ++j) {
+      const double c = m.centers_kpa[static_cast<std::size_t>(j)];
+      const double phi = sigmoid((pk - c) / m.width_kpa) - sigmoid(-c / m.width_kpa);
+      row[2 + j] = -(1.0 - fr) * phi;
+      row[2 + nb + j] = -fr * phi;
+    }
+  };
+  std::vector<double> row(static_cast<std::size_t>(nx));
+  double best_sim = std::numeric_limits<double>::infinity();
+  PlantModel best = m;
+  for (int k = 0; k < 30; ++k) {
+    const double tau_l = 0.005 * std::pow(3.0 / 0.005, k / 29.0);
+    const double a = std::exp(-ts / tau_l);
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nx, nx);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(nx);
+    for (const RunData& r : runs) {
+      for (std::size_t i = 0; i + 1 < r.l.size(); ++i) {
+        const double z = (r.l[i + 1] - a * r.l[i]) / (1.0 - a);
+        features(r.p[i + 1], r.f[i + 1], row.data());
+        const Eigen::Map<const Eigen::VectorXd> x(row.data(), nx);
+        G.selfadjointView<Eigen::Lower>().rankUpdate(x);
+        b += z * x;
+      }
+    }
+    G = G.selfadjointView<Eigen::Lower>();
+    const double scale = G.diagonal().mean();
+    G.diagonal().tail(2 * nb).array() += settings.ridge * scale;
+    const Eigen::VectorXd x = nnls(G, b, 2);
+    PlantModel cand = m;
+    cand.length_lag_s = tau_l;
+    cand.offset_mm = x(0);
+    cand.load_slope_mm_per_n = x(1);
+    cand.low_load_mm.assign(x.data() + 2, x.data() + 2 + nb);
+    cand.high_load_mm.assign(x.data() + 2 + nb, x.data() + 2 + 2 * nb);
+    // Free-run simulation driven by the measured pressure.
+    double sse = 0.0;
+    double sse_static = 0.0;
+    std::size_t n = 0;
+    for (const RunData& r : runs) {
+      double ls = r.l[0];
+      for (std::size_t i = 0; i + 1 < r.l.size(); ++i) {
+        ls = a * ls + (1.0 - a) * cand.static_length_mm(r.p[i + 1], r.f[i + 1]);
+        const double e = ls - r.l[i + 1];
+        const double es = cand.static_length_mm(r.p[i + 1], r.f[i + 1]) - r.l[i + 1];
+        sse += e * e;
+        sse_static += es * es;
+        ++n;
+      }
+    }
+    const double rmse = std::sqrt(sse / static_cast<double>(n));
+    if (rmse < best_sim) {
+      best_sim = rmse;
+      best = cand;
+      best.fit_simulation_rmse_mm = rmse;
+      best.fit_static_rmse_mm = std::sqrt(sse_static / static_cast<double>(n));
+    }
+  }
+  best.validate();
+  return best;
+}
+
+// ---------------------------------------------------------------- ModelPlant
+
+namespace {
+constexpr double kPlantStepS = 0.001;
+}
+
+ModelPlant::ModelPlant(PlantModel model, double length_noise_mm, double pressure_noise_kpa)
+    : model_(std::move(model)),
+      length_noise_mm_(length_noise_mm),
+      pressure_noise_kpa_(pressure_noise_kpa) {
+  model_.validate();
+  delay_.assign(static_cast<std::size_t>(std::lround(model_.dead_time_s / kPlantStepS)) + 1, 0.0);
+  reset(0);
+}
+
+void ModelPlant::reset(std::uint64_t seed) {
+  rng_.seed(seed);
+  normal_.reset();
+  std::fill(delay_.begin(), delay_.end(), 0.0);
+  delay_head_ = 0;
+  time_s_ = 0.0;
+  pressure_kpa_ = 0.0;
+  length_mm_ = model_.static_length_mm(0.0, profile_.at(0.0));
+}
+
+Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
+  const double u_cmd = std::isfinite(command_kpa) ? std::clamp(command_kpa, 0.0, 300.0) : 0.0;
+  const long n = std::max(1L, std::lround(dt_s / kPlantStepS));
+  const double h = dt_s / static_cast<double>(n);
+  const double ap = std::exp(-h / model_.pressure_lag_s);
+  const double al = std::exp(-h / model_.length_lag_s);
+  for (long i = 0; i < n; ++i) {
+    // Ring buffer: the oldest entry is the command from dead_time_s ago.
+    delay_[delay_head_] = u_cmd;
+    delay_head_ = (delay_head_ + 1) % delay_.size();
+    const double u_delayed = delay_[delay_head_];
+    pressure_kpa_ = ap * pressure_kpa_ + (1.0 - ap) * u_delayed;
+    time_s_ += h;
+    const double load = profile_.at(time_s_);
+    length_mm_ = al * length_mm_ + (1.0 - al) * model_.static_length_mm(pressure_kpa_, load);
+  }
+  Sample s;
+  s.time_s = time_s_;
+  s.command_kpa = command_kpa;
+  s.load_n = profile_.at(time_s_);
+  s.pressure_kpa = pressure_kpa_ + pressure_noise_kpa_ * normal_(rng_);
+  s.length_mm = length_mm_ + length_noise_mm_ * normal_(rng_);
+  return s;
+}
+
+}  // namespace pamctl

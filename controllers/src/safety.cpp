@@ -1,0 +1,113 @@
+#include <pamctl/controllers/safety.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+
+void SafetySettings::validate() const {
+  if (!std::isfinite(min_kpa) || min_kpa < 0.0 || min_kpa >= 1000.0)
+    throw ConfigError("SafetySettings.min_kpa",
+                      "got " + std::to_string(min_kpa) + ", expected 0 <= min_kpa < 1000");
+  if (!std::isfinite(max_kpa) || max_kpa <= min_kpa || max_kpa > 1000.0)
+    throw ConfigError("SafetySettings.max_kpa",
+                      "got " + std::to_string(max_kpa) + ", expected min_kpa < max_kpa <= 1000");
+  if (std::isnan(rate_kpa_per_s) || rate_kpa_per_s <= 0.0)
+    throw ConfigError("SafetySettings.rate_kpa_per_s",
+                      "got " + std::to_string(rate_kpa_per_s) + ", expected > 0 (inf: no limit)");
+  if (!std::isfinite(hold_s) || hold_s < 0.0 || hold_s > 3600.0)
+    throw ConfigError("SafetySettings.hold_s",
+                      "got " + std::to_string(hold_s) + ", expected 0 <= hold_s <= 3600");
+}
+
+CommandShaper::CommandShaper(const SafetySettings& settings) : settings_(settings) {
+  settings_.validate();
+  reset(settings_.min_kpa);
+}
+
+void CommandShaper::reset(double command_kpa) noexcept {
+  last_kpa_ = std::isfinite(command_kpa)
+                  ? std::clamp(command_kpa, settings_.min_kpa, settings_.max_kpa)
+                  : settings_.min_kpa;
+  invalid_s_ = 0.0;
+  vented_ = false;
+}
+
+ShapedCommand CommandShaper::shape(double requested_kpa, bool request_valid, double dt_s) noexcept {
+  const double dt = std::isfinite(dt_s) && dt_s > 0.0 ? dt_s : 0.0;
+  ShapedCommand out;
+  if (!request_valid || !std::isfinite(requested_kpa)) {
+    invalid_s_ += dt;
+    // The tolerance keeps n ticks of hold_s / n from venting one tick early by rounding.
+    if (!vented_ && invalid_s_ <= settings_.hold_s + 1e-9) {
+      out.command_kpa = last_kpa_;
+      out.status = Status::kHolding;
+    } else {
+      vented_ = true;
+      last_kpa_ = settings_.min_kpa;
+      out.command_kpa = last_kpa_;
+      out.status = Status::kVented;
+    }
+    return out;
+  }
+  invalid_s_ = 0.0;
+  vented_ = false;
+  double u = std::clamp(requested_kpa, settings_.min_kpa, settings_.max_kpa);
+  out.clamped = u != requested_kpa;
+  const double max_step = settings_.rate_kpa_per_s * dt;  // inf * dt stays inf
+  const double limited = std::clamp(u, last_kpa_ - max_step, last_kpa_ + max_step);
+  const bool rate_limited = limited != u;
+  u = limited;
+  last_kpa_ = u;
+  out.command_kpa = u;
+  out.status = (out.clamped || rate_limited) ? Status::kSaturated : Status::kOk;
+  return out;
+}
+
+SafeController::SafeController(Controller& controller, const SafetySettings& settings)
+    : controller_(controller), shaper_(settings) {}
+
+void SafeController::reset(double initial_command_kpa) noexcept {
+  shaper_.reset(initial_command_kpa);
+  controller_.reset(shaper_.last_command_kpa());
+  last_ = ShapedCommand{shaper_.last_command_kpa(), Status::kOk, false};
+  controller_status_ = Status::kOk;
+  was_invalid_ = false;
+}
+
+ControlOutput SafeController::update(const ControlInput& in) noexcept {
+  const bool estimate_ok = is_usable(in.estimate_status) && std::isfinite(in.length_est_mm) &&
+                           std::isfinite(in.reference_mm);
+  ControlOutput raw;
+  bool valid = false;
+  if (estimate_ok) {
+    if (was_invalid_) controller_.reset(shaper_.last_command_kpa());
+    was_invalid_ = false;
+    raw = controller_.update(in);
+    controller_status_ = raw.status;
+    // A fallback plan (kSolverFailed, kDeadlineMissed) still commands something defined; a
+    // controller that has nothing to offer returns NaN or kInvalidInput / kNotConfigured.
+    valid = std::isfinite(raw.command_kpa) && raw.status != Status::kInvalidInput &&
+            raw.status != Status::kNotConfigured;
+  } else {
+    was_invalid_ = true;
+    controller_status_ = Status::kInvalidInput;
+  }
+  if (!valid) was_invalid_ = true;
+  last_ = shaper_.shape(raw.command_kpa, valid, in.dt_s);
+  ControlOutput out;
+  out.command_kpa = last_.command_kpa;
+  out.solve_ms = raw.solve_ms;
+  if (last_.status == Status::kHolding || last_.status == Status::kVented)
+    out.status = last_.status;
+  else if (raw.status != Status::kOk)
+    out.status = raw.status;
+  else
+    out.status = last_.status;
+  return out;
+}
+
+}  // namespace pamctl

@@ -1,0 +1,60 @@
+// `pamctl identify`: fit the grey-box prediction model (regulator dead time and lag, monotone
+// static map, length lag) to a rig log and write it as a plant file (docs/plant-format.md).
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/rig_log.hpp>
+
+#include "tool.hpp"
+
+namespace pamctl::tool {
+namespace {
+
+struct IdentifyArgs {
+  std::string data;
+  std::string out;
+  int basis = 9;
+  double max_dead_time_s = 1.0;
+};
+
+void run_identify(const IdentifyArgs& a) {
+  RigLogReadOptions ro;
+  ro.required = {col::kCommand, col::kPressure, col::kLoad, col::kLength};
+  const Dataset data = read_rig_log(a.data, ro);
+  IdentifySettings s;
+  s.basis_size = a.basis;
+  s.max_dead_time_s = a.max_dead_time_s;
+  s.validate();
+  const PlantModel m = identify_plant(data, a.data, s);
+  save_plant_model(m, a.out);
+  std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
+  std::printf("  regulator   dead time %.3f s, lag %.3f s (one-step RMSE %.2f kPa)\n",
+              m.dead_time_s, m.pressure_lag_s, m.fit_pressure_rmse_kpa);
+  std::printf("  length      lag %.3f s; static map RMSE %.3f mm, free-run RMSE %.3f mm\n",
+              m.length_lag_s, m.fit_static_rmse_mm, m.fit_simulation_rmse_mm);
+  std::printf("  static map  %.2f mm at 0 kPa/0 N, %.2f mm at 300 kPa/%.1f N\n",
+              m.static_length_mm(0.0, 0.0), m.static_length_mm(300.0, m.load_ref_n), m.load_ref_n);
+  std::printf("  wrote       %s\n", a.out.c_str());
+}
+
+void setup_identify(CLI::App& app) {
+  auto a = std::make_shared<IdentifyArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "identify", "Fit the MPC prediction model to a rig log; write a plant file (JSON)");
+  cmd->add_option("--data", a->data,
+                  "Rig log with time_s, command_kpa, pressure_kpa, load_n, length_mm")
+      ->required();
+  cmd->add_option("--out", a->out, "Plant file to write (docs/plant-format.md)")->required();
+  cmd->add_option("--basis", a->basis, "Number of logistic basis functions of the static map")
+      ->capture_default_str();
+  cmd->add_option("--max-dead-time-s", a->max_dead_time_s, "Dead-time search range [s]")
+      ->capture_default_str();
+  cmd->callback([a] { run_identify(*a); });
+}
+
+}  // namespace
+}  // namespace pamctl::tool
+
+PAMCTL_REGISTER_COMMAND("identify", pamctl::tool::setup_identify)

@@ -1,0 +1,160 @@
+// `pamctl track`: close the loop (simulator -> estimator -> controller -> simulator) on a
+// reference, write the per-tick log and print the summary.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/pid.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/controllers/reference.hpp>
+#include <pamctl/estimators/estimator.hpp>
+#include <pamctl/rig_log.hpp>
+#include <pamctl/simulator.hpp>
+
+#include "tool.hpp"
+
+namespace pamctl::tool {
+namespace {
+
+struct TrackArgs {
+  std::string controller;
+  std::string estimator;
+  std::string reference;
+  double load_n = 1.7;
+  double duration_s = 60.0;
+  double rate_hz = 10.0;
+  std::uint64_t seed = 1;
+  std::string plant;
+  std::string format = "text";
+  std::string out;
+  double deadline_ms = 0.0;
+  int horizon = 20;
+};
+
+std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
+  if (spec == "truth") return std::make_unique<TruthEstimator>();
+  throw UsageError("--estimator: only 'truth' is available in this build, got '" + spec + "'");
+}
+
+double json_number(double v) { return std::isfinite(v) ? v : std::nan(""); }
+
+void run_track(const TrackArgs& a) {
+  if (a.controller != "pid")
+    throw UsageError("--controller: expected pid, got '" + a.controller + "'");
+  if (a.format != "text" && a.format != "json")
+    throw UsageError("--format: expected text or json, got '" + a.format + "'");
+  if (!std::isfinite(a.load_n) || a.load_n < 0.0 || a.load_n > 3.0)
+    throw UsageError("--load-n: expected 0 ... 3 N (the paper's maximum), got " +
+                     std::to_string(a.load_n));
+  ClosedLoopSettings settings;
+  settings.rate_hz = a.rate_hz;
+  settings.duration_s = a.duration_s;
+  settings.validate();
+
+  ReferenceSettings rs;
+  rs.seed = a.seed;
+  std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
+  std::unique_ptr<Estimator> estimator = make_estimator(a.estimator);
+  const PlantModel model =
+      a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
+
+  std::unique_ptr<Controller> controller =
+      std::make_unique<PidController>(PidGains::simulated_rig(), model);
+
+  RigSimulator sim(SimulatorParams::paper(), a.seed);
+  ClosedLoop loop(sim, *estimator, *controller, *reference, settings);
+  const LoopSummary s = loop.run(a.seed, LoadProfile(a.load_n));
+  Dataset log = loop.log_dataset();
+  log.metadata.emplace_back("load_n", std::to_string(a.load_n));
+  log.metadata.emplace_back("seed", std::to_string(a.seed));
+  write_rig_log(a.out, log);
+
+  if (a.format == "json") {
+    nlohmann::json j;
+    j["controller"] = a.controller;
+    j["estimator"] = std::string(estimator->kind());
+    j["reference"] = std::string(reference->kind());
+    j["load_n"] = a.load_n;
+    j["rate_hz"] = a.rate_hz;
+    j["duration_s"] = a.duration_s;
+    j["seed"] = a.seed;
+    j["ticks"] = s.ticks;
+    j["tracking_rmse_mm"] = json_number(s.tracking_rmse_mm);
+    j["estimation_rmse_mm"] = json_number(s.estimation_rmse_mm);
+    j["max_error_mm"] = json_number(s.max_error_mm);
+    j["saturation_s"] = s.saturation_s;
+    j["solve_ms_median"] = s.solve_ms_median;
+    j["solve_ms_p99"] = s.solve_ms_p99;
+    j["solve_ms_max"] = s.solve_ms_max;
+    j["fallback_ticks"] = s.fallback_ticks;
+    j["safety_ticks"] = s.safety_ticks;
+    j["max_overshoot_mm"] = json_number(s.max_overshoot_mm);
+    j["max_settling_s"] = json_number(s.max_settling_s);
+    nlohmann::json steps = nlohmann::json::array();
+    for (const StepMetrics& m : s.steps)
+      steps.push_back({{"time_s", m.time_s},
+                       {"from_mm", m.from_mm},
+                       {"to_mm", m.to_mm},
+                       {"overshoot_mm", m.overshoot_mm},
+                       {"settling_s", json_number(m.settling_s)}});
+    j["steps"] = steps;
+    j["log"] = a.out;
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::printf("track: %s controller, %s estimator, %s reference, load %.2f N, %.0f s at %g Hz\n",
+              a.controller.c_str(), std::string(estimator->kind()).c_str(),
+              std::string(reference->kind()).c_str(), a.load_n, a.duration_s, a.rate_hz);
+  std::printf("  tracking RMSE    %.3f mm (true length vs reference)\n", s.tracking_rmse_mm);
+  std::printf("  estimation RMSE  %.3f mm\n", s.estimation_rmse_mm);
+  std::printf("  max error        %.3f mm\n", s.max_error_mm);
+  std::printf("  saturation       %.1f s\n", s.saturation_s);
+  std::printf("  solve time       median %.3f ms, p99 %.3f ms, max %.3f ms\n", s.solve_ms_median,
+              s.solve_ms_p99, s.solve_ms_max);
+  if (s.fallback_ticks || s.safety_ticks)
+    std::printf("  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks, s.safety_ticks);
+  if (!s.steps.empty())
+    std::printf("  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
+                s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
+  std::printf("  log              %s\n", a.out.c_str());
+}
+
+void setup_track(CLI::App& app) {
+  auto a = std::make_shared<TrackArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "track", "Run the closed loop on the rig simulator: estimator + controller on a reference");
+  cmd->add_option("--controller", a->controller, "pid or mpc")->required();
+  cmd->add_option("--estimator", a->estimator,
+                  "A model file (pamctl train) or 'truth' (the simulator's true length)")
+      ->required();
+  cmd->add_option("--reference", a->reference,
+                  "step, triangle (0.05 Hz), sine, random (steps every 6 s), smooth-random, or a "
+                  "CSV file with columns time_s,reference_mm; all inside 85-99 mm")
+      ->required();
+  cmd->add_option("--load-n", a->load_n, "Constant load [N], 0 ... 3")->required();
+  cmd->add_option("--duration-s", a->duration_s, "Run length [s]")->capture_default_str();
+  cmd->add_option("--rate-hz", a->rate_hz, "Loop rate [Hz], 0.1 ... 1000")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Seed of the simulator noise and random references")
+      ->capture_default_str();
+  cmd->add_option("--plant", a->plant,
+                  "Prediction model (pamctl identify); default: the built-in model identified "
+                  "on the simulator");
+  cmd->add_option("--horizon", a->horizon, "MPC horizon [ticks]")->capture_default_str();
+  cmd->add_option("--deadline-ms", a->deadline_ms,
+                  "MPC wall-clock deadline per solve [ms] (default: the preset's)");
+  cmd->add_option("--format", a->format, "Summary format: text or json")->capture_default_str();
+  cmd->add_option("--out", a->out, "Per-tick log (CSV)")->required();
+  cmd->callback([a] { run_track(*a); });
+}
+
+}  // namespace
+}  // namespace pamctl::tool
+
+PAMCTL_REGISTER_COMMAND("track", pamctl::tool::setup_track)

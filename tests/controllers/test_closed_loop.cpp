@@ -1,0 +1,148 @@
+// Closed-loop integration tests on the rig simulator (short runs: <= 60 s of plant time).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/pid.hpp>
+#include <pamctl/error.hpp>
+#include <pamctl/rig_log.hpp>
+#include <pamctl/simulator.hpp>
+
+namespace pamctl {
+namespace {
+
+// An estimator that passes the truth through but fails between two times.
+class FlakyEstimator final : public Estimator {
+ public:
+  FlakyEstimator(double fail_from_s, double fail_to_s) : from_(fail_from_s), to_(fail_to_s) {}
+  Estimate update(const Sample& s) noexcept override {
+    t_ += 0.1;
+    if (t_ > from_ && t_ < to_) return {kNotMeasured, Status::kInvalidInput};
+    return truth_.update(s);
+  }
+  void reset() noexcept override {
+    truth_.reset();
+    t_ = -0.1 * 51;  // the pre-roll (5 s + first sample) comes first
+  }
+  std::string_view kind() const noexcept override { return "flaky"; }
+  std::size_t lookback() const noexcept override { return 1; }
+  std::vector<double> predict(const Dataset& d) const override { return truth_.predict(d); }
+  void save(const std::string&) const override {}
+
+ private:
+  TruthEstimator truth_;
+  double from_, to_, t_ = 0.0;
+};
+
+LoopSummary run_pid(const char* reference, double load_n, double duration_s,
+                    ClosedLoop** keep = nullptr) {
+  static RigSimulator sim(SimulatorParams::paper(), 1);
+  static TruthEstimator truth;
+  static PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  static std::unique_ptr<ReferenceSource> ref;
+  static std::unique_ptr<ClosedLoop> loop;
+  ref = make_reference(reference);
+  ClosedLoopSettings cs;
+  cs.duration_s = duration_s;
+  loop = std::make_unique<ClosedLoop>(sim, truth, pid, *ref, cs);
+  const LoopSummary s = loop->run(1, LoadProfile(load_n));
+  if (keep) *keep = loop.get();
+  return s;
+}
+
+TEST(ClosedLoop, PidTracksATriangleOnTheSimulator) {
+  ClosedLoop* loop = nullptr;
+  const LoopSummary s = run_pid("triangle", 1.7, 40.0, &loop);
+  EXPECT_EQ(s.ticks, 400u);
+  EXPECT_LT(s.tracking_rmse_mm, 0.8);
+  EXPECT_NEAR(s.estimation_rmse_mm, 0.0, 1e-12);  // truth estimator
+  EXPECT_LT(s.max_error_mm, 3.0);
+  EXPECT_TRUE(s.steps.empty());
+  // The log holds every tick with the listed columns; the time axis is uniform.
+  const auto& log = loop->log();
+  ASSERT_EQ(log.size(), 400u);
+  EXPECT_NEAR(log[399].time_s, 39.9, 1e-9);
+  const Dataset d = loop->log_dataset();
+  for (const char* c : {"time_s", "reference_mm", "length_mm", "length_est_mm", "command_kpa",
+                        "pressure_kpa", "fiber", "load_n", "solve_ms"})
+    EXPECT_TRUE(d.has_numeric(c)) << c;
+  EXPECT_TRUE(d.has_text("status"));
+  const std::string path = ::testing::TempDir() + "loop_log.csv";
+  write_rig_log(path, d);
+  RigLogReadOptions ro;
+  ro.required = {"reference_mm", "length_mm", "command_kpa"};
+  EXPECT_EQ(read_rig_log(path, ro).rows(), 400u);
+}
+
+TEST(ClosedLoop, StepMetricsAreMeasuredPerStep) {
+  const LoopSummary s = run_pid("step", 2.1, 30.0);
+  ASSERT_EQ(s.steps.size(), 4u);  // jumps at 6, 12, 18, 24 s
+  EXPECT_NEAR(s.steps[0].time_s, 6.0, 1e-9);
+  EXPECT_DOUBLE_EQ(s.steps[0].from_mm, 99.0);
+  for (const StepMetrics& m : s.steps) {
+    EXPECT_GE(m.overshoot_mm, 0.0);
+    EXPECT_TRUE(std::isfinite(m.settling_s)) << m.time_s;
+  }
+}
+
+TEST(ClosedLoop, SummaryMetricsOnAHandMadeLog) {
+  std::vector<TickRecord> log;
+  for (int k = 0; k < 40; ++k) {
+    TickRecord r;
+    r.time_s = 0.1 * k;
+    r.reference_mm = k < 10 ? 90.0 : 95.0;
+    // Before the step: 1 mm below; after: a ramp to 96 (1 mm overshoot) and back to 95.
+    r.length_mm =
+        k < 10 ? 89.0 : (k < 15 ? 90.0 + (k - 9) : (k < 20 ? 95.0 + 0.2 * (20 - k) : 95.0));
+    r.length_est_mm = r.length_mm + 0.5;
+    r.solve_ms = k;
+    r.saturated = k < 4;
+    log.push_back(r);
+  }
+  const LoopSummary s = summarize(log, {1.0});
+  EXPECT_NEAR(s.estimation_rmse_mm, 0.5, 1e-12);
+  EXPECT_NEAR(s.saturation_s, 0.4, 1e-12);
+  EXPECT_NEAR(s.solve_ms_median, 19.5, 1e-12);
+  ASSERT_EQ(s.steps.size(), 1u);
+  EXPECT_NEAR(s.steps[0].overshoot_mm, 1.0, 1e-9);  // k = 15: 95 + 0.2 * 5 = 96
+  // 2 % band of a 5 mm step = 0.1 mm: the last tick outside is k = 19 (95.2), settled from 2.0 s.
+  EXPECT_NEAR(s.steps[0].settling_s, 1.0, 1e-9);
+  EXPECT_NEAR(s.max_error_mm, 4.0, 1e-12);  // k = 10: 91 vs 95
+}
+
+TEST(ClosedLoop, LostEstimateHoldsThenVentsThenRecovers) {
+  RigSimulator sim(SimulatorParams::paper(), 2);
+  FlakyEstimator flaky(10.0, 13.0);
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  TriangleReference ref;
+  ClosedLoopSettings cs;
+  cs.duration_s = 25.0;
+  cs.safety.hold_s = 1.0;
+  ClosedLoop loop(sim, flaky, pid, ref, cs);
+  const LoopSummary s = loop.run(2, LoadProfile(1.7));
+  const auto& log = loop.log();
+  EXPECT_EQ(log[105].status, Status::kHolding);
+  EXPECT_DOUBLE_EQ(log[105].command_kpa, log[100].command_kpa);
+  EXPECT_EQ(log[120].status, Status::kVented);
+  EXPECT_DOUBLE_EQ(log[120].command_kpa, 0.0);
+  EXPECT_GT(s.safety_ticks, 25u);
+  // Recovered: the last 5 s track again.
+  double worst = 0.0;
+  for (std::size_t k = 200; k < log.size(); ++k)
+    worst = std::max(worst, std::abs(log[k].length_mm - log[k].reference_mm));
+  EXPECT_LT(worst, 2.0);
+}
+
+TEST(ClosedLoop, SettingsValidate) {
+  ClosedLoopSettings s;
+  s.rate_hz = 5000.0;
+  EXPECT_THROW(s.validate(), ConfigError);
+  s = ClosedLoopSettings{};
+  s.settle_fraction = 0.0;
+  EXPECT_THROW(s.validate(), ConfigError);
+}
+
+}  // namespace
+}  // namespace pamctl

@@ -1,0 +1,177 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include <pamctl/controllers/pid.hpp>
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+namespace {
+
+PidGains plain(double kp, double ki, double kd = 0.0) {
+  PidGains g;
+  g.kp_kpa_per_mm = kp;
+  g.ki_kpa_per_mm_s = ki;
+  g.kd_kpa_s_per_mm = kd;
+  g.feedforward = false;
+  g.min_kpa = -1000.0;  // unclamped unless a test says otherwise
+  g.max_kpa = 1000.0;
+  g.integral_min_kpa = -1000.0;
+  g.integral_max_kpa = 1000.0;
+  return g;
+}
+
+ControlInput input(double ref, double y, double dt = 0.1) {
+  ControlInput in;
+  in.dt_s = dt;
+  in.reference_mm = ref;
+  in.length_est_mm = y;
+  in.load_n = 1.7;
+  return in;
+}
+
+TEST(PidGains, ValidateNamesTheField) {
+  PidGains g;
+  g.kp_kpa_per_mm = -1.0;
+  try {
+    g.validate();
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "PidGains.kp_kpa_per_mm");
+  }
+  g = PidGains{};
+  g.setpoint_weight_p = 1.5;
+  EXPECT_THROW(g.validate(), ConfigError);
+  g = PidGains{};
+  g.max_kpa = g.min_kpa;
+  EXPECT_THROW(g.validate(), ConfigError);
+  EXPECT_NO_THROW(PidGains::simulated_rig().validate());
+  // Feedforward without a model is a configuration error, not a silent zero.
+  EXPECT_THROW(PidController(PidGains{}), ConfigError);
+}
+
+TEST(Pid, SignMoreLengthMeansMorePressure) {
+  PidController pid(plain(10.0, 0.0));
+  pid.reset(kNotMeasured);
+  // Too long (y > r): the muscle must contract, so the command rises above its start.
+  const double too_long = pid.update(input(90.0, 95.0)).command_kpa;
+  pid.reset(kNotMeasured);
+  const double too_short = pid.update(input(90.0, 85.0)).command_kpa;
+  EXPECT_GT(too_long, too_short);
+}
+
+TEST(Pid, ProportionalAndIntegralMatchHandComputation) {
+  PidController pid(plain(10.0, 5.0));
+  pid.reset(0.0);  // bumpless from 0 kPa
+  // First tick: P = 10 * 2 = 20, integral set so that the output is 0, then integrates.
+  EXPECT_NEAR(pid.update(input(90.0, 92.0)).command_kpa, 0.0, 1e-12);
+  EXPECT_NEAR(pid.integral_kpa(), -20.0 + 5.0 * 2.0 * 0.1, 1e-12);
+  // Same error: the output grows by ki * e * dt per tick.
+  EXPECT_NEAR(pid.update(input(90.0, 92.0)).command_kpa, 1.0, 1e-12);
+  EXPECT_NEAR(pid.update(input(90.0, 92.0)).command_kpa, 2.0, 1e-12);
+}
+
+TEST(Pid, DerivativeOnMeasurementHasNoKickOnSteps) {
+  PidController pid(plain(0.0, 0.0, 4.0));
+  pid.reset(kNotMeasured);
+  (void)pid.update(input(90.0, 92.0));
+  const double before = pid.update(input(90.0, 92.0)).command_kpa;
+  const double after_step = pid.update(input(80.0, 92.0)).command_kpa;  // reference jumps
+  EXPECT_DOUBLE_EQ(before, after_step);
+  // A moving measurement does produce a derivative action, filtered: kd * dy / (tf + dt).
+  const double moving = pid.update(input(80.0, 93.0)).command_kpa;
+  EXPECT_NEAR(moving - after_step, 4.0 * 1.0 / (0.1 + 0.1), 1e-9);
+}
+
+TEST(Pid, OutputLimitsAndSlew) {
+  PidGains g = plain(100.0, 0.0);
+  g.min_kpa = 0.0;
+  g.max_kpa = 300.0;
+  g.slew_kpa_per_s = 200.0;  // 20 kPa per tick
+  PidController pid(g);
+  pid.reset(100.0);
+  (void)pid.update(input(90.0, 90.0));
+  ControlOutput out = pid.update(input(90.0, 99.0));
+  EXPECT_DOUBLE_EQ(out.command_kpa, 120.0);
+  EXPECT_EQ(out.status, Status::kSaturated);
+  for (int k = 0; k < 20; ++k) out = pid.update(input(90.0, 99.0));
+  EXPECT_DOUBLE_EQ(out.command_kpa, 300.0);
+}
+
+// After a long saturation, an anti-windup PID leaves the limit soon after the error reverses;
+// without it (huge tracking time, no conditional stop) it stays stuck much longer.
+int ticks_to_leave_saturation(AntiWindup mode, double tracking_time_s) {
+  PidGains g = plain(2.0, 20.0);
+  g.min_kpa = 0.0;
+  g.max_kpa = 300.0;
+  g.anti_windup = mode;
+  g.tracking_time_s = tracking_time_s;
+  PidController pid(g);
+  pid.reset(kNotMeasured);
+  for (int k = 0; k < 100; ++k) (void)pid.update(input(80.0, 95.0));  // saturates at 300
+  for (int k = 0; k < 1000; ++k)
+    if (pid.update(input(80.0, 79.0)).command_kpa < 299.0) return k;
+  return 1000;
+}
+
+TEST(Pid, AntiWindupLeavesSaturationQuickly) {
+  const int back_calc = ticks_to_leave_saturation(AntiWindup::kBackCalculation, 0.2);
+  const int conditional = ticks_to_leave_saturation(AntiWindup::kConditional, 1e9);
+  const int windup = ticks_to_leave_saturation(AntiWindup::kBackCalculation, 1e9);
+  EXPECT_LT(back_calc, 5);
+  EXPECT_LT(conditional, 5);
+  EXPECT_GT(windup, 20 * back_calc);
+}
+
+TEST(Pid, IntegralClamp) {
+  PidGains g = plain(0.0, 100.0);
+  g.integral_max_kpa = 50.0;
+  PidController pid(g);
+  pid.reset(kNotMeasured);
+  for (int k = 0; k < 100; ++k) (void)pid.update(input(80.0, 90.0));
+  EXPECT_DOUBLE_EQ(pid.integral_kpa(), 50.0);
+}
+
+TEST(Pid, SetpointWeightingScalesTheReferenceChange) {
+  PidGains g = plain(10.0, 0.0);
+  g.setpoint_weight_p = 0.5;
+  PidController pid(g);
+  pid.reset(kNotMeasured);
+  const double u0 = pid.update(input(90.0, 90.0)).command_kpa;
+  const double u1 = pid.update(input(86.0, 90.0)).command_kpa;  // reference down 4 mm
+  EXPECT_NEAR(u1 - u0, 10.0 * 0.5 * 4.0, 1e-12);
+}
+
+TEST(Pid, BumplessReset) {
+  PidController pid(PidGains::simulated_rig(), PlantModel::nominal());
+  pid.reset(137.0);
+  EXPECT_NEAR(pid.update(input(90.0, 93.0)).command_kpa, 137.0, 1e-9);
+}
+
+TEST(Pid, FeedforwardInvertsTheStaticMapAtTheLoad) {
+  PidGains g = plain(0.0, 0.0);
+  g.feedforward = true;
+  g.min_kpa = 0.0;
+  g.max_kpa = 300.0;
+  const PlantModel m = PlantModel::nominal();
+  PidController pid(g, m);
+  pid.reset(kNotMeasured);
+  ControlInput in = input(90.0, 90.0);
+  in.load_n = 2.5;
+  const double u = pid.update(in).command_kpa;
+  EXPECT_NEAR(m.static_length_mm(u, 2.5), 90.0, 1e-6);
+  EXPECT_DOUBLE_EQ(pid.feedforward_kpa(), u);
+}
+
+TEST(Pid, NonFiniteInputHoldsAndReports) {
+  PidController pid(plain(10.0, 1.0));
+  pid.reset(50.0);
+  (void)pid.update(input(90.0, 90.0));
+  const ControlOutput out = pid.update(input(90.0, std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_EQ(out.status, Status::kInvalidInput);
+  EXPECT_DOUBLE_EQ(out.command_kpa, 50.0);
+}
+
+}  // namespace
+}  // namespace pamctl

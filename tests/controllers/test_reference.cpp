@@ -1,0 +1,119 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <pamctl/controllers/reference.hpp>
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+namespace {
+
+TEST(Reference, TriangleHitsItsCornersAtTheRightTimes) {
+  TriangleReference tri;  // 85-99 mm, 0.05 Hz
+  EXPECT_DOUBLE_EQ(tri.at(0.0), 99.0);
+  EXPECT_NEAR(tri.at(10.0), 85.0, 1e-12);
+  EXPECT_NEAR(tri.at(20.0), 99.0, 1e-12);
+  EXPECT_NEAR(tri.at(5.0), 92.0, 1e-12);
+  EXPECT_FALSE(tri.jumps_between(0.0, 100.0));
+}
+
+TEST(Reference, SineStaysInsideItsRange) {
+  SineReference sine;
+  for (double t = 0.0; t < 40.0; t += 0.37) {
+    EXPECT_GE(sine.at(t), 85.0 - 1e-12);
+    EXPECT_LE(sine.at(t), 99.0 + 1e-12);
+  }
+  EXPECT_NEAR(sine.at(10.0), 85.0, 1e-9);
+}
+
+TEST(Reference, StepsJumpEveryHold) {
+  ReferenceSettings s;
+  s.hold_s = 6.0;
+  StepReference step(s);
+  EXPECT_DOUBLE_EQ(step.at(0.0), 99.0);
+  EXPECT_DOUBLE_EQ(step.at(5.9), 99.0);
+  EXPECT_NE(step.at(6.0), 99.0);
+  EXPECT_TRUE(step.jumps_between(5.95, 6.05));
+  EXPECT_FALSE(step.jumps_between(6.05, 6.15));
+}
+
+TEST(Reference, RandomIsDeterministicInRangeAndSmoothWhenAsked) {
+  ReferenceSettings s;
+  s.seed = 7;
+  RandomReference a(s), b(s);
+  s.seed = 8;
+  RandomReference c(s);
+  bool differs = false;
+  for (int k = 0; k < 50; ++k) {
+    EXPECT_EQ(a.level(k), b.level(k));
+    EXPECT_GE(a.level(k), 85.0);
+    EXPECT_LT(a.level(k), 99.0);
+    differs |= a.level(k) != c.level(k);
+  }
+  EXPECT_TRUE(differs);
+  s.seed = 7;
+  RandomReference smooth(s, true);
+  EXPECT_EQ(smooth.kind(), "smooth-random");
+  // Continuous with a bounded slope: no jump larger than the raised cosine allows.
+  const double max_slope = 3.14159265 / 2.0 * 14.0 / s.hold_s;  // [mm/s]
+  for (double t = 0.0; t < 60.0; t += 0.01)
+    EXPECT_LE(std::abs(smooth.at(t + 0.01) - smooth.at(t)), max_slope * 0.01 + 1e-9) << t;
+  EXPECT_NEAR(smooth.at(2 * s.hold_s), a.level(2), 1e-12);
+}
+
+TEST(Reference, PreviewMatchesAt) {
+  TriangleReference tri;
+  double out[5];
+  tri.preview(3.0, 0.1, 5, out);
+  for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(out[k], tri.at(3.0 + 0.1 * (k + 1)));
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Reference, CsvInterpolatesAndJumps) {
+  const std::string path =
+      write_temp("ref_ok.csv", "# comment\ntime_s,reference_mm\n0,90\n10,95\n10,88\n20,88\n");
+  CsvReference ref(path);
+  EXPECT_DOUBLE_EQ(ref.at(-1.0), 90.0);
+  EXPECT_DOUBLE_EQ(ref.at(5.0), 92.5);
+  EXPECT_DOUBLE_EQ(ref.at(10.0), 88.0);
+  EXPECT_DOUBLE_EQ(ref.at(30.0), 88.0);
+  EXPECT_TRUE(ref.jumps_between(9.95, 10.05));
+  EXPECT_FALSE(ref.jumps_between(10.05, 19.0));
+  EXPECT_EQ(make_reference(path)->kind(), "csv");
+}
+
+TEST(Reference, CsvErrorsNameFileLineAndColumn) {
+  const std::string path = write_temp("ref_bad.csv", "time_s,reference_mm\n0,90\n1,abc\n");
+  try {
+    CsvReference ref(path);
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.line(), 3u);
+    EXPECT_EQ(e.column(), "reference_mm");
+  }
+  const std::string back = write_temp("ref_back.csv", "time_s,reference_mm\n1,90\n0,91\n");
+  EXPECT_THROW(CsvReference{back}, DataError);
+  const std::string nohdr = write_temp("ref_nohdr.csv", "t,r\n0,90\n");
+  EXPECT_THROW(CsvReference{nohdr}, DataError);
+  EXPECT_THROW(CsvReference{"/nonexistent/ref.csv"}, DataError);
+}
+
+TEST(Reference, SettingsValidate) {
+  ReferenceSettings s;
+  s.max_mm = 80.0;
+  EXPECT_THROW(TriangleReference{s}, ConfigError);
+  s = ReferenceSettings{};
+  s.frequency_hz = 0.0;
+  EXPECT_THROW(s.validate(), ConfigError);
+}
+
+}  // namespace
+}  // namespace pamctl

@@ -1,0 +1,452 @@
+#include <pamctl/transport/nodes.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdarg>
+#include <cstring>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <pamctl/error.hpp>
+
+#include "message_queue.hpp"
+
+namespace pamctl::transport {
+namespace {
+
+using detail::steady_now_ns;
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+
+std::int64_t to_ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
+
+void print_state_line(std::FILE* out, const char* node, const NodeStatus& s) {
+  if (!out) return;
+  std::fprintf(out, "%s: %s: %.*s\n", node, to_string(s.state),
+               static_cast<int>(s.message().size()), s.message().data());
+  std::fflush(out);
+}
+
+void format_into(NodeStatus& st, const char* fmt, va_list args) noexcept {
+  std::vsnprintf(st.text.data(), st.text.size(), fmt, args);
+}
+
+// Sleeps until steady time `t_ns` or until `stop` is set (checked every 50 ms).
+void sleep_until_ns(std::int64_t t_ns, const std::atomic<bool>& stop) {
+  for (;;) {
+    const std::int64_t now = steady_now_ns();
+    if (now >= t_ns || stop.load()) return;
+    const std::int64_t step = std::min<std::int64_t>(t_ns - now, 50'000'000);
+    std::this_thread::sleep_for(std::chrono::nanoseconds(step));
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Rig node
+
+RigNode::RigNode(Transport& transport, Plant& plant)
+    : transport_(transport),
+      plant_(plant),
+      period_s_(transport.options().period_s()),
+      deadline_ns_(to_ns(transport.options().deadline_s())),
+      sensor_pub_(transport.publisher<SensorSample>()),
+      status_pub_(transport.publisher<NodeStatus>()),
+      command_sub_(transport.subscription<PressureCommand>()) {
+  set_state(NodeState::kRigWaiting, now_stamp_ns(),
+            "rig %s: up at %.6g Hz, no pressure command yet: regulator at 0 kPa",
+            transport.options().rig.c_str(), transport.options().rate_hz);
+}
+
+RigNode::~RigNode() = default;
+
+void RigNode::set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept {
+  status_.state = s;
+  status_.stamp_ns = stamp_ns;
+  va_list args;
+  va_start(args, fmt);
+  format_into(status_, fmt, args);
+  va_end(args);
+  status_pub_->publish(status_);
+}
+
+bool RigNode::tick(std::int64_t now_ns) noexcept {
+  PressureCommand cmd;
+  const StreamHealth h = command_sub_->health();
+  if (command_sub_->take_latest(cmd)) {
+    ++stats_.commands;
+    // The arrival time, not this tick's: a command that came just after the previous tick
+    // has already aged most of a period.
+    last_command_ns_ = h.last_receive_ns != 0 ? std::min(h.last_receive_ns, now_ns) : now_ns;
+    command_kpa_ = std::isfinite(cmd.pressure_kpa) ? cmd.pressure_kpa : 0.0;
+  }
+  if (h.alive_writers > 0) had_writer_ = true;
+  const NodeState before = status_.state;
+  // A controller whose liveliness lapsed is gone even if its last command is recent.
+  const bool writer_lost = had_writer_ && h.alive_writers == 0;
+  const bool fresh =
+      last_command_ns_ != 0 && now_ns - last_command_ns_ <= deadline_ns_ && !writer_lost;
+  const char* rig = transport_.options().rig.c_str();
+  if (fresh) {
+    if (before != NodeState::kRigRunning)
+      set_state(NodeState::kRigRunning, now_stamp_ns(),
+                "rig %s: pressure commands arriving: applying them", rig);
+  } else if (before == NodeState::kRigRunning) {
+    ++stats_.vent_events;
+    const double silent_s = static_cast<double>(now_ns - last_command_ns_) * 1e-9;
+    set_state(NodeState::kRigVented, now_stamp_ns(),
+              "rig %s: no pressure command for %.3f s (deadline %.3f s)%s: vented to 0 kPa", rig,
+              silent_s, static_cast<double>(deadline_ns_) * 1e-9,
+              writer_lost ? " and the controller's liveliness is lost" : "");
+  }
+  applied_kpa_ = status_.state == NodeState::kRigRunning ? command_kpa_ : 0.0;
+  const Sample s = plant_.step(applied_kpa_, period_s_);
+  ++stats_.ticks;
+  if (sensor_pub_->publish(to_message(s, seq_++, now_stamp_ns())) != Status::kOk)
+    ++stats_.publish_failures;
+  return status_.state != before;
+}
+
+void RigNode::stop(std::int64_t) noexcept {
+  applied_kpa_ = 0.0;
+  plant_.step(0.0, 0.0);
+  set_state(NodeState::kRigStopped, now_stamp_ns(),
+            "rig %s: stopping: vented to 0 kPa after %llu ticks", transport_.options().rig.c_str(),
+            static_cast<unsigned long long>(stats_.ticks));
+}
+
+void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s) {
+  print_state_line(out, "rig", status_);
+  const std::int64_t period_ns = to_ns(period_s_);
+  const std::int64_t start = steady_now_ns();
+  const std::int64_t end = duration_s > 0.0 ? start + to_ns(duration_s) : INT64_MAX;
+  std::int64_t next = start;
+  while (!stop_flag.load()) {
+    const std::int64_t now = steady_now_ns();
+    if (now >= end) break;
+    if (now - next > period_ns) {
+      ++stats_.overruns;
+      next = now;  // do not try to catch up: one step per period of wall time
+    }
+    if (tick(now)) print_state_line(out, "rig", status_);
+    next += period_ns;
+    sleep_until_ns(next, stop_flag);
+  }
+  stop(steady_now_ns());
+  print_state_line(out, "rig", status_);
+  if (out) {
+    std::fprintf(out,
+                 "rig: summary: ticks=%llu commands=%llu vent_events=%llu overruns=%llu "
+                 "publish_failures=%llu\n",
+                 static_cast<unsigned long long>(stats_.ticks),
+                 static_cast<unsigned long long>(stats_.commands),
+                 static_cast<unsigned long long>(stats_.vent_events),
+                 static_cast<unsigned long long>(stats_.overruns),
+                 static_cast<unsigned long long>(stats_.publish_failures));
+    std::fflush(out);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Control node log: rows go into a ring sized up front; a writer thread appends them to the
+// file and flushes it every 0.2 s, so at most 0.2 s of rows is missing after a crash and none
+// after stop().
+
+struct LogRow {
+  double time_s, reference_mm, length_mm, length_est_mm, command_kpa, pressure_kpa, fiber, load_n,
+      solve_ms;
+  std::uint64_t seq;
+  Status status;
+  bool commanded;
+};
+
+class ControlNode::Log {
+ public:
+  explicit Log(const std::string& path) : path_(path), rows_(1 << 16) {
+    file_ = std::fopen(path.c_str(), "w");
+    if (!file_)
+      throw IoError("cannot open the control log '" + path + "': " + std::strerror(errno));
+    std::fprintf(file_,
+                 "# source=pamctl node control\n"
+                 "time_s,seq,reference_mm,length_mm,length_est_mm,command_kpa,pressure_kpa,fiber,"
+                 "load_n,solve_ms,status,commanded\n");
+    std::fflush(file_);
+    writer_ = std::thread([this] { write_loop(); });
+  }
+  ~Log() { close(); }
+
+  bool push(const LogRow& r) noexcept {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (count_ == rows_.size()) return false;
+    rows_[(head_ + count_) % rows_.size()] = r;
+    ++count_;
+    return true;
+  }
+
+  void close() noexcept {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!file_) return;
+      closing_ = true;
+    }
+    cv_.notify_all();
+    if (writer_.joinable()) writer_.join();
+    std::fclose(file_);
+    file_ = nullptr;
+  }
+
+ private:
+  void write_loop() {
+    std::vector<LogRow> batch;
+    batch.reserve(rows_.size());
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      cv_.wait_for(lock, std::chrono::milliseconds(200), [&] { return closing_; });
+      batch.clear();
+      while (count_ > 0) {
+        batch.push_back(rows_[head_]);
+        head_ = (head_ + 1) % rows_.size();
+        --count_;
+      }
+      const bool last = closing_;
+      lock.unlock();
+      for (const auto& r : batch)
+        std::fprintf(file_, "%.6f,%llu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%s,%d\n", r.time_s,
+                     static_cast<unsigned long long>(r.seq), r.reference_mm, r.length_mm,
+                     r.length_est_mm, r.command_kpa, r.pressure_kpa, r.fiber, r.load_n, r.solve_ms,
+                     to_string(r.status), r.commanded ? 1 : 0);
+      std::fflush(file_);
+      lock.lock();
+      if (last && count_ == 0) return;
+    }
+  }
+
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<LogRow> rows_;
+  std::size_t head_ = 0, count_ = 0;
+  bool closing_ = false;
+  std::thread writer_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Control node
+
+void ControlNodeSettings::validate() const {
+  if (!(min_command_kpa >= 0.0 && min_command_kpa < 300.0))
+    throw ConfigError("ControlNodeSettings.min_command_kpa",
+                      "is " + std::to_string(min_command_kpa) + ", expected [0, 300)");
+  if (!(max_command_kpa > min_command_kpa && max_command_kpa <= 300.0))
+    throw ConfigError(
+        "ControlNodeSettings.max_command_kpa",
+        "is " + std::to_string(max_command_kpa) + ", expected (min_command_kpa, 300]");
+  if (!std::isnan(initial_reference_mm) &&
+      !(std::isfinite(initial_reference_mm) && initial_reference_mm > 0.0))
+    throw ConfigError("ControlNodeSettings.initial_reference_mm",
+                      "is " + std::to_string(initial_reference_mm) +
+                          ", expected a length > 0 mm or NaN (wait for the reference topic)");
+}
+
+ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
+                         ControlNodeSettings settings, ReferenceFunction reference)
+    : transport_(transport),
+      estimator_(estimator),
+      controller_(controller),
+      settings_(std::move(settings)),
+      reference_fn_(std::move(reference)),
+      deadline_ns_(to_ns(transport.options().deadline_s())),
+      reference_mm_(settings_.initial_reference_mm) {
+  settings_.validate();
+  sensor_sub_ = transport.subscription<SensorSample>();
+  reference_sub_ = transport.subscription<LengthReference>();
+  command_pub_ = transport.publisher<PressureCommand>();
+  estimate_pub_ = transport.publisher<LengthEstimate>();
+  status_pub_ = transport.publisher<NodeStatus>();
+  if (!settings_.log_path.empty()) log_ = std::make_unique<Log>(settings_.log_path);
+  estimator_.reset();
+  controller_.reset(0.0);
+  set_state(NodeState::kControlWaiting, now_stamp_ns(),
+            "control %s: up (estimator %.*s, controller %.*s), waiting for sensor samples",
+            transport.options().rig.c_str(), static_cast<int>(estimator.kind().size()),
+            estimator.kind().data(), static_cast<int>(controller.kind().size()),
+            controller.kind().data());
+}
+
+ControlNode::~ControlNode() = default;
+
+void ControlNode::set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept {
+  status_.state = s;
+  status_.stamp_ns = stamp_ns;
+  va_list args;
+  va_start(args, fmt);
+  format_into(status_, fmt, args);
+  va_end(args);
+  status_pub_->publish(status_);
+}
+
+ControlStats ControlNode::stats() const noexcept {
+  ControlStats s = stats_;
+  const StreamHealth h = sensor_sub_->health();
+  s.lost += h.lost;
+  s.deadline_missed = h.deadline_missed;
+  return s;
+}
+
+bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept {
+  const NodeState before = status_.state;
+  const char* rig = transport_.options().rig.c_str();
+  ++stats_.samples;
+  const bool resumed = before != NodeState::kControlRunning;
+  if (!have_sample_ || m.seq <= last_seq_ || resumed) {
+    // First sample, a restarted rig (seq from 0 again) or a return after a loss: a new run.
+    if (have_sample_ && resumed && m.seq > last_seq_) stats_.lost += m.seq - last_seq_ - 1;
+    estimator_.reset();
+    controller_.reset(0.0);
+    first_stamp_ns_ = m.stamp_ns;
+    last_stamp_ns_ = m.stamp_ns;
+  } else if (m.seq > last_seq_ + 1) {
+    stats_.lost += m.seq - last_seq_ - 1;
+  }
+  have_sample_ = true;
+  last_seq_ = m.seq;
+  last_sample_ns_ = now_ns;
+
+  LengthReference ref;
+  while (reference_sub_->take(ref))
+    if (std::isfinite(ref.length_mm)) reference_mm_ = ref.length_mm;
+  const double time_s = static_cast<double>(m.stamp_ns - first_stamp_ns_) * 1e-9;
+  double dt_s = static_cast<double>(m.stamp_ns - last_stamp_ns_) * 1e-9;
+  if (!(dt_s > 0.0)) dt_s = transport_.options().period_s();
+  last_stamp_ns_ = m.stamp_ns;
+  if (reference_fn_) reference_mm_ = reference_fn_(time_s);
+
+  const Sample sample = to_sample(m, time_s);
+  const Estimate est = estimator_.update(sample);
+  LengthEstimate le;
+  le.stamp_ns = m.stamp_ns;
+  le.seq = m.seq;
+  le.length_mm = est.length_mm;
+  le.status = est.status;
+  if (estimate_pub_->publish(le) != Status::kOk) ++stats_.publish_failures;
+
+  LogRow row{time_s,  reference_mm_, m.length_mm, est.length_mm, kNotMeasured, m.pressure_kpa,
+             m.fiber, m.load_n,      0.0,         m.seq,         est.status,   false};
+  if (std::isfinite(reference_mm_)) {
+    ControlInput in;
+    in.time_s = time_s;
+    in.dt_s = dt_s;
+    in.reference_mm = reference_mm_;
+    in.length_est_mm = est.length_mm;
+    in.pressure_kpa = m.pressure_kpa;
+    in.load_n = m.load_n;
+    in.estimate_status = est.status;
+    const ControlOutput out = controller_.update(in);
+    double cmd = out.command_kpa;
+    // The last line of defence: whatever the controller says, a finite command in range.
+    if (!std::isfinite(cmd)) cmd = 0.0;
+    cmd = std::clamp(cmd, settings_.min_command_kpa, settings_.max_command_kpa);
+    PressureCommand pc;
+    pc.stamp_ns = now_stamp_ns();
+    pc.seq = m.seq;
+    pc.pressure_kpa = cmd;
+    if (command_pub_->publish(pc) == Status::kOk)
+      ++stats_.commands;
+    else
+      ++stats_.publish_failures;
+    row.command_kpa = cmd;
+    row.solve_ms = out.solve_ms;
+    row.status = is_usable(est.status) ? out.status : est.status;
+    row.commanded = true;
+    if (before != NodeState::kControlRunning) {
+      if (before == NodeState::kControlWaiting)
+        set_state(NodeState::kControlRunning, now_stamp_ns(),
+                  "control %s: sensor samples arriving: commanding", rig);
+      else
+        set_state(NodeState::kControlRunning, now_stamp_ns(),
+                  "control %s: sensor samples resumed at seq %llu: commanding again "
+                  "(estimator and controller reset)",
+                  rig, static_cast<unsigned long long>(m.seq));
+    }
+  }
+  if (log_ && !log_->push(row)) ++stats_.log_rows_dropped;
+  return status_.state != before;
+}
+
+bool ControlNode::check_peer(std::int64_t now_ns) noexcept {
+  const StreamHealth h = sensor_sub_->health();
+  if (h.alive_writers > 0) had_writer_ = true;
+  if (status_.state != NodeState::kControlRunning) return false;
+  const char* rig = transport_.options().rig.c_str();
+  const double silent_s = static_cast<double>(now_ns - last_sample_ns_) * 1e-9;
+  if (had_writer_ && h.alive_writers == 0) {
+    ++stats_.loss_events;
+    set_state(NodeState::kControlRigLost, now_stamp_ns(),
+              "control %s: the rig's liveliness is lost (last sample %.3f s ago): not "
+              "commanding",
+              rig, silent_s);
+    return true;
+  }
+  if (now_ns - last_sample_ns_ > deadline_ns_) {
+    ++stats_.loss_events;
+    set_state(NodeState::kControlSensorLost, now_stamp_ns(),
+              "control %s: no sensor sample for %.3f s (deadline %.3f s): not commanding", rig,
+              silent_s, static_cast<double>(deadline_ns_) * 1e-9);
+    return true;
+  }
+  return false;
+}
+
+void ControlNode::stop(std::int64_t) noexcept {
+  set_state(NodeState::kControlStopped, now_stamp_ns(),
+            "control %s: stopping after %llu samples (%llu lost)", transport_.options().rig.c_str(),
+            static_cast<unsigned long long>(stats_.samples),
+            static_cast<unsigned long long>(stats().lost));
+  if (log_) log_->close();
+}
+
+void ControlNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s) {
+  print_state_line(out, "control", status_);
+  const std::int64_t start = steady_now_ns();
+  const std::int64_t end = duration_s > 0.0 ? start + to_ns(duration_s) : INT64_MAX;
+  SensorSample m;
+  while (!stop_flag.load()) {
+    std::int64_t now = steady_now_ns();
+    if (now >= end) break;
+    // Wake at the sensor deadline at the latest, so that a loss is reported on time.
+    std::int64_t wait_ns = 50'000'000;
+    if (status_.state == NodeState::kControlRunning)
+      wait_ns =
+          std::clamp<std::int64_t>(last_sample_ns_ + deadline_ns_ + 1'000'000 - now, 0, wait_ns);
+    sensor_sub_->wait(std::chrono::nanoseconds(wait_ns));
+    while (sensor_sub_->take(m)) {
+      const std::int64_t arrival = sensor_sub_->health().last_receive_ns;
+      if (on_sample(m, arrival != 0 ? arrival : steady_now_ns()))
+        print_state_line(out, "control", status_);
+    }
+    if (check_peer(steady_now_ns())) print_state_line(out, "control", status_);
+  }
+  stop(steady_now_ns());
+  print_state_line(out, "control", status_);
+  if (out) {
+    const ControlStats s = stats();
+    std::fprintf(
+        out,
+        "control: summary: samples=%llu lost=%llu deadline_missed=%llu "
+        "loss_events=%llu commands=%llu publish_failures=%llu log_rows_dropped=%llu\n",
+        static_cast<unsigned long long>(s.samples), static_cast<unsigned long long>(s.lost),
+        static_cast<unsigned long long>(s.deadline_missed),
+        static_cast<unsigned long long>(s.loss_events), static_cast<unsigned long long>(s.commands),
+        static_cast<unsigned long long>(s.publish_failures),
+        static_cast<unsigned long long>(s.log_rows_dropped));
+    std::fflush(out);
+  }
+}
+
+}  // namespace pamctl::transport

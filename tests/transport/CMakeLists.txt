@@ -14,3 +14,8 @@ if(TARGET pamctl_transport_fastdds)
     PAMCTL_PEER_PATH="$<TARGET_FILE:transport_peer>")
   add_dependencies(test_transport_fastdds transport_peer)
 endif()
+
+if(TARGET pamctl_transport_fastdds)
+  pamctl_add_test(test_nodes_fastdds SOURCES test_nodes_fastdds.cpp LIBS pamctl_transport_fastdds)
+  add_dependencies(test_nodes_fastdds pamctl_tool)
+endif()

@@ -1,0 +1,164 @@
+#pragma once
+/// @file
+/// The rig node and the control node (docs/transport.md): the two ends of a rig's topics, on
+/// any Transport. `pamctl node rig|control` runs them over Fast DDS; tests also run them on
+/// the in-process transport.
+///
+/// Each node has a real-time part (RigNode::tick, ControlNode::on_sample / check_peer: never
+/// throw, allocate or print) and a host loop (run) that paces it, prints one line per state
+/// change and stops when asked.
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <pamctl/controllers/controller.hpp>
+#include <pamctl/estimators/estimator.hpp>
+#include <pamctl/plant.hpp>
+#include <pamctl/transport.hpp>
+
+namespace pamctl::transport {
+
+/// Counters of a rig node.
+struct RigStats {
+  std::uint64_t ticks = 0;             ///< plant steps taken
+  std::uint64_t commands = 0;          ///< pressure commands received
+  std::uint64_t vent_events = 0;       ///< times the rig vented for lack of commands
+  std::uint64_t publish_failures = 0;  ///< samples the transport refused
+  std::uint64_t overruns = 0;          ///< ticks started more than one period late
+};
+
+/// The simulated (or real) E/P regulator and sensor board on the rig's topics. Every period
+/// it applies the latest PressureCommand to the plant and publishes the SensorSample. When no
+/// command arrived for the stream deadline (TransportOptions::deadline_s) or the controller's
+/// liveliness is lost, it vents (commands 0 kPa) and publishes a NodeStatus saying why; it
+/// resumes with the next command.
+class RigNode {
+ public:
+  /// `transport` and `plant` must outlive the node. Creates the publishers and subscriptions.
+  RigNode(Transport& transport, Plant& plant);
+  ~RigNode();
+
+  /// One period at steady-clock time `now_ns`: takes the newest command, decides the state,
+  /// steps the plant by one period, publishes the sample (and a status on a state change).
+  /// Returns true when the state changed. Real-time safe.
+  bool tick(std::int64_t now_ns) noexcept;
+  /// Publishes the final status (kRigStopped) and vents; call once before destruction.
+  void stop(std::int64_t now_ns) noexcept;
+  /// Paces tick() at the rate until `stop_flag` is set or `duration_s` (> 0) passes, printing
+  /// each state change as one line on `out`, then stop(); prints a summary line at the end.
+  void run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s = 0.0);
+
+  NodeState state() const noexcept { return status_.state; }
+  /// The last status published.
+  const NodeStatus& status() const noexcept { return status_; }
+  const RigStats& stats() const noexcept { return stats_; }
+  /// The command applied at the last tick [kPa] (0 while vented).
+  double applied_command_kpa() const noexcept { return applied_kpa_; }
+
+ private:
+  void set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept
+      __attribute__((format(printf, 4, 5)));
+
+  Transport& transport_;
+  Plant& plant_;
+  double period_s_;
+  std::int64_t deadline_ns_;
+  std::unique_ptr<Publisher<SensorSample>> sensor_pub_;
+  std::unique_ptr<Publisher<NodeStatus>> status_pub_;
+  std::unique_ptr<Subscription<PressureCommand>> command_sub_;
+  NodeStatus status_;
+  RigStats stats_;
+  std::uint64_t seq_ = 0;
+  double command_kpa_ = 0.0;
+  double applied_kpa_ = 0.0;
+  std::int64_t last_command_ns_ = 0;  // steady clock; 0 = none yet
+  bool had_writer_ = false;
+};
+
+/// Counters of a control node.
+struct ControlStats {
+  std::uint64_t samples = 0;           ///< sensor samples received
+  std::uint64_t lost = 0;              ///< sensor samples lost (gaps in seq, transport drops)
+  std::uint64_t deadline_missed = 0;   ///< deadline periods without a sample (DDS count)
+  std::uint64_t loss_events = 0;       ///< times the node stopped commanding
+  std::uint64_t commands = 0;          ///< pressure commands published
+  std::uint64_t publish_failures = 0;  ///< messages the transport refused
+  std::uint64_t log_rows_dropped = 0;  ///< log rows lost because the writer fell behind
+};
+
+/// Settings of the control node.
+struct ControlNodeSettings {
+  double min_command_kpa = 0.0;    ///< commands are clamped to [min, max] [kPa], [0, 300]
+  double max_command_kpa = 300.0;  ///< [kPa], (min, 300]
+  /// Reference before any LengthReference arrives [mm]; NaN: do not command until one does.
+  double initial_reference_mm = kNotMeasured;
+  std::string log_path;  ///< CSV log of every sample (empty: none), flushed every 0.2 s
+  /// Throws ConfigError naming the field and its allowed range.
+  void validate() const;
+};
+
+/// Reference as a function of loop time [s] -> [mm]; set to override the reference topic.
+using ReferenceFunction = std::function<double(double time_s)>;
+
+/// The controller on the rig's topics: for each SensorSample it runs the estimator and the
+/// controller and publishes a PressureCommand (seq = the sample's seq) and a LengthEstimate.
+/// When the sensor deadline passes or the rig's liveliness is lost it stops commanding (the
+/// rig then vents) and publishes a NodeStatus; it resumes, with estimator and controller
+/// reset, when samples return.
+class ControlNode {
+ public:
+  /// `transport`, `estimator` and `controller` must outlive the node. Opens the log (IoError).
+  ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
+              ControlNodeSettings settings, ReferenceFunction reference = {});
+  ~ControlNode();
+
+  /// Handles one sample that arrived at steady time `now_ns`. Real-time safe. True when the
+  /// state changed.
+  bool on_sample(const SensorSample& sample, std::int64_t now_ns) noexcept;
+  /// Checks the sensor deadline and the rig's liveliness at `now_ns`. True when the state
+  /// changed. Real-time safe.
+  bool check_peer(std::int64_t now_ns) noexcept;
+  /// Publishes the final status (kControlStopped) and completes the log.
+  void stop(std::int64_t now_ns) noexcept;
+  /// Handles samples as they arrive until `stop_flag` is set or `duration_s` (> 0) passes,
+  /// printing each state change as one line on `out`; then stop() and a summary line.
+  void run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s = 0.0);
+
+  NodeState state() const noexcept { return status_.state; }
+  const NodeStatus& status() const noexcept { return status_; }
+  /// Counters (lost and deadline_missed include the transport's counts).
+  ControlStats stats() const noexcept;
+
+ private:
+  class Log;
+  void set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept
+      __attribute__((format(printf, 4, 5)));
+
+  Transport& transport_;
+  Estimator& estimator_;
+  Controller& controller_;
+  ControlNodeSettings settings_;
+  ReferenceFunction reference_fn_;
+  std::int64_t deadline_ns_;
+  std::unique_ptr<Subscription<SensorSample>> sensor_sub_;
+  std::unique_ptr<Subscription<LengthReference>> reference_sub_;
+  std::unique_ptr<Publisher<PressureCommand>> command_pub_;
+  std::unique_ptr<Publisher<LengthEstimate>> estimate_pub_;
+  std::unique_ptr<Publisher<NodeStatus>> status_pub_;
+  std::unique_ptr<Log> log_;
+  NodeStatus status_;
+  ControlStats stats_;
+  double reference_mm_;
+  bool have_sample_ = false;
+  bool had_writer_ = false;
+  std::uint64_t last_seq_ = 0;
+  std::int64_t first_stamp_ns_ = 0;
+  std::int64_t last_stamp_ns_ = 0;
+  std::int64_t last_sample_ns_ = 0;  // steady clock
+};
+
+}  // namespace pamctl::transport

@@ -1,0 +1,192 @@
+// `pamctl node rig ...` and `pamctl node control ...`: the rig and control nodes over Fast DDS
+// (docs/transport.md). Without Fast DDS the command exists but says it is unavailable (exit 2).
+
+#include <csignal>
+#include <memory>
+#include <string>
+
+#include "tool.hpp"
+
+#ifdef PAMCTL_HAVE_FASTDDS
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+
+#include <pamctl/estimators/estimator.hpp>
+#include <pamctl/simulator.hpp>
+#include <pamctl/transport.hpp>
+#include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/nodes.hpp>
+#endif
+
+namespace pamctl::tool {
+namespace {
+
+struct CommonOptions {
+  int domain = 0;
+  std::string rig = "rig1";
+  double rate_hz = 10.0;
+  std::string transport = "default";
+  bool ros2 = false;
+  double duration_s = 0.0;
+};
+
+void add_common(CLI::App* cmd, CommonOptions& o) {
+  cmd->add_option("--domain", o.domain, "DDS domain id, 0..232")->capture_default_str();
+  cmd->add_option("--rig", o.rig, "rig name: topics pamctl/<rig>/...")->capture_default_str();
+  cmd->add_option("--rate-hz", o.rate_hz, "sensor and command rate [Hz] (both nodes must agree)")
+      ->capture_default_str();
+  cmd->add_option("--transport", o.transport,
+                  "default (Fast DDS defaults) or loopback (UDPv4 on 127.0.0.1, initial "
+                  "peers, no shared memory)")
+      ->capture_default_str();
+  cmd->add_flag("--ros2", o.ros2, "ROS 2 names: rt/ topic prefix, pamctl_msgs::msg::dds_::X_");
+  cmd->add_option("--duration-s", o.duration_s, "stop after this long [s] (0: until SIGINT)")
+      ->capture_default_str();
+}
+
+#ifdef PAMCTL_HAVE_FASTDDS
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+transport::TransportOptions transport_options(const CommonOptions& o) {
+  transport::TransportOptions t;
+  t.rig = o.rig;
+  t.rate_hz = o.rate_hz;
+  t.naming = o.ros2 ? transport::Naming::kRos2 : transport::Naming::kNative;
+  t.validate();
+  return t;
+}
+
+transport::FastDdsOptions dds_options(const CommonOptions& o, const char* name) {
+  transport::FastDdsOptions d;
+  d.domain_id = o.domain;
+  d.profile = transport::parse_dds_profile(o.transport, "--transport");
+  d.participant_name = std::string("pamctl_") + name + "_" + o.rig;
+  d.validate();
+  return d;
+}
+
+void check_duration(double duration_s) {
+  if (!(duration_s >= 0.0) || !std::isfinite(duration_s))
+    throw UsageError("--duration-s is " + std::to_string(duration_s) + ", expected >= 0");
+}
+
+// An open-loop controller: a fixed pressure whatever the length (rig bring-up, tests of the
+// transport). PID and MPC come from the controllers component.
+class ConstantController final : public Controller {
+ public:
+  explicit ConstantController(double command_kpa) : command_kpa_(command_kpa) {}
+  ControlOutput update(const ControlInput&) noexcept override {
+    ControlOutput out;
+    out.command_kpa = command_kpa_;
+    return out;
+  }
+  void reset(double) noexcept override {}
+  std::string_view kind() const noexcept override { return "constant"; }
+
+ private:
+  double command_kpa_;
+};
+#endif
+
+void setup_node(CLI::App& app) {
+  auto* node = app.add_subcommand("node", "run a rig or control node on Fast DDS topics");
+  node->require_subcommand(1);
+
+  static CommonOptions rig_common;
+  static double load_n = 1.2;
+  static std::uint64_t seed = 1;
+  auto* rig = node->add_subcommand(
+      "rig",
+      "the simulated regulator and sensor board: publishes SensorSample at the rate, "
+      "applies PressureCommand, vents when commands stop");
+  add_common(rig, rig_common);
+  rig->add_option("--load-n", load_n, "load on the muscle [N]")->capture_default_str();
+  rig->add_option("--seed", seed, "simulator seed")->capture_default_str();
+
+  static CommonOptions ctl_common;
+  static std::string estimator_spec, controller_spec, log_path;
+  static double reference_mm = std::nan("");
+  static double command_kpa = 0.0;
+  auto* control =
+      node->add_subcommand("control",
+                           "estimator and controller on the rig's topics: SensorSample in, "
+                           "PressureCommand and LengthEstimate out");
+  add_common(control, ctl_common);
+  control->add_option("--estimator", estimator_spec, "MODEL.json or truth")->required();
+  control->add_option("--controller", controller_spec, "pid, mpc or constant")->required();
+  control->add_option("--reference-mm", reference_mm,
+                      "constant reference [mm]; without it the reference topic is followed");
+  control->add_option("--command-kpa", command_kpa, "pressure of --controller constant [kPa]");
+  control->add_option("--log", log_path, "CSV log of every sample, flushed every 0.2 s");
+
+#ifndef PAMCTL_HAVE_FASTDDS
+  auto unavailable = [] {
+    throw UsageError(
+        "`pamctl node` is unavailable: this pamctl was built without Fast DDS "
+        "(configure with -DPAMCTL_WITH_FASTDDS=ON and Fast DDS 2.x installed)");
+  };
+  rig->callback(unavailable);
+  control->callback(unavailable);
+#else
+  rig->callback([] {
+    check_duration(rig_common.duration_s);
+    const auto topts = transport_options(rig_common);
+    const auto dopts = dds_options(rig_common, "rig");
+    RigSimulator sim(SimulatorParams::paper(), seed);
+    sim.set_load(load_n);
+    install_signal_handlers();
+    auto bus = transport::make_fastdds_transport(topts, dopts);
+    {
+      transport::RigNode node(*bus, sim);
+      node.run(g_stop, stdout, rig_common.duration_s);
+    }
+    bus.reset();  // deletes the participant before exit
+  });
+  control->callback([] {
+    check_duration(ctl_common.duration_s);
+    const auto topts = transport_options(ctl_common);
+    const auto dopts = dds_options(ctl_common, "control");
+    std::unique_ptr<Estimator> estimator;
+    if (estimator_spec == "truth")
+      estimator = std::make_unique<TruthEstimator>();
+    else
+      throw UsageError("--estimator '" + estimator_spec +
+                       "': only 'truth' is available in this build (model files need the "
+                       "estimators component's loader)");
+    std::unique_ptr<Controller> controller;
+    if (controller_spec == "constant") {
+      if (!(command_kpa >= 0.0 && command_kpa <= 300.0))
+        throw UsageError("--command-kpa is " + std::to_string(command_kpa) + ", expected [0, 300]");
+      controller = std::make_unique<ConstantController>(command_kpa);
+    } else {
+      throw UsageError("--controller '" + controller_spec +
+                       "': expected constant (pid and mpc are not in this build yet)");
+    }
+    transport::ControlNodeSettings settings;
+    settings.initial_reference_mm = reference_mm;
+    settings.log_path = log_path;
+    install_signal_handlers();
+    auto bus = transport::make_fastdds_transport(topts, dopts);
+    {
+      transport::ControlNode node(*bus, *estimator, *controller, settings);
+      node.run(g_stop, stdout, ctl_common.duration_s);
+    }
+    bus.reset();
+  });
+#endif
+}
+
+}  // namespace
+}  // namespace pamctl::tool
+
+PAMCTL_REGISTER_COMMAND("node", pamctl::tool::setup_node)

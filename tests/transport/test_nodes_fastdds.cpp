@@ -1,0 +1,196 @@
+// `pamctl node rig` and `pamctl node control` as separate processes on Fast DDS over
+// 127.0.0.1: the loop runs, kill -9 of either node is detected on time by the other, both
+// recover when the peer returns, SIGINT exits cleanly with a complete log, and nothing is left
+// in /dev/shm.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <pamctl/transport.hpp>
+#include <pamctl/transport/fastdds.hpp>
+
+#include "child_process.hpp"
+
+namespace pt = pamctl::transport;
+using namespace std::chrono_literals;
+using pamctl::test::ChildProcess;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr int kDomainKillControl = 64;
+constexpr int kDomainKillRig = 65;
+constexpr int kDomainLog = 66;
+constexpr double kRateHz = 10.0;
+constexpr auto kPeriod = std::chrono::milliseconds(100);
+
+std::vector<std::string> rig_cmd(int domain, double duration_s = 0.0) {
+  return {PAMCTL_TOOL_PATH,
+          "node",
+          "rig",
+          "--domain",
+          std::to_string(domain),
+          "--rate-hz",
+          "10",
+          "--transport",
+          "loopback",
+          "--load-n",
+          "1.2",
+          "--seed",
+          "3",
+          "--duration-s",
+          std::to_string(duration_s)};
+}
+
+std::vector<std::string> control_cmd(int domain, const std::string& log = {}) {
+  std::vector<std::string> c = {PAMCTL_TOOL_PATH,
+                                "node",
+                                "control",
+                                "--domain",
+                                std::to_string(domain),
+                                "--rate-hz",
+                                "10",
+                                "--transport",
+                                "loopback",
+                                "--estimator",
+                                "truth",
+                                "--controller",
+                                "constant",
+                                "--command-kpa",
+                                "150",
+                                "--reference-mm",
+                                "90"};
+  if (!log.empty()) {
+    c.push_back("--log");
+    c.push_back(log);
+  }
+  return c;
+}
+
+// An observer participant: sees the rig's samples, so that a test can kill a node in the
+// middle of a period rather than at an arbitrary phase.
+struct Observer {
+  explicit Observer(int domain) {
+    pt::TransportOptions o;
+    o.rate_hz = kRateHz;
+    pt::FastDdsOptions d;
+    d.domain_id = domain;
+    d.profile = pt::DdsProfile::kLoopback;
+    d.participant_name = "test_observer";
+    transport = pt::make_fastdds_transport(o, d);
+    sensor = transport->subscription<pt::SensorSample>();
+  }
+  // Waits for the next sample, then half a period.
+  bool wait_mid_period() {
+    pt::SensorSample s;
+    while (sensor->take(s)) {
+    }
+    const auto end = Clock::now() + 3s;
+    while (!sensor->wait(100ms))  // wakes early on peer events too
+      if (Clock::now() > end) return false;
+    std::this_thread::sleep_for(kPeriod / 2);
+    return true;
+  }
+  std::unique_ptr<pt::Transport> transport;
+  std::unique_ptr<pt::Subscription<pt::SensorSample>> sensor;
+};
+
+double periods(Clock::duration d) {
+  return std::chrono::duration<double>(d).count() / std::chrono::duration<double>(kPeriod).count();
+}
+
+}  // namespace
+
+TEST(NodesOverFastDds, RigVentsWithinThreePeriodsOfAKilledControllerAndResumes) {
+  const auto shm_before = pamctl::test::fastdds_shm_files();
+  Observer observer(kDomainKillControl);
+  ChildProcess rig(rig_cmd(kDomainKillControl));
+  auto control = std::make_unique<ChildProcess>(control_cmd(kDomainKillControl));
+  ASSERT_TRUE(rig.wait_line("rig: rig_running", 15s)) << rig.output() << control->output();
+  std::this_thread::sleep_for(500ms);  // a few periods of steady control
+  ASSERT_TRUE(observer.wait_mid_period());
+  const auto killed = Clock::now();
+  control->signal(SIGKILL);
+  const auto vented = rig.wait_line("rig: rig_vented", 5s, killed);
+  ASSERT_TRUE(vented) << rig.output();
+  const double p = periods(vented->time - killed);
+  std::printf("rig vented %.2f periods after kill -9 of the controller: %s\n", p,
+              vented->text.c_str());
+  EXPECT_LE(p, 3.0) << vented->text;
+  EXPECT_GE(p, 1.0) << "vented before the deadline could have passed: " << vented->text;
+  EXPECT_EQ(control->wait_exit(5s), 128 + SIGKILL);
+
+  const auto restarted = Clock::now();
+  control = std::make_unique<ChildProcess>(control_cmd(kDomainKillControl));
+  EXPECT_TRUE(rig.wait_line("rig: rig_running", 15s, restarted)) << rig.output();
+
+  control->signal(SIGINT);
+  rig.signal(SIGINT);
+  EXPECT_EQ(control->wait_exit(10s), 0) << control->output();
+  EXPECT_EQ(rig.wait_exit(10s), 0) << rig.output();
+  EXPECT_TRUE(rig.wait_line("rig: rig_stopped", 1s));
+  EXPECT_EQ(pamctl::test::fastdds_shm_files(), shm_before);
+}
+
+TEST(NodesOverFastDds, ControllerReportsSensorLossWithinTwoPeriodsOfAKilledRigAndResumes) {
+  const auto shm_before = pamctl::test::fastdds_shm_files();
+  Observer observer(kDomainKillRig);
+  ChildProcess control(control_cmd(kDomainKillRig));
+  auto rig = std::make_unique<ChildProcess>(rig_cmd(kDomainKillRig));
+  ASSERT_TRUE(control.wait_line("control: control_running", 15s))
+      << control.output() << rig->output();
+  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(observer.wait_mid_period());
+  const auto killed = Clock::now();
+  rig->signal(SIGKILL);
+  const auto lost = control.wait_line("control: control_sensor_lost", 5s, killed);
+  ASSERT_TRUE(lost) << control.output();
+  const double p = periods(lost->time - killed);
+  std::printf("controller reported sensor loss %.2f periods after kill -9 of the rig\n", p);
+  EXPECT_LE(p, 2.0) << lost->text;
+  EXPECT_EQ(rig->wait_exit(5s), 128 + SIGKILL);
+
+  const auto restarted = Clock::now();
+  rig = std::make_unique<ChildProcess>(rig_cmd(kDomainKillRig));
+  EXPECT_TRUE(control.wait_line("resumed", 15s, restarted)) << control.output();
+  EXPECT_TRUE(rig->wait_line("rig: rig_running", 5s, restarted)) << rig->output();
+
+  rig->signal(SIGTERM);
+  control.signal(SIGTERM);
+  EXPECT_EQ(rig->wait_exit(10s), 0) << rig->output();
+  EXPECT_EQ(control.wait_exit(10s), 0) << control.output();
+  EXPECT_EQ(pamctl::test::fastdds_shm_files(), shm_before);
+}
+
+TEST(NodesOverFastDds, ControlLogIsFlushedWhileRunningAndCompleteAfterSigint) {
+  const std::string log = ::testing::TempDir() + "pamctl_node_control_log.csv";
+  std::remove(log.c_str());
+  ChildProcess rig(rig_cmd(kDomainLog));
+  ChildProcess control(control_cmd(kDomainLog, log));
+  ASSERT_TRUE(control.wait_line("control: control_running", 15s)) << control.output();
+  std::this_thread::sleep_for(1500ms);
+  auto count_rows = [&] {
+    std::ifstream in(log);
+    std::string line;
+    int rows = 0;
+    while (std::getline(in, line))
+      if (!line.empty() && line[0] != '#' && line.rfind("time_s", 0) != 0) ++rows;
+    return rows;
+  };
+  const int rows_running = count_rows();
+  EXPECT_GE(rows_running, 8) << "less than 1 s of rows on disk after 1.5 s of control";
+  control.signal(SIGINT);
+  ASSERT_EQ(control.wait_exit(10s), 0) << control.output();
+  const auto summary = control.wait_line("control: summary: samples=", 1s);
+  ASSERT_TRUE(summary) << control.output();
+  const int samples = std::stoi(summary->text.substr(summary->text.find("samples=") + 8));
+  EXPECT_EQ(count_rows(), samples) << "every sample handled is in the log";
+  EXPECT_GT(samples, rows_running);
+  rig.signal(SIGINT);
+  EXPECT_EQ(rig.wait_exit(10s), 0);
+  std::remove(log.c_str());
+}

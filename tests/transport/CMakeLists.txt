@@ -19,3 +19,26 @@ if(TARGET pamctl_transport_fastdds)
   pamctl_add_test(test_nodes_fastdds SOURCES test_nodes_fastdds.cpp LIBS pamctl_transport_fastdds)
   add_dependencies(test_nodes_fastdds pamctl_tool)
 endif()
+
+# Interoperability: a subscriber whose type support fastddsgen generates from the IDL file that
+# is installed to share/pamctl/idl/ (this very file), built without any pamctl code.
+find_program(PAMCTL_FASTDDSGEN fastddsgen)
+if(TARGET pamctl_transport_fastdds AND PAMCTL_FASTDDSGEN)
+  find_package(fastrtps 2 REQUIRED)
+  find_package(fastcdr REQUIRED)
+  set(_gen ${CMAKE_CURRENT_BINARY_DIR}/idl_gen)
+  set(_gen_files ${_gen}/pamctl_msgs.cxx ${_gen}/pamctl_msgs.h ${_gen}/pamctl_msgsPubSubTypes.cxx
+                 ${_gen}/pamctl_msgsPubSubTypes.h)
+  add_custom_command(OUTPUT ${_gen_files}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_gen}
+    COMMAND ${PAMCTL_FASTDDSGEN} -replace -d ${_gen} ${PAMCTL_MSGS_IDL}
+    DEPENDS ${PAMCTL_MSGS_IDL}
+    COMMENT "fastddsgen pamctl_msgs.idl (interoperability test)")
+  add_executable(idl_peer idl_peer.cpp ${_gen}/pamctl_msgs.cxx ${_gen}/pamctl_msgsPubSubTypes.cxx)
+  target_include_directories(idl_peer PRIVATE ${_gen})
+  target_link_libraries(idl_peer PRIVATE fastrtps fastcdr)
+
+  pamctl_add_test(test_idl_interop SOURCES test_idl_interop.cpp LIBS pamctl_transport_fastdds)
+  target_compile_definitions(test_idl_interop PRIVATE PAMCTL_IDL_PEER_PATH="$<TARGET_FILE:idl_peer>")
+  add_dependencies(test_idl_interop idl_peer pamctl_tool)
+endif()

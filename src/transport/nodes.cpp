@@ -303,10 +303,12 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   const NodeState before = status_.state;
   const char* rig = transport_.options().rig.c_str();
   ++stats_.samples;
-  const bool resumed = before != NodeState::kControlRunning;
-  if (!have_sample_ || m.seq <= last_seq_ || resumed) {
-    // First sample, a restarted rig (seq from 0 again) or a return after a loss: a new run.
-    if (have_sample_ && resumed && m.seq > last_seq_) stats_.lost += m.seq - last_seq_ - 1;
+  const bool returning =
+      before == NodeState::kControlSensorLost || before == NodeState::kControlRigLost;
+  const bool restarted = have_sample_ && m.seq <= last_seq_;  // a new rig run counts from 0
+  if (!have_sample_ || returning || restarted) {
+    // A new run: history from before a gap or from another run must not enter the estimate.
+    if (returning && !restarted) stats_.lost += m.seq - last_seq_ - 1;
     estimator_.reset();
     controller_.reset(0.0);
     first_stamp_ns_ = m.stamp_ns;

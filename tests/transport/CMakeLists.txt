@@ -2,6 +2,7 @@
 # participants in separate processes over 127.0.0.1 (loopback profile), each on its own domain
 # id so that parallel ctest runs do not cross-talk.
 pamctl_add_test(test_transport_core SOURCES test_transport_core.cpp LIBS pamctl_transport)
+pamctl_add_test(test_nodes SOURCES test_nodes.cpp LIBS pamctl_transport)
 
 if(TARGET pamctl_transport_fastdds)
   add_executable(transport_peer transport_peer.cpp)

@@ -1,0 +1,200 @@
+// The rig and control nodes' logic on the in-process transport, with explicit clocks: the
+// state machine of each node (waiting, running, vented / sensor lost, resumed), what they
+// publish, and that commands are clamped.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include <pamctl/error.hpp>
+#include <pamctl/simulator.hpp>
+#include <pamctl/transport.hpp>
+#include <pamctl/transport/in_process.hpp>
+#include <pamctl/transport/nodes.hpp>
+
+namespace pt = pamctl::transport;
+
+namespace {
+
+constexpr std::int64_t kPeriodNs = 100'000'000;  // 10 Hz
+
+class FixedController final : public pamctl::Controller {
+ public:
+  double command_kpa = 150.0;
+  int resets = 0;
+  std::vector<pamctl::ControlInput> inputs;
+  pamctl::ControlOutput update(const pamctl::ControlInput& in) noexcept override {
+    inputs.push_back(in);
+    pamctl::ControlOutput out;
+    out.command_kpa = command_kpa;
+    return out;
+  }
+  void reset(double) noexcept override { ++resets; }
+  std::string_view kind() const noexcept override { return "fixed"; }
+};
+
+std::vector<pt::NodeStatus> drain(pt::Subscription<pt::NodeStatus>& s) {
+  std::vector<pt::NodeStatus> out;
+  pt::NodeStatus st;
+  while (s.take(st)) out.push_back(st);
+  return out;
+}
+
+}  // namespace
+
+TEST(RigNode, AppliesCommandsVentsAfterTheDeadlineAndResumes) {
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport rig_side(bus, {}), ctl_side(bus, {});
+  pamctl::RigSimulator sim(pamctl::SimulatorParams::paper(), 5);
+  auto status = ctl_side.subscription<pt::NodeStatus>();
+  auto sensor = ctl_side.subscription<pt::SensorSample>();
+  auto command = ctl_side.publisher<pt::PressureCommand>();
+  pt::RigNode node(rig_side, sim);
+  EXPECT_EQ(node.state(), pt::NodeState::kRigWaiting);
+
+  // A synthetic clock that starts near 0: the node takes min(arrival, now) as a command's
+  // time, and real arrivals (steady clock since boot) are later than these.
+  std::int64_t t = 1'000'000'000;
+  node.tick(t);
+  EXPECT_EQ(node.applied_command_kpa(), 0.0);
+  pt::SensorSample s;
+  ASSERT_TRUE(sensor->take(s));
+  EXPECT_EQ(s.seq, 0u);
+  EXPECT_TRUE(std::isfinite(s.length_mm));
+
+  // Commands every period: applied, and the muscle shortens under pressure.
+  for (int k = 0; k < 30; ++k) {
+    pt::PressureCommand c;
+    c.seq = static_cast<std::uint64_t>(k);
+    c.pressure_kpa = 200.0;
+    command->publish(c);
+    t += kPeriodNs;
+    node.tick(t);
+    EXPECT_EQ(node.state(), pt::NodeState::kRigRunning);
+    EXPECT_EQ(node.applied_command_kpa(), 200.0);
+  }
+  pt::SensorSample last;
+  while (sensor->take(s)) last = s;
+  EXPECT_EQ(last.seq, 30u);
+  EXPECT_GT(last.pressure_kpa, 150.0);
+  EXPECT_LT(last.length_mm, 95.0);
+
+  // Commands stop. The command taken at the last tick arrived "now" in this test, so the
+  // deadline (2 periods) passes at the second tick after it: still running at +1 and +2
+  // periods, vented at +3.
+  const std::int64_t last_cmd = t;
+  t += kPeriodNs;
+  node.tick(t);
+  t += kPeriodNs;
+  node.tick(t);
+  EXPECT_EQ(node.state(), pt::NodeState::kRigRunning);
+  t += kPeriodNs;
+  EXPECT_TRUE(node.tick(t));
+  EXPECT_EQ(node.state(), pt::NodeState::kRigVented);
+  EXPECT_GT(t - last_cmd, 2 * kPeriodNs);
+  EXPECT_EQ(node.applied_command_kpa(), 0.0);
+  EXPECT_EQ(node.stats().vent_events, 1u);
+  auto statuses = drain(*status);
+  ASSERT_GE(statuses.size(), 3u);
+  EXPECT_EQ(statuses.back().state, pt::NodeState::kRigVented);
+  EXPECT_NE(statuses.back().message().find("no pressure command for"), std::string_view::npos);
+
+  // Vented for a while: pressure falls.
+  for (int k = 0; k < 20; ++k) node.tick(t += kPeriodNs);
+  while (sensor->take(s)) last = s;
+  EXPECT_LT(last.pressure_kpa, 20.0);
+
+  // Commands return.
+  pt::PressureCommand c;
+  c.pressure_kpa = 120.0;
+  command->publish(c);
+  EXPECT_TRUE(node.tick(t += kPeriodNs));
+  EXPECT_EQ(node.state(), pt::NodeState::kRigRunning);
+  EXPECT_EQ(node.applied_command_kpa(), 120.0);
+  node.stop(t);
+  EXPECT_EQ(drain(*status).back().state, pt::NodeState::kRigStopped);
+}
+
+TEST(ControlNode, CommandsEachSampleStopsOnSensorLossAndResumesWithAReset) {
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport rig_side(bus, {}), ctl_side(bus, {});
+  auto sensor = rig_side.publisher<pt::SensorSample>();
+  auto command = rig_side.subscription<pt::PressureCommand>();
+  auto estimate = rig_side.subscription<pt::LengthEstimate>();
+  auto reference = rig_side.publisher<pt::LengthReference>();
+  auto status = rig_side.subscription<pt::NodeStatus>();
+  pamctl::TruthEstimator est;
+  FixedController ctl;
+  ctl.command_kpa = 450.0;  // out of range: must be clamped
+  pt::ControlNode node(ctl_side, est, ctl, pt::ControlNodeSettings{});
+  EXPECT_EQ(node.state(), pt::NodeState::kControlWaiting);
+
+  // No reference yet: samples are estimated but not commanded.
+  std::int64_t t = 5'000'000'000;
+  pt::SensorSample s;
+  s.stamp_ns = 1'000'000'000'000;
+  s.pressure_kpa = 10.0;
+  s.length_mm = 99.0;
+  s.load_n = 1.2;
+  s.fiber = 2.0;
+  node.on_sample(s, t);
+  pt::PressureCommand c;
+  EXPECT_FALSE(command->take(c));
+  pt::LengthEstimate e;
+  ASSERT_TRUE(estimate->take(e));
+  EXPECT_EQ(e.length_mm, 99.0);
+
+  pt::LengthReference r;
+  r.length_mm = 90.0;
+  reference->publish(r);
+  for (int k = 1; k <= 10; ++k) {
+    s.seq = static_cast<std::uint64_t>(k);
+    s.stamp_ns += kPeriodNs;
+    s.length_mm = 99.0 - k;
+    node.on_sample(s, t += kPeriodNs);
+    ASSERT_TRUE(command->take(c));
+    EXPECT_EQ(c.seq, s.seq);
+    EXPECT_EQ(c.pressure_kpa, 300.0);
+    EXPECT_FALSE(node.check_peer(t + kPeriodNs / 2));
+  }
+  EXPECT_EQ(node.state(), pt::NodeState::kControlRunning);
+  ASSERT_FALSE(ctl.inputs.empty());
+  EXPECT_EQ(ctl.inputs.back().reference_mm, 90.0);
+  EXPECT_EQ(ctl.inputs.back().length_est_mm, 89.0);
+  EXPECT_NEAR(ctl.inputs.back().dt_s, 0.1, 1e-12);
+  EXPECT_NEAR(ctl.inputs.back().time_s, 1.0, 1e-12);
+
+  // Samples stop: lost at the deadline, not before.
+  EXPECT_FALSE(node.check_peer(t + 2 * kPeriodNs));
+  EXPECT_TRUE(node.check_peer(t + 2 * kPeriodNs + 1));
+  EXPECT_EQ(node.state(), pt::NodeState::kControlSensorLost);
+  EXPECT_EQ(drain(*status).back().state, pt::NodeState::kControlSensorLost);
+
+  // They return after a gap of 4 samples: counted lost, estimator and controller reset.
+  const int resets = ctl.resets;
+  s.seq = 15;
+  s.stamp_ns += 5 * kPeriodNs;
+  EXPECT_TRUE(node.on_sample(s, t += 5 * kPeriodNs));
+  EXPECT_EQ(node.state(), pt::NodeState::kControlRunning);
+  EXPECT_EQ(ctl.resets, resets + 1);
+  EXPECT_EQ(node.stats().lost, 4u);
+  EXPECT_EQ(node.stats().loss_events, 1u);
+  EXPECT_NE(drain(*status).back().message().find("resumed"), std::string_view::npos);
+}
+
+TEST(ControlNode, RejectsBadSettings) {
+  pt::ControlNodeSettings s;
+  s.max_command_kpa = 400.0;
+  EXPECT_THROW(s.validate(), pamctl::ConfigError);
+  s = {};
+  s.initial_reference_mm = -3.0;
+  EXPECT_THROW(s.validate(), pamctl::ConfigError);
+  s = {};
+  s.log_path = "/nonexistent-dir/log.csv";
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport t(bus, {});
+  pamctl::TruthEstimator est;
+  FixedController ctl;
+  EXPECT_THROW(pt::ControlNode(t, est, ctl, s), pamctl::IoError);
+}

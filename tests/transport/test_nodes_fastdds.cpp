@@ -183,13 +183,16 @@ TEST(NodesOverFastDds, ControlLogIsFlushedWhileRunningAndCompleteAfterSigint) {
   };
   const int rows_running = count_rows();
   EXPECT_GE(rows_running, 8) << "less than 1 s of rows on disk after 1.5 s of control";
+  // Interrupt just after a sample, well inside the 0.2 s flush interval: its row is only on
+  // disk if stopping drains the log.
+  Observer observer(kDomainLog);
+  ASSERT_TRUE(observer.wait_mid_period());
   control.signal(SIGINT);
   ASSERT_EQ(control.wait_exit(10s), 0) << control.output();
   const auto summary = control.wait_line("control: summary: samples=", 1s);
   ASSERT_TRUE(summary) << control.output();
   const int samples = std::stoi(summary->text.substr(summary->text.find("samples=") + 8));
   EXPECT_EQ(count_rows(), samples) << "every sample handled is in the log";
-  EXPECT_GT(samples, rows_running);
   rig.signal(SIGINT);
   EXPECT_EQ(rig.wait_exit(10s), 0);
   std::remove(log.c_str());

@@ -190,7 +190,7 @@ void relay_roundtrip(int domain, pt::Naming naming) {
   const auto code = relay.wait_exit(10s);
   ASSERT_TRUE(code.has_value()) << "relay did not exit after SIGTERM";
   EXPECT_EQ(*code, 0) << relay.output();
-  EXPECT_NE(relay.output().find("relay stopped"), std::string::npos);
+  EXPECT_TRUE(relay.wait_line("relay stopped", 2s)) << relay.output();
   EXPECT_EQ(pamctl::test::fastdds_shm_files(), shm_before);
 }
 

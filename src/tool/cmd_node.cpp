@@ -8,9 +8,14 @@
 #include "tool.hpp"
 
 #ifdef PAMCTL_HAVE_FASTDDS
+#include <sched.h>
+#include <sys/mman.h>
 #include <atomic>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/simulator.hpp>
@@ -29,6 +34,7 @@ struct CommonOptions {
   std::string transport = "default";
   bool ros2 = false;
   double duration_s = 0.0;
+  int realtime_priority = 0;
 };
 
 void add_common(CLI::App* cmd, CommonOptions& o) {
@@ -42,6 +48,10 @@ void add_common(CLI::App* cmd, CommonOptions& o) {
       ->capture_default_str();
   cmd->add_flag("--ros2", o.ros2, "ROS 2 names: rt/ topic prefix, pamctl_msgs::msg::dds_::X_");
   cmd->add_option("--duration-s", o.duration_s, "stop after this long [s] (0: until SIGINT)")
+      ->capture_default_str();
+  cmd->add_option("--realtime-priority", o.realtime_priority,
+                  "SCHED_FIFO priority 1..99 for the node and its DDS threads, memory locked "
+                  "(0: normal scheduling)")
       ->capture_default_str();
 }
 
@@ -73,6 +83,21 @@ transport::FastDdsOptions dds_options(const CommonOptions& o, const char* name) 
   d.participant_name = std::string("pamctl_") + name + "_" + o.rig;
   d.validate();
   return d;
+}
+
+// Before the participant exists, so that Fast DDS's threads inherit the policy.
+void apply_realtime(int priority) {
+  if (priority == 0) return;
+  if (priority < 1 || priority > 99)
+    throw UsageError("--realtime-priority is " + std::to_string(priority) +
+                     ", expected 0 (off) or 1..99");
+  sched_param p{};
+  p.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
+    throw UsageError(std::string("--realtime-priority: cannot switch to SCHED_FIFO: ") +
+                     std::strerror(errno) + " (needs CAP_SYS_NICE or an rtprio limit)");
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    std::fprintf(stderr, "pamctl node: warning: memory not locked: %s\n", std::strerror(errno));
 }
 
 void check_duration(double duration_s) {
@@ -145,6 +170,7 @@ void setup_node(CLI::App& app) {
     RigSimulator sim(SimulatorParams::paper(), seed);
     sim.set_load(load_n);
     install_signal_handlers();
+    apply_realtime(rig_common.realtime_priority);
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
       transport::RigNode node(*bus, sim);
@@ -176,6 +202,7 @@ void setup_node(CLI::App& app) {
     settings.initial_reference_mm = reference_mm;
     settings.log_path = log_path;
     install_signal_handlers();
+    apply_realtime(ctl_common.realtime_priority);
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
       transport::ControlNode node(*bus, *estimator, *controller, settings);

@@ -7,7 +7,7 @@ execute_process(COMMAND ${CMAKE_COMMAND} --install ${PAMCTL_BINARY_DIR} --prefix
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "cmake --install failed (${rc})")
 endif()
-set(code "import os, pamctl
+set(code "import os, pamctl, pamctl.plot, pamctl.report
 assert os.path.realpath(pamctl.__file__).startswith(os.path.realpath('${PREFIX}')), pamctl.__file__
 d = pamctl.Dataset({'time_s': [0.0, 0.1], 'pressure_kpa': [1.0, 2.0], 'fiber': [1.0, 1.0]})
 assert len(d) == 2

@@ -92,5 +92,6 @@ void bind_core(py::module_& m);
 void bind_plant(py::module_& m);
 void bind_estimators(py::module_& m);
 void bind_controllers(py::module_& m);
+void bind_sim(py::module_& m);
 
 }  // namespace pamctl::python

@@ -72,6 +72,7 @@ PYBIND11_MODULE(_pamctl, m) {
   bind_errors(m);
   bind_core(m);
   bind_plant(m);
+  bind_sim(m);
   bind_estimators(m);
   bind_controllers(m);
 }

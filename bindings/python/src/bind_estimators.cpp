@@ -95,7 +95,7 @@ void bind_estimators(py::module_& m) {
       "1), predict(dataset) (default: stream each run through update) and save(path) are "
       "optional.")
       .def(py::init<>())
-      .def("update", &Estimator::update, py::arg("sample"),
+      .def("update", py::overload_cast<const Sample&>(&Estimator::update), py::arg("sample"),
            "Feeds one sample, returns the estimate for it (streaming use).")
       .def("reset", &Estimator::reset, "Forgets all history; the next update starts a run.")
       .def("kind", [](const Estimator& e) { return std::string(e.kind()); })

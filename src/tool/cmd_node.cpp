@@ -17,7 +17,11 @@
 #include <cstdio>
 #include <cstring>
 
+#include <pamctl/controllers/pid.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/estimators/training.hpp>
 #include <pamctl/simulator.hpp>
 #include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
@@ -139,18 +143,34 @@ void setup_node(CLI::App& app) {
   rig->add_option("--seed", seed, "simulator seed")->capture_default_str();
 
   static CommonOptions ctl_common;
-  static std::string estimator_spec, controller_spec, log_path;
+  static std::string estimator_spec, controller_spec, reference_spec, log_path, plant_path;
   static double reference_mm = std::nan("");
   static double command_kpa = 0.0;
+  static double preroll_s = 0.0;
+  static std::uint64_t reference_seed = 1;
   auto* control =
       node->add_subcommand("control",
                            "estimator and controller on the rig's topics: SensorSample in, "
                            "PressureCommand and LengthEstimate out");
   add_common(control, ctl_common);
   control->add_option("--estimator", estimator_spec, "MODEL.json or truth")->required();
-  control->add_option("--controller", controller_spec, "pid, mpc or constant")->required();
-  control->add_option("--reference-mm", reference_mm,
-                      "constant reference [mm]; without it the reference topic is followed");
+  control
+      ->add_option("--controller", controller_spec, "pid, or constant (open loop at --command-kpa)")
+      ->required();
+  control->add_option("--reference", reference_spec,
+                      "step, triangle, sine, random, smooth-random or FILE.csv "
+                      "(time_s,reference_mm); without it and --reference-mm the reference "
+                      "topic is followed");
+  control->add_option("--reference-mm", reference_mm, "constant reference [mm]");
+  control->add_option("--reference-seed", reference_seed, "seed of the random references")
+      ->capture_default_str();
+  control
+      ->add_option("--preroll-s", preroll_s,
+                   "with --reference: hold its starting value this long first [s]")
+      ->capture_default_str();
+  control->add_option("--plant", plant_path,
+                      "PLANT.json from `pamctl identify` for the PID's feedforward and gain "
+                      "schedule (default: the simulated rig's)");
   control->add_option("--command-kpa", command_kpa, "pressure of --controller constant [kPa]");
   control->add_option("--log", log_path, "CSV log of every sample, flushed every 0.2 s");
 
@@ -182,30 +202,41 @@ void setup_node(CLI::App& app) {
     check_duration(ctl_common.duration_s);
     const auto topts = transport_options(ctl_common);
     const auto dopts = dds_options(ctl_common, "control");
-    std::unique_ptr<Estimator> estimator;
-    if (estimator_spec == "truth")
-      estimator = std::make_unique<TruthEstimator>();
-    else
-      throw UsageError("--estimator '" + estimator_spec +
-                       "': only 'truth' is available in this build (model files need the "
-                       "estimators component's loader)");
+    std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
+                                               ? std::make_unique<TruthEstimator>()
+                                               : load_estimator(estimator_spec);
     std::unique_ptr<Controller> controller;
     if (controller_spec == "constant") {
       if (!(command_kpa >= 0.0 && command_kpa <= 300.0))
         throw UsageError("--command-kpa is " + std::to_string(command_kpa) + ", expected [0, 300]");
       controller = std::make_unique<ConstantController>(command_kpa);
+    } else if (controller_spec == "pid") {
+      const PlantModel model =
+          plant_path.empty() ? PlantModel::simulated_rig() : load_plant_model(plant_path);
+      controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
+    } else if (controller_spec == "mpc") {
+      throw UsageError("--controller mpc: the MPC controller is not in this build yet");
     } else {
-      throw UsageError("--controller '" + controller_spec +
-                       "': expected constant (pid and mpc are not in this build yet)");
+      throw UsageError("--controller is '" + controller_spec + "', expected pid or constant");
+    }
+    if (!reference_spec.empty() && std::isfinite(reference_mm))
+      throw UsageError("--reference and --reference-mm exclude each other");
+    std::unique_ptr<ReferenceSource> reference;
+    if (!reference_spec.empty()) {
+      ReferenceSettings rs;
+      rs.seed = reference_seed;
+      reference = make_reference(reference_spec, rs);
     }
     transport::ControlNodeSettings settings;
     settings.initial_reference_mm = reference_mm;
+    settings.preroll_s = preroll_s;
     settings.log_path = log_path;
+    settings.validate();
     install_signal_handlers();
     apply_realtime(ctl_common.realtime_priority);
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
-      transport::ControlNode node(*bus, *estimator, *controller, settings);
+      transport::ControlNode node(*bus, *estimator, *controller, settings, reference.get());
       node.run(g_stop, stdout, ctl_common.duration_s);
     }
     bus.reset();

@@ -240,30 +240,31 @@ class ControlNode::Log {
 // Control node
 
 void ControlNodeSettings::validate() const {
-  if (!(min_command_kpa >= 0.0 && min_command_kpa < 300.0))
-    throw ConfigError("ControlNodeSettings.min_command_kpa",
-                      "is " + std::to_string(min_command_kpa) + ", expected [0, 300)");
-  if (!(max_command_kpa > min_command_kpa && max_command_kpa <= 300.0))
-    throw ConfigError(
-        "ControlNodeSettings.max_command_kpa",
-        "is " + std::to_string(max_command_kpa) + ", expected (min_command_kpa, 300]");
+  safety.validate();
   if (!std::isnan(initial_reference_mm) &&
       !(std::isfinite(initial_reference_mm) && initial_reference_mm > 0.0))
     throw ConfigError("ControlNodeSettings.initial_reference_mm",
                       "is " + std::to_string(initial_reference_mm) +
                           ", expected a length > 0 mm or NaN (wait for the reference topic)");
+  if (!(preroll_s >= 0.0 && preroll_s <= 600.0))
+    throw ConfigError("ControlNodeSettings.preroll_s",
+                      "is " + std::to_string(preroll_s) + ", expected [0, 600]");
+  if (preview_ticks > 10000)
+    throw ConfigError("ControlNodeSettings.preview_ticks",
+                      "is " + std::to_string(preview_ticks) + ", expected [0, 10000]");
 }
 
 ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
-                         ControlNodeSettings settings, ReferenceFunction reference)
+                         ControlNodeSettings settings, const ReferenceSource* reference)
     : transport_(transport),
       estimator_(estimator),
       controller_(controller),
-      settings_(std::move(settings)),
-      reference_fn_(std::move(reference)),
+      settings_((settings.validate(), std::move(settings))),
+      safe_(controller, settings_.safety),
+      reference_src_(reference),
+      preview_(settings_.preview_ticks, kNotMeasured),
       deadline_ns_(to_ns(transport.options().deadline_s())),
       reference_mm_(settings_.initial_reference_mm) {
-  settings_.validate();
   sensor_sub_ = transport.subscription<SensorSample>();
   reference_sub_ = transport.subscription<LengthReference>();
   command_pub_ = transport.publisher<PressureCommand>();
@@ -271,12 +272,17 @@ ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller&
   status_pub_ = transport.publisher<NodeStatus>();
   if (!settings_.log_path.empty()) log_ = std::make_unique<Log>(settings_.log_path);
   estimator_.reset();
-  controller_.reset(0.0);
+  safe_.reset(0.0);
+  controller_.reset(kNotMeasured);
   set_state(NodeState::kControlWaiting, now_stamp_ns(),
-            "control %s: up (estimator %.*s, controller %.*s), waiting for sensor samples",
+            "control %s: up (estimator %.*s, controller %.*s, reference %s), waiting for sensor "
+            "samples",
             transport.options().rig.c_str(), static_cast<int>(estimator.kind().size()),
             estimator.kind().data(), static_cast<int>(controller.kind().size()),
-            controller.kind().data());
+            controller.kind().data(),
+            reference                      ? std::string(reference->kind()).c_str()
+            : std::isfinite(reference_mm_) ? "constant"
+                                           : "topic");
 }
 
 ControlNode::~ControlNode() = default;
@@ -310,24 +316,34 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
     // A new run: history from before a gap or from another run must not enter the estimate.
     if (returning && !restarted) stats_.lost += m.seq - last_seq_ - 1;
     estimator_.reset();
-    controller_.reset(0.0);
-    first_stamp_ns_ = m.stamp_ns;
-    last_stamp_ns_ = m.stamp_ns;
+    safe_.reset(0.0);  // the rig vented: bumpless from 0 kPa, rate-limited up
+    controller_.reset(kNotMeasured);
+    first_seq_ = m.seq;
+    last_seq_ = m.seq;
   } else if (m.seq > last_seq_ + 1) {
     stats_.lost += m.seq - last_seq_ - 1;
   }
+  const double period_s = transport_.options().period_s();
+  const double dt_s =
+      m.seq > last_seq_ ? static_cast<double>(m.seq - last_seq_) * period_s : period_s;
   have_sample_ = true;
   last_seq_ = m.seq;
   last_sample_ns_ = now_ns;
 
+  // Plant time: the rig steps exactly one period per sample.
+  const double time_s = static_cast<double>(m.seq - first_seq_) * period_s - settings_.preroll_s;
   LengthReference ref;
   while (reference_sub_->take(ref))
     if (std::isfinite(ref.length_mm)) reference_mm_ = ref.length_mm;
-  const double time_s = static_cast<double>(m.stamp_ns - first_stamp_ns_) * 1e-9;
-  double dt_s = static_cast<double>(m.stamp_ns - last_stamp_ns_) * 1e-9;
-  if (!(dt_s > 0.0)) dt_s = transport_.options().period_s();
-  last_stamp_ns_ = m.stamp_ns;
-  if (reference_fn_) reference_mm_ = reference_fn_(time_s);
+  if (reference_src_) {
+    reference_mm_ = reference_src_->at(std::max(time_s, 0.0));
+    if (time_s >= 0.0)
+      reference_src_->preview(time_s, period_s, preview_.size(), preview_.data());
+    else
+      std::fill(preview_.begin(), preview_.end(), reference_mm_);
+  } else {
+    std::fill(preview_.begin(), preview_.end(), reference_mm_);
+  }
 
   const Sample sample = to_sample(m, time_s);
   const Estimate est = estimator_.update(sample);
@@ -349,11 +365,11 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
     in.pressure_kpa = m.pressure_kpa;
     in.load_n = m.load_n;
     in.estimate_status = est.status;
-    const ControlOutput out = controller_.update(in);
-    double cmd = out.command_kpa;
-    // The last line of defence: whatever the controller says, a finite command in range.
-    if (!std::isfinite(cmd)) cmd = 0.0;
-    cmd = std::clamp(cmd, settings_.min_command_kpa, settings_.max_command_kpa);
+    in.preview_mm = preview_.data();
+    in.preview_size = preview_.size();
+    const ControlOutput out = safe_.update(in);
+    // SafeController clamps and rate-limits; a non-finite command would still be a bug.
+    const double cmd = std::isfinite(out.command_kpa) ? out.command_kpa : settings_.safety.min_kpa;
     PressureCommand pc;
     pc.stamp_ns = now_stamp_ns();
     pc.seq = m.seq;
@@ -364,7 +380,7 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
       ++stats_.publish_failures;
     row.command_kpa = cmd;
     row.solve_ms = out.solve_ms;
-    row.status = is_usable(est.status) ? out.status : est.status;
+    row.status = out.status;
     row.commanded = true;
     if (before != NodeState::kControlRunning) {
       if (before == NodeState::kControlWaiting)

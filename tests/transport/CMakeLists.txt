@@ -43,3 +43,9 @@ if(TARGET pamctl_transport_fastdds AND PAMCTL_FASTDDSGEN)
   target_compile_definitions(test_idl_interop PRIVATE PAMCTL_IDL_PEER_PATH="$<TARGET_FILE:idl_peer>")
   add_dependencies(test_idl_interop idl_peer pamctl_tool)
 endif()
+
+if(TARGET pamctl_transport_fastdds)
+  pamctl_add_test(test_tracking_fastdds SOURCES test_tracking_fastdds.cpp
+                  LIBS pamctl_controllers pamctl_estimators pamctl_core)
+  add_dependencies(test_tracking_fastdds pamctl_tool)
+endif()

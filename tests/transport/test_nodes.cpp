@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -155,7 +156,11 @@ TEST(ControlNode, CommandsEachSampleStopsOnSensorLossAndResumesWithAReset) {
     node.on_sample(s, t += kPeriodNs);
     ASSERT_TRUE(command->take(c));
     EXPECT_EQ(c.seq, s.seq);
-    EXPECT_EQ(c.pressure_kpa, 300.0);
+    // The safety policy: clamped to 300 kPa, rate-limited from 0 (2000 kPa/s by default).
+    EXPECT_LE(c.pressure_kpa, std::min(300.0, 200.0 * k) + 1e-9);
+    if (k >= 2) {
+      EXPECT_EQ(c.pressure_kpa, 300.0);
+    }
     EXPECT_FALSE(node.check_peer(t + kPeriodNs / 2));
   }
   EXPECT_EQ(node.state(), pt::NodeState::kControlRunning);
@@ -177,7 +182,7 @@ TEST(ControlNode, CommandsEachSampleStopsOnSensorLossAndResumesWithAReset) {
   s.stamp_ns += 5 * kPeriodNs;
   EXPECT_TRUE(node.on_sample(s, t += 5 * kPeriodNs));
   EXPECT_EQ(node.state(), pt::NodeState::kControlRunning);
-  EXPECT_EQ(ctl.resets, resets + 1);
+  EXPECT_GT(ctl.resets, resets);
   EXPECT_EQ(node.stats().lost, 4u);
   EXPECT_EQ(node.stats().loss_events, 1u);
   EXPECT_NE(drain(*status).back().message().find("resumed"), std::string_view::npos);
@@ -185,7 +190,10 @@ TEST(ControlNode, CommandsEachSampleStopsOnSensorLossAndResumesWithAReset) {
 
 TEST(ControlNode, RejectsBadSettings) {
   pt::ControlNodeSettings s;
-  s.max_command_kpa = 400.0;
+  s.safety.hold_s = -1.0;
+  EXPECT_THROW(s.validate(), pamctl::ConfigError);
+  s = {};
+  s.preroll_s = -1.0;
   EXPECT_THROW(s.validate(), pamctl::ConfigError);
   s = {};
   s.initial_reference_mm = -3.0;

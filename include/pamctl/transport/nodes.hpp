@@ -11,11 +11,13 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
-#include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <pamctl/controllers/controller.hpp>
+#include <pamctl/controllers/reference.hpp>
+#include <pamctl/controllers/safety.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/transport.hpp>
@@ -92,28 +94,36 @@ struct ControlStats {
 
 /// Settings of the control node.
 struct ControlNodeSettings {
-  double min_command_kpa = 0.0;    ///< commands are clamped to [min, max] [kPa], [0, 300]
-  double max_command_kpa = 300.0;  ///< [kPa], (min, 300]
+  /// The safety policy every command passes through (the same as ClosedLoop's): hold, vent,
+  /// clamp to [min_kpa, max_kpa], rate limit.
+  SafetySettings safety;
   /// Reference before any LengthReference arrives [mm]; NaN: do not command until one does.
+  /// Ignored when a ReferenceSource is given.
   double initial_reference_mm = kNotMeasured;
-  std::string log_path;  ///< CSV log of every sample (empty: none), flushed every 0.2 s
+  /// With a ReferenceSource: time after the first sample during which the reference is held
+  /// at its value at 0 (ClosedLoop's closed-loop pre-roll); loop time is negative then [s].
+  double preroll_s = 0.0;
+  std::size_t preview_ticks = 20;  ///< reference preview handed to the controller, <= 10000
+  std::string log_path;            ///< CSV log of every sample (empty: none), flushed every 0.2 s
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
 };
 
-/// Reference as a function of loop time [s] -> [mm]; set to override the reference topic.
-using ReferenceFunction = std::function<double(double time_s)>;
-
-/// The controller on the rig's topics: for each SensorSample it runs the estimator and the
-/// controller and publishes a PressureCommand (seq = the sample's seq) and a LengthEstimate.
+/// The controller on the rig's topics: for each SensorSample it runs the estimator, the
+/// controller behind the safety policy (SafeController, the per-tick piece ClosedLoop uses) and
+/// publishes a PressureCommand (seq = the sample's seq) and a LengthEstimate. Loop time and
+/// the controller's dt_s come from the samples' seq and the rate (the rig steps its plant by
+/// exactly one period per sample), not from wall-clock stamps.
 /// When the sensor deadline passes or the rig's liveliness is lost it stops commanding (the
 /// rig then vents) and publishes a NodeStatus; it resumes, with estimator and controller
 /// reset, when samples return.
 class ControlNode {
  public:
-  /// `transport`, `estimator` and `controller` must outlive the node. Opens the log (IoError).
+  /// `transport`, `estimator`, `controller` and `reference` (optional: without it the node
+  /// follows the reference topic) must outlive the node. Throws ConfigError for bad settings,
+  /// IoError when the log cannot be opened.
   ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
-              ControlNodeSettings settings, ReferenceFunction reference = {});
+              ControlNodeSettings settings, const ReferenceSource* reference = nullptr);
   ~ControlNode();
 
   /// Handles one sample that arrived at steady time `now_ns`. Real-time safe. True when the
@@ -142,7 +152,9 @@ class ControlNode {
   Estimator& estimator_;
   Controller& controller_;
   ControlNodeSettings settings_;
-  ReferenceFunction reference_fn_;
+  SafeController safe_;
+  const ReferenceSource* reference_src_;
+  std::vector<double> preview_;
   std::int64_t deadline_ns_;
   std::unique_ptr<Subscription<SensorSample>> sensor_sub_;
   std::unique_ptr<Subscription<LengthReference>> reference_sub_;
@@ -156,8 +168,7 @@ class ControlNode {
   bool have_sample_ = false;
   bool had_writer_ = false;
   std::uint64_t last_seq_ = 0;
-  std::int64_t first_stamp_ns_ = 0;
-  std::int64_t last_stamp_ns_ = 0;
+  std::uint64_t first_seq_ = 0;
   std::int64_t last_sample_ns_ = 0;  // steady clock
 };
 

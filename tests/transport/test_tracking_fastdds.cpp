@@ -1,0 +1,115 @@
+// The closed loop split over DDS tracks like the in-process loop: `pamctl node rig` and
+// `pamctl node control` (separate processes, Fast DDS over 127.0.0.1) against ClosedLoop on
+// the same simulator seed, estimator, controller, reference, load, rate and pre-roll.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/pid.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/controllers/reference.hpp>
+#include <pamctl/estimators/estimator.hpp>
+#include <pamctl/simulator.hpp>
+
+#include "child_process.hpp"
+
+using namespace std::chrono_literals;
+using pamctl::test::ChildProcess;
+
+namespace {
+
+constexpr int kDomain = 69;
+constexpr std::uint64_t kSeed = 3;
+constexpr double kRateHz = 10.0;
+constexpr double kPrerollS = 2.0;
+constexpr double kDurationS = 20.0;
+constexpr double kLoadN = 1.2;
+
+struct LogRow {
+  double time_s, reference_mm, length_mm;
+  bool commanded;
+};
+
+std::vector<LogRow> read_log(const std::string& path) {
+  std::vector<LogRow> rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("time_s", 0) == 0) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    if (f.size() < 12) continue;  // a row being written
+    rows.push_back({std::stod(f[0]), std::stod(f[2]), std::stod(f[3]), f[11] == "1"});
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(NodesOverFastDds, TrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
+  // In process.
+  pamctl::ClosedLoopSettings cs;
+  cs.rate_hz = kRateHz;
+  cs.duration_s = kDurationS;
+  cs.preroll_s = kPrerollS;
+  pamctl::RigSimulator sim(pamctl::SimulatorParams::paper(), kSeed);
+  pamctl::TruthEstimator estimator;
+  pamctl::PidController pid(pamctl::PidGains::simulated_rig(), pamctl::PlantModel::simulated_rig());
+  const auto reference = pamctl::make_reference("triangle");
+  pamctl::ClosedLoop loop(sim, estimator, pid, *reference, cs);
+  const double rmse_in_process = loop.run(kSeed, pamctl::LoadProfile(kLoadN)).tracking_rmse_mm;
+  ASSERT_TRUE(std::isfinite(rmse_in_process));
+
+  // Over DDS.
+  const std::string log = ::testing::TempDir() + "pamctl_tracking_over_dds.csv";
+  std::remove(log.c_str());
+  const std::string d = std::to_string(kDomain), rate = std::to_string(kRateHz);
+  ChildProcess rig({PAMCTL_TOOL_PATH, "node", "rig", "--domain", d, "--rate-hz", rate,
+                    "--transport", "loopback", "--load-n", std::to_string(kLoadN), "--seed",
+                    std::to_string(kSeed)});
+  ChildProcess control({PAMCTL_TOOL_PATH, "node", "control", "--domain", d, "--rate-hz", rate,
+                        "--transport", "loopback", "--estimator", "truth", "--controller", "pid",
+                        "--reference", "triangle", "--preroll-s", std::to_string(kPrerollS),
+                        "--log", log});
+  ASSERT_TRUE(control.wait_line("control: control_running", 15s)) << control.output();
+  const auto end = std::chrono::steady_clock::now() + 40s;
+  std::vector<LogRow> rows;
+  while (std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(500ms);
+    rows = read_log(log);
+    if (!rows.empty() && rows.back().time_s >= kDurationS) break;
+  }
+  control.signal(SIGINT);
+  rig.signal(SIGINT);
+  ASSERT_EQ(control.wait_exit(10s), 0) << control.output();
+  ASSERT_EQ(rig.wait_exit(10s), 0) << rig.output();
+  // A loss would reset the controller mid-run: the comparison would then be about the
+  // machine's load, not the transport.
+  ASSERT_EQ(control.output().find("control_sensor_lost"), std::string::npos) << control.output();
+  ASSERT_EQ(rig.output().find("rig_vented"), std::string::npos) << rig.output();
+
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& r : read_log(log)) {
+    if (r.time_s < -1e-9 || r.time_s >= kDurationS - 1e-9) continue;
+    ASSERT_TRUE(r.commanded);
+    sum += (r.length_mm - r.reference_mm) * (r.length_mm - r.reference_mm);
+    ++n;
+  }
+  ASSERT_EQ(n, static_cast<int>(kDurationS * kRateHz)) << "every tick of the run is logged";
+  const double rmse_dds = std::sqrt(sum / n);
+  std::printf("tracking RMSE: in process %.4f mm, over DDS %.4f mm (ratio %.3f)\n", rmse_in_process,
+              rmse_dds, rmse_dds / rmse_in_process);
+  EXPECT_NEAR(rmse_dds, rmse_in_process, 0.10 * rmse_in_process);
+  std::remove(log.c_str());
+}

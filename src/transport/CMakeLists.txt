@@ -18,7 +18,9 @@ install(FILES ${PAMCTL_MSGS_IDL} DESTINATION ${CMAKE_INSTALL_DATADIR}/pamctl/idl
 # Fast DDS detection. 2.x ships the CMake package `fastrtps`, 3.x renamed it `fastdds`; both are
 # tried so that a port to 3.x only touches fastdds_transport.cpp.
 set(PAMCTL_HAVE_FASTDDS OFF CACHE INTERNAL "")
-if(NOT PAMCTL_WITH_FASTDDS STREQUAL "OFF")
+if(PAMCTL_WITH_FASTDDS STREQUAL "OFF")
+  message(STATUS "pamctl: Fast DDS transport disabled (PAMCTL_WITH_FASTDDS=OFF)")
+else()
   if(NOT PAMCTL_WITH_FASTDDS MATCHES "^(AUTO|ON)$")
     message(FATAL_ERROR "PAMCTL_WITH_FASTDDS must be AUTO, ON or OFF, not '${PAMCTL_WITH_FASTDDS}'")
   endif()

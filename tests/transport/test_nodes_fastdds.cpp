@@ -197,3 +197,29 @@ TEST(NodesOverFastDds, ControlLogIsFlushedWhileRunningAndCompleteAfterSigint) {
   EXPECT_EQ(rig.wait_exit(10s), 0);
   std::remove(log.c_str());
 }
+
+TEST(NodesOverFastDds, BadOptionsExitTwoNamingTheOption) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {{"rig", "--rate-hz", "0"}, "TransportOptions.rate_hz"},
+      {{"rig", "--transport", "shm"}, "--transport"},
+      {{"rig", "--rig", "a/b"}, "TransportOptions.rig"},
+      {{"rig", "--domain", "300"}, "FastDdsOptions.domain_id"},
+      {{"control", "--estimator", "truth", "--controller", "bang"}, "--controller"},
+      {{"control", "--estimator", "/nonexistent/model.json", "--controller", "pid"},
+       "/nonexistent/model.json"},
+      {{"control", "--estimator", "truth", "--controller", "pid", "--reference", "triangle",
+        "--reference-mm", "90"},
+       "exclude each other"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> argv = {PAMCTL_TOOL_PATH, "node"};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    ChildProcess p(argv);
+    EXPECT_EQ(p.wait_exit(10s), 2) << c.expected << "\n" << p.output();
+    EXPECT_TRUE(p.wait_line(c.expected, 2s)) << p.output();
+  }
+}

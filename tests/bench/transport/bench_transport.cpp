@@ -1,6 +1,7 @@
 // Transport benchmarks; see docs/transport.md for how to run them and what they showed.
 //
-//   bench_transport latency [--samples N] [--rate-hz HZ] [--domain D]
+//   bench_transport latency [--samples N] [--rate-hz HZ] [--domain D] [--controller C]
+//       [--estimator E] [--tool PATH-TO-pamctl]
 //     Baseline: a raw Fast DDS ping-pong (this program in `pong` mode echoes each SensorSample
 //     from its listener). Subject: `pamctl node control --estimator truth --controller ...`,
 //     which answers each SensorSample with a PressureCommand (seq = the sample's seq). Both are
@@ -241,6 +242,8 @@ int run_latency(int argc, char** argv) {
   const double rate_hz = std::stod(arg(argc, argv, "--rate-hz", "500"));
   const int domain = std::stoi(arg(argc, argv, "--domain", "90"));
   const std::string controller = arg(argc, argv, "--controller", "constant");
+  const std::string estimator = arg(argc, argv, "--estimator", "truth");
+  const std::string tool = arg(argc, argv, "--tool", PAMCTL_TOOL_PATH);
   const std::string rate = std::to_string(rate_hz);
   Participant part(domain, "bench_ping");
 
@@ -253,9 +256,9 @@ int run_latency(int argc, char** argv) {
   pong.wait_exit(10s);
 
   std::vector<std::string> cmd = {
-      PAMCTL_TOOL_PATH, "node",         "control",     "--domain",       std::to_string(domain),
-      "--rate-hz",      rate,           "--transport", "loopback",       "--estimator",
-      "truth",          "--controller", controller,    "--reference-mm", "95"};
+      tool,        "node",         "control",     "--domain",       std::to_string(domain),
+      "--rate-hz", rate,           "--transport", "loopback",       "--estimator",
+      estimator,   "--controller", controller,    "--reference-mm", "95"};
   if (controller == "constant") {
     cmd.push_back("--command-kpa");
     cmd.push_back("150");
@@ -275,8 +278,8 @@ int run_latency(int argc, char** argv) {
   std::printf("%-44s %10.1f %10.1f %5zu/%zu\n", "raw Fast DDS ping-pong (baseline)", raw.median_us,
               raw.p99_us, raw.replies, raw.sent);
   std::printf("%-44s %10.1f %10.1f %5zu/%zu\n",
-              ("sensor->estimate->command (" + controller + ")").c_str(), node.median_us,
-              node.p99_us, node.replies, node.sent);
+              ("sensor->estimate->command (" + estimator + ", " + controller + ")").c_str(),
+              node.median_us, node.p99_us, node.replies, node.sent);
   std::printf("ratio median node/raw = %.2f (target <= 2)\n", node.median_us / raw.median_us);
   std::printf("%s", control.output().c_str());
   return 0;

@@ -50,7 +50,9 @@ struct RegulatorParams {
 /// Friction (Prandtl-Ishlinskii play operators of half-widths friction_play_mm on l_bb, with
 /// weights friction_weights) shifts the length by phi(p) * sum_i w_i d_i with
 /// phi(p) = p / (p + friction_pressure_kpa), because the braid's contact force grows with the
-/// pressure (no friction in a vented muscle).
+/// pressure (no friction in a vented muscle). Rubber viscoelasticity: a part creep_fraction of
+/// that quasi-static length is reached only through a first-order creep of time constant
+/// creep_time_constant_s; the mechanics (natural_frequency_hz, damping_ratio) follow the result.
 struct MuscleParams {
   double rest_length_mm = 100.0;              ///< length vented and unloaded [mm], (0, 1000]
   double max_contraction_mm = 23.5;           ///< contraction asymptote [mm], [0, rest)
@@ -61,11 +63,14 @@ struct MuscleParams {
   double stiffening_kpa = 100.0;              ///< pressure that halves the compliance [kPa]
   std::array<double, kHysteresisElements> friction_play_mm{1.0, 2.5, 4.5};  ///< [mm], >= 0
   std::array<double, kHysteresisElements> friction_weights{0.3, 0.3, 0.4};  ///< [-], >= 0
-  double friction_pressure_kpa = 60.0;   ///< pressure at which friction is half developed
-  double natural_frequency_hz = 4.0;     ///< load-muscle mass-spring frequency [Hz], > 0
-  double damping_ratio = 0.9;            ///< well damped [-], > 0
-  double held_stiffness_n_per_mm = 2.0;  ///< force per mm the muscle is held away from its
-                                         ///< free length (force gauge, hold_length) [N/mm]
+  double friction_pressure_kpa = 60.0;  ///< pressure at which friction is half developed
+  double creep_fraction = 0.30;         ///< part of the length change that creeps [-], [0, 1]
+  double creep_time_constant_s = 4.0;   ///< viscoelastic creep time constant [s], > 0
+  double natural_frequency_hz = 4.0;    ///< load-muscle mass-spring frequency [Hz], > 0
+  double damping_ratio = 0.9;           ///< well damped [-], > 0
+  /// Clamped (hold_length): the sleeve carries the load plus this stiffness times the distance
+  /// between the clamp and the muscle's unloaded length [N/mm], >= 0.
+  double held_stiffness_n_per_mm = 3.0;
 };
 
 /// The optical fiber and its photo detector: macrobending (Eq. 1), microbending from load and
@@ -75,9 +80,9 @@ struct MuscleParams {
 /// Bend radius (Eq. 1): R = r0 / (sin(theta0) * sqrt(1 - (l / l0)^2 cos^2(theta0))).
 /// Macrobending loss [dB]: macro_gain_db * exp(-R / macro_radius_mm).
 /// Microbending loss [dB]: m = (1 - creep_fraction) * m_eq + creep_fraction * m_slow with
-///   m_eq = load_gain_db_per_n * T / (1 + T / load_saturation_n) * (1 + load_pressure_coupling
+///   m_eq = [load_gain_db_per_n * T / (1 + T / load_saturation_n) * (1 + load_pressure_coupling
 ///          * p_h / reference_pressure_kpa) + pressure_gain_db * (p_h / reference_pressure_kpa)^
-///          pressure_exponent * (1 - memory_softening * (1 - p_h / peak)),
+///          pressure_exponent] * (1 - memory_softening * (1 - p_h / peak)),
 ///   T the sleeve tension [N] (the load, or the force gauge when the length is held), p_h the
 ///   pressure through play operators of half-widths micro_play_kpa (the fiber's own
 ///   hysteresis), peak the largest p_h seen (decays towards p_h with memory_recovery_s), and
@@ -90,7 +95,7 @@ struct FiberParams {
   double theta0_deg = 25.0;               ///< Eq. 1 theta0: braid angle at l0 [deg], (0, 90)
   double macro_gain_db = 14.0;            ///< macrobending loss scale [dB], >= 0
   double macro_radius_mm = 5.0;           ///< decay radius of the macrobending loss [mm], > 0
-  double load_gain_db_per_n = 0.10;       ///< microbending per newton of sleeve tension [dB/N]
+  double load_gain_db_per_n = 0.35;       ///< microbending per newton of sleeve tension [dB/N]
   double load_saturation_n = 10.0;        ///< tension at which that gain halves [N], > 0
   double load_pressure_coupling = 1.0;    ///< growth of the load term at reference pressure [-]
   double pressure_gain_db = 0.55;         ///< microbending from pressure at reference [dB], >= 0
@@ -98,9 +103,9 @@ struct FiberParams {
   double reference_pressure_kpa = 300.0;  ///< normalising pressure [kPa], > 0
   std::array<double, kHysteresisElements> micro_play_kpa{8.0, 20.0, 40.0};  ///< [kPa], >= 0
   std::array<double, kHysteresisElements> micro_weights{0.25, 0.25, 0.25};  ///< [-], sum <= 1
-  double creep_fraction = 0.3;         ///< part of the microbending that creeps [-], [0, 1]
-  double creep_time_constant_s = 2.0;  ///< creep time constant [s], > 0
-  double memory_softening = 0.25;      ///< Mullins-like softening below the past peak [-], [0,1)
+  double creep_fraction = 0.4;         ///< part of the microbending that creeps [-], [0, 1]
+  double creep_time_constant_s = 4.0;  ///< creep time constant [s], > 0
+  double memory_softening = 0.10;      ///< Mullins-like softening below the past peak [-], [0,1)
   double memory_recovery_s = 120.0;    ///< time for the past peak to fade [s], > 0
   double led_volts = 2.6;              ///< detector output with no loss [V], > 0
   double led_drift_fraction = 0.0005;  ///< std of the slow LED drift (relative) [-], >= 0
@@ -180,7 +185,7 @@ class RigSimulator final : public Plant {
  private:
   void substep(double command_kpa, double h_s) noexcept;
   double tension_n() const noexcept;
-  double free_length_mm() const noexcept;
+  double free_length_mm(double load_n) const noexcept;
   double micro_equilibrium_db() const noexcept;
   double normal() noexcept;
 
@@ -197,6 +202,7 @@ class RigSimulator final : public Plant {
   std::array<double, kHysteresisElements> friction_y_{};  // play outputs on l_bb [mm]
   double backbone_mm_ = 0.0;
   double static_length_mm_ = 0.0;
+  double creep_length_mm_ = 0.0;
   double length_mm_ = 0.0;
   double velocity_mm_s_ = 0.0;
   std::optional<double> held_mm_;

@@ -70,6 +70,8 @@ void SimulatorParams::validate() const {
     check_nonneg(m.friction_weights[i], "muscle.friction_weights[" + std::to_string(i) + "]");
   }
   check_positive(m.friction_pressure_kpa, "muscle.friction_pressure_kpa");
+  check_range(m.creep_fraction, 0.0, 1.0, "muscle.creep_fraction");
+  check_positive(m.creep_time_constant_s, "muscle.creep_time_constant_s");
   check_range(m.natural_frequency_hz, 0.0, internal_rate_hz / 20.0, "muscle.natural_frequency_hz",
               true);
   check_range(m.damping_ratio, 0.0, 10.0, "muscle.damping_ratio", true);
@@ -133,9 +135,10 @@ void RigSimulator::reset(std::uint64_t seed) {
   peak_kpa_ = 0.0;
   time_s_ = 0.0;
   held_mm_.reset();
-  backbone_mm_ = free_length_mm();  // uses pressure 0 and no friction state
+  backbone_mm_ = free_length_mm(load_.at(time_s_));  // uses pressure 0 and no friction state
   friction_y_.fill(backbone_mm_);
   static_length_mm_ = backbone_mm_;
+  creep_length_mm_ = backbone_mm_;
   length_mm_ = backbone_mm_;
   velocity_mm_s_ = 0.0;
   micro_slow_db_ = micro_equilibrium_db();
@@ -171,11 +174,10 @@ double RigSimulator::bend_radius_mm(double length_mm) const noexcept {
   return f.r0_mm / (std::sin(th) * std::sqrt(s2));
 }
 
-double RigSimulator::free_length_mm() const noexcept {
-  // The backbone (frictionless quasi-static) length under the current pressure and load.
+double RigSimulator::free_length_mm(double load) const noexcept {
+  // The backbone (frictionless quasi-static) length under the current pressure and `load`.
   const MuscleParams& m = params_.muscle;
   const double p = std::max(pressure_kpa_, 0.0);
-  const double load = load_.at(time_s_);
   const double active = std::max(p - m.threshold_kpa, 0.0);
   const double contraction = m.max_contraction_mm * (1.0 - std::exp(-active / m.saturation_kpa)) *
                              std::max(1.0 - m.load_contraction_loss_per_n * load, 0.0);
@@ -185,9 +187,9 @@ double RigSimulator::free_length_mm() const noexcept {
 
 double RigSimulator::tension_n() const noexcept {
   // Sleeve tension: the external load; when clamped, plus the force the muscle exerts trying
-  // to reach its free length.
+  // to reach its own (unloaded) length.
   double t = load_.at(time_s_);
-  if (held_mm_) t += params_.muscle.held_stiffness_n_per_mm * (*held_mm_ - static_length_mm_);
+  if (held_mm_) t += params_.muscle.held_stiffness_n_per_mm * (*held_mm_ - free_length_mm(0.0));
   return std::max(t, 0.0);
 }
 
@@ -198,12 +200,11 @@ double RigSimulator::micro_equilibrium_db() const noexcept {
   const double rel = ph / f.reference_pressure_kpa;
   const double load_db = f.load_gain_db_per_n * t / (1.0 + t / f.load_saturation_n) *
                          (1.0 + f.load_pressure_coupling * rel);
-  // Mullins-like memory: below the largest pressure seen, the fiber is less pressed than on
-  // the virgin (first) loading.
+  const double pressure_db = f.pressure_gain_db * std::pow(rel, f.pressure_exponent);
+  // Mullins-like memory: below the largest pressure seen, the fiber sits less tightly in the
+  // braid crossings than on the virgin (first) loading.
   const double below = peak_kpa_ > 1e-9 ? 1.0 - std::min(ph / peak_kpa_, 1.0) : 0.0;
-  const double pressure_db =
-      f.pressure_gain_db * std::pow(rel, f.pressure_exponent) * (1.0 - f.memory_softening * below);
-  return load_db + pressure_db;
+  return (load_db + pressure_db) * (1.0 - f.memory_softening * below);
 }
 
 double RigSimulator::true_fiber_v() const noexcept {
@@ -243,7 +244,7 @@ void RigSimulator::substep(double command_kpa, double h_s) noexcept {
 
   // Muscle: backbone, braid friction (play operators on the backbone, scaled by the contact
   // pressure), then second-order mechanics towards that quasi-static length.
-  backbone_mm_ = free_length_mm();
+  backbone_mm_ = free_length_mm(load_.at(time_s_));
   double friction = 0.0;
   for (std::size_t i = 0; i < kHysteresisElements; ++i) {
     friction_y_[i] = play(friction_y_[i], backbone_mm_, m.friction_play_mm[i]);
@@ -251,13 +252,17 @@ void RigSimulator::substep(double command_kpa, double h_s) noexcept {
   }
   const double phi = pressure_kpa_ / (pressure_kpa_ + m.friction_pressure_kpa);
   static_length_mm_ = backbone_mm_ + phi * friction;
+  creep_length_mm_ +=
+      (static_length_mm_ - creep_length_mm_) * (1.0 - std::exp(-h_s / m.creep_time_constant_s));
+  const double target_mm =
+      (1.0 - m.creep_fraction) * static_length_mm_ + m.creep_fraction * creep_length_mm_;
   if (held_mm_) {
     length_mm_ = *held_mm_;
     velocity_mm_s_ = 0.0;
   } else {
     const double w = 2.0 * kPi * m.natural_frequency_hz;
     const double acc =
-        w * w * (static_length_mm_ - length_mm_) - 2.0 * m.damping_ratio * w * velocity_mm_s_;
+        w * w * (target_mm - length_mm_) - 2.0 * m.damping_ratio * w * velocity_mm_s_;
     velocity_mm_s_ += acc * h_s;  // semi-implicit Euler: stable for w * h << 1
     length_mm_ += velocity_mm_s_ * h_s;
   }

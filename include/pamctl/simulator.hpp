@@ -102,7 +102,7 @@ struct FiberParams {
   double pressure_exponent = 2.0;         ///< shape of the pressure microbending [-], >= 1
   double reference_pressure_kpa = 300.0;  ///< normalising pressure [kPa], > 0
   std::array<double, kHysteresisElements> micro_play_kpa{8.0, 20.0, 40.0};  ///< [kPa], >= 0
-  std::array<double, kHysteresisElements> micro_weights{0.25, 0.25, 0.25};  ///< [-], sum <= 1
+  std::array<double, kHysteresisElements> micro_weights{0.1, 0.1, 0.1};     ///< [-], sum <= 1
   double creep_fraction = 0.4;         ///< part of the microbending that creeps [-], [0, 1]
   double creep_time_constant_s = 4.0;  ///< creep time constant [s], > 0
   double memory_softening = 0.10;      ///< Mullins-like softening below the past peak [-], [0,1)
@@ -159,7 +159,8 @@ class RigSimulator final : public Plant {
   /// returns the sensors at the end: time_s, pressure_kpa (measured muscle pressure, not the
   /// command), fiber [V], load_n (force gauge), length_mm (laser), command_kpa. A non-finite
   /// command is treated as 0 kPa (vent); dt_s <= 0 or non-finite advances nothing and only
-  /// samples the sensors. Real-time safe: never throws, allocates or prints.
+  /// samples the sensors; dt_s is capped at 3600 s. Real-time safe: never throws, allocates or
+  /// prints.
   Sample step(double command_kpa, double dt_s) noexcept override;
   /// A constant external load [N] from now on (ConfigError if negative or non-finite).
   void set_load(double load_n) override;

@@ -10,6 +10,7 @@ namespace pamctl {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kMaxStepS = 3600.0;
 
 std::string num(double v) {
   char buf[64];
@@ -291,6 +292,7 @@ Sample RigSimulator::step(double command_kpa, double dt_s) noexcept {
   command_kpa = std::clamp(command_kpa, 0.0, params_.regulator.max_pressure_kpa);
   last_command_kpa_ = command_kpa;
   if (std::isfinite(dt_s) && dt_s > 0.0) {
+    dt_s = std::min(dt_s, kMaxStepS);  // bounds the work of one call
     const double n_real = std::ceil(dt_s * params_.internal_rate_hz - 1e-9);
     const long n = std::max(1L, static_cast<long>(n_real));
     const double h = dt_s / static_cast<double>(n);

@@ -15,6 +15,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <pamctl/dataset.hpp>
@@ -478,6 +479,29 @@ TEST(RigLog, FileReadInBlocksEqualsTextInMemory) {
   EXPECT_EQ(from_file.rows(), 60001u);
   EXPECT_EQ(from_file.text("note")[30000].size(), 900000u);
   EXPECT_EQ(from_file.text("note")[60000], "last");
+}
+
+TEST(RigLog, ReadsFromAPipe) {
+  // No size is known in advance (a pipe, e.g. `pamctl train --data /dev/stdin`).
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::string text = "time_s,pressure_kpa,fiber\n";
+  for (int i = 0; i < 20000; ++i) text += std::to_string(i) + ",1.5,2\n";
+  std::thread writer([&] {
+    for (std::size_t done = 0; done < text.size();) {
+      const ssize_t n =
+          ::write(fds[1], text.data() + done, std::min<std::size_t>(4096, text.size() - done));
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    ::close(fds[1]);
+  });
+  Dataset d;
+  EXPECT_NO_THROW(d = read_rig_log("/proc/self/fd/" + std::to_string(fds[0])));
+  writer.join();
+  ::close(fds[0]);
+  EXPECT_EQ(d.rows(), 20000u);
+  EXPECT_DOUBLE_EQ(d.numeric("time_s")[19999], 19999.0);
 }
 
 TEST(RigLogBadInput, VeryLongLineInAFile) {

@@ -46,11 +46,16 @@ const std::string& log_path() {
   return path;
 }
 
+/// The file's bytes, read the fastest simple way: one fread into a buffer of the file's size.
 std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return {};
+  std::fseek(f, 0, SEEK_END);
+  std::string text(static_cast<std::size_t>(std::ftell(f)), '\0');
+  std::fseek(f, 0, SEEK_SET);
+  text.resize(std::fread(text.data(), 1, text.size(), f));
+  std::fclose(f);
+  return text;
 }
 
 void BM_PamctlReadRigLog(benchmark::State& state) {

@@ -5,7 +5,8 @@
 #   driver, built with -fsanitize=fuzzer on top of PAMCTL_SANITIZE.
 add_library(pamctl_fuzz_targets STATIC targets.cpp)
 # A target for another loader adds its library here (e.g. pamctl::estimators for model files).
-target_link_libraries(pamctl_fuzz_targets PUBLIC pamctl::core)
+target_link_libraries(pamctl_fuzz_targets PUBLIC pamctl::core pamctl::estimators
+                                                 pamctl::controllers)
 pamctl_configure_target(pamctl_fuzz_targets)
 
 pamctl_add_test(test_fuzz_corpus SOURCES test_fuzz_corpus.cpp LIBS pamctl_fuzz_targets)

@@ -7,7 +7,9 @@
 #include <cstring>
 #include <optional>
 
+#include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
 
 namespace pamctl::fuzz {
@@ -109,6 +111,55 @@ void rig_log(const std::string& bytes) {
   if (format_rig_log(back, "again.csv") != once) finding("formatting is not stable");
 }
 
+void model_file(const std::string& bytes) {
+  std::unique_ptr<Estimator> e;
+  try {
+    e = parse_estimator(bytes, "fuzz.json");
+  } catch (const ModelError& err) {
+    if (std::string(err.what()).rfind("fuzz.json", 0) != 0)
+      finding("a ModelError message does not start with the file");
+    return;
+  }
+  if (!e) finding("parse_estimator returned no estimator and no error");
+  // A model that loaded must run: ticks on plausible and on missing inputs (real-time path,
+  // noexcept, no crash under the sanitizers).
+  Sample s;
+  s.time_s = 0.0;
+  s.pressure_kpa = 150.0;
+  s.fiber = 0.9;
+  s.load_n = 1.5;
+  for (std::size_t i = 0; i < e->lookback() + 1 && i < 64; ++i) (void)e->update(s);
+  (void)e->update(Sample{});
+  e->reset();
+}
+
+void plant_file(const std::string& bytes) {
+  PlantModel m;
+  try {
+    m = parse_plant_model(bytes, "fuzz.json");
+  } catch (const ModelError& err) {
+    if (std::string(err.what()).rfind("fuzz.json", 0) != 0)
+      finding("a ModelError message does not start with the file");
+    return;
+  }
+  // What loads is valid, writes, and loads back to the same text (under the same file name:
+  // parse_plant_model records the name it was given in fit.source).
+  try {
+    m.validate();
+  } catch (const Error& err) {
+    finding(std::string("parse_plant_model accepted a model validate() refuses: ") + err.what());
+  }
+  const std::string once = to_json(m);
+  try {
+    if (to_json(parse_plant_model(once, "fuzz.json")) != once)
+      finding("plant file: to_json -> parse -> to_json is not stable");
+  } catch (const ModelError& err) {
+    finding(std::string("parse_plant_model refused what to_json wrote: ") + err.what());
+  }
+  (void)m.static_length_mm(150.0, 1.5);
+  (void)m.inverse_static_kpa(90.0, 1.5);
+}
+
 }  // namespace
 
 const std::vector<FuzzTarget>& targets() {
@@ -119,6 +170,8 @@ const std::vector<FuzzTarget>& targets() {
   // files in tests/fuzz/corpus/<name>/.
   static const std::vector<FuzzTarget> all = {
       {"rig_log", rig_log},
+      {"model_file", model_file},
+      {"plant_file", plant_file},
   };
   return all;
 }

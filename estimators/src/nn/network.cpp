@@ -148,7 +148,9 @@ ScratchPlan plan_scratch(const NetworkSpec& spec) {
   const std::size_t t = static_cast<std::size_t>(spec.lookback);
   std::size_t hmax = 0;
   for (int h : spec.hidden) hmax = std::max<std::size_t>(hmax, static_cast<std::size_t>(h));
-  const std::size_t gate_rows = spec.arch == Arch::kLstm ? 4 * hmax : hmax;
+  const std::size_t unit = simd::kGemmPanel * simd::kLanes;  // the GEMM's whole panels
+  const std::size_t gate_rows =
+      spec.arch == Arch::kLstm ? (4 * hmax + unit - 1) / unit * unit : hmax;
   ScratchPlan p;
   std::size_t at = 0;
   p.proj = at;
@@ -174,21 +176,47 @@ float* aligned_base(std::vector<float>& v) {
 
 }  // namespace
 
+void PackedMatrix::pack(const float* row_major, int r, int c, int panel_packets,
+                        bool whole_panels) {
+  rows = r;
+  cols = c;
+  panel = panel_packets;
+  const int unit = whole_panels ? panel * simd::kLanes : simd::kLanes;
+  padded_rows = (r + unit - 1) / unit * unit;
+  data.assign(static_cast<std::size_t>(padded_rows) * c, 0.0f);
+  for (int r0 = 0; r0 < padded_rows; r0 += panel * simd::kLanes) {
+    const int width = std::min(panel * simd::kLanes, padded_rows - r0);
+    float* dst = data.data() + static_cast<std::ptrdiff_t>(r0) * c;
+    for (int k = 0; k < c; ++k)
+      for (int i = 0; i < width; ++i) {
+        const int row = r0 + i;
+        dst[static_cast<std::ptrdiff_t>(k) * width + i] =
+            row < r ? row_major[static_cast<std::ptrdiff_t>(row) * c + k] : 0.0f;
+      }
+  }
+}
+
 void Network::Impl::refresh() {
   const std::size_t layers = spec.hidden.size();
   const bool lstm = spec.arch == Arch::kLstm;
   w_ih_cm.resize(layers);
-  w_hh_cm.resize(lstm ? layers : 0);
   bias.resize(layers);
   for (std::size_t l = 0; l < layers; ++l) {
     const Block& bi = layout.params[layout.w_ih[l]];
     w_ih_cm[l] = RowMap<float>(params.data() + bi.offset, bi.rows(), bi.cols());
-    if (lstm) {
-      const Block& bh = layout.params[layout.w_hh[l]];
-      w_hh_cm[l] = RowMap<float>(params.data() + bh.offset, bh.rows(), bh.cols());
-    }
     const Block& bb = layout.params[layout.bias[l]];
     bias[l] = VecMap<float>(params.data() + bb.offset, bb.rows());
+  }
+  w_ih_packed.resize(lstm ? layers : 0);
+  w_hh_packed.resize(lstm ? layers : 0);
+  bias_padded.resize(lstm ? layers : 0);
+  for (std::size_t l = 0; lstm && l < layers; ++l) {
+    const Block& bi = layout.params[layout.w_ih[l]];
+    const Block& bh = layout.params[layout.w_hh[l]];
+    w_ih_packed[l].pack(params.data() + bi.offset, bi.rows(), bi.cols(), simd::kGemmPanel, true);
+    w_hh_packed[l].pack(params.data() + bh.offset, bh.rows(), bh.cols(), simd::kGemvPanel, false);
+    bias_padded[l].assign(static_cast<std::size_t>(w_ih_packed[l].padded_rows), 0.0f);
+    std::copy_n(bias[l].data(), bias[l].size(), bias_padded[l].begin());
   }
   const int h = spec.hidden.back();
   if (spec.batchnorm) {

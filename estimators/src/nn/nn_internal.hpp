@@ -54,6 +54,19 @@ inline int layer_input(const NetworkSpec& spec, std::size_t l) {
   return l == 0 ? spec.inputs : spec.hidden[l - 1];
 }
 
+/// Weights packed for the inference kernels: rows padded to whole SIMD packets and cut into
+/// panels of `panel` packets; inside a panel, column k's rows are contiguous (k-major), so that
+/// a kernel streams each panel sequentially.
+struct PackedMatrix {
+  int rows = 0, cols = 0;  // logical
+  int padded_rows = 0;     // rows rounded up to whole packets (zero rows added)
+  int panel = 0;           // packets per panel
+  std::vector<float, Eigen::aligned_allocator<float>> data;
+  /// Packs a row-major [rows x cols] matrix. whole_panels: pad the rows to whole panels (the
+  /// GEMM needs that); otherwise the last panel holds the remaining packets.
+  void pack(const float* row_major, int rows, int cols, int panel_packets, bool whole_panels);
+};
+
 struct Network::Impl {
   NetworkSpec spec;
   Layout layout;
@@ -62,8 +75,9 @@ struct Network::Impl {
   bool hard_sigmoid = false;
 
   // Inference caches, rebuilt by refresh() whenever params/buffers change.
-  std::vector<Eigen::MatrixXf> w_ih_cm;  // [4H x D] (MLP: [H x D]) column-major
-  std::vector<Eigen::MatrixXf> w_hh_cm;  // [4H x H] column-major
+  std::vector<Eigen::MatrixXf> w_ih_cm;                // [4H x D] (MLP: [H x D]) column-major
+  std::vector<PackedMatrix> w_ih_packed, w_hh_packed;  // LSTM only
+  std::vector<std::vector<float, Eigen::aligned_allocator<float>>> bias_padded;  // LSTM
   std::vector<Eigen::VectorXf> bias;
   Eigen::VectorXf bn_scale, bn_shift;  // BN folded: y = scale * h + shift
   Eigen::VectorXf alpha;

@@ -7,6 +7,107 @@
 
 namespace pamctl::nn {
 
+namespace simd {
+
+using Packet = Eigen::internal::packet_traits<float>::type;
+inline constexpr int kLanes = Eigen::internal::packet_traits<float>::size;
+// Packets per panel: the GEMV keeps one accumulator per packet (8 hide the FMA latency on two
+// FMA ports); the GEMM keeps kGemmPanel x kGemmCols accumulators in registers.
+inline constexpr int kGemvPanel = 8;
+inline constexpr int kGemmPanel = kLanes >= 16 ? 4 : 2;
+inline constexpr int kGemmCols = 6;
+
+inline int padded(int rows) { return (rows + kLanes - 1) / kLanes * kLanes; }
+
+/// z[0..rows) += W h for one panel of NP packets (k-major panel data). Aligned z.
+template <int NP>
+inline void gemv_panel(const float* w, int k_count, const float* h, float* z) noexcept {
+  using namespace Eigen::internal;
+  Packet acc[NP];
+  for (int i = 0; i < NP; ++i) acc[i] = pload<Packet>(z + i * kLanes);
+  for (int k = 0; k < k_count; ++k) {
+    const Packet hk = pset1<Packet>(h[k]);
+    const float* wk = w + static_cast<std::ptrdiff_t>(k) * NP * kLanes;
+    for (int i = 0; i < NP; ++i) acc[i] = pmadd(pload<Packet>(wk + i * kLanes), hk, acc[i]);
+  }
+  for (int i = 0; i < NP; ++i) pstore(z + i * kLanes, acc[i]);
+}
+
+/// z (padded_rows, aligned) += W h.
+inline void gemv(const PackedMatrix& w, const float* h, float* z) noexcept {
+  const float* data = w.data.data();
+  for (int r0 = 0; r0 < w.padded_rows; r0 += w.panel * kLanes) {
+    const int np = std::min(w.panel, (w.padded_rows - r0) / kLanes);
+    const float* panel = data + static_cast<std::ptrdiff_t>(r0) * w.cols;
+    switch (np) {
+#define PAMCTL_GEMV_CASE(n)                  \
+  case n:                                    \
+    gemv_panel<n>(panel, w.cols, h, z + r0); \
+    break;
+      PAMCTL_GEMV_CASE(1)
+      PAMCTL_GEMV_CASE(2)
+      PAMCTL_GEMV_CASE(3)
+      PAMCTL_GEMV_CASE(4)
+      PAMCTL_GEMV_CASE(5)
+      PAMCTL_GEMV_CASE(6)
+      PAMCTL_GEMV_CASE(7)
+      PAMCTL_GEMV_CASE(8)
+#undef PAMCTL_GEMV_CASE
+      default:
+        break;
+    }
+  }
+}
+
+/// Columns t0..t0+NC of P (leading dimension ldp, aligned) = bias + W X for one panel of NP
+/// packets; X column-major [k_count x T] with leading dimension ldx.
+template <int NP, int NC>
+inline void gemm_block(const float* w, int k_count, const float* x, int ldx, const float* bias,
+                       float* p, int ldp) noexcept {
+  using namespace Eigen::internal;
+  Packet acc[NP][NC];
+  for (int i = 0; i < NP; ++i) {
+    const Packet b = pload<Packet>(bias + i * kLanes);
+    for (int j = 0; j < NC; ++j) acc[i][j] = b;
+  }
+  for (int k = 0; k < k_count; ++k) {
+    Packet wk[NP];
+    for (int i = 0; i < NP; ++i)
+      wk[i] = pload<Packet>(w + static_cast<std::ptrdiff_t>(k) * NP * kLanes + i * kLanes);
+    for (int j = 0; j < NC; ++j) {
+      const Packet xj = pset1<Packet>(x[static_cast<std::ptrdiff_t>(j) * ldx + k]);
+      for (int i = 0; i < NP; ++i) acc[i][j] = pmadd(wk[i], xj, acc[i][j]);
+    }
+  }
+  for (int j = 0; j < NC; ++j)
+    for (int i = 0; i < NP; ++i)
+      pstore(p + static_cast<std::ptrdiff_t>(j) * ldp + i * kLanes, acc[i][j]);
+}
+
+template <int NP>
+inline void gemm_panel(const float* w, int k_count, const float* x, int ldx, int cols,
+                       const float* bias, float* p, int ldp) noexcept {
+  int t = 0;
+  for (; t + kGemmCols <= cols; t += kGemmCols)
+    gemm_block<NP, kGemmCols>(w, k_count, x + static_cast<std::ptrdiff_t>(t) * ldx, ldx, bias,
+                              p + static_cast<std::ptrdiff_t>(t) * ldp, ldp);
+  for (; t < cols; ++t)
+    gemm_block<NP, 1>(w, k_count, x + static_cast<std::ptrdiff_t>(t) * ldx, ldx, bias,
+                      p + static_cast<std::ptrdiff_t>(t) * ldp, ldp);
+}
+
+/// P [padded_rows x cols] (leading dimension ldp, aligned) = bias + W X. `w` must be packed in
+/// whole panels of kGemmPanel packets.
+inline void gemm(const PackedMatrix& w, const float* x, int ldx, int cols, const float* bias,
+                 float* p, int ldp) noexcept {
+  const float* data = w.data.data();
+  for (int r0 = 0; r0 < w.padded_rows; r0 += kGemmPanel * kLanes)
+    gemm_panel<kGemmPanel>(data + static_cast<std::ptrdiff_t>(r0) * w.cols, w.cols, x, ldx, cols,
+                           bias + r0, p + r0, ldp);
+}
+
+}  // namespace simd
+
 /// In-place gate activation on a segment: the logistic sigmoid (Eigen's vectorised rational
 /// approximation, a few ulp) or hard_sigmoid clip(0.2 x + 0.5, 0, 1).
 template <typename Seg>
@@ -33,23 +134,20 @@ inline void infer_window(const Network::Impl& m, const float* window, float* out
   if (spec.arch == Arch::kLstm) {
     for (std::size_t l = 0; l < layers; ++l) {
       const int h = spec.hidden[l];
-      const Map<const MatrixXf> xs(x, d, steps);
-      Map<MatrixXf> p(proj, 4 * h, steps);
-      Map<MatrixXf> hs(bufs[l % 2], h, steps);
+      const PackedMatrix& w_ih = m.w_ih_packed[l];
+      const int ldp = w_ih.padded_rows;
+      float* hs = bufs[l % 2];
       Map<VectorXf> c(cell, h);
-      const MatrixXf& w_ih = m.w_ih_cm[l];
-      const MatrixXf& w_hh = m.w_hh_cm[l];
+      // All input projections of the window in one GEMM (bias included).
+      simd::gemm(w_ih, x, d, steps, m.bias_padded[l].data(), proj, ldp);
       for (int t = 0; t < steps; ++t) {
-        p.col(t) = m.bias[l];
-        p.col(t).noalias() += w_ih * xs.col(t);
-      }
-      for (int t = 0; t < steps; ++t) {
-        auto z = p.col(t);
-        if (t > 0) z.noalias() += w_hh * hs.col(t - 1);
-        auto zi = z.segment(0, h).array();
-        auto zf = z.segment(h, h).array();
-        auto zg = z.segment(2 * h, h).array();
-        auto zo = z.segment(3 * h, h).array();
+        float* zt = proj + static_cast<std::ptrdiff_t>(t) * ldp;
+        if (t > 0) simd::gemv(m.w_hh_packed[l], hs + static_cast<std::ptrdiff_t>(t - 1) * h, zt);
+        Map<Eigen::ArrayXf> z(zt, 4 * h);
+        auto zi = z.segment(0, h);
+        auto zf = z.segment(h, h);
+        auto zg = z.segment(2 * h, h);
+        auto zo = z.segment(3 * h, h);
         gate_activation(zi, m.hard_sigmoid);
         gate_activation(zf, m.hard_sigmoid);
         gate_activation(zo, m.hard_sigmoid);
@@ -58,9 +156,9 @@ inline void infer_window(const Network::Impl& m, const float* window, float* out
           c.array() = zi * zg;
         else
           c.array() = zf * c.array() + zi * zg;
-        hs.col(t).array() = zo * c.array().tanh();
+        Map<Eigen::ArrayXf>(hs + static_cast<std::ptrdiff_t>(t) * h, h) = zo * c.array().tanh();
       }
-      x = bufs[l % 2];
+      x = hs;
       d = h;
     }
     // The head sees the last step only.

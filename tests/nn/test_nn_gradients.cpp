@@ -47,7 +47,10 @@ void perturb(Network& net, unsigned seed) {
   net.set_parameters(ts);
 }
 
-std::vector<double> to_double(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+template <typename V>
+std::vector<double> to_double(const V& v) {
+  return {v.begin(), v.end()};
+}
 
 void check_gradients(const NetworkSpec& spec, unsigned seed) {
   Network net(spec, seed);

@@ -30,10 +30,10 @@ void add_block(std::vector<Block>& blocks, std::size_t& size, std::string name,
   Block b;
   b.name = std::move(name);
   b.shape = std::move(shape);
-  b.offset = size;
+  b.offset = (size + kBlockAlign - 1) / kBlockAlign * kBlockAlign;
   b.size = 1;
   for (int d : b.shape) b.size *= static_cast<std::size_t>(d);
-  size += b.size;
+  size = b.offset + b.size;
   blocks.push_back(std::move(b));
 }
 
@@ -127,6 +127,7 @@ Layout make_layout(const NetworkSpec& spec) {
   add_block(lay.params, lay.param_size, "out.weight", {spec.outputs, h});
   lay.out_b = static_cast<int>(lay.params.size());
   add_block(lay.params, lay.param_size, "out.bias", {spec.outputs});
+  for (const Block& b : lay.params) lay.param_count += b.size;
   return lay;
 }
 
@@ -311,12 +312,12 @@ Network::~Network() = default;
 
 const NetworkSpec& Network::spec() const noexcept { return impl_->spec; }
 
-std::size_t Network::parameter_count() const noexcept { return impl_->layout.param_size; }
+std::size_t Network::parameter_count() const noexcept { return impl_->layout.param_count; }
 
 std::vector<Tensor> Network::parameters() const {
   const Impl& m = *impl_;
   std::vector<Tensor> out;
-  auto emit = [&out](const Block& b, const std::vector<float>& flat) {
+  auto emit = [&out](const Block& b, const AlignedVector<float>& flat) {
     Tensor t;
     t.name = b.name;
     t.shape = b.shape;
@@ -341,9 +342,9 @@ void Network::set_parameters(const std::vector<Tensor>& tensors) {
   for (const Tensor& t : tensors) {
     if (!by_name.emplace(t.name, &t).second) throw ModelError("", t.name, "tensor given twice");
   }
-  std::vector<float> params(m.params.size()), buffers(m.buffers.size());
+  AlignedVector<float> params(m.params.size(), 0.0f), buffers(m.buffers.size(), 0.0f);
   std::size_t used = 0;
-  auto take = [&](const Block& b, std::vector<float>& flat, bool positive) {
+  auto take = [&](const Block& b, AlignedVector<float>& flat, bool positive) {
     auto it = by_name.find(b.name);
     if (it == by_name.end()) throw ModelError("", b.name, "missing tensor");
     const Tensor& t = *it->second;

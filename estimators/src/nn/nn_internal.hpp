@@ -20,6 +20,13 @@
 
 namespace pamctl::nn {
 
+/// Flat arrays whose every block starts on a 64-byte boundary: Eigen's vectorised loops then
+/// split them the same way on every run, which keeps training bit-reproducible (its scalar
+/// and packet paths round differently).
+template <typename S>
+using AlignedVector = std::vector<S, Eigen::aligned_allocator<S>>;
+inline constexpr std::size_t kBlockAlign = 16;  // floats; block offsets are multiples of this
+
 /// One named block of the flat parameter (or buffer) array; values row-major.
 struct Block {
   std::string name;
@@ -33,10 +40,11 @@ struct Block {
 /// Where every tensor lives in the flat arrays. Trainable parameters come first in
 /// Network::parameters() order, then the buffers.
 struct Layout {
-  std::vector<Block> params;   // trainable
-  std::vector<Block> buffers;  // BN running statistics
-  std::size_t param_size = 0;
-  std::size_t buffer_size = 0;
+  std::vector<Block> params;    // trainable
+  std::vector<Block> buffers;   // BN running statistics
+  std::size_t param_size = 0;   // flat size including alignment padding
+  std::size_t buffer_size = 0;  // flat size including alignment padding
+  std::size_t param_count = 0;  // trainable values
   // Block indices into params (-1 when absent). MLP layers use w_ih for the dense weight.
   std::vector<int> w_ih, w_hh, bias;
   int bn_w = -1, bn_b = -1, alpha = -1, out_w = -1, out_b = -1;
@@ -70,8 +78,8 @@ struct PackedMatrix {
 struct Network::Impl {
   NetworkSpec spec;
   Layout layout;
-  std::vector<float> params;   // flat, layout.params
-  std::vector<float> buffers;  // flat, layout.buffers
+  AlignedVector<float> params;   // flat, layout.params (padding zero)
+  AlignedVector<float> buffers;  // flat, layout.buffers
   bool hard_sigmoid = false;
 
   // Inference caches, rebuilt by refresh() whenever params/buffers change.
@@ -193,7 +201,7 @@ void update_running_stats(const Network::Impl& net, S* buffers, const HeadTape<S
 /// PyTorch's Adam (no weight decay, no amsgrad) over a flat array.
 template <typename S>
 struct Adam {
-  std::vector<S> m, v;
+  AlignedVector<S> m, v;
   long step = 0;
   void reset(std::size_t size) {
     m.assign(size, S(0));

@@ -90,7 +90,7 @@ struct Stepper {
   const Network::Impl& net;
   int threads;
   std::vector<Tape<float>> fwd, bwd;
-  std::vector<std::vector<float>> grads;  // per thread, body blocks only are meaningful
+  std::vector<AlignedVector<float>> grads;  // per thread, body blocks only are meaningful
   HeadTape<float> head;
   std::size_t body_size;  // the body's blocks come first in the flat layout
 
@@ -182,7 +182,7 @@ double loss_and_gradients(const Network& net, const float* windows, const float*
                     std::to_string(count) + " windows; BatchNorm in training mode needs >= 2");
   std::vector<std::size_t> idx(count);
   std::iota(idx.begin(), idx.end(), std::size_t{0});
-  std::vector<float> grad(m.layout.param_size, 0.0f);
+  AlignedVector<float> grad(m.layout.param_size, 0.0f);
   Stepper step(m, 1);
   const double loss = step.run(m.params.data(), nullptr, windows, targets, idx.data(),
                                static_cast<int>(count), grad.data());
@@ -239,8 +239,8 @@ TrainResult train(Network& network, const float* windows, const float* targets, 
   Stepper step(m, opt.threads);
   Adam<float> adam;
   adam.reset(m.layout.param_size);
-  std::vector<float> grad(m.layout.param_size, 0.0f);
-  std::vector<float> best_params = m.params, best_buffers = m.buffers;
+  AlignedVector<float> grad(m.layout.param_size, 0.0f);
+  AlignedVector<float> best_params = m.params, best_buffers = m.buffers;
 
   TrainResult result;
   result.best_val_loss = std::numeric_limits<double>::infinity();

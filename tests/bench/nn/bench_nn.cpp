@@ -4,6 +4,7 @@
 // Baseline in the same session: /usr/bin/python3 tests/bench/nn/torch_baseline.py
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <pamctl/estimators/nn.hpp>
 #include <random>
 #include <vector>
@@ -91,10 +92,16 @@ void BM_PaperLstmTrainEpoch(benchmark::State& state) {
   opt.epochs = 1;
   opt.val_split = 0.0;
   opt.threads = static_cast<int>(state.range(0));
+  double cpu_s = 0.0;
   for (auto _ : state) {
     Network net(spec, 1);
+    const std::clock_t c0 = std::clock();  // process CPU time: all threads
     pamctl::nn::train(net, windows.data(), targets.data(), count, opt);
+    cpu_s += static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   }
+  // On a shared machine wall time includes waiting for a core; process CPU time / threads is
+  // what the epoch takes on idle cores.
+  state.counters["process_cpu_s"] = cpu_s / static_cast<double>(state.iterations());
   report_flops(state, 3.0 * window_flops(spec) * count);  // forward + backward ~ 3x forward
 }
 BENCHMARK(BM_PaperLstmTrainEpoch)

@@ -1,18 +1,257 @@
+#include <cmath>
 #include <pamctl/error.hpp>
+#include <pamctl/estimators/neural_estimator.hpp>
+#include <utility>
 
 #include "neural_loader.hpp"
+#include "training_data.hpp"
 
-namespace pamctl::detail {
+namespace pamctl {
+namespace {
 
-// Until the neural-network engine lands the neural kinds are refused with a clear message.
+const char* arch_name(nn::Arch a) { return a == nn::Arch::kLstm ? "lstm" : "mlp"; }
+
+std::string schedule_name(LrSchedule s) {
+  switch (s) {
+    case LrSchedule::kConstant:
+      return "constant";
+    case LrSchedule::kCosine:
+      return "cosine";
+    case LrSchedule::kPlateau:
+      return "plateau";
+  }
+  return "constant";
+}
+
+// Strips the "<model>: field 'x': " prefix a file-less ModelError carries.
+std::string detail_of(const Error& e, const std::string& field) {
+  std::string s = e.what();
+  const std::string prefix = "<model>: field '" + field + "': ";
+  if (s.compare(0, prefix.size(), prefix) == 0) return s.substr(prefix.size());
+  return s;
+}
+
+}  // namespace
+
+NeuralEstimator::NeuralEstimator(ModelInfo info, nn::Network network)
+    : ModelEstimator(std::move(info)), net_(std::move(network)), ws_(net_.make_workspace()) {
+  const ModelInfo& i = this->info();
+  const nn::NetworkSpec& s = net_.spec();
+  if (i.kind != arch_name(s.arch))
+    throw ModelError(
+        "", "kind",
+        "\"" + i.kind + "\" does not match the architecture \"" + arch_name(s.arch) + "\"");
+  if (static_cast<std::size_t>(s.inputs) != i.inputs.size())
+    throw ModelError("", "inputs",
+                     "the network takes " + std::to_string(s.inputs) + " inputs, the file names " +
+                         std::to_string(i.inputs.size()));
+  if (static_cast<std::size_t>(s.outputs) != i.targets.size())
+    throw ModelError("", "targets",
+                     "the network has " + std::to_string(s.outputs) + " outputs, the file names " +
+                         std::to_string(i.targets.size()));
+  if (static_cast<std::size_t>(s.lookback) != i.lookback)
+    throw ModelError("", "lookback", "the network's lookback is " + std::to_string(s.lookback));
+}
+
+void NeuralEstimator::infer(const float* window, float* out) noexcept {
+  net_.infer(window, out, *ws_);
+}
+
+void NeuralEstimator::infer_batch(const float* windows, std::size_t count, float* out,
+                                  int threads) const {
+  net_.infer_batch(windows, count, out, threads);
+}
+
+void NeuralEstimator::save(const std::string& path) const {
+  model_file::Json header = model_file::info_to_json(info());
+  const nn::NetworkSpec& s = net_.spec();
+  header["architecture"] = {
+      {"type", arch_name(s.arch)},
+      {"hidden", s.hidden},
+      {"batchnorm", s.batchnorm},
+      {"batchnorm_eps", 1e-5},
+      {"prelu", s.prelu},
+      {"recurrent_activation", s.recurrent_activation},
+      {"output", "last step of the window"},
+  };
+  std::vector<model_file::TensorData> tensors;
+  for (auto& t : net_.parameters())
+    tensors.push_back({std::move(t.name), std::move(t.shape), std::move(t.values)});
+  model_file::write_model(path, header, tensors);
+}
+
+namespace detail {
+
 std::unique_ptr<Estimator> load_neural(const model_file::Json& doc, const model_file::Reader& r) {
-  r.fail("kind", "this build has no neural-network engine for kind " + doc.at("kind").dump());
+  ModelInfo info = model_file::info_from_json(doc, r);
+  const model_file::Json& a = r.at(doc, "architecture", "");
+  nn::NetworkSpec spec;
+  const std::string type = r.string_at(a, "type", "architecture");
+  if (type != info.kind)
+    r.fail("architecture.type",
+           "expected \"" + info.kind + "\" (the kind), found \"" + type + "\"");
+  spec.arch = info.kind == "lstm" ? nn::Arch::kLstm : nn::Arch::kMlp;
+  spec.inputs = static_cast<int>(info.inputs.size());
+  spec.outputs = static_cast<int>(info.targets.size());
+  spec.lookback = static_cast<int>(info.lookback);
+  spec.hidden.clear();
+  const model_file::Json& hidden = r.at(a, "hidden", "architecture");
+  if (!hidden.is_array() || hidden.empty())
+    r.fail("architecture.hidden", "expected a non-empty array of layer sizes");
+  for (const auto& h : hidden) {
+    if (!h.is_number_integer()) r.fail("architecture.hidden", "expected integer layer sizes");
+    spec.hidden.push_back(h.get<int>());
+  }
+  spec.batchnorm = r.bool_at(a, "batchnorm", "architecture");
+  spec.prelu = r.bool_at(a, "prelu", "architecture");
+  if (spec.arch == nn::Arch::kLstm)
+    spec.recurrent_activation = r.string_at(a, "recurrent_activation", "architecture");
+  if (spec.batchnorm) {
+    const double eps = r.number_at(a, "batchnorm_eps", "architecture");
+    // The engine's BatchNorm uses PyTorch's 1e-5; importers fold another epsilon into the
+    // running variance (docs/model-format.md), so any other value here is a converter bug.
+    if (std::abs(eps - 1e-5) > 1e-12)
+      r.fail(
+          "architecture.batchnorm_eps",
+          "expected 1e-05 (fold other epsilons into bn.running_var), found " + std::to_string(eps));
+  }
+  try {
+    spec.validate();
+  } catch (const ConfigError& e) {
+    std::string field = e.field();
+    if (field.rfind("NetworkSpec.", 0) == 0) field = field.substr(12);
+    r.fail("architecture." + field, e.what());
+  }
+  std::vector<nn::Tensor> tensors;
+  const int units = spec.hidden.back();
+  for (auto& t : model_file::tensors_from_json(doc, r)) {
+    // A Keras PReLU after a sequence layer has one row of slopes per time step; only the last
+    // step reaches the output, so its row is the one used (the file keeps all of them).
+    if (t.name == "prelu.alpha" && t.shape.size() == 2 && t.shape[1] == units) {
+      if (t.shape[0] != 1 && t.shape[0] != spec.lookback)
+        r.fail("weights.prelu.alpha.shape",
+               "expected [" + std::to_string(units) + "], [1, " + std::to_string(units) +
+                   "] or [lookback=" + std::to_string(spec.lookback) + ", " +
+                   std::to_string(units) + "], found [" + std::to_string(t.shape[0]) + ", " +
+                   std::to_string(t.shape[1]) + "]");
+      const auto last = static_cast<std::size_t>(t.shape[0] - 1) * static_cast<std::size_t>(units);
+      t.values.erase(t.values.begin(), t.values.begin() + static_cast<std::ptrdiff_t>(last));
+      t.shape = {units};
+    }
+    tensors.push_back({std::move(t.name), std::move(t.shape), std::move(t.values)});
+  }
+  nn::Network net(spec, 0);
+  try {
+    net.set_parameters(tensors);
+  } catch (const ModelError& e) {
+    r.fail("weights." + e.field(), detail_of(e, e.field()));
+  }
+  auto est = std::make_unique<NeuralEstimator>(std::move(info), std::move(net));
+  return est;
 }
 
-std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset&,
-                                             const TrainSettings&, TrainSummary*) {
-  throw ConfigError("model", std::string("this build cannot train ") + to_string(kind) +
-                                 " models yet (no neural-network engine)");
+std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& data,
+                                             const TrainSettings& s, TrainSummary* summary) {
+  const bool lstm = kind == EstimatorKind::kLstm;
+  const std::size_t lookback = lstm ? s.lookback : 1;
+  ModelInfo info = make_info(lstm ? "lstm" : "mlp", s.inputs, s.targets, s.filter_window, lookback);
+  // Normalisation fitted on the filtered training inputs and the raw targets.
+  const Eigen::MatrixXd x = filtered_inputs(data, s.inputs, s.filter_window);
+  const Eigen::MatrixXd y = columns(data, s.targets);
+  fit_normalisation(x, info.preprocessing.input_mean, info.preprocessing.input_std);
+  fit_normalisation(y, info.preprocessing.target_mean, info.preprocessing.target_std);
+  info.validate();
+
+  // Windows through the same pipeline the estimator streams with: training sees exactly
+  // what inference will see.
+  const std::size_t n_in = s.inputs.size(), n_out = s.targets.size();
+  std::vector<float> windows, targets;
+  std::vector<double> row(n_in);
+  InputPipeline pipeline(info);
+  for (const RunRange& run : data.runs()) {
+    pipeline.reset();
+    for (std::size_t r = run.begin; r < run.end; ++r) {
+      const auto rr = static_cast<Eigen::Index>(r);
+      for (std::size_t i = 0; i < n_in; ++i) row[i] = data.numeric(s.inputs[i])[r];
+      if (!pipeline.push(row.data()) || !y.row(rr).allFinite()) continue;
+      windows.insert(windows.end(), pipeline.window(), pipeline.window() + lookback * n_in);
+      for (std::size_t t = 0; t < n_out; ++t)
+        targets.push_back(static_cast<float>(
+            (y(rr, static_cast<Eigen::Index>(t)) - info.preprocessing.target_mean[t]) /
+            info.preprocessing.target_std[t]));
+    }
+  }
+  const std::size_t count = targets.size() / n_out;
+  if (count < 4)
+    throw DataError(
+        "", 0, s.targets.front(),
+        "too few rows with finite inputs and targets to train (" + std::to_string(count) + ")");
+
+  nn::NetworkSpec spec;
+  spec.arch = lstm ? nn::Arch::kLstm : nn::Arch::kMlp;
+  spec.inputs = static_cast<int>(n_in);
+  spec.outputs = static_cast<int>(n_out);
+  spec.hidden = s.hidden;
+  spec.lookback = static_cast<int>(lookback);
+  spec.batchnorm = s.batchnorm;
+  spec.prelu = s.prelu;
+  nn::Network net(spec, s.seed);
+
+  nn::TrainOptions o;
+  o.epochs = s.epochs;
+  o.batch = s.batch;
+  o.lr = s.lr;
+  o.beta1 = s.beta1;
+  o.beta2 = s.beta2;
+  o.val_split = s.val_split;
+  o.patience = s.patience;
+  o.lr_schedule = schedule_name(s.lr_schedule);
+  o.lr_min = s.lr_min;
+  o.seed = s.seed;
+  o.threads = s.threads;
+  o.stop = s.stop;
+  const double scale0 = info.preprocessing.target_std[0];
+  if (s.on_epoch) {
+    o.on_epoch = [&](const nn::EpochReport& e) {
+      EpochProgress p;
+      p.epoch = e.epoch;
+      p.epochs = s.epochs;
+      p.train_loss = e.train_loss;
+      p.val_loss = e.val_loss;
+      p.val_rmse = std::sqrt(e.val_loss) * scale0;
+      p.elapsed_s = e.elapsed_s;
+      p.lr = e.lr;
+      p.best = e.best;
+      s.on_epoch(p);
+    };
+  }
+  const nn::TrainResult res = nn::train(net, windows.data(), targets.data(), count, o);
+  info.training = {
+      {"windows", std::to_string(count)},
+      {"runs", std::to_string(data.runs().size())},
+      {"epochs_run", std::to_string(res.history.size())},
+      {"best_epoch", std::to_string(res.best_epoch)},
+      {"best_val_loss", std::to_string(res.best_val_loss)},
+      {"epochs", std::to_string(s.epochs)},
+      {"batch", std::to_string(s.batch)},
+      {"lr", std::to_string(s.lr)},
+      {"lr_schedule", o.lr_schedule},
+      {"val_split", std::to_string(s.val_split)},
+      {"seed", std::to_string(s.seed)},
+      {"interrupted", res.interrupted ? "true" : "false"},
+  };
+  if (summary != nullptr) {
+    *summary = TrainSummary{};
+    summary->windows = count;
+    summary->epochs_run = static_cast<int>(res.history.size());
+    summary->best_epoch = res.best_epoch;
+    summary->best_val_loss = res.best_val_loss;
+    summary->best_val_rmse = std::sqrt(res.best_val_loss) * scale0;
+    summary->stopped_early = res.stopped_early;
+    summary->interrupted = res.interrupted;
+  }
+  return std::make_unique<NeuralEstimator>(std::move(info), std::move(net));
 }
 
-}  // namespace pamctl::detail
+}  // namespace detail
+}  // namespace pamctl

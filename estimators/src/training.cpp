@@ -84,7 +84,8 @@ void TrainSettings::validate() const {
           "expected 1..4096 units per layer, found " + std::to_string(h));
   check(epochs >= 1 && epochs <= 1000000, "epochs",
         "expected 1..1000000, found " + std::to_string(epochs));
-  check(batch >= 1 && batch <= 1000000, "batch", "expected >= 1, found " + std::to_string(batch));
+  check(batch >= 2 && batch <= 1000000, "batch",
+        "expected 2..1000000, found " + std::to_string(batch));
   check(lr > 0.0 && lr <= 1.0, "lr", "expected a value in (0, 1], found " + show(lr));
   check(beta1 >= 0.0 && beta1 < 1.0, "beta1", "expected [0, 1), found " + show(beta1));
   check(beta2 >= 0.0 && beta2 < 1.0, "beta2", "expected [0, 1), found " + show(beta2));

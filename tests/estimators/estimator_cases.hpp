@@ -67,6 +67,19 @@ inline std::vector<EstimatorCase> all_cases() {
     cases.push_back({"linear", "linear_3in_2out", kSynthInputs, kSynthTargets, 1, 1, true,
                      trained(EstimatorKind::kLinear, m), synth_train, synth_test});
   }
+  {
+    const TrainSettings s = tiny_settings();
+    cases.push_back({"mlp", "mlp", paper_in, paper_out, 1, 3, true, trained(EstimatorKind::kMlp, s),
+                     muscle_train, muscle_test});
+    cases.push_back({"lstm", "lstm", paper_in, paper_out, 5, 7, true,
+                     trained(EstimatorKind::kLstm, s), muscle_train, muscle_test});
+    TrainSettings m = s;
+    m.inputs = kSynthInputs;
+    m.targets = kSynthTargets;
+    m.filter_window = 1;
+    cases.push_back({"lstm", "lstm_3in_2out", kSynthInputs, kSynthTargets, 5, 5, true,
+                     trained(EstimatorKind::kLstm, m), synth_train, synth_test});
+  }
   cases.push_back({"truth",
                    "truth",
                    {col::kLength},

@@ -75,8 +75,8 @@ inline Dataset muscle_data(const std::vector<double>& loads_n, std::size_t rows_
 inline const std::vector<std::string> kSynthInputs = {"a_v", "b_v", "c_kpa"};
 inline const std::vector<std::string> kSynthTargets = {"y1_mm", "y2_deg"};
 
-/// Three inputs (piecewise-constant with ramps), two outputs made by play operators of sums of
-/// the inputs: y1 = play(a + b, 0.4), y2 = play(b - c, 0.5) + 0.3 a.
+/// Three inputs (random levels every 6 rows, first-order lag), two outputs made by play operators
+/// of sums of the inputs: y1 = play(a + b, 0.4), y2 = play(b - c, 0.5) + 0.3 a.
 inline Dataset play_system_data(std::size_t runs, std::size_t rows_per_run, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -84,14 +84,14 @@ inline Dataset play_system_data(std::size_t runs, std::size_t rows_per_run, std:
   for (std::size_t r = 0; r < runs; ++r) {
     double ta = u(rng), tb = u(rng), tc = u(rng), xa = ta, xb = tb, xc = tc, h1 = 0.0, h2 = 0.0;
     for (std::size_t i = 0; i < rows_per_run; ++i) {
-      if (i % 15 == 0) {
+      if (i % 6 == 0) {
         ta = u(rng);
         tb = u(rng);
         tc = u(rng);
       }
-      xa += 0.25 * (ta - xa);
-      xb += 0.25 * (tb - xb);
-      xc += 0.25 * (tc - xc);
+      xa += 0.5 * (ta - xa);
+      xb += 0.5 * (tb - xb);
+      xc += 0.5 * (tc - xc);
       h1 = play(xa + xb, 0.4, h1);
       h2 = play(xb - xc, 0.5, h2);
       t.push_back(0.1 * static_cast<double>(i));

@@ -74,6 +74,13 @@ class EstimatorSuite : public ::testing::TestWithParam<EstimatorCase> {
   void TearDown() override { fs::remove_all(dir_); }
 
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  // An identical, independent copy of the model (through its file; training twice need not
+  // be bit-identical).
+  std::unique_ptr<Estimator> twin() const {
+    const std::string file = path("twin.json");
+    model_->save(file);
+    return load_estimator(file);
+  }
 
   Dataset train_, test_;
   std::unique_ptr<Estimator> model_;
@@ -163,12 +170,12 @@ TEST_P(EstimatorSuite, NonFiniteInputHoldsTheLastEstimateAndDoesNotPoisonTheWind
   const std::size_t n_out = model_->target_names().size();
   std::vector<double> x(names.size()), y(n_out), y_ref(n_out);
   const RunRange run = test_.runs().front();
-  auto twin = GetParam().make(train_);
+  auto copy = twin();
   model_->reset();
-  twin->reset();
+  copy->reset();
   for (std::size_t r = run.begin; r < run.end; ++r) {
     for (std::size_t i = 0; i < names.size(); ++i) x[i] = test_.numeric(names[i])[r];
-    const Estimate ref = twin->update(x.data(), x.size(), y_ref.data());
+    const Estimate ref = copy->update(x.data(), x.size(), y_ref.data());
     const Estimate got = model_->update(x.data(), x.size(), y.data());
     ASSERT_EQ(got.length_mm, ref.length_mm) << "row " << r;
     if ((r - run.begin) % 7 == 3) {
@@ -206,7 +213,7 @@ TEST_P(EstimatorSuite, ResetStartsANewRun) {
   const auto runs = test_.runs();
   ASSERT_GE(runs.size(), 2u);
   const Dataset second = test_.slice(runs[1].begin, runs[1].end);
-  auto fresh = GetParam().make(train_);
+  auto fresh = twin();
   const auto expected = stream(*fresh, second);
   stream(*model_, test_.slice(runs[0].begin, runs[0].end));
   // stream() resets before the run.

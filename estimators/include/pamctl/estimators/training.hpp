@@ -30,6 +30,7 @@ EstimatorKind parse_estimator_kind(std::string_view name);
 enum class LrSchedule {
   kConstant,  ///< lr throughout (the paper)
   kCosine,    ///< cosine decay from lr to lr_min over the epochs
+  kPlateau,   ///< halve lr after 10 epochs without improvement, not below lr_min
 };
 
 /// What the training reports after each epoch (neural kinds).

@@ -101,7 +101,9 @@ void run_train(const TrainArgs& a) {
   TrainSummary summary;
   const auto model = train_estimator(kind, data, s, &summary);
   std::signal(SIGINT, SIG_DFL);
-  if (progress) progress->finish();
+  // An interrupted or early-stopped run ends the bar where it stopped, not at the planned end.
+  if (progress && summary.epochs_run == s.epochs) progress->finish();
+  progress.reset();
   model->save(a.out);
   std::ostringstream msg;
   msg << "train: wrote " << a.out << " (" << a.model;

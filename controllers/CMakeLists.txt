@@ -5,6 +5,8 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 pamctl_add_library(pamctl_controllers controllers SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/closed_loop.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_problem.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/pid.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_model.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/reference.cpp

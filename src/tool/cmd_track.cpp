@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 #include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
@@ -46,8 +47,8 @@ std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
 double json_number(double v) { return std::isfinite(v) ? v : std::nan(""); }
 
 void run_track(const TrackArgs& a) {
-  if (a.controller != "pid")
-    throw UsageError("--controller: expected pid, got '" + a.controller + "'");
+  if (a.controller != "pid" && a.controller != "mpc")
+    throw UsageError("--controller: expected pid or mpc, got '" + a.controller + "'");
   if (a.format != "text" && a.format != "json")
     throw UsageError("--format: expected text or json, got '" + a.format + "'");
   if (!std::isfinite(a.load_n) || a.load_n < 0.0 || a.load_n > 3.0)
@@ -65,8 +66,17 @@ void run_track(const TrackArgs& a) {
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
 
-  std::unique_ptr<Controller> controller =
-      std::make_unique<PidController>(PidGains::simulated_rig(), model);
+  std::unique_ptr<Controller> controller;
+  if (a.controller == "pid") {
+    controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
+  } else {
+    MpcSettings ms = MpcSettings::simulated_rig();
+    ms.horizon = a.horizon;
+    ms.dt_s = 1.0 / a.rate_hz;
+    if (a.deadline_ms > 0.0) ms.deadline_ms = a.deadline_ms;
+    controller = std::make_unique<MpcController>(model, ms);
+    settings.preview_ticks = static_cast<std::size_t>(a.horizon);
+  }
 
   RigSimulator sim(SimulatorParams::paper(), a.seed);
   ClosedLoop loop(sim, *estimator, *controller, *reference, settings);

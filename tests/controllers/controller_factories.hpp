@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <pamctl/controllers/controller.hpp>
+#include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 
@@ -28,6 +29,13 @@ inline std::vector<ControllerFactory> all_controller_factories() {
                  g.feedforward = false;
                  return std::make_unique<PidController>(g);
                }});
+  f.push_back({"mpc_simulated_rig",
+               [] {
+                 MpcSettings s = MpcSettings::simulated_rig();
+                 s.deadline_ms = 10000.0;  // deterministic on a loaded machine
+                 return std::make_unique<MpcController>(PlantModel::simulated_rig(), s);
+               },
+               1e-3});
   return f;
 }
 

@@ -1,0 +1,112 @@
+#pragma once
+/// @file
+/// Model predictive length control with Ipopt (3.11, MUMPS), on the identified grey-box model
+/// (plant_model.hpp). Ipopt stays behind a pimpl: this header needs only the standard library.
+///
+/// Problem at each tick (horizon N, period dt):
+///   min  sum_k q (l_k + d - r_k)^2 + w_du sum_k (u_k - u_{k-1})^2 + w_u sum_k (u_k - u_ss,k)^2
+///        + sum_k (rho1 s_k + rho2 s_k^2)
+///   s.t. p_{k+1} = a p_k + (a1 - a) u_{k-m-1} + (1 - a1) u_{k-m}   (regulator, exact ZOH with
+///                                                  dead time (m + phi) dt, a1 = a^(1 - phi))
+///        l_{k+1} = b l_k + (1 - b) l_ss(p_{k+1}, F)                 (length dynamics)
+///        0 <= u_k <= 300 kPa, |u_k - u_{k-1}| <= rate * dt           (hard)
+///        l_min - d <= l_k + s_k,  l_k - s_k <= l_max - d,  s_k >= 0  (soft length bounds)
+/// with r_k the reference preview, d the output disturbance (estimated length minus the
+/// model's length, filtered: offset-free action), u_ss,k the steady-state pressure for r_k - d
+/// and u_{j<0} the commands already sent (dead-time compensation: the next m ticks of
+/// pressure are already decided).
+///
+/// Ipopt usage (facts measured on 3.11.9): one IpoptApplication per controller, ReOptimizeTNLP
+/// each tick with the same structure; exact sparse Jacobian and Hessian (hand-written, checked
+/// against finite differences in the tests); warm start from the shifted previous primal and
+/// all multipliers (warm_start_init_point=yes, bound pushes 1e-6, mu_init=1e-4,
+/// mu_strategy=monotone); mumps_mem_percent=5, print_level=0, sb=yes; a steady_clock deadline
+/// checked in intermediate_callback (3.11 never resets max_cpu_time between re-solves); on
+/// failure or deadline the shifted previous plan; one process-wide mutex around solves (MUMPS
+/// is not thread-safe).
+///
+/// Real-time note: our own code in update() does not allocate (every buffer is sized in the
+/// constructor), but Ipopt allocates internally during each solve; this controller is
+/// therefore bounded in time by its deadline, not allocation-free.
+
+#include <cstddef>
+#include <memory>
+#include <string_view>
+#include <vector>
+
+#include <pamctl/controllers/controller.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+
+namespace pamctl {
+
+/// MPC settings. Weights are in the units of the cost terms (1/mm^2, 1/kPa^2).
+struct MpcSettings {
+  int horizon = 20;                ///< N: prediction and control horizon [ticks]
+  double dt_s = 0.1;               ///< controller period [s]
+  double weight_tracking = 1.0;    ///< q [1/mm^2]
+  double weight_du = 2e-4;         ///< w_du [1/kPa^2]
+  double weight_u = 1e-5;          ///< w_u [1/kPa^2], towards the steady-state pressure
+  double weight_slack_l1 = 10.0;   ///< rho1 [1/mm]
+  double weight_slack_l2 = 100.0;  ///< rho2 [1/mm^2]
+  double min_kpa = 0.0;            ///< hard lower command bound [kPa]
+  double max_kpa = 300.0;          ///< hard upper command bound [kPa]
+  double rate_kpa_per_s = 500.0;   ///< hard |du|/dt bound [kPa/s] (the regulator's own limit)
+  double length_min_mm = 80.0;     ///< soft lower length bound [mm]
+  double length_max_mm = 102.0;    ///< soft upper length bound [mm]
+  double disturbance_gain = 0.3;   ///< output-disturbance observer gain per tick, (0, 1]
+  double nominal_load_n = 1.9;     ///< load used when the input's load is NaN [N]
+  double deadline_ms = 50.0;       ///< wall-clock budget per solve [ms]
+  int max_iter = 100;              ///< Ipopt max_iter
+  double tol = 1e-5;               ///< Ipopt tol (1e-6 costs a third iteration per tick here)
+
+  /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
+  /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,
+  /// 0 < disturbance_gain <= 1, deadline_ms > 0, max_iter >= 1, tol > 0.
+  void validate() const;
+  /// Settings used with PlantModel::simulated_rig() on the rig simulator at 10 Hz.
+  static MpcSettings simulated_rig();
+};
+
+/// Statistics of the last solve.
+struct MpcSolveInfo {
+  int iterations = 0;         ///< Ipopt iterations
+  int ipopt_status = 0;       ///< Ipopt's ApplicationReturnStatus as an int
+  double solve_ms = 0.0;      ///< wall-clock time of the solve [ms]
+  double objective = 0.0;     ///< optimal cost
+  bool warm = false;          ///< started from the shifted previous solution
+  double disturbance_mm = 0;  ///< output-disturbance estimate used [mm]
+};
+
+/// The MPC controller. Construction builds the Ipopt application and all buffers.
+class MpcController final : public Controller {
+ public:
+  /// Throws ConfigError / ModelError for invalid settings or model.
+  MpcController(const PlantModel& model, const MpcSettings& settings = {});
+  ~MpcController() override;
+  MpcController(const MpcController&) = delete;
+  MpcController& operator=(const MpcController&) = delete;
+
+  /// One tick: updates the disturbance estimate, solves (warm), returns the first move.
+  /// `in.dt_s` should equal settings().dt_s (the model is discretised at construction).
+  /// Statuses: kOk, kSaturated (at a hard bound), kDeadlineMissed / kSolverFailed (the
+  /// shifted previous plan was used; NaN command once the plan is exhausted), kInvalidInput.
+  ControlOutput update(const ControlInput& in) noexcept override;
+  /// Bumpless: past commands set to `initial_command_kpa`, next solve is cold.
+  void reset(double initial_command_kpa = 0.0) noexcept override;
+  std::string_view kind() const noexcept override { return "mpc"; }
+
+  const MpcSettings& settings() const noexcept;
+  /// The planned commands of the last successful solve (N values) [kPa].
+  const std::vector<double>& plan_kpa() const noexcept;
+  /// The predicted lengths l_1..l_N of the last successful solve, disturbance included [mm].
+  const std::vector<double>& predicted_length_mm() const noexcept;
+  const MpcSolveInfo& last_solve() const noexcept;
+  /// Forces the next solve to start cold (as the first one), for benchmarks.
+  void forget_warm_start() noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pamctl

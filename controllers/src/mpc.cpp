@@ -1,0 +1,364 @@
+#include <pamctl/controllers/mpc.hpp>
+
+#include <IpIpoptApplication.hpp>
+#include <IpTNLP.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+#include <string>
+
+#include <pamctl/error.hpp>
+
+#include "mpc_problem.hpp"
+
+namespace pamctl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Ipopt::Index;
+using Ipopt::Number;
+
+// MUMPS (sequential) keeps global state: one solve at a time in the whole process.
+std::mutex& ipopt_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+void check(bool ok, const char* field, double v, const char* range) {
+  if (!ok)
+    throw ConfigError(std::string("MpcSettings.") + field,
+                      "got " + std::to_string(v) + ", expected " + range);
+}
+
+// Shifts a per-tick block one step forward in time, repeating the last entry.
+void shift_block(double* v, int n) noexcept {
+  for (int k = 0; k + 1 < n; ++k) v[k] = v[k + 1];
+}
+
+// The Ipopt view of MpcProblem, with the warm-start storage.
+class MpcNlp final : public Ipopt::TNLP {
+ public:
+  explicit MpcNlp(detail::MpcProblem& problem)
+      : p_(problem),
+        x_(static_cast<std::size_t>(problem.n())),
+        z_l_(static_cast<std::size_t>(problem.n())),
+        z_u_(static_cast<std::size_t>(problem.n())),
+        lambda_(static_cast<std::size_t>(problem.m())),
+        x_out_(static_cast<std::size_t>(problem.n())) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override {
+    n = p_.n();
+    m = p_.m();
+    nnz_jac_g = p_.nnz_jac();
+    nnz_h_lag = p_.nnz_hess();
+    index_style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Index, Number* x_l, Number* x_u, Index, Number* g_l, Number* g_u) override {
+    p_.bounds(x_l, x_u, g_l, g_u);
+    return true;
+  }
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U,
+                          Index m, bool init_lambda, Number* lambda) override {
+    if (init_x) std::copy(x_.begin(), x_.begin() + n, x);
+    if (init_z) {
+      std::copy(z_l_.begin(), z_l_.begin() + n, z_L);
+      std::copy(z_u_.begin(), z_u_.begin() + n, z_U);
+    }
+    if (init_lambda) std::copy(lambda_.begin(), lambda_.begin() + m, lambda);
+    return true;
+  }
+  bool eval_f(Index, const Number* x, bool, Number& obj) override {
+    obj = p_.f(x);
+    return std::isfinite(obj);
+  }
+  bool eval_grad_f(Index, const Number* x, bool, Number* g) override {
+    p_.grad_f(x, g);
+    return true;
+  }
+  bool eval_g(Index, const Number* x, bool, Index, Number* g) override {
+    p_.g(x, g);
+    return true;
+  }
+  bool eval_jac_g(Index, const Number* x, bool, Index, Index nele, Index* rows, Index* cols,
+                  Number* values) override {
+    if (values == nullptr) {
+      for (Index i = 0; i < nele; ++i) {
+        rows[i] = p_.jac_rows()[static_cast<std::size_t>(i)];
+        cols[i] = p_.jac_cols()[static_cast<std::size_t>(i)];
+      }
+    } else {
+      p_.jac_values(x, values);
+    }
+    return true;
+  }
+  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool,
+              Index nele, Index* rows, Index* cols, Number* values) override {
+    if (values == nullptr) {
+      for (Index i = 0; i < nele; ++i) {
+        rows[i] = p_.hess_rows()[static_cast<std::size_t>(i)];
+        cols[i] = p_.hess_cols()[static_cast<std::size_t>(i)];
+      }
+    } else {
+      p_.hess_values(x, obj_factor, lambda, values);
+    }
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L,
+                         const Number* z_U, Index m, const Number*, const Number* lambda,
+                         Number obj_value, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    std::copy(x, x + n, x_out_.begin());
+    std::copy(z_L, z_L + n, z_l_.begin());
+    std::copy(z_U, z_U + n, z_u_.begin());
+    std::copy(lambda, lambda + m, lambda_.begin());
+    objective_ = obj_value;
+  }
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number,
+                             Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    return Clock::now() < deadline_;  // false: Ipopt stops with User_Requested_Stop
+  }
+
+  // Warm start: the previous solution, one tick later.
+  void shift_warm_start() noexcept {
+    x_ = x_out_;
+    const int N = p_.horizon();
+    for (int b = 0; b < 4; ++b) {
+      shift_block(x_.data() + b * N, N);
+      shift_block(z_l_.data() + b * N, N);
+      shift_block(z_u_.data() + b * N, N);
+    }
+    for (int b = 0; b < 5; ++b) shift_block(lambda_.data() + b * N, N);
+  }
+  void cold_start() noexcept {
+    p_.initial_guess(x_.data());
+    std::fill(z_l_.begin(), z_l_.end(), 0.0);
+    std::fill(z_u_.begin(), z_u_.end(), 0.0);
+    std::fill(lambda_.begin(), lambda_.end(), 0.0);
+  }
+
+  detail::MpcProblem& p_;
+  std::vector<double> x_, z_l_, z_u_, lambda_;  // starting point of the next solve
+  std::vector<double> x_out_;                   // last solution
+  double objective_ = 0.0;
+  int iterations_ = 0;
+  Clock::time_point deadline_{};
+};
+
+}  // namespace
+
+void MpcSettings::validate() const {
+  check(horizon >= 2 && horizon <= 200, "horizon", horizon, "2 ... 200 ticks");
+  check(std::isfinite(dt_s) && dt_s > 0.0 && dt_s <= 10.0, "dt_s", dt_s, "0 < dt_s <= 10 s");
+  check(std::isfinite(weight_tracking) && weight_tracking > 0.0, "weight_tracking", weight_tracking,
+        "a finite value > 0");
+  check(std::isfinite(weight_du) && weight_du >= 0.0, "weight_du", weight_du, ">= 0");
+  check(std::isfinite(weight_u) && weight_u >= 0.0, "weight_u", weight_u, ">= 0");
+  check(std::isfinite(weight_slack_l1) && weight_slack_l1 >= 0.0, "weight_slack_l1",
+        weight_slack_l1, ">= 0");
+  check(std::isfinite(weight_slack_l2) && weight_slack_l2 > 0.0, "weight_slack_l2", weight_slack_l2,
+        "> 0");
+  check(std::isfinite(min_kpa), "min_kpa", min_kpa, "a finite value");
+  check(std::isfinite(max_kpa) && max_kpa > min_kpa, "max_kpa", max_kpa, "> min_kpa");
+  check(std::isfinite(rate_kpa_per_s) && rate_kpa_per_s > 0.0, "rate_kpa_per_s", rate_kpa_per_s,
+        "a finite value > 0");
+  check(std::isfinite(length_min_mm), "length_min_mm", length_min_mm, "a finite value");
+  check(std::isfinite(length_max_mm) && length_max_mm > length_min_mm, "length_max_mm",
+        length_max_mm, "> length_min_mm");
+  check(disturbance_gain > 0.0 && disturbance_gain <= 1.0, "disturbance_gain", disturbance_gain,
+        "0 < gain <= 1");
+  check(std::isfinite(nominal_load_n) && nominal_load_n >= 0.0, "nominal_load_n", nominal_load_n,
+        ">= 0 N");
+  check(std::isfinite(deadline_ms) && deadline_ms > 0.0, "deadline_ms", deadline_ms, "> 0 ms");
+  check(max_iter >= 1, "max_iter", max_iter, ">= 1");
+  check(std::isfinite(tol) && tol > 0.0, "tol", tol, "> 0");
+}
+
+MpcSettings MpcSettings::simulated_rig() { return MpcSettings{}; }
+
+struct MpcController::Impl {
+  Impl(const PlantModel& model, const MpcSettings& s)
+      : settings(s),
+        problem(model, s),
+        nlp(new MpcNlp(problem)),
+        app(IpoptApplicationFactory()),
+        past(static_cast<std::size_t>(problem.past_needed()), 0.0),
+        reference(static_cast<std::size_t>(s.horizon), 100.0),
+        plan(static_cast<std::size_t>(s.horizon), 0.0),
+        predicted(static_cast<std::size_t>(s.horizon), 0.0) {
+    Ipopt::OptionsList& o = *app->Options();
+    o.SetStringValue("sb", "yes");
+    o.SetIntegerValue("print_level", 0);
+    o.SetStringValue("mu_strategy", "monotone");
+    o.SetIntegerValue("mumps_mem_percent", 5);
+    o.SetIntegerValue("max_iter", s.max_iter);
+    o.SetNumericValue("tol", s.tol);
+    o.SetNumericValue("acceptable_tol", 1e-4);
+    o.SetNumericValue("warm_start_bound_push", 1e-6);
+    o.SetNumericValue("warm_start_bound_frac", 1e-6);
+    o.SetNumericValue("warm_start_slack_bound_push", 1e-6);
+    o.SetNumericValue("warm_start_slack_bound_frac", 1e-6);
+    o.SetNumericValue("warm_start_mult_bound_push", 1e-6);
+    o.SetStringValue("hessian_approximation", "exact");
+    // Initialise from an empty stream: a stray ipopt.opt in the working directory must not
+    // change the controller.
+    std::istringstream no_options_file;
+    if (app->Initialize(no_options_file) != Ipopt::Solve_Succeeded)
+      throw ConfigError("MpcController", "Ipopt failed to initialise");
+  }
+
+  // Cold solves start from Ipopt's own barrier defaults; warm ones from the shifted solution.
+  void set_warm_options(bool w) {
+    Ipopt::OptionsList& o = *app->Options();
+    o.SetStringValue("warm_start_init_point", w ? "yes" : "no");
+    o.SetNumericValue("mu_init", w ? 1e-4 : 0.1);
+  }
+
+  MpcSettings settings;
+  detail::MpcProblem problem;
+  Ipopt::SmartPtr<MpcNlp> nlp;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  std::vector<double> past;       // u_{-1}, u_{-2}, ... (commands sent)
+  std::vector<double> reference;  // r_1..r_N
+  std::vector<double> plan;       // last good plan
+  std::vector<double> predicted;  // l_1..l_N + d of the last good plan
+  int plan_age = 0;               // ticks since the last good plan
+  bool have_solution = false;     // a previous solution exists (warm start possible)
+  bool first_solve = true;        // OptimizeTNLP before ReOptimizeTNLP
+  bool state_init = false;        // model length and disturbance initialised
+  double model_length_mm = 100.0;
+  double disturbance_mm = 0.0;
+  MpcSolveInfo info;
+};
+
+MpcController::MpcController(const PlantModel& model, const MpcSettings& settings)
+    : impl_(std::make_unique<Impl>(model, settings)) {
+  reset(0.0);
+}
+
+MpcController::~MpcController() = default;
+
+const MpcSettings& MpcController::settings() const noexcept { return impl_->settings; }
+const std::vector<double>& MpcController::plan_kpa() const noexcept { return impl_->plan; }
+const std::vector<double>& MpcController::predicted_length_mm() const noexcept {
+  return impl_->predicted;
+}
+const MpcSolveInfo& MpcController::last_solve() const noexcept { return impl_->info; }
+void MpcController::forget_warm_start() noexcept { impl_->have_solution = false; }
+
+void MpcController::reset(double initial_command_kpa) noexcept {
+  Impl& m = *impl_;
+  const double u = std::isfinite(initial_command_kpa)
+                       ? std::clamp(initial_command_kpa, m.settings.min_kpa, m.settings.max_kpa)
+                       : m.settings.min_kpa;
+  std::fill(m.past.begin(), m.past.end(), u);
+  std::fill(m.plan.begin(), m.plan.end(), u);
+  m.plan_age = 0;
+  m.have_solution = false;
+  m.state_init = false;
+  m.disturbance_mm = 0.0;
+}
+
+ControlOutput MpcController::update(const ControlInput& in) noexcept {
+  Impl& m = *impl_;
+  const auto t0 = Clock::now();
+  ControlOutput out;
+  const MpcSettings& s = m.settings;
+  if (!std::isfinite(in.length_est_mm) || !std::isfinite(in.reference_mm) ||
+      !std::isfinite(in.pressure_kpa)) {
+    out.command_kpa = m.past[0];
+    out.status = Status::kInvalidInput;
+    return out;
+  }
+  const double load = std::isfinite(in.load_n) ? in.load_n : s.nominal_load_n;
+  const PlantModel& model = m.problem.model();
+  const double b = std::exp(-s.dt_s / model.length_lag_s);
+  // Offset-free action: the model length runs on the measured pressure; the disturbance is
+  // what the estimate says beyond it (hysteresis, model error), low-pass filtered.
+  if (!m.state_init) {
+    m.model_length_mm = model.static_length_mm(in.pressure_kpa, load);
+    m.disturbance_mm = in.length_est_mm - m.model_length_mm;
+    m.state_init = true;
+  } else {
+    m.model_length_mm =
+        b * m.model_length_mm + (1.0 - b) * model.static_length_mm(in.pressure_kpa, load);
+    m.disturbance_mm +=
+        s.disturbance_gain * (in.length_est_mm - m.model_length_mm - m.disturbance_mm);
+  }
+  const int N = s.horizon;
+  for (int k = 0; k < N; ++k)
+    m.reference[static_cast<std::size_t>(k)] =
+        (in.preview_mm && static_cast<std::size_t>(k) < in.preview_size) ? in.preview_mm[k]
+        : (in.preview_mm && in.preview_size > 0) ? in.preview_mm[in.preview_size - 1]
+                                                 : in.reference_mm;
+  detail::MpcTickData d;
+  d.p0_kpa = in.pressure_kpa;
+  d.l0_mm = m.model_length_mm;
+  d.disturbance_mm = m.disturbance_mm;
+  d.load_n = load;
+  d.u_prev_kpa = m.past[0];
+  m.problem.set_tick(d, m.past.data(), m.reference.data());
+
+  const bool warm = m.have_solution;
+  if (warm)
+    m.nlp->shift_warm_start();
+  else
+    m.nlp->cold_start();
+  Ipopt::ApplicationReturnStatus st;
+  {
+    std::lock_guard<std::mutex> lock(ipopt_mutex());
+    m.set_warm_options(warm);
+    m.nlp->deadline_ =
+        Clock::now() + std::chrono::microseconds(static_cast<long>(s.deadline_ms * 1000.0));
+    m.nlp->iterations_ = 0;
+    st = m.first_solve ? m.app->OptimizeTNLP(m.nlp) : m.app->ReOptimizeTNLP(m.nlp);
+    m.first_solve = false;
+  }
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  m.info.iterations = m.nlp->iterations_;
+  m.info.ipopt_status = static_cast<int>(st);
+  m.info.solve_ms = ms;
+  m.info.warm = warm;
+  m.info.disturbance_mm = m.disturbance_mm;
+  out.solve_ms = ms;
+
+  const bool ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
+  const std::vector<double>& x = m.nlp->x_out_;
+  double u;
+  if (ok) {
+    for (int k = 0; k < N; ++k) {
+      m.plan[static_cast<std::size_t>(k)] = x[static_cast<std::size_t>(m.problem.iu(k))];
+      m.predicted[static_cast<std::size_t>(k)] =
+          x[static_cast<std::size_t>(m.problem.il(k + 1))] + m.disturbance_mm;
+    }
+    m.plan_age = 0;
+    m.have_solution = true;
+    u = m.plan[0];
+    m.info.objective = m.nlp->objective_;
+    const double eps = 1e-3;
+    out.status = (u <= s.min_kpa + eps || u >= s.max_kpa - eps) ? Status::kSaturated : Status::kOk;
+  } else {
+    // Fallback: the shifted previous plan; once exhausted, nothing defined to offer.
+    ++m.plan_age;
+    m.have_solution = false;  // next solve cold: the failed iterate is no starting point
+    out.status = st == Ipopt::User_Requested_Stop ? Status::kDeadlineMissed : Status::kSolverFailed;
+    if (m.plan_age < N) {
+      u = m.plan[static_cast<std::size_t>(m.plan_age)];
+    } else {
+      out.command_kpa = kNotMeasured;
+      return out;
+    }
+  }
+  u = std::clamp(u, s.min_kpa, s.max_kpa);
+  for (std::size_t j = m.past.size() - 1; j > 0; --j) m.past[j] = m.past[j - 1];
+  m.past[0] = u;
+  out.command_kpa = u;
+  return out;
+}
+
+}  // namespace pamctl

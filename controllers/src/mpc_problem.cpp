@@ -1,0 +1,234 @@
+#include "mpc_problem.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace pamctl::detail {
+namespace {
+constexpr double kInf = 1e20;  // Ipopt's default nlp_upper_bound_inf is 1e19
+}
+
+MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
+    : model_(model), s_(s), n_(s.horizon) {
+  s_.validate();
+  model_.validate();
+  a_p_ = std::exp(-s_.dt_s / model_.pressure_lag_s);
+  b_l_ = std::exp(-s_.dt_s / model_.length_lag_s);
+  const double delay = model_.dead_time_s / s_.dt_s;
+  delay_m_ = static_cast<int>(std::floor(delay + 1e-9));
+  const double phi = std::max(0.0, delay - delay_m_);
+  a1_ = std::pow(a_p_, 1.0 - phi);
+  split_ = phi > 1e-9;
+  past_.assign(static_cast<std::size_t>(delay_m_ + 1), 0.0);
+  ref_.assign(static_cast<std::size_t>(n_), 100.0);
+  u_ss_.assign(static_cast<std::size_t>(n_), 0.0);
+
+  auto add = [&](int row, int col) {
+    jac_row_.push_back(row);
+    jac_col_.push_back(col);
+  };
+  const int N = n_;
+  for (int k = 0; k < N; ++k) {  // regulator rows 0..N-1: g = p_{k+1} - a p_k - ... u
+    add(k, ip(k + 1));
+    if (k >= 1) add(k, ip(k));
+    if (split_ && k - delay_m_ - 1 >= 0) add(k, iu(k - delay_m_ - 1));
+    if (k - delay_m_ >= 0) add(k, iu(k - delay_m_));
+  }
+  for (int k = 0; k < N; ++k) {  // length rows N..2N-1: g = l_{k+1} - b l_k - (1-b) l_ss(p_{k+1})
+    add(N + k, il(k + 1));
+    if (k >= 1) add(N + k, il(k));
+    jac_lp_pos_.push_back(static_cast<int>(jac_row_.size()));
+    add(N + k, ip(k + 1));
+  }
+  for (int k = 0; k < N; ++k) {  // rate rows 2N..3N-1: g = u_k - u_{k-1}
+    add(2 * N + k, iu(k));
+    if (k >= 1) add(2 * N + k, iu(k - 1));
+  }
+  for (int k = 1; k <= N; ++k) {  // soft lower 3N..4N-1: l_k + s_k; soft upper 4N..5N-1
+    add(3 * N + k - 1, il(k));
+    add(3 * N + k - 1, is(k));
+    add(4 * N + k - 1, il(k));
+    add(4 * N + k - 1, is(k));
+  }
+  // Hessian, lower triangle.
+  auto addh = [&](int r, int c) {
+    hess_row_.push_back(std::max(r, c));
+    hess_col_.push_back(std::min(r, c));
+  };
+  for (int k = 0; k < N; ++k) {
+    addh(iu(k), iu(k));
+    if (k >= 1) addh(iu(k), iu(k - 1));
+  }
+  for (int k = 1; k <= N; ++k) addh(ip(k), ip(k));
+  for (int k = 1; k <= N; ++k) addh(il(k), il(k));
+  for (int k = 1; k <= N; ++k) addh(is(k), is(k));
+}
+
+double MpcProblem::past_u(int j) const noexcept {
+  // j = -1 -> past_[0]; older than the buffer: the oldest known.
+  const int idx = std::min(-j - 1, static_cast<int>(past_.size()) - 1);
+  return past_[static_cast<std::size_t>(idx)];
+}
+
+void MpcProblem::set_tick(const MpcTickData& d, const double* past,
+                          const double* reference) noexcept {
+  tick_ = d;
+  for (std::size_t j = 0; j < past_.size(); ++j) past_[j] = past[j];
+  for (int k = 0; k < n_; ++k) {
+    ref_[static_cast<std::size_t>(k)] = reference[k];
+    u_ss_[static_cast<std::size_t>(k)] = model_.inverse_static_kpa(
+        reference[k] - d.disturbance_mm, d.load_n, s_.min_kpa, s_.max_kpa);
+  }
+}
+
+void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) const noexcept {
+  const int N = n_;
+  for (int k = 0; k < N; ++k) {
+    x_l[iu(k)] = s_.min_kpa;
+    x_u[iu(k)] = s_.max_kpa;
+  }
+  for (int k = 1; k <= N; ++k) {
+    x_l[ip(k)] = -kInf;
+    x_u[ip(k)] = kInf;
+    x_l[il(k)] = -kInf;
+    x_u[il(k)] = kInf;
+    x_l[is(k)] = 0.0;
+    x_u[is(k)] = kInf;
+  }
+  for (int k = 0; k < N; ++k) {
+    // Known terms of the regulator recursion move to the right-hand side.
+    double rhs = k == 0 ? a_p_ * tick_.p0_kpa : 0.0;
+    const int j_old = k - delay_m_ - 1;
+    const int j_new = k - delay_m_;
+    if (split_ && j_old < 0) rhs += (a1_ - a_p_) * past_u(j_old);
+    if (j_new < 0) rhs += (1.0 - a1_) * past_u(j_new);
+    g_l[k] = g_u[k] = rhs;
+    const double lrhs = k == 0 ? b_l_ * tick_.l0_mm : 0.0;
+    g_l[N + k] = g_u[N + k] = lrhs;
+    const double r = s_.rate_kpa_per_s * s_.dt_s;
+    const double base = k == 0 ? tick_.u_prev_kpa : 0.0;
+    g_l[2 * N + k] = base - r;
+    g_u[2 * N + k] = base + r;
+    g_l[3 * N + k] = s_.length_min_mm - tick_.disturbance_mm;
+    g_u[3 * N + k] = kInf;
+    g_l[4 * N + k] = -kInf;
+    g_u[4 * N + k] = s_.length_max_mm - tick_.disturbance_mm;
+  }
+}
+
+double MpcProblem::f(const double* x) const noexcept {
+  double f = 0.0;
+  const double d = tick_.disturbance_mm;
+  for (int k = 1; k <= n_; ++k) {
+    const double e = x[il(k)] + d - ref_[static_cast<std::size_t>(k - 1)];
+    const double sk = x[is(k)];
+    f += s_.weight_tracking * e * e + s_.weight_slack_l1 * sk + s_.weight_slack_l2 * sk * sk;
+  }
+  for (int k = 0; k < n_; ++k) {
+    const double du = x[iu(k)] - (k == 0 ? tick_.u_prev_kpa : x[iu(k - 1)]);
+    const double eu = x[iu(k)] - u_ss_[static_cast<std::size_t>(k)];
+    f += s_.weight_du * du * du + s_.weight_u * eu * eu;
+  }
+  return f;
+}
+
+void MpcProblem::grad_f(const double* x, double* g) const noexcept {
+  std::fill(g, g + n(), 0.0);
+  const double d = tick_.disturbance_mm;
+  for (int k = 1; k <= n_; ++k) {
+    const double e = x[il(k)] + d - ref_[static_cast<std::size_t>(k - 1)];
+    g[il(k)] = 2.0 * s_.weight_tracking * e;
+    g[is(k)] = s_.weight_slack_l1 + 2.0 * s_.weight_slack_l2 * x[is(k)];
+  }
+  for (int k = 0; k < n_; ++k) {
+    const double du = x[iu(k)] - (k == 0 ? tick_.u_prev_kpa : x[iu(k - 1)]);
+    g[iu(k)] += 2.0 * s_.weight_du * du +
+                2.0 * s_.weight_u * (x[iu(k)] - u_ss_[static_cast<std::size_t>(k)]);
+    if (k >= 1) g[iu(k - 1)] -= 2.0 * s_.weight_du * du;
+  }
+}
+
+void MpcProblem::g(const double* x, double* out) const noexcept {
+  const int N = n_;
+  for (int k = 0; k < N; ++k) {
+    double v = x[ip(k + 1)];
+    if (k >= 1) v -= a_p_ * x[ip(k)];
+    if (split_ && k - delay_m_ - 1 >= 0) v -= (a1_ - a_p_) * x[iu(k - delay_m_ - 1)];
+    if (k - delay_m_ >= 0) v -= (1.0 - a1_) * x[iu(k - delay_m_)];
+    out[k] = v;
+    double w = x[il(k + 1)] - (1.0 - b_l_) * model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) w -= b_l_ * x[il(k)];
+    out[N + k] = w;
+    out[2 * N + k] = x[iu(k)] - (k >= 1 ? x[iu(k - 1)] : 0.0);
+    out[3 * N + k] = x[il(k + 1)] + x[is(k + 1)];
+    out[4 * N + k] = x[il(k + 1)] - x[is(k + 1)];
+  }
+}
+
+void MpcProblem::jac_values(const double* x, double* v) const noexcept {
+  // Same order as the structure built in the constructor.
+  int i = 0;
+  const int N = n_;
+  for (int k = 0; k < N; ++k) {
+    v[i++] = 1.0;
+    if (k >= 1) v[i++] = -a_p_;
+    if (split_ && k - delay_m_ - 1 >= 0) v[i++] = -(a1_ - a_p_);
+    if (k - delay_m_ >= 0) v[i++] = -(1.0 - a1_);
+  }
+  for (int k = 0; k < N; ++k) {
+    v[i++] = 1.0;
+    if (k >= 1) v[i++] = -b_l_;
+    v[i++] = -(1.0 - b_l_) * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+  }
+  for (int k = 0; k < N; ++k) {
+    v[i++] = 1.0;
+    if (k >= 1) v[i++] = -1.0;
+  }
+  for (int k = 1; k <= N; ++k) {
+    v[i++] = 1.0;
+    v[i++] = 1.0;
+    v[i++] = 1.0;
+    v[i++] = -1.0;
+  }
+}
+
+void MpcProblem::hess_values(const double* x, double sigma, const double* lambda,
+                             double* v) const noexcept {
+  int i = 0;
+  const int N = n_;
+  for (int k = 0; k < N; ++k) {
+    const double dd = (k + 1 < N) ? 2.0 : 1.0;  // u_k appears in du_k and du_{k+1}
+    v[i++] = sigma * (2.0 * s_.weight_du * dd + 2.0 * s_.weight_u);
+    if (k >= 1) v[i++] = sigma * (-2.0 * s_.weight_du);
+  }
+  for (int k = 1; k <= N; ++k)
+    v[i++] = lambda[N + k - 1] * (-(1.0 - b_l_)) *
+             model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
+  for (int k = 1; k <= N; ++k) v[i++] = sigma * 2.0 * s_.weight_tracking;
+  for (int k = 1; k <= N; ++k) v[i++] = sigma * 2.0 * s_.weight_slack_l2;
+}
+
+void MpcProblem::complete_from_u(double* x) const noexcept {
+  double p = tick_.p0_kpa;
+  double l = tick_.l0_mm;
+  auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
+  const double d = tick_.disturbance_mm;
+  for (int k = 0; k < n_; ++k) {
+    p = a_p_ * p + (a1_ - a_p_) * u_at(k - delay_m_ - 1) + (1.0 - a1_) * u_at(k - delay_m_);
+    l = b_l_ * l + (1.0 - b_l_) * model_.static_length_mm(p, tick_.load_n);
+    x[ip(k + 1)] = p;
+    x[il(k + 1)] = l;
+    const double lo = (s_.length_min_mm - d) - l;
+    const double hi = l - (s_.length_max_mm - d);
+    x[is(k + 1)] = std::max({0.0, lo, hi}) + 1e-3;
+  }
+}
+
+void MpcProblem::initial_guess(double* x) const noexcept {
+  const double u = std::clamp(tick_.u_prev_kpa, s_.min_kpa, s_.max_kpa);
+  for (int k = 0; k < n_; ++k) x[iu(k)] = u;
+  complete_from_u(x);
+}
+
+}  // namespace pamctl::detail

@@ -1,0 +1,82 @@
+#pragma once
+// The MPC's nonlinear program without Ipopt: dimensions, sparsity, bounds, f, grad f, g,
+// Jacobian and Hessian values in raw arrays. The Ipopt adapter (mpc.cpp) forwards to it; the
+// tests check its derivatives by finite differences. Not installed; internal to pamctl.
+
+#include <cstddef>
+#include <vector>
+
+#include <pamctl/controllers/mpc.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+
+namespace pamctl::detail {
+
+/// The per-tick data of the program.
+struct MpcTickData {
+  double p0_kpa = 0.0;          ///< measured pressure now
+  double l0_mm = 100.0;         ///< model length now (without disturbance)
+  double disturbance_mm = 0.0;  ///< d
+  double load_n = 1.9;          ///< F
+  double u_prev_kpa = 0.0;      ///< last command sent (u_{-1})
+};
+
+class MpcProblem {
+ public:
+  MpcProblem(const PlantModel& model, const MpcSettings& s);
+
+  int n() const noexcept { return 4 * n_; }
+  int m() const noexcept { return 5 * n_; }
+  int horizon() const noexcept { return n_; }
+  int nnz_jac() const noexcept { return static_cast<int>(jac_row_.size()); }
+  int nnz_hess() const noexcept { return static_cast<int>(hess_row_.size()); }
+  const std::vector<int>& jac_rows() const noexcept { return jac_row_; }
+  const std::vector<int>& jac_cols() const noexcept { return jac_col_; }
+  const std::vector<int>& hess_rows() const noexcept { return hess_row_; }
+  const std::vector<int>& hess_cols() const noexcept { return hess_col_; }
+
+  // Variable and constraint indices (k = 0 .. N-1 for u; 1 .. N for p, l, s).
+  int iu(int k) const noexcept { return k; }
+  int ip(int k) const noexcept { return n_ + k - 1; }
+  int il(int k) const noexcept { return 2 * n_ + k - 1; }
+  int is(int k) const noexcept { return 3 * n_ + k - 1; }
+
+  /// Per-tick data; `past` is u_{-1}, u_{-2}, ... (delay_ticks() + 1 values), `reference` the
+  /// preview r_1..r_N. Real-time safe (computes u_ss by bisection).
+  void set_tick(const MpcTickData& d, const double* past, const double* reference) noexcept;
+  /// Commands sent before now that the program needs: m + 1.
+  int past_needed() const noexcept { return delay_m_ + 1; }
+
+  void bounds(double* x_l, double* x_u, double* g_l, double* g_u) const noexcept;
+  double f(const double* x) const noexcept;
+  void grad_f(const double* x, double* g) const noexcept;
+  void g(const double* x, double* out) const noexcept;
+  void jac_values(const double* x, double* values) const noexcept;
+  void hess_values(const double* x, double sigma, const double* lambda,
+                   double* values) const noexcept;
+  /// A feasible starting point: holds u = u_prev (clamped) and simulates p, l; s from bounds.
+  void initial_guess(double* x) const noexcept;
+  /// Fills p and l from the u block of x (model rollout) and sets s to the violations.
+  void complete_from_u(double* x) const noexcept;
+
+  const MpcTickData& tick() const noexcept { return tick_; }
+  const PlantModel& model() const noexcept { return model_; }
+  const MpcSettings& settings() const noexcept { return s_; }
+
+ private:
+  double past_u(int j) const noexcept;  // u_j for j < 0
+  PlantModel model_;
+  MpcSettings s_;
+  int n_;
+  double a_p_, a1_, b_l_;
+  int delay_m_;
+  bool split_;  // the dead time has a fractional part: two u's per pressure step
+  MpcTickData tick_;
+  std::vector<double> past_;  // u_{-1}, u_{-2}, ...
+  std::vector<double> ref_;   // r_1..r_N
+  std::vector<double> u_ss_;  // steady-state pressure for r_k - d
+  std::vector<int> jac_row_, jac_col_, hess_row_, hess_col_;
+  // Positions in the Jacobian value array of the nonlinear entries (d g_l / d p).
+  std::vector<int> jac_lp_pos_;
+};
+
+}  // namespace pamctl::detail

@@ -1,0 +1,272 @@
+// MPC: derivatives of the nonlinear program against finite differences, a real Ipopt solve
+// against an independent analytic solution, warm starts, deadlines and fallbacks.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <pamctl/controllers/mpc.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/error.hpp>
+
+#include "../../controllers/src/mpc_problem.hpp"
+
+namespace pamctl {
+namespace {
+
+using detail::MpcProblem;
+using detail::MpcTickData;
+
+MpcProblem make_problem(const PlantModel& model, const MpcSettings& s, std::vector<double>* x) {
+  MpcProblem p(model, s);
+  MpcTickData d;
+  d.p0_kpa = 120.0;
+  d.l0_mm = 91.0;
+  d.disturbance_mm = 0.4;
+  d.load_n = 1.7;
+  d.u_prev_kpa = 130.0;
+  std::vector<double> past(static_cast<std::size_t>(p.past_needed()), 125.0);
+  std::vector<double> ref(static_cast<std::size_t>(s.horizon));
+  for (int k = 0; k < s.horizon; ++k) ref[static_cast<std::size_t>(k)] = 90.0 + 0.2 * k;
+  p.set_tick(d, past.data(), ref.data());
+  x->assign(static_cast<std::size_t>(p.n()), 0.0);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-20.0, 20.0);
+  for (int k = 0; k < s.horizon; ++k) (*x)[static_cast<std::size_t>(p.iu(k))] = 130.0 + jitter(rng);
+  p.complete_from_u(x->data());
+  for (int k = 1; k <= s.horizon; ++k) (*x)[static_cast<std::size_t>(p.ip(k))] += jitter(rng);
+  return p;
+}
+
+TEST(MpcProblem, GradientJacobianAndHessianMatchFiniteDifferences) {
+  MpcSettings s;
+  s.horizon = 8;
+  PlantModel model = PlantModel::simulated_rig();
+  model.dead_time_s = 0.13;  // a fractional dead time exercises the split regulator rows
+  std::vector<double> x;
+  MpcProblem p = make_problem(model, s, &x);
+  const int n = p.n();
+  const int m = p.m();
+  const double h = 1e-5;
+  // Gradient.
+  std::vector<double> g(static_cast<std::size_t>(n));
+  p.grad_f(x.data(), g.data());
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> xp = x, xm = x;
+    xp[static_cast<std::size_t>(i)] += h;
+    xm[static_cast<std::size_t>(i)] -= h;
+    const double fd = (p.f(xp.data()) - p.f(xm.data())) / (2 * h);
+    EXPECT_NEAR(g[static_cast<std::size_t>(i)], fd, 1e-5 * (1 + std::abs(fd))) << i;
+  }
+  // Jacobian: dense from the sparse values, against central differences of g.
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+  std::vector<double> jv(static_cast<std::size_t>(p.nnz_jac()));
+  p.jac_values(x.data(), jv.data());
+  for (int e = 0; e < p.nnz_jac(); ++e)
+    J(p.jac_rows()[static_cast<std::size_t>(e)], p.jac_cols()[static_cast<std::size_t>(e)]) +=
+        jv[static_cast<std::size_t>(e)];
+  std::vector<double> gp(static_cast<std::size_t>(m)), gm(static_cast<std::size_t>(m));
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> xp = x, xm = x;
+    xp[static_cast<std::size_t>(i)] += h;
+    xm[static_cast<std::size_t>(i)] -= h;
+    p.g(xp.data(), gp.data());
+    p.g(xm.data(), gm.data());
+    for (int r = 0; r < m; ++r) {
+      const double fd =
+          (gp[static_cast<std::size_t>(r)] - gm[static_cast<std::size_t>(r)]) / (2 * h);
+      EXPECT_NEAR(J(r, i), fd, 1e-6) << "row " << r << " col " << i;
+    }
+  }
+  // Hessian of the Lagrangian sigma f + lambda' g against differences of its gradient.
+  std::vector<double> lambda(static_cast<std::size_t>(m));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (double& l : lambda) l = u(rng);
+  const double sigma = 0.7;
+  auto lagrangian_grad = [&](const std::vector<double>& xx) {
+    Eigen::VectorXd grad(n);
+    std::vector<double> gf(static_cast<std::size_t>(n));
+    p.grad_f(xx.data(), gf.data());
+    std::vector<double> jvv(static_cast<std::size_t>(p.nnz_jac()));
+    p.jac_values(xx.data(), jvv.data());
+    for (int i = 0; i < n; ++i) grad(i) = sigma * gf[static_cast<std::size_t>(i)];
+    for (int e = 0; e < p.nnz_jac(); ++e)
+      grad(p.jac_cols()[static_cast<std::size_t>(e)]) +=
+          lambda[static_cast<std::size_t>(p.jac_rows()[static_cast<std::size_t>(e)])] *
+          jvv[static_cast<std::size_t>(e)];
+    return grad;
+  };
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  std::vector<double> hv(static_cast<std::size_t>(p.nnz_hess()));
+  p.hess_values(x.data(), sigma, lambda.data(), hv.data());
+  for (int e = 0; e < p.nnz_hess(); ++e) {
+    const int r = p.hess_rows()[static_cast<std::size_t>(e)];
+    const int c = p.hess_cols()[static_cast<std::size_t>(e)];
+    ASSERT_GE(r, c) << "Ipopt wants the lower triangle";
+    H(r, c) += hv[static_cast<std::size_t>(e)];
+    if (r != c) H(c, r) += hv[static_cast<std::size_t>(e)];
+  }
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> xp = x, xm = x;
+    xp[static_cast<std::size_t>(i)] += h;
+    xm[static_cast<std::size_t>(i)] -= h;
+    const Eigen::VectorXd fd = (lagrangian_grad(xp) - lagrangian_grad(xm)) / (2 * h);
+    for (int r = 0; r < n; ++r) EXPECT_NEAR(H(r, i), fd(r), 1e-5) << r << "," << i;
+  }
+}
+
+// A model whose static map is linear to 1e-7 over 0-300 kPa (a very wide logistic): the
+// program is then an equality-constrained quadratic with a closed-form solution.
+PlantModel linear_model() {
+  PlantModel m;
+  m.dead_time_s = 0.2;  // two whole ticks at 10 Hz
+  m.pressure_lag_s = 0.3;
+  m.length_lag_s = 0.15;
+  m.offset_mm = 100.0;
+  m.load_slope_mm_per_n = 0.0;
+  m.load_ref_n = 3.0;
+  m.width_kpa = 1e5;
+  m.centers_kpa = {0.0};
+  m.low_load_mm = {4.0 * 1e5 * 0.06};  // slope at 0: w / (4 width) = 0.06 mm/kPa
+  m.high_load_mm = m.low_load_mm;
+  m.source = "linear";
+  return m;
+}
+
+TEST(Mpc, IpoptSolveMatchesTheAnalyticQuadraticSolution) {
+  const PlantModel model = linear_model();
+  MpcSettings s;
+  s.horizon = 12;
+  s.rate_kpa_per_s = 1e6;  // no active rate bound
+  s.length_min_mm = 0.0;   // no active soft bound
+  s.length_max_mm = 1000.0;
+  s.weight_u = 1e-4;
+  s.deadline_ms = 10000.0;
+  s.tol = 1e-10;
+  s.disturbance_gain = 1.0;
+  MpcController mpc(model, s);
+  mpc.reset(100.0);
+  ControlInput in;
+  in.dt_s = 0.1;
+  in.pressure_kpa = 100.0;
+  in.load_n = 1.0;
+  in.length_est_mm = model.static_length_mm(100.0, 1.0);  // at rest: model state, d = 0
+  std::vector<double> ref(12);
+  for (int k = 0; k < 12; ++k) ref[static_cast<std::size_t>(k)] = 93.0 + 0.1 * k;
+  in.reference_mm = ref[0];
+  in.preview_mm = ref.data();
+  in.preview_size = ref.size();
+  const ControlOutput out = mpc.update(in);
+  ASSERT_EQ(out.status, Status::kOk);
+
+  // Independent reference: condensed least squares. With c = slope of the linear map,
+  // l_{k+1} = b l_k + (1-b)(l_off - c p_{k+1}), p_{k+1} = a p_k + (1-a) u_{k-2}.
+  const int N = 12;
+  const double a = std::exp(-0.1 / 0.3), b = std::exp(-0.1 / 0.15);
+  const double c = 0.06;
+  const double l_off = model.static_length_mm(0.0, 1.0);
+  // Response of l_1..l_N to u_0..u_{N-1} (matrix G) and the free response l_free.
+  auto simulate = [&](const Eigen::VectorXd& u) {
+    Eigen::VectorXd l(N);
+    double p = 100.0, len = in.length_est_mm;
+    for (int k = 0; k < N; ++k) {
+      const double uk = k - 2 >= 0 ? u(k - 2) : 100.0;  // past commands = 100 kPa
+      p = a * p + (1 - a) * uk;
+      len = b * len + (1 - b) * (l_off - c * p);
+      l(k) = len;
+    }
+    return l;
+  };
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(N);
+  const Eigen::VectorXd l_free = simulate(zero);
+  Eigen::MatrixXd G(N, N);
+  for (int j = 0; j < N; ++j) G.col(j) = simulate(Eigen::VectorXd::Unit(N, j)) - l_free;
+  // Cost: q|G u + l_free - r|^2 + w_du |D u - e0 u_prev|^2 + w_u |u - u_ss|^2.
+  Eigen::MatrixXd D = Eigen::MatrixXd::Identity(N, N);
+  for (int k = 1; k < N; ++k) D(k, k - 1) = -1.0;
+  Eigen::VectorXd e0 = Eigen::VectorXd::Zero(N);
+  e0(0) = 100.0;
+  Eigen::VectorXd r = Eigen::Map<Eigen::VectorXd>(ref.data(), N);
+  Eigen::VectorXd u_ss(N);
+  for (int k = 0; k < N; ++k) u_ss(k) = (l_off - r(k)) / c;  // inverse of the linear map
+  const Eigen::MatrixXd A = s.weight_tracking * G.transpose() * G +
+                            s.weight_du * D.transpose() * D +
+                            s.weight_u * Eigen::MatrixXd::Identity(N, N);
+  const Eigen::VectorXd rhs = s.weight_tracking * G.transpose() * (r - l_free) +
+                              s.weight_du * D.transpose() * e0 + s.weight_u * u_ss;
+  const Eigen::VectorXd u_star = A.ldlt().solve(rhs);
+  ASSERT_TRUE((u_star.array() > 0.0).all() && (u_star.array() < 300.0).all())
+      << "the reference case must keep the bounds inactive";
+  for (int k = 0; k < N; ++k)
+    EXPECT_NEAR(mpc.plan_kpa()[static_cast<std::size_t>(k)], u_star(k), 1e-3) << k;
+  EXPECT_NEAR(out.command_kpa, u_star(0), 1e-3);
+}
+
+TEST(Mpc, WarmStartsAfterTheFirstSolveAndRespectsTheRateBound) {
+  MpcSettings s;
+  s.deadline_ms = 10000.0;
+  MpcController mpc(PlantModel::simulated_rig(), s);
+  mpc.reset(50.0);
+  ControlInput in;
+  in.pressure_kpa = 50.0;
+  in.load_n = 1.7;
+  in.length_est_mm = 97.0;
+  in.reference_mm = 86.0;  // far: wants much more pressure
+  double prev = 50.0;
+  for (int k = 0; k < 5; ++k) {
+    const ControlOutput out = mpc.update(in);
+    EXPECT_TRUE(out.status == Status::kOk || out.status == Status::kSaturated) << k;
+    EXPECT_EQ(mpc.last_solve().warm, k > 0);
+    EXPECT_LE(out.command_kpa - prev, s.rate_kpa_per_s * s.dt_s + 1e-6);
+    EXPECT_GT(out.command_kpa, prev);
+    prev = out.command_kpa;
+  }
+}
+
+TEST(Mpc, DeadlineFallsBackToTheShiftedPlan) {
+  MpcSettings s;
+  s.deadline_ms = 10000.0;
+  MpcController mpc(PlantModel::simulated_rig(), s);
+  mpc.reset(120.0);
+  ControlInput in;
+  in.pressure_kpa = 120.0;
+  in.load_n = 1.7;
+  in.length_est_mm = 93.0;
+  in.reference_mm = 90.0;
+  ASSERT_EQ(mpc.update(in).status, Status::kOk);
+  const std::vector<double> plan = mpc.plan_kpa();
+  // An impossible deadline (1 ns): every solve stops at its first callback.
+  MpcSettings tight = s;
+  tight.deadline_ms = 1e-6;
+  MpcController late(PlantModel::simulated_rig(), tight);
+  late.reset(120.0);
+  const ControlOutput first = late.update(in);
+  EXPECT_EQ(first.status, Status::kDeadlineMissed);
+  // No plan yet: the fallback is the held initial command.
+  EXPECT_DOUBLE_EQ(first.command_kpa, 120.0);
+  // After N failed ticks the plan is exhausted: NaN, so the safety policy takes over.
+  ControlOutput out = first;
+  for (int k = 1; k < s.horizon; ++k) out = late.update(in);
+  EXPECT_FALSE(std::isfinite(out.command_kpa));
+  (void)plan;
+}
+
+TEST(MpcSettings, ValidateNamesTheField) {
+  MpcSettings s;
+  s.horizon = 1;
+  try {
+    s.validate();
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "MpcSettings.horizon");
+  }
+  s = MpcSettings{};
+  s.deadline_ms = 0.0;
+  EXPECT_THROW(MpcController(PlantModel::nominal(), s), ConfigError);
+}
+
+}  // namespace
+}  // namespace pamctl

@@ -16,6 +16,7 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/simulator.hpp>
 
@@ -41,7 +42,7 @@ struct TrackArgs {
 
 std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
   if (spec == "truth") return std::make_unique<TruthEstimator>();
-  throw UsageError("--estimator: only 'truth' is available in this build, got '" + spec + "'");
+  return load_estimator(spec);
 }
 
 double json_number(double v) { return std::isfinite(v) ? v : std::nan(""); }

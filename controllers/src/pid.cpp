@@ -40,6 +40,8 @@ void PidGains::validate() const {
         integral_max_kpa, "a finite value >= 0");
   check(std::isfinite(tracking_time_s) && tracking_time_s > 0.0, "tracking_time_s", tracking_time_s,
         "a finite value > 0 s");
+  check(!std::isnan(reference_rate_mm_per_s) && reference_rate_mm_per_s > 0.0,
+        "reference_rate_mm_per_s", reference_rate_mm_per_s, "> 0 mm/s (inf: no limit)");
   check(std::isfinite(schedule_slope_mm_per_kpa) && schedule_slope_mm_per_kpa > 0.0,
         "schedule_slope_mm_per_kpa", schedule_slope_mm_per_kpa, "a finite value > 0");
   check(std::isfinite(schedule_max_scale) && schedule_max_scale >= 1.0, "schedule_max_scale",
@@ -95,14 +97,17 @@ void PidController::reset(double initial_command_kpa) noexcept {
 ControlOutput PidController::update(const ControlInput& in) noexcept {
   ControlOutput out;
   const double y = in.length_est_mm;
-  const double r = in.reference_mm;
   const double dt = in.dt_s;
-  if (!std::isfinite(y) || !std::isfinite(r) || !std::isfinite(dt) || dt <= 0.0) {
+  if (!std::isfinite(y) || !std::isfinite(in.reference_mm) || !std::isfinite(dt) || dt <= 0.0) {
     out.command_kpa = std::isfinite(prev_command_kpa_) ? prev_command_kpa_ : kNotMeasured;
     out.status = Status::kInvalidInput;
     return out;
   }
   const PidGains& g = gains_;
+  if (!initialised_) r_limited_mm_ = in.reference_mm;
+  const double max_dr = g.reference_rate_mm_per_s * dt;
+  r_limited_mm_ = std::clamp(in.reference_mm, r_limited_mm_ - max_dr, r_limited_mm_ + max_dr);
+  const double r = r_limited_mm_;
   ff_kpa_ = 0.0;
   schedule_ = 1.0;
   if (model_ && (g.feedforward || g.gain_schedule)) {

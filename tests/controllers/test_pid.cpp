@@ -175,3 +175,23 @@ TEST(Pid, NonFiniteInputHoldsAndReports) {
 
 }  // namespace
 }  // namespace pamctl
+
+namespace pamctl {
+namespace {
+
+TEST(Pid, ReferenceRateLimitTurnsAStepIntoARamp) {
+  PidGains g = plain(10.0, 0.0);
+  g.reference_rate_mm_per_s = 2.0;  // 0.2 mm per 0.1 s tick
+  PidController pid(g);
+  pid.reset(kNotMeasured);
+  const double u0 = pid.update(input(90.0, 90.0)).command_kpa;
+  // The reference drops 5 mm: the P term sees 0.2 mm more per tick, not 5 mm at once.
+  for (int k = 1; k <= 5; ++k)
+    EXPECT_NEAR(pid.update(input(85.0, 90.0)).command_kpa - u0, 10.0 * 0.2 * k, 1e-9) << k;
+  PidGains bad = g;
+  bad.reference_rate_mm_per_s = 0.0;
+  EXPECT_THROW(bad.validate(), ConfigError);
+}
+
+}  // namespace
+}  // namespace pamctl

@@ -57,6 +57,10 @@ struct PidGains {
   AntiWindup anti_windup = AntiWindup::kBackCalculation;            ///< anti-windup scheme
   double tracking_time_s = 0.5;  ///< back-calculation time constant [s]
   bool feedforward = true;       ///< add the inverse static map (needs a PlantModel)
+  /// Reference rate limit [mm/s] (infinity: off): the PID follows a copy of the reference
+  /// whose slope is limited, so a step becomes a ramp (less overshoot from the regulator's
+  /// lag and the braid friction) while slow references pass unchanged.
+  double reference_rate_mm_per_s = std::numeric_limits<double>::infinity();
   /// Gain scheduling (needs a PlantModel): P, D and the integral's increments are scaled by
   /// schedule_slope_mm_per_kpa / |d l_ss / dp| at the feedforward pressure, clamped to
   /// [1 / schedule_max_scale, schedule_max_scale], so that the loop gain stays about constant
@@ -105,7 +109,9 @@ class PidController final : public Controller {
   double prev_command_kpa_ = kNotMeasured;
   double ff_kpa_ = 0.0;
   double schedule_ = 1.0;
-  double r0_mm_ = 0.0;  // reference at the first tick after reset (setpoint weighting)
+  double r0_mm_ = 0.0;
+  double r_limited_mm_ = 0.0;  // the rate-limited reference  // reference at the first tick after
+                               // reset (setpoint weighting)
   bool initialised_ = false;
   bool bumpless_ = false;
   double initial_command_kpa_ = 0.0;

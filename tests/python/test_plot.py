@@ -31,6 +31,14 @@ def test_read_table_metadata_kinds_and_missing_values(tmp_path):
     assert len(t) == 2
 
 
+def test_read_table_quoted_text_fields(tmp_path):
+    p = tmp_path / "q.csv"
+    p.write_text('time_s,pattern,"odd, name"\n0,"random, slow",1\n0.1,step,2\n')
+    t = plot.read_table(p)
+    assert list(t["pattern"]) == ["random, slow", "step"]
+    np.testing.assert_array_equal(t["odd, name"], [1.0, 2.0])
+
+
 def test_read_table_errors_name_the_file(tmp_path):
     p = tmp_path / "ragged.csv"
     p.write_text("a,b\n1,2\n3\n")

@@ -25,6 +25,7 @@ Command line (writes one PNG; ``NAME=path`` names a curve, a bare path is named 
 """
 
 import argparse
+import csv
 import os
 import sys
 import tempfile
@@ -109,20 +110,32 @@ def read_table(path):
             if eq:
                 meta[key.strip()] = value.strip()
             continue
-        header, start = [h.strip() for h in s.split(",")], i + 1
+        header, start = i, i + 1
         break
     if header is None:
         raise ValueError("%s: no header line (empty file?)" % path)
     body = [ln for ln in lines[start:] if ln.strip()]
-    if not body:
-        return Table({h: np.zeros(0) for h in header}, meta, path)
-    try:
-        raw = np.loadtxt(body, delimiter=",", dtype=str, ndmin=2, comments=None)
-    except ValueError as e:
-        raise ValueError("%s: %s" % (path, e)) from None
-    if raw.shape[1] != len(header):
-        raise ValueError("%s: %d columns in the header, %d in the rows"
-                         % (path, len(header), raw.shape[1]))
+    quoted = '"' in lines[header] or any('"' in ln for ln in body)
+    if quoted:
+        # RFC-4180 quoted fields (a text value holding a comma): the csv module splits them.
+        rows = list(csv.reader([lines[header]] + body, skipinitialspace=True))
+        header, rows = [h.strip() for h in rows[0]], rows[1:]
+        bad = [k for k, r in enumerate(rows) if len(r) != len(header)]
+        if bad:
+            raise ValueError("%s: %d columns in the header, %d in data row %d"
+                             % (path, len(header), len(rows[bad[0]]), bad[0] + 1))
+        raw = np.array(rows, dtype=str).reshape(len(rows), len(header))
+    else:
+        header = [h.strip() for h in lines[header].split(",")]
+        if not body:
+            return Table({h: np.zeros(0) for h in header}, meta, path)
+        try:
+            raw = np.loadtxt(body, delimiter=",", dtype=str, ndmin=2, comments=None)
+        except ValueError as e:
+            raise ValueError("%s: %s" % (path, e)) from None
+        if raw.shape[1] != len(header):
+            raise ValueError("%s: %d columns in the header, %d in the rows"
+                             % (path, len(header), raw.shape[1]))
     raw = np.char.strip(raw)
     columns = {}
     for j, name in enumerate(header):

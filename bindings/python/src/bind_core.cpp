@@ -71,9 +71,11 @@ Dataset dataset_from_dict(const py::dict& columns, const py::object& metadata) {
   return d;
 }
 
-RigLogReadOptions read_options(const py::object& required) {
+RigLogReadOptions read_options(const py::object& required, const py::object& max_line_bytes) {
   RigLogReadOptions o;
   if (!required.is_none()) o.required = required.cast<std::vector<std::string>>();
+  if (!max_line_bytes.is_none()) o.max_line_bytes = max_line_bytes.cast<std::size_t>();
+  o.validate();
   return o;
 }
 
@@ -219,10 +221,10 @@ void bind_core(py::module_& m) {
           py::arg("path"), "Writes the dataset as a rig log, atomically (IoError).")
       .def_static(
           "read",
-          [](const std::string& path, const py::object& required) {
-            return read_rig_log(path, read_options(required));
+          [](const std::string& path, const py::object& required, const py::object& max_line) {
+            return read_rig_log(path, read_options(required, max_line));
           },
-          py::arg("path"), py::arg("required") = py::none(),
+          py::arg("path"), py::arg("required") = py::none(), py::arg("max_line_bytes") = py::none(),
           "Reads a rig log; `required` lists columns that must be present and finite "
           "(default: pressure_kpa, fiber). DataError names file, line and column.")
       .def("__repr__", [](const Dataset& d) {
@@ -234,20 +236,25 @@ void bind_core(py::module_& m) {
 
   m.def(
       "read_rig_log",
-      [](const std::string& path, const py::object& required) {
-        return read_rig_log(path, read_options(required));
+      [](const std::string& path, const py::object& required, const py::object& max_line) {
+        return read_rig_log(path, read_options(required, max_line));
       },
-      py::arg("path"), py::arg("required") = py::none(),
+      py::arg("path"), py::arg("required") = py::none(), py::arg("max_line_bytes") = py::none(),
       "Reads a rig log (docs/rig-log.md). `required`: columns that must be present and finite "
       "besides time_s (default ['pressure_kpa', 'fiber']). Raises DataError naming file, line "
       "and column.");
   m.def(
       "parse_rig_log",
-      [](const std::string& text, const std::string& name, const py::object& required) {
-        return parse_rig_log(text, name, read_options(required));
+      [](const std::string& text, const std::string& name, const py::object& required,
+         const py::object& max_line) {
+        return parse_rig_log(text, name, read_options(required, max_line));
       },
       py::arg("text"), py::arg("name") = "<string>", py::arg("required") = py::none(),
+      py::arg("max_line_bytes") = py::none(),
       "Parses rig-log text held in memory; `name` stands for the path in error messages.");
+  m.def("format_rig_log", &format_rig_log, py::arg("data"), py::arg("name") = "",
+        "The dataset as rig-log text (what write_rig_log writes); DataError for data the "
+        "format cannot hold.");
   m.def("write_rig_log", &write_rig_log, py::arg("path"), py::arg("data"),
         "Writes a dataset as a rig log atomically: on failure (IoError) nothing is changed.");
   m.def("write_file_atomically", &write_file_atomically, py::arg("path"), py::arg("contents"),

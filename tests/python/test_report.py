@@ -3,9 +3,10 @@ import os
 import re
 
 import numpy as np
+import pytest
 
 import synthetic
-from pamctl import report
+from pamctl import plot, report
 
 ERRORS_MM = {"lstm": 0.4, "mlp": 0.8, "linear": 1.3}
 
@@ -79,3 +80,20 @@ def test_report_command_line(tmp_path, capsys):
     assert report.main([str(tmp_path), "--dpi", "50"]) == 0
     assert "report: wrote" in capsys.readouterr().err
     assert not [f for f in os.listdir(tmp_path) if f.startswith(".tmp")]
+
+
+def test_report_skips_the_lookback_rows_like_pamctl_evaluate(tmp_path):
+    cols = synthetic.rig_log(n=40, patterns=("step",))
+    c = synthetic.with_estimate(cols, 0.1, 1)
+    c["length_est_mm"][:4] += 50.0  # a wild warm-up in run 0 ...
+    c["length_est_mm"][40:44] += 50.0  # ... and in run 1
+    synthetic.write_csv(tmp_path / "pred_lstm_train.csv", c)
+    (tmp_path / "model_lstm.json").write_text('{"kind": "lstm", "lookback": 5}')
+    t = plot.read_table(tmp_path / "pred_lstm_train.csv")
+    assert report.model_lookback(str(tmp_path), "lstm") == 5
+    assert report.model_lookback(str(tmp_path), "mlp") == 1
+    keep = np.ones(80, bool)
+    keep[:4] = keep[40:44] = False
+    want = np.sqrt(np.mean((c["length_est_mm"][keep] - c["length_mm"][keep]) ** 2))
+    assert report.pattern_rmse(t, "step", 5) == pytest.approx(want, rel=1e-12)
+    assert report.pattern_rmse(t, "step", 1) > 10.0

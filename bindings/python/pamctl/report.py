@@ -9,6 +9,7 @@ listed at the end of the report):
 file                       written by
 =========================  ===========================================================
 sim_train.csv              ``pamctl simulate --protocol train`` (Figs. 4, 5)
+model_<model>.json         ``pamctl train`` (only its lookback is read)
 pred_<model>_<set>.csv     ``pamctl predict`` of model ``<model>`` on ``sim_<set>.csv``
                            (sets: train = the training loads, test = new loads, manual)
 train_log_<model>.csv      training log (epoch, train_loss, val_rmse_mm)
@@ -17,12 +18,15 @@ track_<name>.csv           ``pamctl track`` closed-loop log of controller ``<nam
 
 and writes the figures beside them (``fig04_hysteresis.png``, ``fig10_step_train.png``, ...)
 and ``report.md`` embedding them with the analogs of the paper's Tables 2 and 3, the manual
-run and the closed-loop comparison. Every RMSE is the paper's Eq. 3 over all rows of the runs
-concerned where both the estimate and the truth are finite, computed here from the CSVs.
+run and the closed-loop comparison. Every estimation RMSE is the paper's Eq. 3 over the rows of
+the runs concerned where both the estimate and the truth are finite, without the first
+lookback-1 rows of each run (the lookback read from ``model_<model>.json`` when present), as
+``pamctl evaluate`` scores; it is computed here from the CSVs.
 """
 
 import argparse
 import glob
+import json
 import os
 import re
 import sys
@@ -61,14 +65,36 @@ def _md_table(header, rows):
     return "\n".join(lines)
 
 
-def pattern_rmse(table, pattern):
-    """RMSE [mm] of length_est_mm against length_mm over the rows of `pattern` (Eq. 3)."""
-    if "pattern" in table:
-        sel = table["pattern"] == pattern
-        if not sel.any():
+def scored_rows(table, lookback=1):
+    """Rows that count in an RMSE: all but the first lookback-1 rows of each run, whose
+    window still holds padding (as `pamctl evaluate` scores)."""
+    mask = np.ones(len(table), dtype=bool)
+    for begin, end in plot.runs(table):
+        mask[begin:min(end, begin + max(int(lookback), 1) - 1)] = False
+    return mask
+
+
+def pattern_rmse(table, pattern, lookback=1):
+    """RMSE [mm] of length_est_mm against length_mm over the scored rows of `pattern`
+    (Eq. 3); NaN when the table has no such rows."""
+    sel = scored_rows(table, lookback)
+    if pattern is not None:
+        if "pattern" not in table:
             return float("nan")
-        return plot.rmse(table["length_est_mm"][sel], table["length_mm"][sel])
-    return float("nan")
+        sel &= table["pattern"] == pattern
+    if not sel.any():
+        return float("nan")
+    return plot.rmse(table["length_est_mm"][sel], table["length_mm"][sel])
+
+
+def model_lookback(out_dir, model):
+    """The lookback of model_<model>.json in `out_dir` (1 when there is no such file)."""
+    path = os.path.join(out_dir, "model_%s.json" % model)
+    try:
+        with open(path, encoding="utf-8") as f:
+            return max(int(json.load(f).get("lookback", 1)), 1)
+    except (OSError, ValueError, TypeError, AttributeError):
+        return 1
 
 
 def loop_summary(table):
@@ -138,8 +164,10 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
     r.text("# pamctl demo report\n")
     r.text("Length estimation of a smart McKibben muscle with a braided optical fiber "
            "(Sensors 2025, 25(7):2221) reproduced on pamctl's rig simulator, then feedback "
-           "control on the estimate. Every RMSE below is Eq. 3 of the paper over all rows of "
-           "the runs concerned, computed from the CSV files in this folder.\n")
+           "control on the estimate. Every estimation RMSE below is Eq. 3 of the paper, "
+           "computed from the CSV files in this folder over the rows of the runs concerned, "
+           "without the first lookback-1 rows of each run (read from model_<model>.json), as "
+           "`pamctl evaluate` scores.\n")
 
     # --- the rig -----------------------------------------------------------------------
     sim = "sim_%s.csv" % seen_set
@@ -161,7 +189,8 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
         rows = {}
         for model, path in preds.get(set_name, {}).items():
             t = plot.read_table(path)
-            rows[model] = [pattern_rmse(t, p) for p in PATTERNS]
+            rows[model] = [pattern_rmse(t, p, model_lookback(out_dir, model))
+                           for p in PATTERNS]
         return rows
 
     seen = rmse_rows(seen_set)
@@ -220,7 +249,7 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
         rows = []
         for model in _models_sorted(manual):
             t = plot.read_table(manual[model])
-            v = plot.rmse(t["length_est_mm"], t["length_mm"])
+            v = pattern_rmse(t, None, model_lookback(out_dir, model))
             paper = PAPER_MANUAL.get(model)
             rows.append([_label(model), _fmt(v), _fmt(paper) if paper else "–"])
         r.text(_md_table(["Model", "RMSE [mm]", "paper [mm]"], rows) + "\n")

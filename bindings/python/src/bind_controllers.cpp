@@ -46,7 +46,16 @@ void bind_controllers(py::module_& m) {
       .def_readwrite("length_est_mm", &ControlInput::length_est_mm, "Estimated length [mm].")
       .def_readwrite("pressure_kpa", &ControlInput::pressure_kpa, "Measured pressure [kPa].")
       .def_readwrite("load_n", &ControlInput::load_n, "Measured or nominal load [N].")
-      .def_readwrite("estimate_status", &ControlInput::estimate_status);
+      .def_readwrite("estimate_status", &ControlInput::estimate_status)
+      .def_property_readonly(
+          "preview_mm",
+          [](const ControlInput& in) {
+            std::vector<double> v;
+            if (in.preview_mm != nullptr) v.assign(in.preview_mm, in.preview_mm + in.preview_size);
+            return to_numpy(std::move(v));
+          },
+          "Reference preview [mm] (a copy): entry k is the wanted length at time_s + (k + 1) "
+          "dt_s. Empty when the loop gives none.");
 
   py::class_<ControlOutput>(m, "ControlOutput", "What a controller commands at one tick.")
       .def(py::init([](double command_kpa, Status status, double solve_ms) {

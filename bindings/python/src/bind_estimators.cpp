@@ -3,8 +3,16 @@
 #include <pamctl/dataset.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/estimators/evaluation.hpp>
+#include <pamctl/estimators/linear_estimator.hpp>
+#include <pamctl/estimators/model_estimator.hpp>
+#include <pamctl/estimators/training.hpp>
 
+#include <Python.h>
+
+#include <atomic>
 #include <cmath>
+#include <optional>
 
 #include "common.hpp"
 
@@ -17,6 +25,7 @@ namespace {
 /// estimator only has to implement update() and reset().
 class PyEstimator : public Estimator {
  public:
+  using Estimator::update;  // the array overload's default maps onto update(const Sample&)
   Estimate update(const Sample& sample) noexcept override {
     return call_noexcept_override<Estimate>(static_cast<const Estimator*>(this), "Estimator",
                                             "update", Estimate{kNotMeasured, Status::kInvalidInput},
@@ -59,6 +68,12 @@ class PyEstimator : public Estimator {
   void save(const std::string& path) const override {
     PYBIND11_OVERRIDE_PURE(void, Estimator, save, path);
   }
+  std::vector<std::string> input_names() const override {
+    PYBIND11_OVERRIDE(std::vector<std::string>, Estimator, input_names, );
+  }
+  std::vector<std::string> target_names() const override {
+    PYBIND11_OVERRIDE(std::vector<std::string>, Estimator, target_names, );
+  }
 
  private:
   mutable std::string kind_;
@@ -95,7 +110,7 @@ void bind_estimators(py::module_& m) {
       "1), predict(dataset) (default: stream each run through update) and save(path) are "
       "optional.")
       .def(py::init<>())
-      .def("update", &Estimator::update, py::arg("sample"),
+      .def("update", py::overload_cast<const Sample&>(&Estimator::update), py::arg("sample"),
            "Feeds one sample, returns the estimate for it (streaming use).")
       .def("reset", &Estimator::reset, "Forgets all history; the next update starts a run.")
       .def("kind", [](const Estimator& e) { return std::string(e.kind()); })
@@ -148,8 +163,41 @@ void bind_estimators(py::module_& m) {
           py::arg("length_mm") = py::none(), py::arg("time_s") = py::none(),
           "Streams arrays through update() in C++ (GIL released, no reset): returns "
           "(length_mm array, status codes as uint8; pamctl.Status(code) names them).")
-      .def("save", &Estimator::save, py::arg("path"),
-           "Writes the model file atomically (IoError).");
+      .def("save", &Estimator::save, py::arg("path"), "Writes the model file atomically (IoError).")
+      .def("input_names", &Estimator::input_names,
+           "Rig-log columns the model reads, in the order update_inputs() takes them.")
+      .def("target_names", &Estimator::target_names,
+           "Columns the model estimates; the first is Estimate.length_mm.")
+      .def(
+          "predict_targets",
+          [](const Estimator& e, const Dataset& data) {
+            std::vector<std::vector<double>> out;
+            std::vector<std::string> names = e.target_names();
+            {
+              py::gil_scoped_release release;
+              out = e.predict_targets(data);
+            }
+            py::dict d;
+            for (std::size_t t = 0; t < out.size() && t < names.size(); ++t)
+              d[py::str(names[t])] = to_numpy(std::move(out[t]));
+            return d;
+          },
+          py::arg("data"),
+          "Offline estimates of every target: {target name: array} (GIL released).")
+      .def(
+          "update_inputs",
+          [](Estimator& e, const py::handle& inputs) {
+            const std::vector<double> in = to_vector(inputs, "inputs");
+            std::vector<double> out(std::max<std::size_t>(e.target_names().size(), 1),
+                                    kNotMeasured);
+            PendingError::clear();
+            const Estimate r = e.update(in.data(), in.size(), out.data());
+            PendingError::rethrow_if_any();
+            return py::make_tuple(r, to_numpy(std::move(out)));
+          },
+          py::arg("inputs"),
+          "Streaming update from the values of input_names() in order; returns (Estimate, "
+          "array of every target's estimate).");
 
   py::class_<TruthEstimator, Estimator, std::shared_ptr<TruthEstimator>>(
       m, "TruthEstimator",

@@ -93,5 +93,7 @@ void bind_plant(py::module_& m);
 void bind_estimators(py::module_& m);
 void bind_controllers(py::module_& m);
 void bind_sim(py::module_& m);
+void bind_training(py::module_& m);
+void bind_loop(py::module_& m);
 
 }  // namespace pamctl::python

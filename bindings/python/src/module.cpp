@@ -74,5 +74,7 @@ PYBIND11_MODULE(_pamctl, m) {
   bind_plant(m);
   bind_sim(m);
   bind_estimators(m);
+  bind_training(m);
   bind_controllers(m);
+  bind_loop(m);
 }

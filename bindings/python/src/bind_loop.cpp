@@ -1,0 +1,399 @@
+// The closed loop and what it is made of: PID, references, safety settings, the grey-box plant
+// model and its identification. ClosedLoop.run() and identify_plant() release the GIL.
+#include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/pid.hpp>
+#include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/controllers/reference.hpp>
+#include <pamctl/controllers/safety.hpp>
+#include <pamctl/error.hpp>
+
+#include <cmath>
+#include <memory>
+
+#include "common.hpp"
+
+namespace pamctl::python {
+namespace {
+
+/// Trampoline: a Python reference implements at(time_s) and optionally jumps_between(t0, t1)
+/// (default: False) and kind() (default "python").
+class PyReference : public ReferenceSource {
+ public:
+  double at(double time_s) const noexcept override {
+    return call_noexcept_override<double>(static_cast<const ReferenceSource*>(this),
+                                          "ReferenceSource", "at", kNotMeasured, time_s);
+  }
+  bool jumps_between(double t0_s, double t1_s) const noexcept override {
+    return call_noexcept_override<bool>(static_cast<const ReferenceSource*>(this), nullptr,
+                                        "jumps_between", false, t0_s, t1_s);
+  }
+  std::string_view kind() const noexcept override {
+    kind_ = call_noexcept_override<std::string>(static_cast<const ReferenceSource*>(this), nullptr,
+                                                "kind", std::string("python"));
+    return kind_;
+  }
+
+ private:
+  mutable std::string kind_;
+};
+
+LoadProfile to_load(const py::object& load) {
+  if (py::isinstance<LoadProfile>(load)) return load.cast<LoadProfile>();
+  if (py::isinstance<py::float_>(load) || py::isinstance<py::int_>(load))
+    return LoadProfile(load.cast<double>());
+  return LoadProfile(load.cast<std::vector<std::pair<double, double>>>());
+}
+
+py::dict summary_dict(const LoopSummary& s) {
+  py::dict d;
+  d["ticks"] = s.ticks;
+  d["tracking_rmse_mm"] = s.tracking_rmse_mm;
+  d["estimation_rmse_mm"] = s.estimation_rmse_mm;
+  d["max_error_mm"] = s.max_error_mm;
+  d["saturation_s"] = s.saturation_s;
+  d["solve_ms_median"] = s.solve_ms_median;
+  d["solve_ms_p99"] = s.solve_ms_p99;
+  d["solve_ms_max"] = s.solve_ms_max;
+  d["fallback_ticks"] = s.fallback_ticks;
+  d["safety_ticks"] = s.safety_ticks;
+  d["max_overshoot_mm"] = s.max_overshoot_mm;
+  d["max_settling_s"] = s.max_settling_s;
+  py::list steps;
+  for (const auto& m : s.steps)
+    steps.append(py::dict(py::arg("time_s") = m.time_s, py::arg("from_mm") = m.from_mm,
+                          py::arg("to_mm") = m.to_mm, py::arg("overshoot_mm") = m.overshoot_mm,
+                          py::arg("settling_s") = m.settling_s));
+  d["steps"] = steps;
+  return d;
+}
+
+template <class F>
+py::object vectorised(const py::object& x, F f) {
+  if (py::isinstance<py::float_>(x) || py::isinstance<py::int_>(x))
+    return py::float_(f(x.cast<double>()));
+  std::vector<double> v = to_vector(x, "values");
+  for (double& e : v) e = f(e);
+  return to_numpy(std::move(v));
+}
+
+}  // namespace
+
+void bind_loop(py::module_& m) {
+  // ---------------------------------------------------------------- PID
+  py::enum_<AntiWindup>(m, "AntiWindup")
+      .value("BACK_CALCULATION", AntiWindup::kBackCalculation)
+      .value("CONDITIONAL", AntiWindup::kConditional);
+
+  py::class_<PidGains>(m, "PidGains",
+                       "PID gains and limits (units in the names); simulated_rig() is the "
+                       "preset tuned on the simulator.")
+      .def(py::init<>())
+      .def_readwrite("kp_kpa_per_mm", &PidGains::kp_kpa_per_mm)
+      .def_readwrite("ki_kpa_per_mm_s", &PidGains::ki_kpa_per_mm_s)
+      .def_readwrite("kd_kpa_s_per_mm", &PidGains::kd_kpa_s_per_mm)
+      .def_readwrite("derivative_filter_s", &PidGains::derivative_filter_s)
+      .def_readwrite("setpoint_weight_p", &PidGains::setpoint_weight_p)
+      .def_readwrite("setpoint_weight_d", &PidGains::setpoint_weight_d)
+      .def_readwrite("min_kpa", &PidGains::min_kpa)
+      .def_readwrite("max_kpa", &PidGains::max_kpa)
+      .def_readwrite("slew_kpa_per_s", &PidGains::slew_kpa_per_s)
+      .def_readwrite("integral_min_kpa", &PidGains::integral_min_kpa)
+      .def_readwrite("integral_max_kpa", &PidGains::integral_max_kpa)
+      .def_readwrite("anti_windup", &PidGains::anti_windup)
+      .def_readwrite("tracking_time_s", &PidGains::tracking_time_s)
+      .def_readwrite("feedforward", &PidGains::feedforward)
+      .def_readwrite("gain_schedule", &PidGains::gain_schedule)
+      .def_readwrite("schedule_slope_mm_per_kpa", &PidGains::schedule_slope_mm_per_kpa)
+      .def_readwrite("schedule_max_scale", &PidGains::schedule_max_scale)
+      .def_readwrite("nominal_load_n", &PidGains::nominal_load_n)
+      .def("validate", &PidGains::validate)
+      .def_static("simulated_rig", &PidGains::simulated_rig);
+
+  // ---------------------------------------------------------------- plant model
+  py::class_<PlantModel>(m, "PlantModel",
+                         "Grey-box prediction model of the rig (dead time, lags, static map) "
+                         "used by the PID feedforward and the MPC.")
+      .def(py::init<>())
+      .def_readwrite("dead_time_s", &PlantModel::dead_time_s)
+      .def_readwrite("pressure_lag_s", &PlantModel::pressure_lag_s)
+      .def_readwrite("length_lag_s", &PlantModel::length_lag_s)
+      .def_readwrite("offset_mm", &PlantModel::offset_mm)
+      .def_readwrite("load_slope_mm_per_n", &PlantModel::load_slope_mm_per_n)
+      .def_readwrite("load_ref_n", &PlantModel::load_ref_n)
+      .def_readwrite("width_kpa", &PlantModel::width_kpa)
+      .def_readwrite("centers_kpa", &PlantModel::centers_kpa)
+      .def_readwrite("low_load_mm", &PlantModel::low_load_mm)
+      .def_readwrite("high_load_mm", &PlantModel::high_load_mm)
+      .def_readwrite("fit_static_rmse_mm", &PlantModel::fit_static_rmse_mm)
+      .def_readwrite("fit_simulation_rmse_mm", &PlantModel::fit_simulation_rmse_mm)
+      .def_readwrite("fit_pressure_rmse_kpa", &PlantModel::fit_pressure_rmse_kpa)
+      .def_readwrite("source", &PlantModel::source)
+      .def_static("nominal", &PlantModel::nominal)
+      .def_static("simulated_rig", &PlantModel::simulated_rig)
+      .def("validate", &PlantModel::validate)
+      .def(
+          "static_length_mm",
+          [](const PlantModel& pm, const py::object& p, double load_n) {
+            return vectorised(p, [&](double v) { return pm.static_length_mm(v, load_n); });
+          },
+          py::arg("pressure_kpa"), py::arg("load_n"),
+          "Steady-state length [mm] at a pressure or array of pressures [kPa].")
+      .def(
+          "static_slope_mm_per_kpa",
+          [](const PlantModel& pm, const py::object& p, double load_n) {
+            return vectorised(p, [&](double v) { return pm.static_slope_mm_per_kpa(v, load_n); });
+          },
+          py::arg("pressure_kpa"), py::arg("load_n"))
+      .def(
+          "inverse_static_kpa",
+          [](const PlantModel& pm, const py::object& l, double load_n, double lo, double hi) {
+            return vectorised(l,
+                              [&](double v) { return pm.inverse_static_kpa(v, load_n, lo, hi); });
+          },
+          py::arg("length_mm"), py::arg("load_n"), py::arg("min_kpa") = 0.0,
+          py::arg("max_kpa") = 300.0, "Pressure [kPa] whose steady-state length is length_mm.")
+      .def("to_json", [](const PlantModel& pm) { return to_json(pm); })
+      .def(
+          "save", [](const PlantModel& pm, const std::string& path) { save_plant_model(pm, path); },
+          py::arg("path"), "Writes the plant file atomically (IoError).");
+  m.def("load_plant_model", &load_plant_model, py::arg("path"),
+        "Reads a plant file (ModelError naming file and field).");
+  m.def("parse_plant_model", &parse_plant_model, py::arg("text"), py::arg("name") = "<string>");
+
+  py::class_<IdentifySettings>(m, "IdentifySettings")
+      .def(py::init([](double max_dead_time_s, int basis_size, double ridge) {
+             IdentifySettings s;
+             s.max_dead_time_s = max_dead_time_s;
+             s.basis_size = basis_size;
+             s.ridge = ridge;
+             return s;
+           }),
+           py::arg("max_dead_time_s") = 1.0, py::arg("basis_size") = 9, py::arg("ridge") = 1e-6)
+      .def_readwrite("max_dead_time_s", &IdentifySettings::max_dead_time_s)
+      .def_readwrite("basis_size", &IdentifySettings::basis_size)
+      .def_readwrite("ridge", &IdentifySettings::ridge)
+      .def("validate", &IdentifySettings::validate);
+  m.def(
+      "identify_plant",
+      [](const Dataset& data, const std::string& name, const IdentifySettings& settings) {
+        py::gil_scoped_release release;
+        return identify_plant(data, name, settings);
+      },
+      py::arg("data"), py::arg("name") = "<data>", py::arg("settings") = IdentifySettings{},
+      "Fits a PlantModel to rig data (command_kpa, pressure_kpa, length_mm, load_n); GIL "
+      "released.");
+
+  py::class_<ModelPlant, Plant, std::shared_ptr<ModelPlant>>(
+      m, "ModelPlant", "A Plant that simulates a PlantModel (for MPC-vs-model checks).")
+      .def(py::init<PlantModel, double, double>(), py::arg("model"),
+           py::arg("length_noise_mm") = 0.0, py::arg("pressure_noise_kpa") = 0.0);
+
+  // ---------------------------------------------------------------- controllers
+  py::class_<PidController, Controller, std::shared_ptr<PidController>>(
+      m, "PidController",
+      "PID on the length error with anti-windup, optional feedforward from a PlantModel.")
+      .def(py::init<const PidGains&, std::optional<PlantModel>>(),
+           py::arg("gains") = PidGains::simulated_rig(), py::arg("model") = py::none())
+      .def_property("gains", &PidController::gains, &PidController::set_gains)
+      .def("integral_kpa", &PidController::integral_kpa)
+      .def("feedforward_kpa", &PidController::feedforward_kpa)
+      .def("schedule_factor", &PidController::schedule_factor);
+
+  // ---------------------------------------------------------------- references
+  py::class_<ReferenceSettings>(m, "ReferenceSettings", "Shape of the built-in references.")
+      .def(py::init([](double min_mm, double max_mm, double frequency_hz, double hold_s,
+                       std::uint64_t seed) {
+             ReferenceSettings s;
+             s.min_mm = min_mm;
+             s.max_mm = max_mm;
+             s.frequency_hz = frequency_hz;
+             s.hold_s = hold_s;
+             s.seed = seed;
+             return s;
+           }),
+           py::arg("min_mm") = 85.0, py::arg("max_mm") = 99.0, py::arg("frequency_hz") = 0.05,
+           py::arg("hold_s") = 6.0, py::arg("seed") = 1)
+      .def_readwrite("min_mm", &ReferenceSettings::min_mm)
+      .def_readwrite("max_mm", &ReferenceSettings::max_mm)
+      .def_readwrite("frequency_hz", &ReferenceSettings::frequency_hz)
+      .def_readwrite("hold_s", &ReferenceSettings::hold_s)
+      .def_readwrite("seed", &ReferenceSettings::seed)
+      .def("validate", &ReferenceSettings::validate);
+
+  py::class_<ReferenceSource, PyReference, std::shared_ptr<ReferenceSource>>(
+      m, "ReferenceSource",
+      "A wanted length over time. Subclass it in Python (call super().__init__()) and "
+      "implement at(time_s) [mm]; jumps_between(t0_s, t1_s) (default False) and kind() are "
+      "optional.")
+      .def(py::init<>())
+      .def("at", &ReferenceSource::at, py::arg("time_s"), "Wanted length [mm] at time_s [s].")
+      .def(
+          "__call__",
+          [](const ReferenceSource& r, const py::object& t) {
+            return vectorised(t, [&](double v) { return r.at(v); });
+          },
+          py::arg("time_s"), "Wanted length [mm] at a time or array of times [s].")
+      .def("jumps_between", &ReferenceSource::jumps_between, py::arg("t0_s"), py::arg("t1_s"))
+      .def("kind", [](const ReferenceSource& r) { return std::string(r.kind()); })
+      .def(
+          "preview",
+          [](const ReferenceSource& r, double t0_s, double dt_s, std::size_t n) {
+            std::vector<double> out(n);
+            r.preview(t0_s, dt_s, n, out.data());
+            return to_numpy(std::move(out));
+          },
+          py::arg("t0_s"), py::arg("dt_s"), py::arg("n"),
+          "The reference at t0_s + k dt_s, k = 0..n-1 [mm].");
+  py::class_<StepReference, ReferenceSource, std::shared_ptr<StepReference>>(m, "StepReference")
+      .def(py::init<const ReferenceSettings&>(), py::arg("settings") = ReferenceSettings{});
+  py::class_<TriangleReference, ReferenceSource, std::shared_ptr<TriangleReference>>(
+      m, "TriangleReference")
+      .def(py::init<const ReferenceSettings&>(), py::arg("settings") = ReferenceSettings{});
+  py::class_<SineReference, ReferenceSource, std::shared_ptr<SineReference>>(m, "SineReference")
+      .def(py::init<const ReferenceSettings&>(), py::arg("settings") = ReferenceSettings{});
+  py::class_<RandomReference, ReferenceSource, std::shared_ptr<RandomReference>>(m,
+                                                                                 "RandomReference")
+      .def(py::init<const ReferenceSettings&, bool>(), py::arg("settings") = ReferenceSettings{},
+           py::arg("smooth") = false);
+  py::class_<CsvReference, ReferenceSource, std::shared_ptr<CsvReference>>(m, "CsvReference")
+      .def(py::init<const std::string&>(), py::arg("path"))
+      .def(py::init<std::vector<std::pair<double, double>>, const std::string&>(),
+           py::arg("points"), py::arg("name") = "<points>")
+      .def_property_readonly("points", &CsvReference::points);
+  m.def(
+      "make_reference",
+      [](const std::string& spec, const ReferenceSettings& settings) {
+        return std::shared_ptr<ReferenceSource>(make_reference(spec, settings));
+      },
+      py::arg("spec"), py::arg("settings") = ReferenceSettings{},
+      "A reference from its command-line spec (as `pamctl track --reference`).");
+
+  // ---------------------------------------------------------------- the loop
+  py::class_<SafetySettings>(m, "SafetySettings", "Command limits, rate limit and hold time.")
+      .def(py::init<>())
+      .def_readwrite("min_kpa", &SafetySettings::min_kpa)
+      .def_readwrite("max_kpa", &SafetySettings::max_kpa)
+      .def_readwrite("rate_kpa_per_s", &SafetySettings::rate_kpa_per_s)
+      .def_readwrite("hold_s", &SafetySettings::hold_s)
+      .def("validate", &SafetySettings::validate);
+
+  py::class_<ClosedLoopSettings>(m, "ClosedLoopSettings", "Settings of a closed-loop run.")
+      .def(py::init([](double rate_hz, double duration_s, double preroll_s) {
+             ClosedLoopSettings s;
+             s.rate_hz = rate_hz;
+             s.duration_s = duration_s;
+             s.preroll_s = preroll_s;
+             return s;
+           }),
+           py::arg("rate_hz") = 10.0, py::arg("duration_s") = 60.0, py::arg("preroll_s") = 5.0)
+      .def_readwrite("rate_hz", &ClosedLoopSettings::rate_hz)
+      .def_readwrite("duration_s", &ClosedLoopSettings::duration_s)
+      .def_readwrite("preroll_s", &ClosedLoopSettings::preroll_s)
+      .def_readwrite("preroll_closed_loop", &ClosedLoopSettings::preroll_closed_loop)
+      .def_readwrite("preroll_command_kpa", &ClosedLoopSettings::preroll_command_kpa)
+      .def_readwrite("preview_ticks", &ClosedLoopSettings::preview_ticks)
+      .def_readwrite("safety", &ClosedLoopSettings::safety)
+      .def_readwrite("settle_fraction", &ClosedLoopSettings::settle_fraction)
+      .def_readwrite("settle_floor_mm", &ClosedLoopSettings::settle_floor_mm)
+      .def("validate", &ClosedLoopSettings::validate);
+
+  py::class_<TickRecord>(m, "TickRecord", "One logged tick of the loop.")
+      .def_readonly("time_s", &TickRecord::time_s)
+      .def_readonly("reference_mm", &TickRecord::reference_mm)
+      .def_readonly("length_mm", &TickRecord::length_mm)
+      .def_readonly("length_est_mm", &TickRecord::length_est_mm)
+      .def_readonly("command_kpa", &TickRecord::command_kpa)
+      .def_readonly("pressure_kpa", &TickRecord::pressure_kpa)
+      .def_readonly("fiber", &TickRecord::fiber)
+      .def_readonly("load_n", &TickRecord::load_n)
+      .def_readonly("solve_ms", &TickRecord::solve_ms)
+      .def_readonly("status", &TickRecord::status)
+      .def_readonly("saturated", &TickRecord::saturated);
+
+  py::class_<LoopSummary>(m, "LoopSummary", "Summary metrics of a run (see to_dict()).")
+      .def_readonly("ticks", &LoopSummary::ticks)
+      .def_readonly("tracking_rmse_mm", &LoopSummary::tracking_rmse_mm)
+      .def_readonly("estimation_rmse_mm", &LoopSummary::estimation_rmse_mm)
+      .def_readonly("max_error_mm", &LoopSummary::max_error_mm)
+      .def_readonly("saturation_s", &LoopSummary::saturation_s)
+      .def_readonly("solve_ms_median", &LoopSummary::solve_ms_median)
+      .def_readonly("solve_ms_p99", &LoopSummary::solve_ms_p99)
+      .def_readonly("solve_ms_max", &LoopSummary::solve_ms_max)
+      .def_readonly("fallback_ticks", &LoopSummary::fallback_ticks)
+      .def_readonly("safety_ticks", &LoopSummary::safety_ticks)
+      .def_readonly("max_overshoot_mm", &LoopSummary::max_overshoot_mm)
+      .def_readonly("max_settling_s", &LoopSummary::max_settling_s)
+      .def_property_readonly(
+          "steps",
+          [](const LoopSummary& s) -> py::object {
+            // a new object: an accessor into the temporary dict would dangle
+            return summary_dict(s)["steps"];
+          },
+          "One dict per reference jump: time_s, from_mm, to_mm, "
+          "overshoot_mm, settling_s.")
+      .def("to_dict", &summary_dict)
+      .def("__repr__", [](const LoopSummary& s) {
+        return "LoopSummary(" + std::string(py::str(summary_dict(s))) + ")";
+      });
+
+  py::class_<ClosedLoop>(m, "ClosedLoop",
+                         "Plant -> Estimator -> Controller -> Plant at a fixed rate with the "
+                         "safety policy. Any of plant, estimator, controller and reference may "
+                         "be a Python subclass; the loop keeps them alive.")
+      .def(py::init<Plant&, Estimator&, Controller&, const ReferenceSource&,
+                    const ClosedLoopSettings&>(),
+           py::arg("plant"), py::arg("estimator"), py::arg("controller"), py::arg("reference"),
+           py::arg("settings") = ClosedLoopSettings{}, py::keep_alive<1, 2>(),
+           py::keep_alive<1, 3>(), py::keep_alive<1, 4>(), py::keep_alive<1, 5>())
+      .def(
+          "reset",
+          [](ClosedLoop& loop, std::uint64_t seed, const py::object& load) {
+            const LoadProfile profile = to_load(load);
+            PendingError::clear();
+            {
+              py::gil_scoped_release release;
+              loop.reset(seed, profile);
+            }
+            PendingError::rethrow_if_any();
+          },
+          py::arg("seed"), py::arg("load"),
+          "Resets everything, applies `load` (N, LoadProfile or (time_s, load_n) points), runs "
+          "the pre-roll.")
+      .def(
+          "tick",
+          [](ClosedLoop& loop) {
+            PendingError::clear();
+            TickRecord r;
+            {
+              py::gil_scoped_release release;
+              r = loop.tick();
+            }
+            PendingError::rethrow_if_any();
+            return r;
+          },
+          "One tick; returns its record.")
+      .def(
+          "run",
+          [](ClosedLoop& loop, std::uint64_t seed, const py::object& load) {
+            const LoadProfile profile = to_load(load);
+            PendingError::clear();
+            LoopSummary s;
+            {
+              py::gil_scoped_release release;
+              s = loop.run(seed, profile);
+            }
+            PendingError::rethrow_if_any();
+            return s;
+          },
+          py::arg("seed") = 1, py::arg("load") = 1.2,
+          "reset(seed, load), then ticks for duration_s in C++ with the GIL released; returns "
+          "the summary. An exception raised by a Python part is re-raised here.")
+      .def("summary", &ClosedLoop::summary)
+      .def("log", &ClosedLoop::log_dataset,
+           "The log as a Dataset (time_s, reference_mm, length_mm, length_est_mm, command_kpa, "
+           "pressure_kpa, fiber, load_n, solve_ms, status), ready for write_rig_log().")
+      .def_property_readonly("settings", &ClosedLoop::settings)
+      .def_property_readonly("dt_s", &ClosedLoop::dt_s);
+}
+
+}  // namespace pamctl::python

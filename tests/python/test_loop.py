@@ -1,0 +1,175 @@
+"""The C++ closed loop with Python parts: a Python plant driven by the C++ ClosedLoop with a
+C++ estimator and a C++ PID, a Python controller and reference on the C++ simulator, plant
+identification."""
+import math
+
+import numpy as np
+import pytest
+
+import pamctl
+
+
+class LagMuscle(pamctl.Plant):
+    """Pressure follows the command through a first-order lag; the length is a static map of
+    pressure and load. Records every call so the test can compare with the loop's log."""
+
+    def __init__(self, tau_s=0.3):
+        super().__init__()
+        self.tau_s = tau_s
+        self.load_n = 1.2
+        self.steps = []
+        self.reset(0)
+
+    def reset(self, seed):
+        self.t, self.p = 0.0, 0.0
+        self.seed = seed
+        self.steps = []
+
+    @staticmethod
+    def length_mm(p, load_n):
+        return 100.0 + 0.3 * load_n - 17.0 * (1.0 - math.exp(-p / 150.0))
+
+    def step(self, command_kpa, dt_s):
+        a = math.exp(-dt_s / self.tau_s)
+        self.p = a * self.p + (1.0 - a) * command_kpa
+        self.t += dt_s
+        self.steps.append((command_kpa, dt_s, self.p))
+        return pamctl.Sample(time_s=self.t, pressure_kpa=self.p, fiber=1.0, load_n=self.load_n,
+                             length_mm=self.length_mm(self.p, self.load_n),
+                             command_kpa=command_kpa)
+
+    def set_load(self, load_n):
+        self.load_n = load_n
+
+    def set_load_profile(self, profile):
+        self.load_n = profile.at(self.t)
+
+    def time_s(self):
+        return self.t
+
+
+def pid_without_model():
+    gains = pamctl.PidGains.simulated_rig()
+    gains.feedforward = False
+    gains.gain_schedule = False
+    return pamctl.PidController(gains)
+
+
+def test_python_plant_in_the_cpp_loop_with_cpp_estimator_and_pid():
+    plant = LagMuscle()
+    ref = pamctl.CsvReference([(0.0, 95.0), (15.0, 95.0), (15.01, 90.0), (30.0, 90.0)], "steps")
+    settings = pamctl.ClosedLoopSettings(rate_hz=10.0, duration_s=30.0, preroll_s=2.0)
+    loop = pamctl.ClosedLoop(plant, pamctl.TruthEstimator(), pid_without_model(), ref, settings)
+    summary = loop.run(seed=4, load=1.2)
+    assert plant.seed == 4
+    log = loop.log().to_dict()
+    assert summary.ticks == 300 == len(log["time_s"])
+    # Every tick stepped the Python plant by one period (plus the pre-roll's 20 ticks); reset
+    # may read the sensors with a zero-length step.
+    assert sum(1 for _, dt, _ in plant.steps if dt > 0) in (320, 321)
+    assert all(dt == pytest.approx(0.1) for _, dt, _ in plant.steps if dt > 0)
+    # The loop's log is what the Python plant returned, bit for bit.
+    assert np.all(np.isin(log["pressure_kpa"], [p for _, _, p in plant.steps]))
+    np.testing.assert_allclose(log["length_mm"], log["length_est_mm"])  # truth estimator
+    # It tracks: settled on both levels by the end of each half.
+    err = log["length_mm"] - log["reference_mm"]
+    t = log["time_s"]
+    assert np.max(np.abs(err[(t > 10) & (t < 15)])) < 0.3
+    assert np.max(np.abs(err[t > 25])) < 0.3
+    assert summary.tracking_rmse_mm == pytest.approx(
+        np.sqrt(np.mean(err[np.isfinite(err)] ** 2)), rel=1e-9)
+    assert summary.to_dict()["ticks"] == 300
+    assert set(log["status"]) <= {"ok", "saturated"}
+
+
+def test_exception_in_the_python_plant_surfaces_from_run():
+    class Flaky(LagMuscle):
+        def step(self, command_kpa, dt_s):
+            if len(self.steps) == 25:
+                raise ValueError("rig disconnected")
+            return super().step(command_kpa, dt_s)
+
+    loop = pamctl.ClosedLoop(Flaky(), pamctl.TruthEstimator(), pid_without_model(),
+                             pamctl.StepReference(),
+                             pamctl.ClosedLoopSettings(duration_s=5.0, preroll_s=0.0))
+    with pytest.raises(ValueError, match="rig disconnected"):
+        loop.run(seed=1, load=1.2)
+
+
+def test_python_controller_and_reference_on_the_cpp_simulator():
+    class Bang(pamctl.Controller):
+        """Proportional on the estimate around a feedforward guess."""
+
+        def __init__(self):
+            super().__init__()
+            self.calls = 0
+            self.previews = []
+
+        def update(self, inp):
+            self.calls += 1
+            self.previews.append(len(inp.preview_mm))
+            u = 120.0 + 25.0 * (inp.length_est_mm - inp.reference_mm)
+            return pamctl.ControlOutput(command_kpa=min(max(u, 0.0), 300.0))
+
+        def reset(self, initial_command_kpa=0.0):
+            pass
+
+        def kind(self):
+            return "bang"
+
+    class Ramp(pamctl.ReferenceSource):
+        def __init__(self):
+            super().__init__()
+
+        def at(self, time_s):
+            return 96.0 - 0.1 * time_s
+
+    ctl, ref = Bang(), Ramp()
+    previews = ctl.previews
+    settings = pamctl.ClosedLoopSettings(duration_s=20.0, preroll_s=1.0)
+    loop = pamctl.ClosedLoop(pamctl.RigSimulator(seed=2), pamctl.TruthEstimator(), ctl, ref,
+                             settings)
+    del ctl, ref  # the loop keeps its Python parts alive
+    s = loop.run(seed=2, load=1.7)
+    log = loop.log()
+    np.testing.assert_allclose(log["reference_mm"], 96.0 - 0.1 * log["time_s"], atol=1e-12)
+    # a P controller keeps an offset, but it follows the ramp
+    assert s.ticks == 200 and s.tracking_rmse_mm < 3.0
+    assert len(previews) >= 200 and previews[-1] == 20  # the loop's 20-tick preview
+    assert loop.log().to_dict()["command_kpa"].max() <= 300.0
+    np.testing.assert_allclose(Ramp()(np.array([0.0, 10.0])), [96.0, 95.0])
+    assert Ramp().kind() == "python"
+
+
+def test_identified_plant_model_feeds_the_pid():
+    sim_data = pamctl.simulate_set("train", pamctl.SimulateOptions(seed=5))
+    model = pamctl.identify_plant(sim_data, "sim_train")
+    assert model.fit_static_rmse_mm < 2.0  # a static map cannot undo the ~3 mm hysteresis
+    p = np.linspace(0.0, 300.0, 7)
+    l = model.static_length_mm(p, 1.7)
+    assert np.all(np.diff(l) < 0)  # more pressure, shorter muscle
+    inv = model.inverse_static_kpa(l[3], 1.7)
+    assert inv == pytest.approx(p[3], abs=1.0)
+    back = pamctl.parse_plant_model(model.to_json(), "mem.json")
+    assert back.dead_time_s == model.dead_time_s
+    pid = pamctl.PidController(pamctl.PidGains.simulated_rig(), model)
+    loop = pamctl.ClosedLoop(pamctl.RigSimulator(seed=3), pamctl.TruthEstimator(), pid,
+                             pamctl.StepReference(),
+                             pamctl.ClosedLoopSettings(duration_s=30.0))
+    s = loop.run(seed=3, load=1.7)
+    assert s.tracking_rmse_mm < 2.0 and len(s.steps) >= 1
+    assert pid.kind() == "pid"
+
+
+def test_settings_are_validated():
+    s = pamctl.ClosedLoopSettings(rate_hz=0.0)
+    with pytest.raises(pamctl.ConfigError, match="rate_hz"):
+        pamctl.ClosedLoop(LagMuscle(), pamctl.TruthEstimator(), pid_without_model(),
+                          pamctl.StepReference(), s)
+    g = pamctl.PidGains()
+    g.max_kpa = -5.0
+    with pytest.raises(pamctl.ConfigError):
+        g.validate()
+    ref = pamctl.make_reference("sine", pamctl.ReferenceSettings(min_mm=88.0, max_mm=96.0))
+    v = ref(np.linspace(0.0, 40.0, 81))
+    assert 87.9 < v.min() and v.max() < 96.1

@@ -12,6 +12,12 @@ function(pamctl_configure_target target)
     target_compile_options(${target} PRIVATE -march=${PAMCTL_MARCH})
   endif()
   if(PAMCTL_SANITIZE)
+    # GCC 12 with sanitizers and -march=native reports false (maybe-)uninitialized values inside
+    # Eigen's AVX-512 kernels; keep them visible as warnings but not fatal in these builds only.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${target} PRIVATE -Wno-error=maybe-uninitialized
+                                               -Wno-error=uninitialized)
+    endif()
     target_compile_options(${target} PRIVATE -fsanitize=${PAMCTL_SANITIZE} -fno-omit-frame-pointer
                                              -fno-sanitize-recover=all)
     target_link_options(${target} PRIVATE -fsanitize=${PAMCTL_SANITIZE})

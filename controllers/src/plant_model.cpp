@@ -211,7 +211,7 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     throw ModelError(name, "", std::string("not valid JSON: ") + e.what());
   }
   auto at = [&](const nlohmann::json& obj, const std::string& path,

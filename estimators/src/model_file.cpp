@@ -83,7 +83,7 @@ Json parse_document(const std::string& text, const Reader& reader) {
   Json doc;
   try {
     doc = Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {
     reader.fail("",
                 std::string("not a complete JSON document (truncated or corrupt?): ") + e.what());
   }

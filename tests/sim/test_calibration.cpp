@@ -1,10 +1,12 @@
 // Calibration of the simulator against the paper's Table 2: the multiple linear regression of
 // Eq. 2 must be as bad as on the real rig (about 1.0-1.5 mm per pattern), while the length
 // stays learnable from 30 samples (3 s) of pressure and fiber history.
-// GCC 12 reports false "maybe-uninitialized" warnings inside Eigen's AVX-512 kernels
-// (-march=native); they are not ours and -Werror would turn them into errors.
+// GCC 12 reports false "(maybe-)uninitialized" warnings inside Eigen's AVX-512 kernels
+// (-march=native, with and without sanitizers); they are not ours and -Werror would turn them
+// into errors.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 #include <gtest/gtest.h>
 

@@ -45,7 +45,7 @@ add_subdirectory(src/tool)
 
 add_library(pamctl INTERFACE)
 add_library(pamctl::pamctl ALIAS pamctl)
-target_link_libraries(pamctl INTERFACE pamctl_core pamctl_estimators pamctl_controllers)
+target_link_libraries(pamctl INTERFACE pamctl_core pamctl_estimators pamctl_controllers pamctl_transport)
 set_target_properties(pamctl PROPERTIES EXPORT_NAME pamctl)
 install(TARGETS pamctl EXPORT pamctlTargets)
 

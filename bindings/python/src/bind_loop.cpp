@@ -106,6 +106,7 @@ void bind_loop(py::module_& m) {
       .def_readwrite("schedule_slope_mm_per_kpa", &PidGains::schedule_slope_mm_per_kpa)
       .def_readwrite("schedule_max_scale", &PidGains::schedule_max_scale)
       .def_readwrite("nominal_load_n", &PidGains::nominal_load_n)
+      .def_readwrite("reference_rate_mm_per_s", &PidGains::reference_rate_mm_per_s)
       .def("validate", &PidGains::validate)
       .def_static("simulated_rig", &PidGains::simulated_rig);
 

@@ -78,13 +78,16 @@ void bind_sim(py::module_& m) {
     c.def_readwrite("friction_play_mm", &MuscleParams::friction_play_mm);
     c.def_readwrite("friction_weights", &MuscleParams::friction_weights);
     c.def_readwrite("friction_pressure_kpa", &MuscleParams::friction_pressure_kpa);
+    c.def_readwrite("creep_fraction", &MuscleParams::creep_fraction);
+    c.def_readwrite("creep_time_constant_s", &MuscleParams::creep_time_constant_s);
     c.def_readwrite("natural_frequency_hz", &MuscleParams::natural_frequency_hz);
     c.def_readwrite("damping_ratio", &MuscleParams::damping_ratio);
     c.def_readwrite("held_stiffness_n_per_mm", &MuscleParams::held_stiffness_n_per_mm);
     add_to_dict(c, {"rest_length_mm", "max_contraction_mm", "threshold_kpa", "saturation_kpa",
                     "load_contraction_loss_per_n", "rest_compliance_mm_per_n", "stiffening_kpa",
                     "friction_play_mm", "friction_weights", "friction_pressure_kpa",
-                    "natural_frequency_hz", "damping_ratio", "held_stiffness_n_per_mm"});
+                    "creep_fraction", "creep_time_constant_s", "natural_frequency_hz",
+                    "damping_ratio", "held_stiffness_n_per_mm"});
   }
   {
     py::class_<FiberParams> c(

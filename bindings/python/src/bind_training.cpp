@@ -163,7 +163,8 @@ void bind_training(py::module_& m) {
       .value("LSTM", EstimatorKind::kLstm, "LSTM network on a lookback window (Fig. 7)");
   py::enum_<LrSchedule>(m, "LrSchedule")
       .value("CONSTANT", LrSchedule::kConstant)
-      .value("COSINE", LrSchedule::kCosine);
+      .value("COSINE", LrSchedule::kCosine)
+      .value("PLATEAU", LrSchedule::kPlateau);
 
   py::class_<TrainSettings>(m, "TrainSettings",
                             "Settings of train_estimator(); paper() is Table 1, fast() trains "

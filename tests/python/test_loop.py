@@ -173,3 +173,20 @@ def test_settings_are_validated():
     ref = pamctl.make_reference("sine", pamctl.ReferenceSettings(min_mm=88.0, max_mm=96.0))
     v = ref(np.linspace(0.0, 40.0, 81))
     assert 87.9 < v.min() and v.max() < 96.1
+
+
+def test_mpc_in_the_cpp_loop_on_a_python_plant():
+    mpc = pamctl.MpcController(pamctl.PlantModel.simulated_rig(),
+                               pamctl.MpcSettings.simulated_rig())
+    assert mpc.kind() == "mpc" and mpc.settings.horizon > 0
+    ref = pamctl.CsvReference([(0.0, 94.0), (20.0, 94.0)], "flat")
+    loop = pamctl.ClosedLoop(LagMuscle(), pamctl.TruthEstimator(), mpc, ref,
+                             pamctl.ClosedLoopSettings(duration_s=10.0, preroll_s=2.0))
+    s = loop.run(seed=1, load=1.7)
+    log = loop.log().to_dict()
+    assert s.ticks == 100
+    assert np.all(log["solve_ms"] > 0.0)  # Ipopt ran every tick
+    assert len(mpc.plan_kpa()) == mpc.settings.horizon
+    assert mpc.last_solve().iterations > 0
+    # the model is not this plant's, but the disturbance observer still brings it close
+    assert abs(log["length_mm"][-1] - 94.0) < 1.0

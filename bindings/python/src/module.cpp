@@ -64,6 +64,10 @@ void PendingError::clear() noexcept {
 
 }  // namespace pamctl::python
 
+namespace pamctl::python {
+void bind_mpc(py::module_& m);  // bind_mpc.cpp
+}  // namespace pamctl::python
+
 PYBIND11_MODULE(_pamctl, m) {
   using namespace pamctl::python;
   m.doc() =
@@ -77,4 +81,5 @@ PYBIND11_MODULE(_pamctl, m) {
   bind_training(m);
   bind_controllers(m);
   bind_loop(m);
+  bind_mpc(m);
 }

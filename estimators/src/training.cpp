@@ -56,14 +56,17 @@ EstimatorKind parse_estimator_kind(std::string_view name) {
 TrainSettings TrainSettings::paper() { return TrainSettings{}; }
 
 TrainSettings TrainSettings::fast() {
+  // Measured on the simulator's train set (docs/estimators.md): a larger rate decayed by a
+  // cosine, smaller layers and no input filter reach the paper's accuracy in minutes.
   TrainSettings s;
-  s.hidden = {48, 48};
-  s.epochs = 60;
-  s.batch = 128;
-  s.lr = 3e-3;
+  s.filter_window = 1;
+  s.hidden = {64, 64};
+  s.epochs = 100;
+  s.batch = 64;
+  s.lr = 2e-3;
   s.lr_schedule = LrSchedule::kCosine;
   s.lr_min = 1e-4;
-  s.patience = 15;
+  s.patience = 30;
   return s;
 }
 

@@ -79,7 +79,8 @@ struct TrainSettings {
   /// Table 1 of the paper: 3 x 150 units, 1000 epochs, batch 256, lr 1e-4, split 0.9,
   /// lookback 30, Adam, MSE.
   static TrainSettings paper();
-  /// Minutes on two cores: 2 x 48 units, lr 3e-3 with cosine decay, 60 epochs, patience 15.
+  /// Minutes on two cores: 2 x 64 units, no input filter, 100 epochs, batch 64, lr 2e-3 with
+  /// cosine decay to 1e-4, patience 30.
   static TrainSettings fast();
   /// Throws ConfigError naming the field ("TrainSettings.lr") and its allowed range.
   void validate() const;

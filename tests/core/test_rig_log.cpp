@@ -15,6 +15,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <pamctl/dataset.hpp>
@@ -480,6 +481,29 @@ TEST(RigLog, FileReadInBlocksEqualsTextInMemory) {
   EXPECT_EQ(from_file.text("note")[60000], "last");
 }
 
+TEST(RigLog, ReadsFromAPipe) {
+  // No size is known in advance (a pipe, e.g. `pamctl train --data /dev/stdin`).
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::string text = "time_s,pressure_kpa,fiber\n";
+  for (int i = 0; i < 20000; ++i) text += std::to_string(i) + ",1.5,2\n";
+  std::thread writer([&] {
+    for (std::size_t done = 0; done < text.size();) {
+      const ssize_t n =
+          ::write(fds[1], text.data() + done, std::min<std::size_t>(4096, text.size() - done));
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    ::close(fds[1]);
+  });
+  Dataset d;
+  EXPECT_NO_THROW(d = read_rig_log("/proc/self/fd/" + std::to_string(fds[0])));
+  writer.join();
+  ::close(fds[0]);
+  EXPECT_EQ(d.rows(), 20000u);
+  EXPECT_DOUBLE_EQ(d.numeric("time_s")[19999], 19999.0);
+}
+
 TEST(RigLogBadInput, VeryLongLineInAFile) {
   TempDir dir;
   spit(dir.file("long.csv"),
@@ -671,17 +695,24 @@ TEST(RigLogWrite, FullDiskLeavesTheExistingFileUntouched) {
 
 TEST(RigLog, MillionRowsRead) {
   constexpr std::size_t kRows = 1000000;
-  Dataset d;
+  // Columns are filled directly (append() per row would dominate the test's time under ASan).
+  std::vector<double> time_s(kRows), pressure(kRows), fiber(kRows), length(kRows), run(kRows);
+  std::vector<std::string> pattern(kRows);
   for (std::size_t i = 0; i < kRows; ++i) {
-    Sample s;
-    s.time_s = 0.01 * static_cast<double>(i % 100000);
-    s.pressure_kpa = static_cast<double>(i % 300) + 0.25;
-    s.fiber = 1.0 + 1e-6 * static_cast<double>(i % 1000);
-    s.load_n = 1.2;
-    s.length_mm = 100.0 - 0.05 * static_cast<double>(i % 300);
-    s.command_kpa = static_cast<double>(i % 300);
-    d.append(s, static_cast<std::int64_t>(i / 100000), i % 2 ? "step" : "random");
+    time_s[i] = 0.01 * static_cast<double>(i % 100000);
+    pressure[i] = static_cast<double>(i % 300) + 0.25;
+    fiber[i] = 1.0 + 1e-6 * static_cast<double>(i % 1000);
+    length[i] = 100.0 - 0.05 * static_cast<double>(i % 300);
+    run[i] = static_cast<double>(i / 100000);
+    pattern[i] = i % 2 ? "step" : "random";
   }
+  Dataset d;
+  d.set_numeric("time_s", time_s);
+  d.set_numeric("pressure_kpa", pressure);
+  d.set_numeric("fiber", fiber);
+  d.set_numeric("length_mm", length);
+  d.set_text("pattern", pattern);
+  d.set_numeric("run", run);
   TempDir dir;
   write_rig_log(dir.file("big.csv"), d);
   const Dataset back = read_rig_log(dir.file("big.csv"));

@@ -103,6 +103,25 @@ void TrainSettings::validate() const {
         "early stopping needs a validation split (val_split > 0)");
 }
 
+TrainingLog::TrainingLog(const std::string& target) : text_(header(target)) {}
+
+std::string TrainingLog::header(const std::string& target) {
+  const std::string unit = unit_from_name(target);
+  return "epoch,train_loss,val_loss," +
+         (unit.empty() ? std::string("val_rmse") : "val_rmse_" + unit) + ",lr,elapsed_s,best\n";
+}
+
+std::string TrainingLog::row(const EpochProgress& e) {
+  char line[256];
+  std::snprintf(line, sizeof line, "%d,%.9g,%.9g,%.9g,%.6g,%.3f,%d\n", e.epoch, e.train_loss,
+                e.val_loss, e.val_rmse, e.lr, e.elapsed_s, e.best ? 1 : 0);
+  return line;
+}
+
+void TrainingLog::append(const EpochProgress& e) { text_ += row(e); }
+
+void TrainingLog::write(const std::string& path) const { write_file_atomically(path, text_); }
+
 std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Dataset& train_data,
                                                 const TrainSettings& settings,
                                                 TrainSummary* summary) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
@@ -17,6 +18,9 @@ namespace pamctl::tool {
 namespace {
 
 std::atomic<bool> g_stop{false};
+
+/// Exit status of a training stopped by Ctrl-C (after the model and the log are written).
+constexpr int kExitInterrupted = 130;
 
 extern "C" void on_sigint(int) {
   g_stop.store(true);
@@ -42,6 +46,7 @@ struct TrainArgs {
   int threads = 0;
   std::vector<std::string> inputs;
   std::vector<std::string> targets;
+  std::string log;
 };
 
 std::string format_num(double v, const char* fmt) {
@@ -86,6 +91,11 @@ void run_train(const TrainArgs& a) {
 
   std::unique_ptr<Progress> progress;
   const std::string unit = unit_from_name(s.targets.front());
+  // The log is rewritten atomically after every epoch: whenever the process stops (Ctrl-C,
+  // kill), the file on disk is a complete CSV of the epochs done. Linear fits have no epochs:
+  // their log is the header only.
+  TrainingLog log(s.targets.front());
+  if (!a.log.empty()) log.write(a.log);
   if (kind != EstimatorKind::kLinear) {
     progress = std::make_unique<Progress>("train " + a.model, static_cast<std::size_t>(s.epochs));
     s.on_epoch = [&](const EpochProgress& e) {
@@ -93,6 +103,10 @@ void run_train(const TrainArgs& a) {
                           format_num(e.val_rmse, "%.3f") + (unit.empty() ? "" : " " + unit) +
                           "  lr " + format_num(e.lr, "%.2g") + (e.best ? "  *" : "");
       progress->update(static_cast<std::size_t>(e.epoch), extra);
+      if (!a.log.empty()) {
+        log.append(e);
+        log.write(a.log);
+      }
     };
     g_stop.store(false);
     s.stop = &g_stop;
@@ -115,6 +129,12 @@ void run_train(const TrainArgs& a) {
   }
   msg << ", " << format_num(summary.elapsed_s, "%.1f") << " s)";
   std::fprintf(stderr, "%s\n", msg.str().c_str());
+  // Interrupted: the files are complete, but the training did not run to its end; scripts see
+  // the shell's usual status for SIGINT (128 + 2).
+  if (summary.interrupted) {
+    std::fflush(stderr);
+    std::exit(kExitInterrupted);
+  }
 }
 
 void setup_train(CLI::App& app) {
@@ -142,6 +162,9 @@ void setup_train(CLI::App& app) {
   c->add_option("--inputs", a->inputs, "input columns (default pressure_kpa,fiber)")
       ->delimiter(',');
   c->add_option("--target", a->targets, "target columns (default length_mm)")->delimiter(',');
+  c->add_option("--log", a->log,
+                "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best), "
+                "complete after every epoch");
   c->callback([a] { run_train(*a); });
 }
 

@@ -15,3 +15,7 @@ if(EXISTS /usr/bin/python3)
   add_test(NAME convert_py COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_convert.py)
   set_tests_properties(convert_py PROPERTIES TIMEOUT 120)
 endif()
+pamctl_add_test(test_train_sigint
+  SOURCES test_train_sigint.cpp
+  LIBS pamctl_estimators nlohmann_json::nlohmann_json)
+add_dependencies(test_train_sigint pamctl_tool)

@@ -13,9 +13,10 @@ Each file holds, for one small network of the paper's architecture:
   eval_out    outputs in eval mode (BN running statistics)
   train_loss  MSE with BN in training mode (batch statistics)
   gradients   d train_loss / d parameter, pamctl's names
+  gradients_float32  the same gradients computed by PyTorch in float32 (same inputs)
   adam        after 1 and 3 Adam steps on that batch (lr, betas, eps given): all tensors,
               including the BN running statistics updated by each training-mode forward pass.
-All arithmetic is float64 so that the files are an exact reference for a float32 engine.
+All arithmetic is float64 (but gradients_float32) so that the files are an exact reference.
 
 pamctl fuses the two LSTM biases into one. Adam on (bias_ih, bias_hh) is not Adam on their
 sum (both get the same step), so the reference model keeps bias_hh at zero, frozen, and holds
@@ -166,6 +167,15 @@ def make(arch, inputs, hidden, outputs, lookback, count, seed):
     loss.backward()
     doc["train_loss"] = loss.item()
     doc["gradients"] = pamctl_gradients(model)
+    # The same step in float32 PyTorch from the same (float32-representable) values: how far
+    # float32 arithmetic itself lands from the float64 gradients on this case, the yardstick of
+    # pamctl's float32 path (tests/nn/test_nn_golden.cpp).
+    m32 = copy.deepcopy(model).float()
+    m32.load_state_dict({k: v.float() for k, v in saved.items()})
+    m32.train()
+    m32.zero_grad()
+    torch.nn.functional.mse_loss(m32(x.float()), y.float()).backward()
+    doc["gradients_float32"] = pamctl_gradients(m32)
     # Restart from the same weights and buffers (the forward above updated the running stats).
     model.load_state_dict(saved)
     opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=LR,

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <pamctl/estimators/nn.hpp>
@@ -97,20 +99,43 @@ TEST_P(Golden, EvalOutputsMatchPytorch) {
   expect_close(out, doc.at("eval_out"), 1e-5, "eval_out");
 }
 
+// Largest |a - b| / (|b| + rms(b)) over a tensor: expect_close()'s measure.
+template <typename A>
+double worst_error(const A& actual, const json& expected) {
+  double rms = 0.0;
+  for (double e : expected) rms += e * e;
+  rms = std::sqrt(rms / static_cast<double>(expected.size()));
+  double worst = 0.0;
+  for (std::size_t i = 0; i < actual.size(); ++i) {
+    const double e = expected[i];
+    worst = std::max(worst, std::abs(static_cast<double>(actual[i]) - e) / (std::abs(e) + rms));
+  }
+  return worst;
+}
+
+// The training path in float32 (threads, train()'s batch step). float32 arithmetic cannot give
+// these gradients to 1e-5 on this case: the BatchNorm backward over a batch of 6-7 windows
+// cancels (N dxhat - sum dxhat - xhat sum(dxhat xhat)) and the livelier gates saturate, so
+// the float32 rounding of the forward pass is amplified. PyTorch in float32 (same inputs,
+// gradients_float32 in the golden file) lands as far off: on every tensor pamctl's float32
+// gradient must be within 1e-5 or no farther from the float64 truth than PyTorch's float32
+// one, and never beyond 1e-4. The 1e-5 comparison of the same kernels is the double test below.
 TEST_P(Golden, TrainingLossAndGradientsMatchPytorch) {
   std::vector<Tensor> grads;
   const double loss = loss_and_gradients(*net, windows.data(), targets.data(), count, &grads);
   const double expected = doc.at("train_loss");
   EXPECT_NEAR(loss, expected, 1e-5 * expected);
   const json& golden = doc.at("gradients");
+  const json& torch32 = doc.at("gradients_float32");
   ASSERT_EQ(grads.size(), golden.size());
   for (const Tensor& g : grads) {
-    const json& e = tensor_named(golden, g.name);
-    EXPECT_EQ(g.shape, e.at("shape").get<std::vector<int>>()) << g.name;
-    // float32 gradients: the BatchNorm backward over a batch of a few windows cancels
-    // (N dxhat - sum dxhat - xhat sum(dxhat xhat)), which costs about one decimal digit over
-    // the forward pass; the double path below meets 1e-9.
-    expect_close(g.values, e.at("values"), 5e-5, g.name);
+    const json& e = tensor_named(golden, g.name).at("values");
+    EXPECT_EQ(g.shape, tensor_named(golden, g.name).at("shape").get<std::vector<int>>()) << g.name;
+    ASSERT_EQ(g.values.size(), e.size()) << g.name;
+    const double ours = worst_error(g.values, e);
+    const double theirs = worst_error(tensor_named(torch32, g.name).at("values"), e);
+    std::printf("  %-20s float32 error: pamctl %.2e, PyTorch %.2e\n", g.name.c_str(), ours, theirs);
+    EXPECT_LE(ours, std::min(1e-4, std::max(1e-5, theirs))) << g.name;
   }
 }
 
@@ -123,6 +148,7 @@ TEST_P(Golden, DoubleReferenceMatchesPytorchTightly) {
   EXPECT_NEAR(loss, doc.at("train_loss").get<double>(), 1e-12);
   for (const Block& blk : m.layout.params) {
     const std::vector<double> g(grad.begin() + blk.offset, grad.begin() + blk.offset + blk.size);
+    // The 1e-5 against PyTorch, met with four decimal digits to spare.
     expect_close(g, tensor_named(doc.at("gradients"), blk.name).at("values"), 1e-9, blk.name);
   }
 }

@@ -98,6 +98,31 @@ struct TrainSummary {
   double elapsed_s = 0.0;
 };
 
+/// The per-epoch training log, CSV with the header
+/// `epoch,train_loss,val_loss,val_rmse_<unit>,lr,elapsed_s,best` (`val_rmse` when the target
+/// has no unit; `best` is 0 or 1), the file `python3 -m pamctl.plot training` reads. Used by
+/// `pamctl train --log` and by the Python TrainSummary.write_log().
+class TrainingLog {
+ public:
+  /// `target`: the first target column, which names the RMSE column (length_mm -> val_rmse_mm).
+  explicit TrainingLog(const std::string& target);
+  /// The header line of a log for `target` (with its newline).
+  static std::string header(const std::string& target);
+  /// One data line (with its newline): loss values to 9 significant digits.
+  static std::string row(const EpochProgress& epoch);
+  /// Adds one epoch to the text.
+  void append(const EpochProgress& epoch);
+  /// The whole CSV so far (header first).
+  const std::string& text() const noexcept { return text_; }
+  /// Writes the CSV so far to `path` atomically (pamctl::write_file_atomically), so that the
+  /// file on disk is always complete, also when the process is stopped between two calls.
+  /// Throws IoError if it cannot be written.
+  void write(const std::string& path) const;
+
+ private:
+  std::string text_;
+};
+
 /// Trains an estimator of `kind` on `train_data` (every run; windows never cross runs).
 /// Rows with a non-finite target are not used as window ends. Throws ConfigError for bad
 /// settings and DataError for a missing column or too little data.

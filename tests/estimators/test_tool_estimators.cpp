@@ -60,9 +60,12 @@ class ToolEstimators : public ::testing::Test {
 };
 
 TEST_F(ToolEstimators, TrainPredictEvaluateLinear) {
-  Result r = run("train --model linear --data " + p("train.csv") + " --out " + p("lin.json"));
+  Result r = run("train --model linear --data " + p("train.csv") + " --out " + p("lin.json") +
+                 " --log " + p("lin_log.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
   ASSERT_TRUE(fs::exists(p("lin.json")));
+  // A least-squares fit has no epochs: its log is the header alone.
+  EXPECT_EQ(slurp(p("lin_log.csv")), "epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best\n");
 
   r = run("predict --model " + p("lin.json") + " --data " + p("test.csv") + " --out " +
           p("pred.csv"));

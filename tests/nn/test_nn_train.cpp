@@ -247,7 +247,6 @@ TEST(NnTrain, RejectsBadOptionsAndData) {
   o.threads = 0;
   expect_field(o, "TrainOptions.threads");
   EXPECT_NO_THROW(TrainOptions::paper().validate());
-  EXPECT_NO_THROW(TrainOptions::fast().validate());
   EXPECT_EQ(TrainOptions::paper().lr, 1e-4);
   EXPECT_EQ(TrainOptions::paper().batch, 256);
   EXPECT_EQ(TrainOptions::paper().epochs, 1000);

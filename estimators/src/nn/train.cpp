@@ -68,20 +68,6 @@ TrainOptions TrainOptions::paper() {
   return o;
 }
 
-TrainOptions TrainOptions::fast() {
-  TrainOptions o;
-  // 60 epochs instead of 1000 (each about as long as a paper epoch): 30x the paper's rate,
-  // halved batches for twice the steps, cosine decay to 1% and early stopping.
-  o.epochs = 60;
-  o.batch = 128;
-  o.lr = 3e-3;
-  o.lr_min = 3e-5;
-  o.lr_schedule = "cosine";
-  o.val_split = 0.1;
-  o.patience = 15;
-  return o;
-}
-
 // ---------------------------------------------------------------------------------------------
 // The batch step
 

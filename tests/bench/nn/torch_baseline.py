@@ -12,6 +12,7 @@ is the fairer figure when the load average exceeds the core count; bench_nn repo
     batches and scaled to the epoch's 28.1 batches.
 """
 import argparse
+import json
 import os
 import time
 
@@ -57,8 +58,12 @@ def timed(fn, min_s=2.0):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--batches", type=int, default=3)
+    ap.add_argument("--json", action="store_true",
+                    help="print one JSON object (seconds) instead of text; run_bench.py reads it")
     args = ap.parse_args()
-    print(f"torch {torch.__version__}, load average {os.getloadavg()[0]:.1f}")
+    res = {"torch_version": torch.__version__, "load_average": os.getloadavg()[0]}
+    say = (lambda *a: None) if args.json else print
+    say(f"torch {torch.__version__}, load average {os.getloadavg()[0]:.1f}")
     torch.manual_seed(0)
 
     torch.set_num_threads(1)
@@ -66,12 +71,14 @@ def main():
     x = torch.randn(1, 30, 2)
     with torch.no_grad():
         w, c = timed(lambda: lstm(x))
-    print(f"lstm_window_batch1_1thread: wall {w * 1e3:.3f} ms, cpu {c * 1e3:.3f} ms")
+    res["lstm_window"] = {"wall_s": w, "cpu_s": c}
+    say(f"lstm_window_batch1_1thread: wall {w * 1e3:.3f} ms, cpu {c * 1e3:.3f} ms")
     mlp = PaperMlp().eval()
     r = torch.randn(1, 2)
     with torch.no_grad():
         w, c = timed(lambda: mlp(r))
-    print(f"mlp_row_batch1_1thread: wall {w * 1e6:.1f} us, cpu {c * 1e6:.1f} us")
+    res["mlp_row"] = {"wall_s": w, "cpu_s": c}
+    say(f"mlp_row_batch1_1thread: wall {w * 1e6:.1f} us, cpu {c * 1e6:.1f} us")
 
     torch.set_num_threads(2)
     model = PaperLstm().train()
@@ -91,8 +98,11 @@ def main():
         batch(i + 1)
     w = (time.perf_counter() - w0) / args.batches * 7200 / 256
     c = (time.process_time() - c0) / args.batches * 7200 / 256
-    print(f"lstm_train_epoch_7200_batch256_2threads: wall {w:.1f} s, cpu {c:.1f} s "
-          f"(from {args.batches} batches)")
+    res["lstm_train_epoch"] = {"wall_s": w, "cpu_s": c, "batches_timed": args.batches}
+    say(f"lstm_train_epoch_7200_batch256_2threads: wall {w:.1f} s, cpu {c:.1f} s "
+        f"(from {args.batches} batches)")
+    if args.json:
+        print(json.dumps(res))
 
 
 if __name__ == "__main__":

@@ -167,9 +167,6 @@ struct TrainOptions {
   void validate() const;
   /// Paper Table 1: Adam lr 1e-4, batch 256, 1000 epochs, split 0.9 (val_split 0.1).
   static TrainOptions paper();
-  /// 60 epochs, batch 128, Adam lr 3e-3 with cosine decay to 3e-5, patience 15: meant to
-  /// reach the paper preset's accuracy in about 6% of its time.
-  static TrainOptions fast();
 };
 
 /// What train() did.

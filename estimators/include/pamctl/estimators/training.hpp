@@ -80,7 +80,8 @@ struct TrainSettings {
   /// lookback 30, Adam, MSE.
   static TrainSettings paper();
   /// Minutes on two cores: 2 x 64 units, no input filter, 100 epochs, batch 64, lr 2e-3 with
-  /// cosine decay to 1e-4, patience 30.
+  /// cosine decay to 1e-4, patience 30. LSTM on the simulator's train set: about 110 s of CPU,
+  /// 1.5% of paper()'s, and 4x lower RMSE than paper() after 60 epochs (docs/estimators.md).
   static TrainSettings fast();
   /// Throws ConfigError naming the field ("TrainSettings.lr") and its allowed range.
   void validate() const;

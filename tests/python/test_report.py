@@ -30,6 +30,22 @@ def demo_folder(tmp_path, with_tracks=True, sets=("train", "test", "manual")):
     return truth
 
 
+def test_report_groups_tracking_figures_by_controller_and_feedback(tmp_path):
+    demo_folder(tmp_path, with_tracks=False)
+    for k, name in enumerate(["lstm_mpc", "linear_pid", "truth_pid", "lstm_pid"]):
+        synthetic.write_csv(tmp_path / ("track_%s.csv" % name),
+                            synthetic.loop_log(offset_mm=0.1 * (k + 1)))
+    path, figures, _ = report.write_report(str(tmp_path), dpi=60)
+    md = open(path).read()
+    # PID on each feedback (truth, then LSTM, then linear), then PID vs MPC on the LSTM estimate
+    tracking = [f for f in figures if f.startswith("fig_tracking_")]
+    assert tracking == ["fig_tracking_truth_pid_lstm_pid_linear_pid.png",
+                        "fig_tracking_lstm_pid_lstm_mpc.png"]
+    rows = [ln.split("|")[1].strip() for ln in md.splitlines()
+            if re.match(r"\| (truth|lstm|linear)_(pid|mpc) \|", ln)]
+    assert rows == ["truth_pid", "lstm_pid", "linear_pid", "lstm_mpc"]
+
+
 def rmse(c, pattern=None):
     sel = np.ones(len(c["time_s"]), bool) if pattern is None else c["pattern"] == pattern
     return np.sqrt(np.mean((c["length_est_mm"][sel] - c["length_mm"][sel]) ** 2))

@@ -46,6 +46,45 @@ MODEL_ORDER = ("lstm", "mlp", "linear")
 MODEL_LABEL = {"lstm": "LSTM", "mlp": "MLP", "linear": "Multiple linear regression"}
 
 
+_FEEDBACK_ORDER = {"truth": 0, "lstm": 1, "mlp": 2, "linear": 3}
+_CONTROLLER_ORDER = {"pid": 0, "mpc": 1}
+
+
+def _split_track(name):
+    """'lstm_pid' -> ('lstm', 'pid'); a name without '_' is all feedback."""
+    feedback, _, controller = name.rpartition("_")
+    if not feedback and controller in _CONTROLLER_ORDER:
+        return "", controller
+    return (feedback, controller) if feedback else (name, "")
+
+
+def _track_order(name):
+    feedback, controller = _split_track(name)
+    return (_CONTROLLER_ORDER.get(controller, 9), _FEEDBACK_ORDER.get(feedback, 9), name)
+
+
+def _track_groups(names):
+    """Figures of the closed-loop section: one per controller comparing the feedback sources
+    (at most three side by side), then one comparing the controllers on the LSTM estimate."""
+    groups = []
+    by_controller = {}
+    for n in names:
+        by_controller.setdefault(_split_track(n)[1], []).append(n)
+    for controller, members in by_controller.items():
+        for k in range(0, len(members), 3):
+            label = ("%s on each feedback" % controller.upper()) if controller else "feedback"
+            groups.append((label, members[k:k + 3]))
+    lstm = [n for n in names if _split_track(n)[0] == "lstm"]
+    if len(lstm) > 1:
+        # a one-run controller figure would repeat a column of the comparison
+        groups = [g for g in groups if len(g[1]) > 1 or g[1][0] not in lstm[:3]]
+        groups.append(("controllers on the LSTM estimate", lstm[:3]))
+    elif len(groups) > 1 and all(len(g[1]) == 1 for g in groups):
+        # one run per controller: compare them side by side in one figure
+        groups = [("controllers", [g[1][0] for g in groups][:3])]
+    return groups
+
+
 def _models_sorted(names):
     return sorted(names, key=lambda m: (MODEL_ORDER.index(m) if m in MODEL_ORDER else 99, m))
 
@@ -278,8 +317,7 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
     # --- closed loop ---------------------------------------------------------------------------
     tracks = {}
     paths = glob.glob(os.path.join(out_dir, "track_*.csv"))
-    order = {"pid": 0, "mpc": 1}
-    for p in sorted(paths, key=lambda p: (order.get(os.path.basename(p)[6:-4], 9), p)):
+    for p in sorted(paths, key=lambda p: _track_order(os.path.basename(p)[len("track_"):-4])):
         tracks[os.path.basename(p)[len("track_"):-len(".csv")]] = plot.read_table(p)
     if tracks:
         r.text("## Closed loop on the estimate\n")
@@ -295,12 +333,10 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
                           "max solve [ms]", "ticks not ok [%]"], rows) + "\n")
         r.text("Tracking RMSE: true (laser) length against the reference; estimate RMSE: the "
                "estimate the controller used against the true length.\n")
-        names = list(tracks)
-        for k in range(0, len(names), 2):  # at most two controllers side by side
-            part = {n: tracks[n] for n in names[k:k + 2]}
-            suffix = "_".join(part)
-            r.figure(plot.tracking, "fig_tracking_%s.png" % suffix,
-                     "Closed-loop tracking: %s." % ", ".join(part), part)
+        for title, group in _track_groups(list(tracks)):
+            part = {n: tracks[n] for n in group}
+            r.figure(plot.tracking, "fig_tracking_%s.png" % "_".join(part),
+                     "Closed-loop tracking, %s: %s." % (title, ", ".join(part)), part)
     else:
         r.missing.append("track_<controller>.csv")
 

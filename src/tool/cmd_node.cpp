@@ -10,6 +10,7 @@
 #ifdef PAMCTL_HAVE_FASTDDS
 #include <sched.h>
 #include <sys/mman.h>
+#include <algorithm>
 #include <atomic>
 
 #include <cerrno>
@@ -17,6 +18,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
@@ -147,6 +149,8 @@ void setup_node(CLI::App& app) {
   static double reference_mm = std::nan("");
   static double command_kpa = 0.0;
   static double preroll_s = 0.0;
+  static int horizon = 20;
+  static double deadline_ms = 0.0;
   static std::uint64_t reference_seed = 1;
   auto* control =
       node->add_subcommand("control",
@@ -155,8 +159,13 @@ void setup_node(CLI::App& app) {
   add_common(control, ctl_common);
   control->add_option("--estimator", estimator_spec, "MODEL.json or truth")->required();
   control
-      ->add_option("--controller", controller_spec, "pid, or constant (open loop at --command-kpa)")
+      ->add_option("--controller", controller_spec,
+                   "pid, mpc, or constant (open loop at --command-kpa)")
       ->required();
+  control->add_option("--horizon", horizon, "MPC horizon [ticks]")->capture_default_str();
+  control->add_option("--deadline-ms", deadline_ms,
+                      "MPC wall-clock budget per solve [ms] (default: the preset's, at most "
+                      "half the period)");
   control->add_option("--reference", reference_spec,
                       "step, triangle, sine, random, smooth-random or FILE.csv "
                       "(time_s,reference_mm); without it and --reference-mm the reference "
@@ -210,14 +219,23 @@ void setup_node(CLI::App& app) {
       if (!(command_kpa >= 0.0 && command_kpa <= 300.0))
         throw UsageError("--command-kpa is " + std::to_string(command_kpa) + ", expected [0, 300]");
       controller = std::make_unique<ConstantController>(command_kpa);
-    } else if (controller_spec == "pid") {
+    } else if (controller_spec == "pid" || controller_spec == "mpc") {
       const PlantModel model =
           plant_path.empty() ? PlantModel::simulated_rig() : load_plant_model(plant_path);
-      controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
-    } else if (controller_spec == "mpc") {
-      throw UsageError("--controller mpc: the MPC controller is not in this build yet");
+      if (controller_spec == "pid") {
+        controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
+      } else {
+        MpcSettings ms = MpcSettings::simulated_rig();
+        ms.horizon = horizon;
+        ms.dt_s = 1.0 / ctl_common.rate_hz;
+        // a solve must leave the node time to publish within the period
+        ms.deadline_ms =
+            deadline_ms > 0.0 ? deadline_ms : std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
+        ms.validate();
+        controller = std::make_unique<MpcController>(model, ms);
+      }
     } else {
-      throw UsageError("--controller is '" + controller_spec + "', expected pid or constant");
+      throw UsageError("--controller is '" + controller_spec + "', expected pid, mpc or constant");
     }
     if (!reference_spec.empty() && std::isfinite(reference_mm))
       throw UsageError("--reference and --reference-mm exclude each other");
@@ -231,6 +249,7 @@ void setup_node(CLI::App& app) {
     settings.initial_reference_mm = reference_mm;
     settings.preroll_s = preroll_s;
     settings.log_path = log_path;
+    if (controller_spec == "mpc") settings.preview_ticks = static_cast<std::size_t>(horizon);
     settings.validate();
     install_signal_handlers();
     apply_realtime(ctl_common.realtime_priority);

@@ -4,15 +4,18 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
@@ -26,7 +29,6 @@ using pamctl::test::ChildProcess;
 
 namespace {
 
-constexpr int kDomain = 69;
 constexpr std::uint64_t kSeed = 3;
 constexpr double kRateHz = 10.0;
 constexpr double kPrerollS = 2.0;
@@ -54,31 +56,42 @@ std::vector<LogRow> read_log(const std::string& path) {
   return rows;
 }
 
-}  // namespace
+/// The controller `pamctl node control --controller <kind>` builds with default options.
+std::unique_ptr<pamctl::Controller> node_controller(const std::string& kind) {
+  const auto model = pamctl::PlantModel::simulated_rig();
+  if (kind == "pid")
+    return std::make_unique<pamctl::PidController>(pamctl::PidGains::simulated_rig(), model);
+  pamctl::MpcSettings ms = pamctl::MpcSettings::simulated_rig();
+  ms.dt_s = 1.0 / kRateHz;
+  ms.deadline_ms = std::min(ms.deadline_ms, 500.0 / kRateHz);
+  return std::make_unique<pamctl::MpcController>(model, ms);
+}
 
-TEST(NodesOverFastDds, TrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
+/// Tracking RMSE of the in-process loop and of the rig + control nodes over DDS, same seed.
+void compare_tracking(const std::string& kind, int domain) {
   // In process.
   pamctl::ClosedLoopSettings cs;
   cs.rate_hz = kRateHz;
   cs.duration_s = kDurationS;
   cs.preroll_s = kPrerollS;
+  const auto controller = node_controller(kind);
+  if (kind == "mpc") cs.preview_ticks = 20;  // the node's default --horizon
   pamctl::RigSimulator sim(pamctl::SimulatorParams::paper(), kSeed);
   pamctl::TruthEstimator estimator;
-  pamctl::PidController pid(pamctl::PidGains::simulated_rig(), pamctl::PlantModel::simulated_rig());
   const auto reference = pamctl::make_reference("triangle");
-  pamctl::ClosedLoop loop(sim, estimator, pid, *reference, cs);
+  pamctl::ClosedLoop loop(sim, estimator, *controller, *reference, cs);
   const double rmse_in_process = loop.run(kSeed, pamctl::LoadProfile(kLoadN)).tracking_rmse_mm;
   ASSERT_TRUE(std::isfinite(rmse_in_process));
 
   // Over DDS.
-  const std::string log = ::testing::TempDir() + "pamctl_tracking_over_dds.csv";
+  const std::string log = ::testing::TempDir() + "pamctl_tracking_over_dds_" + kind + ".csv";
   std::remove(log.c_str());
-  const std::string d = std::to_string(kDomain), rate = std::to_string(kRateHz);
+  const std::string d = std::to_string(domain), rate = std::to_string(kRateHz);
   ChildProcess rig({PAMCTL_TOOL_PATH, "node", "rig", "--domain", d, "--rate-hz", rate,
                     "--transport", "loopback", "--load-n", std::to_string(kLoadN), "--seed",
                     std::to_string(kSeed)});
   ChildProcess control({PAMCTL_TOOL_PATH, "node", "control", "--domain", d, "--rate-hz", rate,
-                        "--transport", "loopback", "--estimator", "truth", "--controller", "pid",
+                        "--transport", "loopback", "--estimator", "truth", "--controller", kind,
                         "--reference", "triangle", "--preroll-s", std::to_string(kPrerollS),
                         "--log", log});
   ASSERT_TRUE(control.wait_line("control: control_running", 15s)) << control.output();
@@ -108,8 +121,18 @@ TEST(NodesOverFastDds, TrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
   }
   ASSERT_EQ(n, static_cast<int>(kDurationS * kRateHz)) << "every tick of the run is logged";
   const double rmse_dds = std::sqrt(sum / n);
-  std::printf("tracking RMSE: in process %.4f mm, over DDS %.4f mm (ratio %.3f)\n", rmse_in_process,
-              rmse_dds, rmse_dds / rmse_in_process);
+  std::printf("%s tracking RMSE: in process %.4f mm, over DDS %.4f mm (ratio %.3f)\n", kind.c_str(),
+              rmse_in_process, rmse_dds, rmse_dds / rmse_in_process);
   EXPECT_NEAR(rmse_dds, rmse_in_process, 0.10 * rmse_in_process);
   std::remove(log.c_str());
+}
+
+}  // namespace
+
+TEST(NodesOverFastDds, PidTrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
+  compare_tracking("pid", 69);
+}
+
+TEST(NodesOverFastDds, MpcTrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
+  compare_tracking("mpc", 68);
 }

@@ -5,7 +5,14 @@
 # and out/report.md. Everything goes to out/ (or $PAMCTL_OUT).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh default
+# only what the demo runs: the tool and, when pybind11 is there, the Python module (the tests
+# and examples are built by scripts/test.sh)
+targets=(pamctl)
+cmake --preset default >/dev/null
+if cmake --build --preset default --target help | grep -q pamctl_python; then
+  targets+=(pamctl_python)
+fi
+bash scripts/build.sh default "${targets[@]}"
 PAMCTL="$PWD/build/default/bin/pamctl"
 OUT="${PAMCTL_OUT:-out}"
 mkdir -p "$OUT"

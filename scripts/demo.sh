@@ -49,18 +49,42 @@ for model in linear mlp lstm; do
   done
 done
 
-say "closed loop on the estimate: triangle reference (0.05 Hz), 1.7 N, 60 s"
+# The paper trains on open-loop protocols; in the loop the controller drives the muscle along
+# paths those protocols never visit (fast reversals, saturation), and the estimate degrades.
+# A lab calibrates for the loop the same way it calibrates at all: with the laser still there,
+# it closes the loop on the laser for a few minutes and trains on those runs too.
+say "closed-loop calibration runs with the laser in the loop (4 training loads x 2 references)"
+cal=()
+for load in 1.2 1.7 2.1 2.6; do
+  for ref in smooth-random triangle; do
+    f="$OUT/cal_${ref}_${load}.csv"
+    "$PAMCTL" track --controller pid --estimator truth --reference "$ref" --load-n "$load" \
+      --duration-s 60 --seed "$(( ${#cal[@]} / 2 + 11 ))" --out "$f" >/dev/null
+    cal+=(--data "$f")
+  done
+done
+say "training the lstm_loop estimator (fast preset) on the train set + the calibration runs"
+log_opt=()
+if "$PAMCTL" train --help 2>/dev/null | grep -q -- '--log'; then
+  log_opt=(--log "$OUT/train_log_lstm_loop.csv")
+fi
+"$PAMCTL" train --model lstm --preset fast --data "$OUT/sim_train.csv" "${cal[@]}" \
+  --out "$OUT/model_lstm_loop.json" "${log_opt[@]}"
+
+say "closed loop on the estimate: triangle reference (0.05 Hz), new load 1.9 N, 60 s"
 printf '%-34s %12s %12s %10s\n' "feedback / controller" "track [mm]" "estim [mm]" "max [mm]"
 run_track() {  # name controller estimator
   local json
-  json=$("$PAMCTL" track --controller "$2" --estimator "$3" --reference triangle --load-n 1.7 \
+  json=$("$PAMCTL" track --controller "$2" --estimator "$3" --reference triangle --load-n 1.9 \
     --duration-s 60 --seed 4 --format json --out "$OUT/track_$1.csv")
   /usr/bin/python3 -c 'import json,sys; d=json.loads(sys.argv[2]); print("%-34s %12.3f %12.3f %10.3f" % (sys.argv[1], d["tracking_rmse_mm"], d.get("estimation_rmse_mm", float("nan")) or 0.0, d["max_error_mm"]))' "$1 / $2" "$json"
 }
 run_track truth_pid pid truth
 run_track lstm_pid pid "$OUT/model_lstm.json"
+run_track lstm_loop_pid pid "$OUT/model_lstm_loop.json"
 run_track linear_pid pid "$OUT/model_linear.json"
 run_track lstm_mpc mpc "$OUT/model_lstm.json"
+run_track lstm_loop_mpc mpc "$OUT/model_lstm_loop.json"
 
 say "figures and report"
 PYTHONPATH="$PWD/build/default/bindings/python:$PWD/bindings/python" \

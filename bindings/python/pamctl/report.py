@@ -46,7 +46,7 @@ MODEL_ORDER = ("lstm", "mlp", "linear")
 MODEL_LABEL = {"lstm": "LSTM", "mlp": "MLP", "linear": "Multiple linear regression"}
 
 
-_FEEDBACK_ORDER = {"truth": 0, "lstm": 1, "mlp": 2, "linear": 3}
+_FEEDBACK_ORDER = {"truth": 0, "lstm": 1, "lstm_loop": 2, "mlp": 3, "linear": 4}
 _CONTROLLER_ORDER = {"pid": 0, "mpc": 1}
 
 
@@ -74,11 +74,16 @@ def _track_groups(names):
         for k in range(0, len(members), 3):
             label = ("%s on each feedback" % controller.upper()) if controller else "feedback"
             groups.append((label, members[k:k + 3]))
-    lstm = [n for n in names if _split_track(n)[0] == "lstm"]
+    # controllers compared on the best LSTM at hand: the one also trained on closed-loop runs
+    lstm = []
+    for feedback in ("lstm_loop", "lstm"):
+        lstm = [n for n in names if _split_track(n)[0] == feedback]
+        if len(lstm) > 1:
+            break
     if len(lstm) > 1:
         # a one-run controller figure would repeat a column of the comparison
         groups = [g for g in groups if len(g[1]) > 1 or g[1][0] not in lstm[:3]]
-        groups.append(("controllers on the LSTM estimate", lstm[:3]))
+        groups.append(("controllers on the %s estimate" % lstm[0].rpartition("_")[0], lstm[:3]))
     elif len(groups) > 1 and all(len(g[1]) == 1 for g in groups):
         # one run per controller: compare them side by side in one figure
         groups = [("controllers", [g[1][0] for g in groups][:3])]
@@ -333,6 +338,11 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
                           "max solve [ms]", "ticks not ok [%]"], rows) + "\n")
         r.text("Tracking RMSE: true (laser) length against the reference; estimate RMSE: the "
                "estimate the controller used against the true length.\n")
+        if any(_split_track(n)[0] == "lstm_loop" for n in tracks):
+            r.text("`lstm` is trained on the paper's protocols only; `lstm_loop` on the same runs "
+                   "plus closed-loop calibration runs recorded with the laser in the loop "
+                   "(`cal_*.csv`). The loop drives the muscle along paths the open-loop protocols "
+                   "never visit, which is where the paper-trained estimate degrades.\n")
         for title, group in _track_groups(list(tracks)):
             part = {n: tracks[n] for n in group}
             r.figure(plot.tracking, "fig_tracking_%s.png" % "_".join(part),

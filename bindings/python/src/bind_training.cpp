@@ -51,22 +51,11 @@ py::dict history_dict(const TrainReport& r) {
   return d;
 }
 
-std::string rmse_column(const std::string& target) {
-  const std::string unit = unit_from_name(target);
-  return unit.empty() ? "val_rmse" : "val_rmse_" + unit;
-}
-
-// The training log read by pamctl.plot.training: epoch, train_loss, val_loss, val_rmse_<unit>,
-// lr, elapsed_s, best.
+// The training log read by pamctl.plot.training, the same file `pamctl train --log` writes.
 std::string history_csv(const TrainReport& r) {
-  std::string out = "epoch,train_loss,val_loss," + rmse_column(r.target) + ",lr,elapsed_s,best\n";
-  char line[256];
-  for (const EpochProgress& e : r.history) {
-    std::snprintf(line, sizeof line, "%d,%.9g,%.9g,%.9g,%.6g,%.3f,%d\n", e.epoch, e.train_loss,
-                  e.val_loss, e.val_rmse, e.lr, e.elapsed_s, e.best ? 1 : 0);
-    out += line;
-  }
-  return out;
+  TrainingLog log(r.target);
+  for (const EpochProgress& e : r.history) log.append(e);
+  return log.text();
 }
 
 EstimatorKind to_kind(const py::object& k) {

@@ -26,6 +26,8 @@ void ClosedLoopSettings::validate() const {
     fail("settle_fraction", settle_fraction, "0 < settle_fraction < 1");
   if (!std::isfinite(settle_floor_mm) || settle_floor_mm < 0.0)
     fail("settle_floor_mm", settle_floor_mm, ">= 0");
+  if (!std::isfinite(step_guard_s) || step_guard_s < 0.0 || step_guard_s > 60.0)
+    fail("step_guard_s", step_guard_s, "0 <= step_guard_s <= 60");
   safety.validate();
 }
 
@@ -43,7 +45,7 @@ double percentile(std::vector<double> v, double q) {
 }  // namespace
 
 LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<double>& step_times_s,
-                      double settle_fraction, double settle_floor_mm) {
+                      double settle_fraction, double settle_floor_mm, double step_guard_s) {
   LoopSummary s;
   s.ticks = log.size();
   double se_track = 0.0;
@@ -85,8 +87,9 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
   std::size_t i = 0;
   for (std::size_t k = 0; k < step_times_s.size(); ++k) {
     const double t0 = step_times_s[k];
-    const double t1 =
-        k + 1 < step_times_s.size() ? step_times_s[k + 1] : std::numeric_limits<double>::infinity();
+    const double t1 = k + 1 < step_times_s.size()
+                          ? std::max(step_times_s[k + 1] - step_guard_s, t0 + 1e-9)
+                          : std::numeric_limits<double>::infinity();
     while (i < log.size() && log[i].time_s < t0) ++i;
     if (i >= log.size()) break;
     StepMetrics m;
@@ -231,7 +234,8 @@ LoopSummary ClosedLoop::run(std::uint64_t seed, const LoadProfile& load) {
 }
 
 LoopSummary ClosedLoop::summary() const {
-  return summarize(log_, step_times_s_, settings_.settle_fraction, settings_.settle_floor_mm);
+  return summarize(log_, step_times_s_, settings_.settle_fraction, settings_.settle_floor_mm,
+                   settings_.step_guard_s);
 }
 
 Dataset ClosedLoop::log_dataset() const {

@@ -128,12 +128,12 @@ class MpcNlp final : public Ipopt::TNLP {
   void shift_warm_start() noexcept {
     x_ = x_out_;
     const int N = p_.horizon();
-    for (int b = 0; b < 4; ++b) {
+    for (int b = 0; b < 5; ++b) {
       shift_block(x_.data() + b * N, N);
       shift_block(z_l_.data() + b * N, N);
       shift_block(z_u_.data() + b * N, N);
     }
-    for (int b = 0; b < 5; ++b) shift_block(lambda_.data() + b * N, N);
+    for (int b = 0; b < 6; ++b) shift_block(lambda_.data() + b * N, N);
   }
   void cold_start() noexcept {
     p_.initial_guess(x_.data());
@@ -223,15 +223,16 @@ struct MpcController::Impl {
   detail::MpcProblem problem;
   Ipopt::SmartPtr<MpcNlp> nlp;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
-  std::vector<double> past;       // u_{-1}, u_{-2}, ... (commands sent)
-  std::vector<double> reference;  // r_1..r_N
-  std::vector<double> plan;       // last good plan
-  std::vector<double> predicted;  // l_1..l_N + d of the last good plan
-  int plan_age = 0;               // ticks since the last good plan
-  bool have_solution = false;     // a previous solution exists (warm start possible)
-  bool first_solve = true;        // OptimizeTNLP before ReOptimizeTNLP
-  bool state_init = false;        // model length and disturbance initialised
-  double model_length_mm = 100.0;
+  std::vector<double> past;        // u_{-1}, u_{-2}, ... (commands sent)
+  std::vector<double> reference;   // r_1..r_N
+  std::vector<double> plan;        // last good plan
+  std::vector<double> predicted;   // l_1..l_N + d of the last good plan
+  int plan_age = 0;                // ticks since the last good plan
+  bool have_solution = false;      // a previous solution exists (warm start possible)
+  bool first_solve = true;         // OptimizeTNLP before ReOptimizeTNLP
+  bool state_init = false;         // model length and disturbance initialised
+  double model_length_mm = 100.0;  // fast length state of the model
+  double model_creep_mm = 100.0;   // creep state of the model
   double disturbance_mm = 0.0;
   MpcSolveInfo info;
 };
@@ -278,17 +279,22 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   const double load = std::isfinite(in.load_n) ? in.load_n : s.nominal_load_n;
   const PlantModel& model = m.problem.model();
   const double b = std::exp(-s.dt_s / model.length_lag_s);
-  // Offset-free action: the model length runs on the measured pressure; the disturbance is
-  // what the estimate says beyond it (hysteresis, model error), low-pass filtered.
+  const double bc = std::exp(-s.dt_s / model.creep_time_s);
+  const double cf = model.creep_fraction;
+  // Offset-free action: the model's length states run on the measured pressure; the
+  // disturbance is what the estimate says beyond them (hysteresis, model error), low-pass
+  // filtered.
+  const double lss = model.static_length_mm(in.pressure_kpa, load);
   if (!m.state_init) {
-    m.model_length_mm = model.static_length_mm(in.pressure_kpa, load);
-    m.disturbance_mm = in.length_est_mm - m.model_length_mm;
+    m.model_length_mm = lss;
+    m.model_creep_mm = lss;
+    m.disturbance_mm = in.length_est_mm - lss;
     m.state_init = true;
   } else {
-    m.model_length_mm =
-        b * m.model_length_mm + (1.0 - b) * model.static_length_mm(in.pressure_kpa, load);
-    m.disturbance_mm +=
-        s.disturbance_gain * (in.length_est_mm - m.model_length_mm - m.disturbance_mm);
+    m.model_length_mm = b * m.model_length_mm + (1.0 - b) * lss;
+    m.model_creep_mm = bc * m.model_creep_mm + (1.0 - bc) * lss;
+    const double model_mm = (1.0 - cf) * m.model_length_mm + cf * m.model_creep_mm;
+    m.disturbance_mm += s.disturbance_gain * (in.length_est_mm - model_mm - m.disturbance_mm);
   }
   const int N = s.horizon;
   for (int k = 0; k < N; ++k)
@@ -299,6 +305,7 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   detail::MpcTickData d;
   d.p0_kpa = in.pressure_kpa;
   d.l0_mm = m.model_length_mm;
+  d.creep0_mm = m.model_creep_mm;
   d.disturbance_mm = m.disturbance_mm;
   d.load_n = load;
   d.u_prev_kpa = m.past[0];
@@ -334,7 +341,7 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     for (int k = 0; k < N; ++k) {
       m.plan[static_cast<std::size_t>(k)] = x[static_cast<std::size_t>(m.problem.iu(k))];
       m.predicted[static_cast<std::size_t>(k)] =
-          x[static_cast<std::size_t>(m.problem.il(k + 1))] + m.disturbance_mm;
+          m.problem.length(x.data(), k + 1) + m.disturbance_mm;
     }
     m.plan_age = 0;
     m.have_solution = true;

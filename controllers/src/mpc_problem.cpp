@@ -15,6 +15,8 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
   model_.validate();
   a_p_ = std::exp(-s_.dt_s / model_.pressure_lag_s);
   b_l_ = std::exp(-s_.dt_s / model_.length_lag_s);
+  b_c_ = std::exp(-s_.dt_s / model_.creep_time_s);
+  cf_ = model_.creep_fraction;
   const double delay = model_.dead_time_s / s_.dt_s;
   delay_m_ = static_cast<int>(std::floor(delay + 1e-9));
   const double phi = std::max(0.0, delay - delay_m_);
@@ -35,21 +37,27 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     if (split_ && k - delay_m_ - 1 >= 0) add(k, iu(k - delay_m_ - 1));
     if (k - delay_m_ >= 0) add(k, iu(k - delay_m_));
   }
-  for (int k = 0; k < N; ++k) {  // length rows N..2N-1: g = l_{k+1} - b l_k - (1-b) l_ss(p_{k+1})
+  for (int k = 0; k < N; ++k) {  // fast rows N..2N-1: g = l_{k+1} - b l_k - (1-b) l_ss(p_{k+1})
     add(N + k, il(k + 1));
     if (k >= 1) add(N + k, il(k));
-    jac_lp_pos_.push_back(static_cast<int>(jac_row_.size()));
     add(N + k, ip(k + 1));
   }
-  for (int k = 0; k < N; ++k) {  // rate rows 2N..3N-1: g = u_k - u_{k-1}
-    add(2 * N + k, iu(k));
-    if (k >= 1) add(2 * N + k, iu(k - 1));
+  for (int k = 0; k < N; ++k) {  // creep rows 2N..3N-1: same with c and b_c
+    add(2 * N + k, ic(k + 1));
+    if (k >= 1) add(2 * N + k, ic(k));
+    add(2 * N + k, ip(k + 1));
   }
-  for (int k = 1; k <= N; ++k) {  // soft lower 3N..4N-1: l_k + s_k; soft upper 4N..5N-1
-    add(3 * N + k - 1, il(k));
-    add(3 * N + k - 1, is(k));
+  for (int k = 0; k < N; ++k) {  // rate rows 3N..4N-1: g = u_k - u_{k-1}
+    add(3 * N + k, iu(k));
+    if (k >= 1) add(3 * N + k, iu(k - 1));
+  }
+  for (int k = 1; k <= N; ++k) {  // soft lower 4N..5N-1: len_k + s_k; soft upper 5N..6N-1
     add(4 * N + k - 1, il(k));
+    add(4 * N + k - 1, ic(k));
     add(4 * N + k - 1, is(k));
+    add(5 * N + k - 1, il(k));
+    add(5 * N + k - 1, ic(k));
+    add(5 * N + k - 1, is(k));
   }
   // Hessian, lower triangle.
   auto addh = [&](int r, int c) {
@@ -61,7 +69,11 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     if (k >= 1) addh(iu(k), iu(k - 1));
   }
   for (int k = 1; k <= N; ++k) addh(ip(k), ip(k));
-  for (int k = 1; k <= N; ++k) addh(il(k), il(k));
+  for (int k = 1; k <= N; ++k) {
+    addh(il(k), il(k));
+    addh(ic(k), il(k));
+    addh(ic(k), ic(k));
+  }
   for (int k = 1; k <= N; ++k) addh(is(k), is(k));
 }
 
@@ -89,10 +101,10 @@ void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) cons
     x_u[iu(k)] = s_.max_kpa;
   }
   for (int k = 1; k <= N; ++k) {
-    x_l[ip(k)] = -kInf;
-    x_u[ip(k)] = kInf;
-    x_l[il(k)] = -kInf;
-    x_u[il(k)] = kInf;
+    for (int i : {ip(k), il(k), ic(k)}) {
+      x_l[i] = -kInf;
+      x_u[i] = kInf;
+    }
     x_l[is(k)] = 0.0;
     x_u[is(k)] = kInf;
   }
@@ -106,14 +118,16 @@ void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) cons
     g_l[k] = g_u[k] = rhs;
     const double lrhs = k == 0 ? b_l_ * tick_.l0_mm : 0.0;
     g_l[N + k] = g_u[N + k] = lrhs;
+    const double crhs = k == 0 ? b_c_ * tick_.creep0_mm : 0.0;
+    g_l[2 * N + k] = g_u[2 * N + k] = crhs;
     const double r = s_.rate_kpa_per_s * s_.dt_s;
     const double base = k == 0 ? tick_.u_prev_kpa : 0.0;
-    g_l[2 * N + k] = base - r;
-    g_u[2 * N + k] = base + r;
-    g_l[3 * N + k] = s_.length_min_mm - tick_.disturbance_mm;
-    g_u[3 * N + k] = kInf;
-    g_l[4 * N + k] = -kInf;
-    g_u[4 * N + k] = s_.length_max_mm - tick_.disturbance_mm;
+    g_l[3 * N + k] = base - r;
+    g_u[3 * N + k] = base + r;
+    g_l[4 * N + k] = s_.length_min_mm - tick_.disturbance_mm;
+    g_u[4 * N + k] = kInf;
+    g_l[5 * N + k] = -kInf;
+    g_u[5 * N + k] = s_.length_max_mm - tick_.disturbance_mm;
   }
 }
 
@@ -121,7 +135,7 @@ double MpcProblem::f(const double* x) const noexcept {
   double f = 0.0;
   const double d = tick_.disturbance_mm;
   for (int k = 1; k <= n_; ++k) {
-    const double e = x[il(k)] + d - ref_[static_cast<std::size_t>(k - 1)];
+    const double e = length(x, k) + d - ref_[static_cast<std::size_t>(k - 1)];
     const double sk = x[is(k)];
     f += s_.weight_tracking * e * e + s_.weight_slack_l1 * sk + s_.weight_slack_l2 * sk * sk;
   }
@@ -137,8 +151,9 @@ void MpcProblem::grad_f(const double* x, double* g) const noexcept {
   std::fill(g, g + n(), 0.0);
   const double d = tick_.disturbance_mm;
   for (int k = 1; k <= n_; ++k) {
-    const double e = x[il(k)] + d - ref_[static_cast<std::size_t>(k - 1)];
-    g[il(k)] = 2.0 * s_.weight_tracking * e;
+    const double e = length(x, k) + d - ref_[static_cast<std::size_t>(k - 1)];
+    g[il(k)] = 2.0 * s_.weight_tracking * e * (1.0 - cf_);
+    g[ic(k)] = 2.0 * s_.weight_tracking * e * cf_;
     g[is(k)] = s_.weight_slack_l1 + 2.0 * s_.weight_slack_l2 * x[is(k)];
   }
   for (int k = 0; k < n_; ++k) {
@@ -157,12 +172,16 @@ void MpcProblem::g(const double* x, double* out) const noexcept {
     if (split_ && k - delay_m_ - 1 >= 0) v -= (a1_ - a_p_) * x[iu(k - delay_m_ - 1)];
     if (k - delay_m_ >= 0) v -= (1.0 - a1_) * x[iu(k - delay_m_)];
     out[k] = v;
-    double w = x[il(k + 1)] - (1.0 - b_l_) * model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
+    const double lss = model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
+    double w = x[il(k + 1)] - (1.0 - b_l_) * lss;
     if (k >= 1) w -= b_l_ * x[il(k)];
     out[N + k] = w;
-    out[2 * N + k] = x[iu(k)] - (k >= 1 ? x[iu(k - 1)] : 0.0);
-    out[3 * N + k] = x[il(k + 1)] + x[is(k + 1)];
-    out[4 * N + k] = x[il(k + 1)] - x[is(k + 1)];
+    double c = x[ic(k + 1)] - (1.0 - b_c_) * lss;
+    if (k >= 1) c -= b_c_ * x[ic(k)];
+    out[2 * N + k] = c;
+    out[3 * N + k] = x[iu(k)] - (k >= 1 ? x[iu(k - 1)] : 0.0);
+    out[4 * N + k] = length(x, k + 1) + x[is(k + 1)];
+    out[5 * N + k] = length(x, k + 1) - x[is(k + 1)];
   }
 }
 
@@ -183,12 +202,19 @@ void MpcProblem::jac_values(const double* x, double* v) const noexcept {
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
+    if (k >= 1) v[i++] = -b_c_;
+    v[i++] = -(1.0 - b_c_) * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+  }
+  for (int k = 0; k < N; ++k) {
+    v[i++] = 1.0;
     if (k >= 1) v[i++] = -1.0;
   }
   for (int k = 1; k <= N; ++k) {
+    v[i++] = 1.0 - cf_;
+    v[i++] = cf_;
     v[i++] = 1.0;
-    v[i++] = 1.0;
-    v[i++] = 1.0;
+    v[i++] = 1.0 - cf_;
+    v[i++] = cf_;
     v[i++] = -1.0;
   }
 }
@@ -203,24 +229,34 @@ void MpcProblem::hess_values(const double* x, double sigma, const double* lambda
     if (k >= 1) v[i++] = sigma * (-2.0 * s_.weight_du);
   }
   for (int k = 1; k <= N; ++k)
-    v[i++] = lambda[N + k - 1] * (-(1.0 - b_l_)) *
+    v[i++] = -(lambda[N + k - 1] * (1.0 - b_l_) + lambda[2 * N + k - 1] * (1.0 - b_c_)) *
              model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
-  for (int k = 1; k <= N; ++k) v[i++] = sigma * 2.0 * s_.weight_tracking;
+  const double q2 = sigma * 2.0 * s_.weight_tracking;
+  for (int k = 1; k <= N; ++k) {
+    v[i++] = q2 * (1.0 - cf_) * (1.0 - cf_);
+    v[i++] = q2 * (1.0 - cf_) * cf_;
+    v[i++] = q2 * cf_ * cf_;
+  }
   for (int k = 1; k <= N; ++k) v[i++] = sigma * 2.0 * s_.weight_slack_l2;
 }
 
 void MpcProblem::complete_from_u(double* x) const noexcept {
   double p = tick_.p0_kpa;
   double l = tick_.l0_mm;
+  double c = tick_.creep0_mm;
   auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
   const double d = tick_.disturbance_mm;
   for (int k = 0; k < n_; ++k) {
     p = a_p_ * p + (a1_ - a_p_) * u_at(k - delay_m_ - 1) + (1.0 - a1_) * u_at(k - delay_m_);
-    l = b_l_ * l + (1.0 - b_l_) * model_.static_length_mm(p, tick_.load_n);
+    const double lss = model_.static_length_mm(p, tick_.load_n);
+    l = b_l_ * l + (1.0 - b_l_) * lss;
+    c = b_c_ * c + (1.0 - b_c_) * lss;
     x[ip(k + 1)] = p;
     x[il(k + 1)] = l;
-    const double lo = (s_.length_min_mm - d) - l;
-    const double hi = l - (s_.length_max_mm - d);
+    x[ic(k + 1)] = c;
+    const double len = (1.0 - cf_) * l + cf_ * c;
+    const double lo = (s_.length_min_mm - d) - len;
+    const double hi = len - (s_.length_max_mm - d);
     x[is(k + 1)] = std::max({0.0, lo, hi}) + 1e-3;
   }
 }

@@ -14,7 +14,8 @@ namespace pamctl::detail {
 /// The per-tick data of the program.
 struct MpcTickData {
   double p0_kpa = 0.0;          ///< measured pressure now
-  double l0_mm = 100.0;         ///< model length now (without disturbance)
+  double l0_mm = 100.0;         ///< model fast length state now (without disturbance)
+  double creep0_mm = 100.0;     ///< model creep length state now
   double disturbance_mm = 0.0;  ///< d
   double load_n = 1.9;          ///< F
   double u_prev_kpa = 0.0;      ///< last command sent (u_{-1})
@@ -24,8 +25,8 @@ class MpcProblem {
  public:
   MpcProblem(const PlantModel& model, const MpcSettings& s);
 
-  int n() const noexcept { return 4 * n_; }
-  int m() const noexcept { return 5 * n_; }
+  int n() const noexcept { return 5 * n_; }
+  int m() const noexcept { return 6 * n_; }
   int horizon() const noexcept { return n_; }
   int nnz_jac() const noexcept { return static_cast<int>(jac_row_.size()); }
   int nnz_hess() const noexcept { return static_cast<int>(hess_row_.size()); }
@@ -34,11 +35,18 @@ class MpcProblem {
   const std::vector<int>& hess_rows() const noexcept { return hess_row_; }
   const std::vector<int>& hess_cols() const noexcept { return hess_col_; }
 
-  // Variable and constraint indices (k = 0 .. N-1 for u; 1 .. N for p, l, s).
+  // Variable indices (k = 0 .. N-1 for u; 1 .. N for p, the fast length state l, the creep
+  // state c and the slack s). Constraint blocks of N rows: regulator, fast length, creep,
+  // rate, soft lower, soft upper.
   int iu(int k) const noexcept { return k; }
   int ip(int k) const noexcept { return n_ + k - 1; }
   int il(int k) const noexcept { return 2 * n_ + k - 1; }
-  int is(int k) const noexcept { return 3 * n_ + k - 1; }
+  int ic(int k) const noexcept { return 3 * n_ + k - 1; }
+  int is(int k) const noexcept { return 4 * n_ + k - 1; }
+  /// The model length (1 - creep_fraction) l_k + creep_fraction c_k of x, k = 1 .. N.
+  double length(const double* x, int k) const noexcept {
+    return (1.0 - cf_) * x[il(k)] + cf_ * x[ic(k)];
+  }
 
   /// Per-tick data; `past` is u_{-1}, u_{-2}, ... (delay_ticks() + 1 values), `reference` the
   /// preview r_1..r_N. Real-time safe (computes u_ss by bisection).
@@ -67,7 +75,7 @@ class MpcProblem {
   PlantModel model_;
   MpcSettings s_;
   int n_;
-  double a_p_, a1_, b_l_;
+  double a_p_, a1_, b_l_, b_c_, cf_;
   int delay_m_;
   bool split_;  // the dead time has a fractional part: two u's per pressure step
   MpcTickData tick_;
@@ -75,8 +83,6 @@ class MpcProblem {
   std::vector<double> ref_;   // r_1..r_N
   std::vector<double> u_ss_;  // steady-state pressure for r_k - d
   std::vector<int> jac_row_, jac_col_, hess_row_, hess_col_;
-  // Positions in the Jacobian value array of the nonlinear entries (d g_l / d p).
-  std::vector<int> jac_lp_pos_;
 };
 
 }  // namespace pamctl::detail

@@ -48,11 +48,18 @@ void PidGains::validate() const {
         schedule_max_scale, "a finite value >= 1");
   check(std::isfinite(nominal_load_n) && nominal_load_n >= 0.0, "nominal_load_n", nominal_load_n,
         "a finite value >= 0 N");
+  check(
+      std::isfinite(feedforward_lead_s) && feedforward_lead_s >= 0.0 && feedforward_lead_s <= 10.0,
+      "feedforward_lead_s", feedforward_lead_s, "0 ... 10 s");
+  check(!reference_model || feedforward, "reference_model", 1.0,
+        "false unless feedforward is on (the reference model follows the feedforward)");
 }
 
 PidGains PidGains::simulated_rig() {
-  // Grid search on the simulator (truth estimator, triangle / smooth-random / step references
-  // at 1.2 and 2.6 N, 10 Hz): see docs/controllers.md.
+  // Grid search on the current simulator with PlantModel::simulated_rig() (truth estimator,
+  // triangle / smooth-random / step references at 1.2, 1.7 and 2.6 N, 10 Hz): see
+  // docs/controllers.md. Two-degree-of-freedom: the feedforward (0.35 s ahead: the model's
+  // 0.08 s dead time plus 0.29 s regulator lag) does the steps, the feedback the model error.
   PidGains g;
   g.kp_kpa_per_mm = 12.0;
   g.ki_kpa_per_mm_s = 40.0;
@@ -62,6 +69,8 @@ PidGains PidGains::simulated_rig() {
   g.tracking_time_s = 0.3;
   g.feedforward = true;
   g.gain_schedule = true;
+  g.reference_model = true;
+  g.feedforward_lead_s = 0.35;
   return g;
 }
 
@@ -92,7 +101,28 @@ void PidController::reset(double initial_command_kpa) noexcept {
   integral_kpa_ = 0.0;
   derivative_ = 0.0;
   ff_kpa_ = 0.0;
+  r_model_mm_ = 0.0;
 }
+
+namespace {
+
+// The reference at time_s + lead_s: interpolated in the preview (preview[k] is at time_s +
+// (k + 1) dt), held at its last entry; the current reference without a preview.
+double reference_ahead(const ControlInput& in, double lead_s) noexcept {
+  if (lead_s <= 0.0 || in.preview_mm == nullptr || in.preview_size == 0) return in.reference_mm;
+  const double pos = lead_s / in.dt_s;  // 0: now, 1: preview[0], ...
+  const auto i = static_cast<std::size_t>(std::floor(pos));
+  auto at = [&](std::size_t k) {  // k = 0: now
+    if (k == 0) return in.reference_mm;
+    const double v = in.preview_mm[std::min(k, in.preview_size) - 1];
+    return std::isfinite(v) ? v : in.reference_mm;
+  };
+  if (i >= in.preview_size) return at(in.preview_size);
+  const double w = pos - static_cast<double>(i);
+  return (1.0 - w) * at(i) + w * at(i + 1);
+}
+
+}  // namespace
 
 ControlOutput PidController::update(const ControlInput& in) noexcept {
   ControlOutput out;
@@ -110,19 +140,46 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
   const double r = r_limited_mm_;
   ff_kpa_ = 0.0;
   schedule_ = 1.0;
+  double r_fb = r;  // what the feedback compares the estimate with
   if (model_ && (g.feedforward || g.gain_schedule)) {
     const double load = std::isfinite(in.load_n) ? in.load_n : g.nominal_load_n;
-    const double p_ss = model_->inverse_static_kpa(r, load, g.min_kpa, g.max_kpa);
+    const PlantModel& pm = *model_;
+    double p_ss;
+    if (g.reference_model) {
+      const double c = pm.creep_fraction;
+      if (!initialised_) {
+        model_p_kpa_ = std::isfinite(in.pressure_kpa) ? in.pressure_kpa : 0.0;
+        model_fast_mm_ = y;
+        model_creep_mm_ = y;
+      }
+      r_fb = (1.0 - c) * model_fast_mm_ + c * model_creep_mm_;
+      // Static length that brings the length to the reference despite the creep still to come.
+      const double r_ahead = reference_ahead(in, g.feedforward_lead_s);
+      const double target = (r_ahead - c * model_creep_mm_) / (1.0 - c);
+      p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
+      // Advance the reference model over this tick under u_ff (dead time folded into the lag).
+      const double ap = std::exp(-dt / (pm.pressure_lag_s + pm.dead_time_s));
+      model_p_kpa_ = ap * model_p_kpa_ + (1.0 - ap) * p_ss;
+      const double lss = pm.static_length_mm(model_p_kpa_, load);
+      const double af = std::exp(-dt / pm.length_lag_s);
+      const double ac = std::exp(-dt / pm.creep_time_s);
+      model_fast_mm_ = af * model_fast_mm_ + (1.0 - af) * lss;
+      model_creep_mm_ = ac * model_creep_mm_ + (1.0 - ac) * lss;
+    } else {
+      p_ss = pm.inverse_static_kpa(reference_ahead(in, g.feedforward_lead_s), load, g.min_kpa,
+                                   g.max_kpa);
+    }
     if (g.feedforward) ff_kpa_ = p_ss;
     if (g.gain_schedule) {
-      const double slope = std::abs(model_->static_slope_mm_per_kpa(p_ss, load));
+      const double slope = std::abs(pm.static_slope_mm_per_kpa(p_ss, load));
       const double lo = g.schedule_slope_mm_per_kpa / g.schedule_max_scale;
       schedule_ = std::clamp(g.schedule_slope_mm_per_kpa / std::max(slope, lo),
                              1.0 / g.schedule_max_scale, g.schedule_max_scale);
     }
   }
+  r_model_mm_ = r_fb;
   if (!initialised_) r0_mm_ = r;
-  const double d_signal = y - g.setpoint_weight_d * r;
+  const double d_signal = g.reference_model ? y - r_fb : y - g.setpoint_weight_d * r;
   if (!initialised_) {
     prev_d_signal_mm_ = d_signal;  // no derivative kick on the first tick
     derivative_ = 0.0;
@@ -132,8 +189,9 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
   derivative_ = (tf * derivative_ + (d_signal - prev_d_signal_mm_)) / (tf + dt);
   prev_d_signal_mm_ = d_signal;
 
-  const double p_term =
-      schedule_ * g.kp_kpa_per_mm * (y - r0_mm_ - g.setpoint_weight_p * (r - r0_mm_));
+  const double p_term = g.reference_model ? schedule_ * g.kp_kpa_per_mm * (y - r_fb)
+                                          : schedule_ * g.kp_kpa_per_mm *
+                                                (y - r0_mm_ - g.setpoint_weight_p * (r - r0_mm_));
   const double d_term = schedule_ * g.kd_kpa_s_per_mm * derivative_;
   if (!initialised_ && bumpless_) {
     // Bumpless: choose the integral so that this tick commands what was applied before.
@@ -141,7 +199,7 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
                                g.integral_max_kpa);
   }
   initialised_ = true;
-  const double error = y - r;  // > 0: too long, needs more pressure
+  const double error = y - r_fb;  // > 0: too long, needs more pressure
   const double unlimited = ff_kpa_ + p_term + integral_kpa_ + d_term;
   double u = std::clamp(unlimited, g.min_kpa, g.max_kpa);
   if (std::isfinite(prev_command_kpa_)) {

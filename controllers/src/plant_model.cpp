@@ -65,23 +65,26 @@ PlantModel PlantModel::nominal() {
 
 PlantModel PlantModel::simulated_rig() {
   // `pamctl simulate --protocol train --seed 1 --rate-hz 100 --out train100.csv` then
-  // `pamctl identify --data train100.csv --out plant.json` (100 Hz resolves the 80 ms dead
-  // time; the fit: one-step pressure RMSE 0.30 kPa, free-run length RMSE 1.03 mm, mostly
-  // the braid hysteresis that the model leaves to the disturbance estimate).
+  // `pamctl identify --data train100.csv --out plant.json` on the current simulator (100 Hz
+  // resolves the 80 ms dead time). Fit: one-step pressure RMSE 0.30 kPa, free-run length
+  // RMSE 0.58 mm (the rest is mostly the braid hysteresis, left to the disturbance
+  // estimate). tests/controllers/test_plant_model.cpp re-identifies and compares.
   PlantModel m;
   m.dead_time_s = 0.08;
   m.pressure_lag_s = 0.285824;
-  m.length_lag_s = 0.330475;
-  m.offset_mm = 100.10395;
-  m.load_slope_mm_per_n = 0.328867;
+  m.length_lag_s = 0.0994806;
+  m.creep_fraction = 0.452344;
+  m.creep_time_s = 7.05838;
+  m.offset_mm = 100.756;
+  m.load_slope_mm_per_n = 0.0872557;
   m.load_ref_n = 2.62108;
   m.width_kpa = 37.575;
   m.centers_kpa = {0, 37.575, 75.15, 112.725, 150.3, 187.875, 225.45, 263.025, 300.6};
-  m.low_load_mm = {0, 4.3396, 14.449, 0, 0, 0, 1.34689, 0.795074, 0};
-  m.high_load_mm = {11.8749, 0, 8.26274, 1.01023, 0, 0, 2.48643, 0.714847, 0};
-  m.fit_static_rmse_mm = 1.157;
-  m.fit_simulation_rmse_mm = 1.029;
-  m.fit_pressure_rmse_kpa = 0.3036;
+  m.low_load_mm = {0, 8.16901, 12.1006, 0, 0, 0, 0.812288, 3.05992, 0};
+  m.high_load_mm = {0, 7.39723, 10.8482, 0, 0, 0, 2.95052, 0, 0};
+  m.fit_static_rmse_mm = 1.99871;
+  m.fit_simulation_rmse_mm = 0.582502;
+  m.fit_pressure_rmse_kpa = 0.303575;
   m.source = "simulated_rig";
   return m;
 }
@@ -96,6 +99,11 @@ void PlantModel::validate() const {
     fail("regulator.lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
   if (!std::isfinite(length_lag_s) || length_lag_s <= 0.0 || length_lag_s > 100.0)
     fail("length.lag_s", "got " + num(length_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(creep_fraction) || creep_fraction < 0.0 || creep_fraction > 0.9)
+    fail("length.creep_fraction", "got " + num(creep_fraction) + ", expected 0 <= value <= 0.9");
+  if (!std::isfinite(creep_time_s) || creep_time_s < length_lag_s || creep_time_s > 1000.0)
+    fail("length.creep_time_s", "got " + num(creep_time_s) + ", expected length.lag_s (" +
+                                    num(length_lag_s) + ") <= value <= 1000 s");
   if (!std::isfinite(offset_mm)) fail("static_map.offset_mm", "expected a finite number");
   if (!std::isfinite(load_slope_mm_per_n))
     fail("static_map.load_slope_mm_per_n", "expected a finite number");
@@ -182,7 +190,9 @@ std::string to_json(const PlantModel& m) {
   j["format"] = "pamctl-plant";
   j["version"] = 1;
   j["regulator"] = {{"dead_time_s", m.dead_time_s}, {"lag_s", m.pressure_lag_s}};
-  j["length"] = {{"lag_s", m.length_lag_s}};
+  j["length"] = {{"lag_s", m.length_lag_s},
+                 {"creep_fraction", m.creep_fraction},
+                 {"creep_time_s", m.creep_time_s}};
   j["static_map"] = {{"form", "logistic-basis"},
                      {"offset_mm", m.offset_mm},
                      {"load_slope_mm_per_n", m.load_slope_mm_per_n},
@@ -248,7 +258,13 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
   const auto& reg = at(j, "", "regulator");
   m.dead_time_s = number(reg, "regulator.", "dead_time_s");
   m.pressure_lag_s = number(reg, "regulator.", "lag_s");
-  m.length_lag_s = number(at(j, "", "length"), "length.", "lag_s");
+  const auto& len = at(j, "", "length");
+  m.length_lag_s = number(len, "length.", "lag_s");
+  // Optional (files written before the creep term have first-order length dynamics).
+  m.creep_fraction =
+      len.contains("creep_fraction") ? number(len, "length.", "creep_fraction") : 0.0;
+  m.creep_time_s = len.contains("creep_time_s") ? number(len, "length.", "creep_time_s")
+                                                : std::max(4.0, m.length_lag_s);
   const auto& sm = at(j, "", "static_map");
   const nlohmann::json& form = at(sm, "static_map.", "form");
   if (!form.is_string() || form.get<std::string>() != "logistic-basis")
@@ -482,7 +498,9 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   m.pressure_lag_s = best_tau;
   m.fit_pressure_rmse_kpa = std::sqrt(best_sse);
 
-  // --- Static map and length lag.
+  // --- Static map and length dynamics (output error). For given lags and creep fraction the
+  // model length is a linear filter of l_ss(p, F), hence linear in (offset, load slope, a, b):
+  // filter every feature column through the length dynamics and solve one NNLS.
   const int nb = settings.basis_size;
   m.centers_kpa.resize(static_cast<std::size_t>(nb));
   for (int j = 0; j < nb; ++j) m.centers_kpa[static_cast<std::size_t>(j)] = p_max * j / (nb - 1);
@@ -500,45 +518,65 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
       row[2 + nb + j] = -fr * phi;
     }
   };
-  std::vector<double> row(static_cast<std::size_t>(nx));
+  // Feature rows of every sample, computed once.
+  std::vector<Eigen::MatrixXd> feat;
+  for (const RunData& r : runs) {
+    Eigen::MatrixXd x(nx, static_cast<Eigen::Index>(r.l.size()));
+    for (std::size_t i = 0; i < r.l.size(); ++i)
+      features(r.p[i], r.f[i], x.col(static_cast<Eigen::Index>(i)).data());
+    feat.push_back(std::move(x));
+  }
+  struct Candidate {
+    double lag_s, creep, creep_s;
+  };
   double best_sim = std::numeric_limits<double>::infinity();
   PlantModel best = m;
-  for (int k = 0; k < 30; ++k) {
-    const double tau_l = 0.005 * std::pow(3.0 / 0.005, k / 29.0);
-    const double a = std::exp(-ts / tau_l);
-    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nx, nx);
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(nx);
-    for (const RunData& r : runs) {
-      for (std::size_t i = 0; i + 1 < r.l.size(); ++i) {
-        const double z = (r.l[i + 1] - a * r.l[i]) / (1.0 - a);
-        features(r.p[i + 1], r.f[i + 1], row.data());
-        const Eigen::Map<const Eigen::VectorXd> x(row.data(), nx);
-        G.selfadjointView<Eigen::Lower>().rankUpdate(x);
-        b += z * x;
+  Eigen::MatrixXd G(nx, nx);
+  Eigen::VectorXd b(nx), xf(nx), xc(nx), z(nx);
+  auto evaluate = [&](const Candidate& c) {
+    const double a = std::exp(-ts / c.lag_s);
+    const double ac = std::exp(-ts / c.creep_s);
+    G.setZero();
+    b.setZero();
+    for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+      const RunData& r = runs[ri];
+      const Eigen::MatrixXd& x = feat[ri];
+      xf = x.col(0);  // the run starts at rest: both states at the first sample's l_ss
+      xc = xf;
+      for (std::size_t i = 1; i < r.l.size(); ++i) {
+        xf = a * xf + (1.0 - a) * x.col(static_cast<Eigen::Index>(i));
+        xc = ac * xc + (1.0 - ac) * x.col(static_cast<Eigen::Index>(i));
+        z = (1.0 - c.creep) * xf + c.creep * xc;
+        G.selfadjointView<Eigen::Lower>().rankUpdate(z);
+        b += r.l[i] * z;
       }
     }
-    G = G.selfadjointView<Eigen::Lower>();
-    const double scale = G.diagonal().mean();
-    G.diagonal().tail(2 * nb).array() += settings.ridge * scale;
-    const Eigen::VectorXd x = nnls(G, b, 2);
+    Eigen::MatrixXd Gs = G.selfadjointView<Eigen::Lower>();
+    const double scale = Gs.diagonal().mean();
+    Gs.diagonal().tail(2 * nb).array() += settings.ridge * scale;
+    const Eigen::VectorXd w = nnls(Gs, b, 2);
     PlantModel cand = m;
-    cand.length_lag_s = tau_l;
-    cand.offset_mm = x(0);
-    cand.load_slope_mm_per_n = x(1);
-    cand.low_load_mm.assign(x.data() + 2, x.data() + 2 + nb);
-    cand.high_load_mm.assign(x.data() + 2 + nb, x.data() + 2 + 2 * nb);
-    // Free-run simulation driven by the measured pressure.
+    cand.length_lag_s = c.lag_s;
+    cand.creep_fraction = c.creep;
+    cand.creep_time_s = c.creep_s;
+    cand.offset_mm = w(0);
+    cand.load_slope_mm_per_n = w(1);
+    cand.low_load_mm.assign(w.data() + 2, w.data() + 2 + nb);
+    cand.high_load_mm.assign(w.data() + 2 + nb, w.data() + 2 + 2 * nb);
+    // Free-run simulation driven by the measured pressure (the same filter, on l_ss).
     double sse = 0.0;
     double sse_static = 0.0;
     std::size_t n = 0;
     for (const RunData& r : runs) {
-      double ls = r.l[0];
-      for (std::size_t i = 0; i + 1 < r.l.size(); ++i) {
-        ls = a * ls + (1.0 - a) * cand.static_length_mm(r.p[i + 1], r.f[i + 1]);
-        const double e = ls - r.l[i + 1];
-        const double es = cand.static_length_mm(r.p[i + 1], r.f[i + 1]) - r.l[i + 1];
+      double f = cand.static_length_mm(r.p[0], r.f[0]);
+      double k = f;
+      for (std::size_t i = 1; i < r.l.size(); ++i) {
+        const double lss = cand.static_length_mm(r.p[i], r.f[i]);
+        f = a * f + (1.0 - a) * lss;
+        k = ac * k + (1.0 - ac) * lss;
+        const double e = (1.0 - c.creep) * f + c.creep * k - r.l[i];
         sse += e * e;
-        sse_static += es * es;
+        sse_static += (lss - r.l[i]) * (lss - r.l[i]);
         ++n;
       }
     }
@@ -549,7 +587,54 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
       best.fit_simulation_rmse_mm = rmse;
       best.fit_static_rmse_mm = std::sqrt(sse_static / static_cast<double>(n));
     }
+    return rmse;
+  };
+  // Coarse grid, then coordinate refinement around the best candidate.
+  const double lag_min = std::max(0.005, 0.2 * ts);
+  std::vector<double> creeps = {0.0};
+  std::vector<double> creep_times = {4.0};
+  if (settings.fit_creep) {
+    creeps = {0.0, 0.15, 0.3, 0.45, 0.6};
+    creep_times = {1.5, 3.0, 6.0, 12.0};
   }
+  Candidate cur{0.1, 0.0, 4.0};
+  double cur_rmse = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 10; ++k) {
+    const double lag = lag_min * std::pow(1.5 / lag_min, k / 9.0);
+    for (double c : creeps)
+      for (double tc : creep_times) {
+        if (c == 0.0 && tc != creep_times.front()) continue;
+        const Candidate cand{lag, c, std::max(tc, 2.0 * lag)};
+        const double e = evaluate(cand);
+        if (e < cur_rmse) {
+          cur_rmse = e;
+          cur = cand;
+        }
+      }
+  }
+  double step_log = std::log(1.5 / lag_min) / 9.0;
+  double step_c = 0.075;
+  double step_tc = std::log(2.0) / 2.0;
+  for (int it = 0; it < 6; ++it) {
+    for (int dim = 0; dim < (settings.fit_creep ? 3 : 1); ++dim) {
+      for (int sign : {-1, 1}) {
+        Candidate cand = cur;
+        if (dim == 0) cand.lag_s = std::max(lag_min, cur.lag_s * std::exp(sign * step_log));
+        if (dim == 1) cand.creep = std::clamp(cur.creep + sign * step_c, 0.0, 0.9);
+        if (dim == 2) cand.creep_s = std::min(1000.0, cur.creep_s * std::exp(sign * step_tc));
+        cand.creep_s = std::max(cand.creep_s, 2.0 * cand.lag_s);
+        const double e = evaluate(cand);
+        if (e < cur_rmse) {
+          cur_rmse = e;
+          cur = cand;
+        }
+      }
+    }
+    step_log *= 0.5;
+    step_c *= 0.5;
+    step_tc *= 0.5;
+  }
+  if (best.creep_fraction == 0.0) best.creep_time_s = std::max(4.0, best.length_lag_s);
   best.validate();
   return best;
 }
@@ -576,7 +661,8 @@ void ModelPlant::reset(std::uint64_t seed) {
   delay_head_ = 0;
   time_s_ = 0.0;
   pressure_kpa_ = 0.0;
-  length_mm_ = model_.static_length_mm(0.0, profile_.at(0.0));
+  fast_mm_ = model_.static_length_mm(0.0, profile_.at(0.0));
+  creep_mm_ = fast_mm_;
 }
 
 Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
@@ -585,6 +671,7 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
   const double h = dt_s / static_cast<double>(n);
   const double ap = std::exp(-h / model_.pressure_lag_s);
   const double al = std::exp(-h / model_.length_lag_s);
+  const double ac = std::exp(-h / model_.creep_time_s);
   for (long i = 0; i < n; ++i) {
     // Ring buffer: the oldest entry is the command from dead_time_s ago.
     delay_[delay_head_] = u_cmd;
@@ -593,14 +680,17 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
     pressure_kpa_ = ap * pressure_kpa_ + (1.0 - ap) * u_delayed;
     time_s_ += h;
     const double load = profile_.at(time_s_);
-    length_mm_ = al * length_mm_ + (1.0 - al) * model_.static_length_mm(pressure_kpa_, load);
+    const double lss = model_.static_length_mm(pressure_kpa_, load);
+    fast_mm_ = al * fast_mm_ + (1.0 - al) * lss;
+    creep_mm_ = ac * creep_mm_ + (1.0 - ac) * lss;
   }
   Sample s;
   s.time_s = time_s_;
   s.command_kpa = command_kpa;
   s.load_n = profile_.at(time_s_);
   s.pressure_kpa = pressure_kpa_ + pressure_noise_kpa_ * normal_(rng_);
-  s.length_mm = length_mm_ + length_noise_mm_ * normal_(rng_);
+  const double c = model_.creep_fraction;
+  s.length_mm = (1.0 - c) * fast_mm_ + c * creep_mm_ + length_noise_mm_ * normal_(rng_);
   return s;
 }
 

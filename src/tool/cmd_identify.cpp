@@ -17,6 +17,7 @@ struct IdentifyArgs {
   std::string out;
   int basis = 9;
   double max_dead_time_s = 1.0;
+  bool no_creep = false;
 };
 
 void run_identify(const IdentifyArgs& a) {
@@ -26,14 +27,18 @@ void run_identify(const IdentifyArgs& a) {
   IdentifySettings s;
   s.basis_size = a.basis;
   s.max_dead_time_s = a.max_dead_time_s;
+  s.fit_creep = !a.no_creep;
   s.validate();
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);
   std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
   std::printf("  regulator   dead time %.3f s, lag %.3f s (one-step RMSE %.2f kPa)\n",
               m.dead_time_s, m.pressure_lag_s, m.fit_pressure_rmse_kpa);
-  std::printf("  length      lag %.3f s; static map RMSE %.3f mm, free-run RMSE %.3f mm\n",
-              m.length_lag_s, m.fit_static_rmse_mm, m.fit_simulation_rmse_mm);
+  std::printf(
+      "  length      lag %.3f s, creep %.2f with %.2f s; static map RMSE %.3f mm, "
+      "free-run RMSE %.3f mm\n",
+      m.length_lag_s, m.creep_fraction, m.creep_time_s, m.fit_static_rmse_mm,
+      m.fit_simulation_rmse_mm);
   std::printf("  static map  %.2f mm at 0 kPa/0 N, %.2f mm at 300 kPa/%.1f N\n",
               m.static_length_mm(0.0, 0.0), m.static_length_mm(300.0, m.load_ref_n), m.load_ref_n);
   std::printf("  wrote       %s\n", a.out.c_str());
@@ -51,6 +56,7 @@ void setup_identify(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--max-dead-time-s", a->max_dead_time_s, "Dead-time search range [s]")
       ->capture_default_str();
+  cmd->add_flag("--no-creep", a->no_creep, "Fit first-order length dynamics only (no creep term)");
   cmd->callback([a] { run_identify(*a); });
 }
 

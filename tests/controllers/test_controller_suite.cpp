@@ -86,7 +86,7 @@ TEST_P(ControllerContract, TracksOnTheModelPlant) {
   rs.hold_s = 1000.0;
   StepReference ref(rs);  // 99 mm for the whole run
   ClosedLoopSettings cs;
-  cs.duration_s = 10.0;
+  cs.duration_s = 20.0;  // the model's creep (7 s) needs the integral of a plain PID
   cs.preroll_s = 0.0;
   cs.preroll_closed_loop = false;
   ClosedLoop loop(plant, truth, *c, ref, cs);

@@ -24,6 +24,7 @@ MpcProblem make_problem(const PlantModel& model, const MpcSettings& s, std::vect
   MpcTickData d;
   d.p0_kpa = 120.0;
   d.l0_mm = 91.0;
+  d.creep0_mm = 92.5;
   d.disturbance_mm = 0.4;
   d.load_n = 1.7;
   d.u_prev_kpa = 130.0;
@@ -36,7 +37,11 @@ MpcProblem make_problem(const PlantModel& model, const MpcSettings& s, std::vect
   std::uniform_real_distribution<double> jitter(-20.0, 20.0);
   for (int k = 0; k < s.horizon; ++k) (*x)[static_cast<std::size_t>(p.iu(k))] = 130.0 + jitter(rng);
   p.complete_from_u(x->data());
-  for (int k = 1; k <= s.horizon; ++k) (*x)[static_cast<std::size_t>(p.ip(k))] += jitter(rng);
+  for (int k = 1; k <= s.horizon; ++k) {
+    (*x)[static_cast<std::size_t>(p.ip(k))] += jitter(rng);
+    (*x)[static_cast<std::size_t>(p.il(k))] += 0.05 * jitter(rng);
+    (*x)[static_cast<std::size_t>(p.ic(k))] += 0.05 * jitter(rng);
+  }
   return p;
 }
 
@@ -44,7 +49,9 @@ TEST(MpcProblem, GradientJacobianAndHessianMatchFiniteDifferences) {
   MpcSettings s;
   s.horizon = 8;
   PlantModel model = PlantModel::simulated_rig();
-  model.dead_time_s = 0.13;  // a fractional dead time exercises the split regulator rows
+  model.dead_time_s = 0.13;     // a fractional dead time exercises the split regulator rows
+  model.creep_fraction = 0.35;  // the creep state couples into cost, bounds and Hessian
+  model.creep_time_s = 3.0;
   std::vector<double> x;
   MpcProblem p = make_problem(model, s, &x);
   const int n = p.n();

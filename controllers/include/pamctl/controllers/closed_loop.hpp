@@ -34,6 +34,10 @@ struct ClosedLoopSettings {
   SafetySettings safety;             ///< hold / vent / clamp / rate limit
   double settle_fraction = 0.02;     ///< settling band as a fraction of the step size (2 %)
   double settle_floor_mm = 0.0;      ///< smallest settling band half-width [mm]
+  /// Each step's overshoot and settling are measured up to this long before the next step
+  /// [s], [0, 60]: a controller with a reference preview (MPC, the PID's feedforward lead)
+  /// starts the next step early, and that move is not part of the current step's response.
+  double step_guard_s = 0.5;
   /// Throws ConfigError naming the field: 0.1 <= rate_hz <= 1000, 0 < duration_s <= 1e6,
   /// 0 <= preroll_s <= 600, preview_ticks <= 10000, settle_fraction in (0, 1),
   /// settle_floor_mm >= 0, plus SafetySettings::validate().
@@ -64,7 +68,7 @@ struct StepMetrics {
   double to_mm = 0.0;         ///< reference after
   double overshoot_mm = 0.0;  ///< largest excursion of the true length beyond `to_mm` [mm]
   /// Time after the jump from which the true length stays within the settling band around
-  /// `to_mm` until the next step [s]; NaN if it never settles.
+  /// `to_mm` until the next step (minus the guard) [s]; NaN if it never settles.
   double settling_s = kNotMeasured;
 };
 
@@ -86,9 +90,11 @@ struct LoopSummary {
 };
 
 /// Computes the summary of a logged run (also usable on logs from elsewhere).
-/// `step_times_s` are the times of reference jumps.
+/// `step_times_s` are the times of reference jumps; each step is measured from its jump to
+/// `step_guard_s` before the next one (to the end of the log for the last).
 LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<double>& step_times_s,
-                      double settle_fraction = 0.02, double settle_floor_mm = 0.0);
+                      double settle_fraction = 0.02, double settle_floor_mm = 0.0,
+                      double step_guard_s = 0.0);
 
 /// The loop. All objects passed in must outlive it. All memory (log, preview buffer) is sized
 /// in the constructor; tick() does not allocate (a controller or estimator may: MPC's Ipopt

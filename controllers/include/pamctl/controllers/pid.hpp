@@ -16,6 +16,16 @@
 /// u_ff is optional: the pressure whose static length at the current load is r (the
 /// inverse of the identified static map, PlantModel::inverse_static_kpa).
 ///
+/// Two-degree-of-freedom mode (reference_model = true, needs the feedforward): the
+/// feedforward is computed from the reference `feedforward_lead_s` ahead (from the preview,
+/// compensating the regulator's dead time and lag) and inverts the model's creep as well,
+/// u_ff = l_ss^-1((r - c x_c) / (1 - c)) with x_c the creep state of a copy of the model driven
+/// by u_ff; that model's length r_m is where the muscle should be if the model were exact, and
+/// P, I and D act on y - r_m instead of y - r. The feedback then corrects only what the model
+/// gets wrong (hysteresis, load error), so the integral does not wind up during a step and a
+/// step settles without the overshoot a PID on y - r needs to unwind its integral. At steady
+/// state r_m = r (the static map is inverted exactly), so there is no offset.
+///
 /// Example:
 /// @code
 ///   pamctl::PidController pid(pamctl::PidGains::simulated_rig(), pamctl::PlantModel::nominal());
@@ -69,6 +79,11 @@ struct PidGains {
   double schedule_slope_mm_per_kpa = 0.1;  ///< plant slope for which the gains are given
   double schedule_max_scale = 6.0;         ///< bound of the schedule factor, >= 1
   double nominal_load_n = 1.9;             ///< load used by the feedforward when input load is NaN
+  /// Two-degree-of-freedom mode (see the file comment; needs feedforward and a PlantModel).
+  bool reference_model = false;
+  /// How far ahead the feedforward looks in the reference preview [s], [0, 10] (0: the current
+  /// reference; without a preview the current reference is used).
+  double feedforward_lead_s = 0.0;
 
   /// Throws ConfigError naming the field and its allowed range: gains >= 0 and finite,
   /// derivative_filter_s >= 0, weights in [0, 1], min_kpa < max_kpa, slew_kpa_per_s > 0,
@@ -99,6 +114,8 @@ class PidController final : public Controller {
   double feedforward_kpa() const noexcept { return ff_kpa_; }
   /// The gain-schedule factor of the last update (1 without scheduling).
   double schedule_factor() const noexcept { return schedule_; }
+  /// The reference model's length r_m of the last update [mm] (the reference without it).
+  double reference_model_mm() const noexcept { return r_model_mm_; }
 
  private:
   PidGains gains_;
@@ -110,8 +127,11 @@ class PidController final : public Controller {
   double ff_kpa_ = 0.0;
   double schedule_ = 1.0;
   double r0_mm_ = 0.0;
-  double r_limited_mm_ = 0.0;  // the rate-limited reference  // reference at the first tick after
-                               // reset (setpoint weighting)
+  double r_limited_mm_ = 0.0;  // the rate-limited reference
+  double model_p_kpa_ = 0.0;   // reference model: pressure, fast and creep length states
+  double model_fast_mm_ = 0.0;
+  double model_creep_mm_ = 0.0;
+  double r_model_mm_ = 0.0;  // reference model length of the last update
   bool initialised_ = false;
   bool bumpless_ = false;
   double initial_command_kpa_ = 0.0;

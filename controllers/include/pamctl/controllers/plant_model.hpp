@@ -5,7 +5,10 @@
 ///
 /// Model (continuous time, controller-rate discretisation in the MPC):
 ///   regulator   dp/dt = (u(t - dead_time_s) - p) / pressure_lag_s
-///   length      dl/dt = (l_ss(p, F) - l) / length_lag_s
+///   length      l = (1 - c) x_f + c x_c,   dx_f/dt = (l_ss(p, F) - x_f) / length_lag_s,
+///                                            dx_c/dt = (l_ss(p, F) - x_c) / creep_time_s
+///               (c = creep_fraction: the share of a length change that comes only through the
+///               rubber's slow creep; c = 0 is first-order length dynamics)
 ///   static map  l_ss(p, F) = offset_mm + load_slope_mm_per_n * F
 ///                            - sum_j [ (1 - f) a_j + f b_j ] * (sigma((p - c_j) / w) - sigma(-c_j
 ///                            / w))
@@ -28,7 +31,9 @@ namespace pamctl {
 struct PlantModel {
   double dead_time_s = 0.05;         ///< regulator dead time [s]
   double pressure_lag_s = 0.2;       ///< regulator + line first-order lag [s]
-  double length_lag_s = 0.05;        ///< first-order length dynamics [s]
+  double length_lag_s = 0.05;        ///< fast length dynamics [s]
+  double creep_fraction = 0.0;       ///< c: share of the length change that creeps, [0, 0.9]
+  double creep_time_s = 4.0;         ///< creep time constant [s], > length_lag_s
   double offset_mm = 100.0;          ///< l_ss at 0 kPa and 0 N [mm]
   double load_slope_mm_per_n = 0.5;  ///< l_ss change per newton of load at 0 kPa [mm/N]
   double load_ref_n = 3.0;           ///< load at which the b_j weights apply fully [N]
@@ -52,8 +57,9 @@ struct PlantModel {
   static PlantModel simulated_rig();
 
   /// Throws ModelError(file = `source`, field) unless the lags are > 0 and finite, the dead
-  /// time is in [0, 5] s, the basis vectors have equal non-zero size, weights are >= 0 and
-  /// finite, width > 0 and load_ref_n > 0.
+  /// time is in [0, 5] s, the creep fraction in [0, 0.9] with a creep time >= the length lag, the
+  /// basis vectors have equal non-zero size, weights are >= 0 and finite, width > 0 and load_ref_n
+  /// > 0.
   void validate() const;
 
   /// l_ss(p, F) [mm]. Real-time safe.
@@ -82,6 +88,7 @@ void save_plant_model(const PlantModel& model, const std::string& path);
 /// Settings of identify().
 struct IdentifySettings {
   double max_dead_time_s = 1.0;  ///< dead-time search range [0, max] [s]
+  bool fit_creep = true;         ///< also fit creep_fraction and creep_time_s (else c = 0)
   int basis_size = 9;            ///< number of logistic basis functions
   double ridge = 1e-6;           ///< ridge on the basis weights (relative to the data scale)
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
@@ -91,9 +98,10 @@ struct IdentifySettings {
 
 /// Fits the grey-box model to a rig log with columns time_s, command_kpa, pressure_kpa,
 /// load_n, length_mm (runs respected: nothing crosses a run boundary). Regulator dead time by
-/// grid search and lag by least squares on the measured pressure; the static map by
-/// non-negative least squares for each candidate length lag, keeping the lag whose free-run
-/// simulation (driven by the measured pressure) best matches the measured length. Throws
+/// grid search and lag by least squares on the measured pressure; the length dynamics (lag,
+/// creep fraction and time) by a grid search whose every candidate fits the static map by
+/// non-negative least squares to the free-run (output-error) length driven by the measured
+/// pressure (the model length is linear in the static map's weights), keeping the best. Throws
 /// DataError naming `name` and the column if a column is missing or the data are too short or
 /// do not excite the pressure range.
 PlantModel identify_plant(const Dataset& data, const std::string& name,
@@ -123,7 +131,8 @@ class ModelPlant final : public Plant {
   std::size_t delay_head_ = 0;
   double time_s_ = 0.0;
   double pressure_kpa_ = 0.0;
-  double length_mm_ = 0.0;
+  double fast_mm_ = 0.0;
+  double creep_mm_ = 0.0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -234,7 +234,21 @@ LoopSummary ClosedLoop::run(std::uint64_t seed, const LoadProfile& load) {
 }
 
 LoopSummary ClosedLoop::summary() const {
-  return summarize(log_, step_times_s_, settings_.settle_fraction, settings_.settle_floor_mm,
+  // A jump of the reference just after the log also ends the last step's window (the
+  // controller saw it in the preview); summarize() ignores step times beyond the log.
+  std::vector<double> steps = step_times_s_;
+  if (!log_.empty() && settings_.step_guard_s > 0.0) {
+    const double t_end = log_.back().time_s;
+    const auto n = static_cast<long>(std::ceil(settings_.step_guard_s / dt_s_));
+    for (long k = 1; k <= n; ++k) {
+      const double t = t_end + static_cast<double>(k) * dt_s_;
+      if (reference_.jumps_between(t - dt_s_, t)) {
+        steps.push_back(t);
+        break;
+      }
+    }
+  }
+  return summarize(log_, steps, settings_.settle_fraction, settings_.settle_floor_mm,
                    settings_.step_guard_s);
 }
 

@@ -3,8 +3,10 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/rig_log.hpp>
@@ -149,6 +151,53 @@ TEST(ClosedLoop, SettingsValidate) {
   s = ClosedLoopSettings{};
   s.settle_fraction = 0.0;
   EXPECT_THROW(s.validate(), ConfigError);
+}
+
+}  // namespace
+}  // namespace pamctl
+
+namespace pamctl {
+namespace {
+
+// Steps with the true length fed back: the two-degree-of-freedom PID (feedforward through the
+// model, feedback on the model's expected response) reaches each new length without the
+// multi-millimetre overshoot of a PID that integrates y - r through the step.
+TEST(ClosedLoop, PidStepsSettleWithSmallOvershoot) {
+  for (double load : {1.2, 2.6}) {
+    const LoopSummary s = run_pid("step", load, 30.0);
+    ASSERT_EQ(s.steps.size(), 4u);
+    int settled = 0;
+    for (const StepMetrics& m : s.steps) {
+      EXPECT_LT(m.overshoot_mm, 1.0) << load << " N, step at " << m.time_s << " s";
+      if (std::isfinite(m.settling_s)) ++settled;
+    }
+    // The step to 85 mm at 2.6 N ends next to the 300 kPa limit, where only the creep moves
+    // the muscle: it may miss the 2 % band within the 6 s dwell.
+    EXPECT_GE(settled, 3) << load << " N";
+    EXPECT_LT(s.tracking_rmse_mm, 1.2) << load;  // the jumps themselves dominate
+  }
+}
+
+// MPC and PID on the same run (truth estimator, same seed, load and reference): the MPC's
+// preview and creep-aware prediction track the triangle clearly better.
+TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
+  ClosedLoopSettings cs;
+  cs.duration_s = 30.0;
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  ClosedLoop pid_loop(sim, truth, pid, *ref, cs);
+  const LoopSummary sp = pid_loop.run(2, LoadProfile(1.7));
+  MpcSettings ms = MpcSettings::simulated_rig();
+  ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
+  MpcController mpc(PlantModel::simulated_rig(), ms);
+  ClosedLoop mpc_loop(sim, truth, mpc, *ref, cs);
+  const LoopSummary sm = mpc_loop.run(2, LoadProfile(1.7));
+  EXPECT_LT(sp.tracking_rmse_mm, 0.5);
+  EXPECT_LT(sm.tracking_rmse_mm, 0.8 * sp.tracking_rmse_mm)
+      << "MPC " << sm.tracking_rmse_mm << " mm, PID " << sp.tracking_rmse_mm << " mm";
+  EXPECT_EQ(sm.fallback_ticks, 0u);
 }
 
 }  // namespace

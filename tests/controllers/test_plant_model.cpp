@@ -7,6 +7,8 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/dataset.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/protocols.hpp>
+#include <pamctl/simulator.hpp>
 
 namespace pamctl {
 namespace {
@@ -109,6 +111,68 @@ TEST(PlantModel, IdentifyRecoversAKnownModel) {
   EXPECT_LT(m.fit_simulation_rmse_mm, 0.1);
   for (double p : {20.0, 100.0, 200.0, 280.0})
     EXPECT_NEAR(m.static_length_mm(p, 1.9), truth.static_length_mm(p, 1.9), 0.15) << p;
+}
+
+TEST(PlantModel, IdentifyRecoversAKnownCreep) {
+  PlantModel truth = PlantModel::nominal();
+  truth.dead_time_s = 0.06;
+  truth.pressure_lag_s = 0.2;
+  truth.length_lag_s = 0.08;
+  truth.creep_fraction = 0.3;
+  truth.creep_time_s = 4.0;
+  ModelPlant plant(truth);
+  Dataset data;
+  std::uint64_t state = 5;
+  int run = 0;
+  for (double load : {1.2, 2.6}) {
+    plant.set_load(load);
+    plant.reset(1);
+    double u = 0.0;
+    for (int k = 0; k < 3000; ++k) {  // 50 Hz, random levels every 6 s
+      if (k % 300 == 0) {
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        u = 300.0 * static_cast<double>(state >> 11) / 9007199254740992.0;
+      }
+      Sample s = plant.step(u, 0.02);
+      data.append(s, run, "random");
+    }
+    ++run;
+  }
+  const PlantModel m = identify_plant(data, "creep");
+  EXPECT_NEAR(m.creep_fraction, 0.3, 0.05);
+  EXPECT_NEAR(m.creep_time_s, 4.0, 1.0);
+  EXPECT_NEAR(m.length_lag_s, 0.08, 0.04);
+  EXPECT_LT(m.fit_simulation_rmse_mm, 0.1);
+  IdentifySettings no_creep;
+  no_creep.fit_creep = false;
+  const PlantModel first_order = identify_plant(data, "creep", no_creep);
+  EXPECT_EQ(first_order.creep_fraction, 0.0);
+  EXPECT_GT(first_order.fit_simulation_rmse_mm, 3.0 * m.fit_simulation_rmse_mm);
+}
+
+// The preset PlantModel::simulated_rig() is what `pamctl identify` gives on the current
+// simulator's training set at 100 Hz (`pamctl simulate --protocol train --seed 1 --rate-hz
+// 100`): re-identify and compare, so a change to the simulator that the preset no longer
+// matches fails here (re-fit: see the comment on simulated_rig()).
+TEST(PlantModel, SimulatedRigPresetMatchesAFreshIdentification) {
+  SimulateOptions o;
+  o.seed = 1;
+  o.rate_hz = 100.0;
+  const Dataset data = simulate_set(ProtocolSet::kTrain, o);
+  IdentifySettings is;
+  is.max_dead_time_s = 0.3;  // the simulator's is 0.08 s; a shorter search keeps this test fast
+  const PlantModel fresh = identify_plant(data, "train100", is);
+  const PlantModel preset = PlantModel::simulated_rig();
+  EXPECT_NEAR(fresh.dead_time_s, preset.dead_time_s, 0.003);
+  EXPECT_NEAR(fresh.pressure_lag_s, preset.pressure_lag_s, 0.02 * preset.pressure_lag_s);
+  EXPECT_NEAR(fresh.length_lag_s, preset.length_lag_s, 0.1 * preset.length_lag_s);
+  EXPECT_NEAR(fresh.creep_fraction, preset.creep_fraction, 0.03);
+  EXPECT_NEAR(fresh.creep_time_s, preset.creep_time_s, 0.1 * preset.creep_time_s);
+  for (double load : {1.2, 1.7, 2.1, 2.6})
+    for (double p = 0.0; p <= 300.0; p += 25.0)
+      EXPECT_NEAR(fresh.static_length_mm(p, load), preset.static_length_mm(p, load), 0.1)
+          << p << " kPa, " << load << " N";
+  EXPECT_NEAR(fresh.fit_simulation_rmse_mm, preset.fit_simulation_rmse_mm, 0.02);
 }
 
 TEST(PlantModel, IdentifyRejectsUnusableData) {

@@ -5,6 +5,8 @@
 // The cold variant discards the warm start before every solve (the first-tick cost).
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <vector>
@@ -15,6 +17,18 @@
 #include <pamctl/simulator.hpp>
 
 namespace {
+
+// CPU time of this thread [ms]: what a solve costs, independent of the machine's load.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
 
 template <class MakeController>
 void run(benchmark::State& state, MakeController make, bool cold) {
@@ -28,8 +42,10 @@ void run(benchmark::State& state, MakeController make, bool cold) {
   pamctl::RandomReference reference(rs, true);
   const double dt = 0.1;
   std::vector<double> preview(20);
-  std::vector<double> ms;
+  std::vector<double> ms, cpu;
   ms.reserve(100000);
+  cpu.reserve(100000);
+  double iterations = 0.0;
   pamctl::Sample s = rig.step(0.0, dt);
   double t = 0.0;
   controller->reset(0.0);
@@ -47,22 +63,26 @@ void run(benchmark::State& state, MakeController make, bool cold) {
     in.load_n = s.load_n;
     if (cold && mpc) mpc->forget_warm_start();
     state.ResumeTiming();
+    const double c0 = thread_cpu_ms();
     const auto t0 = std::chrono::steady_clock::now();
     const pamctl::ControlOutput out = controller->update(in);
     const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = thread_cpu_ms();
     state.PauseTiming();
     ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    cpu.push_back(c1 - c0);
+    if (mpc) iterations += mpc->last_solve().iterations;
     s = rig.step(out.command_kpa, dt);
     t += dt;
     state.ResumeTiming();
   }
-  std::sort(ms.begin(), ms.end());
-  const double median = ms[ms.size() / 2];
-  const double p99 = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
-  state.counters["median_ms"] = median;
-  state.counters["p99_ms"] = p99;
-  state.counters["median_pct_of_100ms"] = median;  // 1 ms = 1 % of the 100 ms period
-  state.counters["p99_pct_of_100ms"] = p99;
+  // Wall time (what the loop waits) and thread CPU time (what the solve costs) per update;
+  // 1 ms = 1 % of the 100 ms period.
+  state.counters["median_ms"] = percentile(ms, 0.5);
+  state.counters["p99_ms"] = percentile(ms, 0.99);
+  state.counters["cpu_median_ms"] = percentile(cpu, 0.5);
+  state.counters["cpu_p99_ms"] = percentile(cpu, 0.99);
+  state.counters["iterations"] = iterations / static_cast<double>(ms.size());
 }
 
 pamctl::MpcSettings bench_settings() {

@@ -4,13 +4,15 @@
 /// (plant_model.hpp). Ipopt stays behind a pimpl: this header needs only the standard library.
 ///
 /// Problem at each tick (horizon N, period dt):
-///   min  sum_k q (l_k + d - r_k)^2 + w_du sum_k (u_k - u_{k-1})^2 + w_u sum_k (u_k - u_ss,k)^2
+///   min  sum_k q (y_k + d - r_k)^2 + w_du sum_k (u_k - u_{k-1})^2 + w_u sum_k (u_k - u_ss,k)^2
 ///        + sum_k (rho1 s_k + rho2 s_k^2)
 ///   s.t. p_{k+1} = a p_k + (a1 - a) u_{k-m-1} + (1 - a1) u_{k-m}   (regulator, exact ZOH with
 ///                                                  dead time (m + phi) dt, a1 = a^(1 - phi))
-///        l_{k+1} = b l_k + (1 - b) l_ss(p_{k+1}, F)                 (length dynamics)
+///        l_{k+1} = b l_k + (1 - b) l_ss(p_{k+1}, F)                 (fast length)
+///        c_{k+1} = b_c c_k + (1 - b_c) l_ss(p_{k+1}, F)             (creep)
+///        y_k = (1 - creep_fraction) l_k + creep_fraction c_k        (model length)
 ///        0 <= u_k <= 300 kPa, |u_k - u_{k-1}| <= rate * dt           (hard)
-///        l_min - d <= l_k + s_k,  l_k - s_k <= l_max - d,  s_k >= 0  (soft length bounds)
+///        l_min - d <= y_k + s_k,  y_k - s_k <= l_max - d,  s_k >= 0  (soft length bounds)
 /// with r_k the reference preview, d the output disturbance (estimated length minus the
 /// model's length, filtered: offset-free action), u_ss,k the steady-state pressure for r_k - d
 /// and u_{j<0} the commands already sent (dead-time compensation: the next m ticks of

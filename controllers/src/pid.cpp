@@ -51,8 +51,6 @@ void PidGains::validate() const {
   check(
       std::isfinite(feedforward_lead_s) && feedforward_lead_s >= 0.0 && feedforward_lead_s <= 10.0,
       "feedforward_lead_s", feedforward_lead_s, "0 ... 10 s");
-  check(!reference_model || feedforward, "reference_model", 1.0,
-        "false unless feedforward is on (the reference model follows the feedforward)");
 }
 
 PidGains PidGains::simulated_rig() {
@@ -81,7 +79,11 @@ PidController::PidController(const PidGains& gains, std::optional<PlantModel> mo
     throw ConfigError("PidGains.feedforward", "feedforward needs a plant model (PlantModel)");
   if (gains_.gain_schedule && !model_)
     throw ConfigError("PidGains.gain_schedule", "gain scheduling needs a plant model");
-  if (model_) model_->validate();
+  if (model_) {
+    model_->validate();
+    // The reference model's dead time in ticks of at least 1 ms: every buffer sized here.
+    ff_history_.assign(static_cast<std::size_t>(std::ceil(model_->dead_time_s / 0.001)) + 2, 0.0);
+  }
 }
 
 void PidController::set_gains(const PidGains& gains) {
@@ -145,7 +147,7 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
     const double load = std::isfinite(in.load_n) ? in.load_n : g.nominal_load_n;
     const PlantModel& pm = *model_;
     double p_ss;
-    if (g.reference_model) {
+    if (g.reference_model && g.feedforward) {  // the reference model follows the feedforward
       const double c = pm.creep_fraction;
       if (!initialised_) {
         model_p_kpa_ = std::isfinite(in.pressure_kpa) ? in.pressure_kpa : 0.0;
@@ -157,9 +159,20 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       const double r_ahead = reference_ahead(in, g.feedforward_lead_s);
       const double target = (r_ahead - c * model_creep_mm_) / (1.0 - c);
       p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
-      // Advance the reference model over this tick under u_ff (dead time folded into the lag).
-      const double ap = std::exp(-dt / (pm.pressure_lag_s + pm.dead_time_s));
-      model_p_kpa_ = ap * model_p_kpa_ + (1.0 - ap) * p_ss;
+      // Advance the reference model over this tick under u_ff: exact zero-order hold with the
+      // dead time split into m whole ticks and a fraction phi (as the MPC's regulator rows).
+      if (!initialised_) std::fill(ff_history_.begin(), ff_history_.end(), model_p_kpa_);
+      for (std::size_t j = ff_history_.size() - 1; j > 0; --j) ff_history_[j] = ff_history_[j - 1];
+      ff_history_[0] = p_ss;
+      const double delay = pm.dead_time_s / dt;
+      const auto m = static_cast<std::size_t>(std::floor(delay + 1e-9));
+      const double phi = std::max(0.0, delay - static_cast<double>(m));
+      const std::size_t last = ff_history_.size() - 1;
+      const double u_new = ff_history_[std::min(m, last)];
+      const double u_old = ff_history_[std::min(m + 1, last)];
+      const double ap = std::exp(-dt / pm.pressure_lag_s);
+      const double ap1 = std::pow(ap, 1.0 - phi);
+      model_p_kpa_ = ap * model_p_kpa_ + (ap1 - ap) * u_old + (1.0 - ap1) * u_new;
       const double lss = pm.static_length_mm(model_p_kpa_, load);
       const double af = std::exp(-dt / pm.length_lag_s);
       const double ac = std::exp(-dt / pm.creep_time_s);
@@ -179,7 +192,8 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
   }
   r_model_mm_ = r_fb;
   if (!initialised_) r0_mm_ = r;
-  const double d_signal = g.reference_model ? y - r_fb : y - g.setpoint_weight_d * r;
+  const bool two_dof = g.reference_model && g.feedforward && model_.has_value();
+  const double d_signal = two_dof ? y - r_fb : y - g.setpoint_weight_d * r;
   if (!initialised_) {
     prev_d_signal_mm_ = d_signal;  // no derivative kick on the first tick
     derivative_ = 0.0;
@@ -189,9 +203,9 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
   derivative_ = (tf * derivative_ + (d_signal - prev_d_signal_mm_)) / (tf + dt);
   prev_d_signal_mm_ = d_signal;
 
-  const double p_term = g.reference_model ? schedule_ * g.kp_kpa_per_mm * (y - r_fb)
-                                          : schedule_ * g.kp_kpa_per_mm *
-                                                (y - r0_mm_ - g.setpoint_weight_p * (r - r0_mm_));
+  const double p_term =
+      two_dof ? schedule_ * g.kp_kpa_per_mm * (y - r_fb)
+              : schedule_ * g.kp_kpa_per_mm * (y - r0_mm_ - g.setpoint_weight_p * (r - r0_mm_));
   const double d_term = schedule_ * g.kd_kpa_s_per_mm * derivative_;
   if (!initialised_ && bumpless_) {
     // Bumpless: choose the integral so that this tick commands what was applied before.

@@ -202,3 +202,39 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
 
 }  // namespace
 }  // namespace pamctl
+
+namespace pamctl {
+namespace {
+
+// On a model-exact plant the two-degree-of-freedom PID's feedforward (creep inversion, lead
+// from the preview) does most of each step: the feedback has little to correct, so there is
+// little overshoot and no slow creep tail; the same gains without the reference model
+// integrate y - r through every step and overshoot.
+TEST(ClosedLoop, TwoDofPidStepsCleanlyOnAModelExactPlant) {
+  ModelPlant plant(PlantModel::simulated_rig());
+  TruthEstimator truth;
+  const std::unique_ptr<ReferenceSource> ref = make_reference("step");
+  ClosedLoopSettings cs;
+  cs.duration_s = 30.0;
+  PidController two_dof(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  ClosedLoop loop(plant, truth, two_dof, *ref, cs);
+  const LoopSummary s = loop.run(1, LoadProfile(1.7));
+  ASSERT_EQ(s.steps.size(), 4u);
+  for (const StepMetrics& m : s.steps) {
+    EXPECT_LT(m.overshoot_mm, 0.6) << "step at " << m.time_s << " s";
+    // Within the 6 s dwell; the step to 85 mm (18 s) saturates the feedforward at 300 kPa and
+    // the creep then sets the pace, and the model discretisation (l_ss at the end of each
+    // tick) leaves the feedback a little to do, so not all settle within 3 s.
+    EXPECT_TRUE(std::isfinite(m.settling_s)) << "step at " << m.time_s << " s";
+  }
+  PidGains g = PidGains::simulated_rig();
+  g.reference_model = false;
+  g.feedforward_lead_s = 0.0;
+  PidController one_dof(g, PlantModel::simulated_rig());
+  ClosedLoop loop1(plant, truth, one_dof, *ref, cs);
+  const LoopSummary s1 = loop1.run(1, LoadProfile(1.7));
+  EXPECT_GT(s1.max_overshoot_mm, 2.0 * s.max_overshoot_mm + 0.2);
+}
+
+}  // namespace
+}  // namespace pamctl

@@ -20,11 +20,12 @@
 /// feedforward is computed from the reference `feedforward_lead_s` ahead (from the preview,
 /// compensating the regulator's dead time and lag) and inverts the model's creep as well,
 /// u_ff = l_ss^-1((r - c x_c) / (1 - c)) with x_c the creep state of a copy of the model driven
-/// by u_ff; that model's length r_m is where the muscle should be if the model were exact, and
-/// P, I and D act on y - r_m instead of y - r. The feedback then corrects only what the model
-/// gets wrong (hysteresis, load error), so the integral does not wind up during a step and a
-/// step settles without the overshoot a PID on y - r needs to unwind its integral. At steady
-/// state r_m = r (the static map is inverted exactly), so there is no offset.
+/// by u_ff (its dead time exact for loop periods >= 1 ms); that model's length r_m is where the
+/// muscle should be if the model were exact, and P, I and D act on y - r_m instead of y - r. The
+/// feedback then corrects only what the model gets wrong (hysteresis, load error), so the integral
+/// does not wind up during a step and a step settles without the overshoot a PID on y - r needs to
+/// unwind its integral. At steady state r_m = r (the static map is inverted exactly), so there is
+/// no offset.
 ///
 /// Example:
 /// @code
@@ -36,6 +37,7 @@
 #include <limits>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 #include <pamctl/controllers/controller.hpp>
 #include <pamctl/controllers/plant_model.hpp>
@@ -131,7 +133,8 @@ class PidController final : public Controller {
   double model_p_kpa_ = 0.0;   // reference model: pressure, fast and creep length states
   double model_fast_mm_ = 0.0;
   double model_creep_mm_ = 0.0;
-  double r_model_mm_ = 0.0;  // reference model length of the last update
+  double r_model_mm_ = 0.0;         // reference model length of the last update
+  std::vector<double> ff_history_;  // past feedforward commands (newest first), for the dead time
   bool initialised_ = false;
   bool bumpless_ = false;
   double initial_command_kpa_ = 0.0;

@@ -59,9 +59,9 @@ PidGains PidGains::simulated_rig() {
   // docs/controllers.md. Two-degree-of-freedom: the feedforward (0.35 s ahead: the model's
   // 0.08 s dead time plus 0.29 s regulator lag) does the steps, the feedback the model error.
   PidGains g;
-  g.kp_kpa_per_mm = 12.0;
-  g.ki_kpa_per_mm_s = 40.0;
-  g.kd_kpa_s_per_mm = 1.0;
+  g.kp_kpa_per_mm = 16.0;
+  g.ki_kpa_per_mm_s = 50.0;
+  g.kd_kpa_s_per_mm = 1.5;
   g.derivative_filter_s = 0.1;
   g.setpoint_weight_p = 1.0;
   g.tracking_time_s = 0.3;

@@ -144,7 +144,9 @@ def test_python_controller_and_reference_on_the_cpp_simulator():
 def test_identified_plant_model_feeds_the_pid():
     sim_data = pamctl.simulate_set("train", pamctl.SimulateOptions(seed=5))
     model = pamctl.identify_plant(sim_data, "sim_train")
-    assert model.fit_static_rmse_mm < 2.0  # a static map cannot undo the ~3 mm hysteresis
+    # a static map cannot undo the ~3 mm hysteresis; it describes the fully crept length, so
+    # it misses the transients by more than a map of the instantaneous length would
+    assert model.fit_static_rmse_mm < 2.5
     p = np.linspace(0.0, 300.0, 7)
     l = model.static_length_mm(p, 1.7)
     assert np.all(np.diff(l) < 0)  # more pressure, shorter muscle

@@ -134,5 +134,5 @@ TEST(NodesOverFastDds, PidTrackingMatchesTheInProcessClosedLoopWithinTenPercent)
 }
 
 TEST(NodesOverFastDds, MpcTrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
-  compare_tracking("mpc", 68);
+  compare_tracking("mpc", 70);
 }

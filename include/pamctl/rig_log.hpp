@@ -72,7 +72,9 @@ void write_rig_log(const std::string& path, const Dataset& data);
 /// to disk (fsync) and renamed over `path`. An existing file keeps its permission bits. Throws
 /// IoError naming the path and the system's reason (unwritable or missing folder, `path` is a
 /// folder, full disk, file size limit); then any existing file is untouched and no temporary
-/// file is left. Shared by every writer of the project.
+/// file is left. SIGINT, SIGTERM, SIGHUP and SIGQUIT are held back on the calling thread until
+/// the file is in place (or the write failed), so stopping the program never leaves a partial
+/// or temporary file. Shared by every writer of the project.
 void write_file_atomically(const std::string& path, const std::string& contents);
 
 }  // namespace pamctl

@@ -1,6 +1,8 @@
 #include <pamctl/rig_log.hpp>
 
 #include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -264,7 +266,10 @@ const char* Parser::scan_field(const char* p, const char* le, Field& f, std::siz
   f.quoted = false;
   f.escaped = false;
   f.b = p;
-  const auto* q = static_cast<const char*>(std::memchr(p, ',', static_cast<std::size_t>(le - p)));
+  // p <= le here; the explicit bound also keeps GCC's -Wstringop-overread quiet under -O2 with
+  // -fsanitize=thread, where it cannot prove it.
+  const std::size_t rest = p < le ? static_cast<std::size_t>(le - p) : 0;
+  const auto* q = static_cast<const char*>(std::memchr(p, ',', rest));
   if (q == nullptr) q = le;
   const char* e = q;
   while (e > p && is_space(e[-1])) --e;
@@ -651,7 +656,38 @@ Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) 
   return parser.finish();
 }
 
+namespace {
+
+// Holds back SIGINT, SIGTERM, SIGHUP and SIGQUIT on the calling thread while alive. A user who
+// stops pamctl during write_file_atomically() then gets the default action (or the program's
+// handler) only once the new file is in place or the temporary file is removed, instead of a
+// stray `<path>.tmp.*` file. Other threads keep their own masks: a multithreaded program that
+// wants the same guarantee blocks these signals in its worker threads (as std::thread inherits
+// the mask of its creator, blocking them in main before starting threads is enough).
+class StopSignalsDeferred {
+ public:
+  StopSignalsDeferred() noexcept {
+    sigset_t stop;
+    sigemptyset(&stop);
+    for (const int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaddset(&stop, s);
+    active_ = ::pthread_sigmask(SIG_BLOCK, &stop, &old_) == 0;
+  }
+  ~StopSignalsDeferred() {
+    if (active_) ::pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
+  StopSignalsDeferred(const StopSignalsDeferred&) = delete;
+  StopSignalsDeferred& operator=(const StopSignalsDeferred&) = delete;
+
+ private:
+  sigset_t old_{};
+  bool active_ = false;
+};
+
+}  // namespace
+
 void write_file_atomically(const std::string& path, const std::string& contents) {
+  // Declared first, so that it is destroyed last: after the temporary file is renamed or removed.
+  const StopSignalsDeferred defer_stop_signals;
   auto fail = [&](const std::string& what, int err) {
     throw IoError("cannot write '" + path + "': " + what + ": " + std::strerror(err));
   };

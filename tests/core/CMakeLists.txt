@@ -5,3 +5,6 @@ target_compile_definitions(test_core PRIVATE PAMCTL_DOCS_DIR="${PROJECT_SOURCE_D
 # What the `pamctl` tool shows for output errors (exit code 2, one line, nothing lost).
 pamctl_add_test(test_core_tool SOURCES test_tool_errors.cpp)
 add_dependencies(test_core_tool pamctl_tool)
+
+# Stop signals during an atomic write (forks writers and signals them).
+pamctl_add_test(test_write_signals SOURCES test_write_signals.cpp LIBS pamctl_core)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdarg>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <thread>
@@ -166,6 +167,16 @@ struct LogRow {
 };
 
 class ControlNode::Log {
+  // A sensor or estimate value as the rig-log format has it (docs/rig-log.md): a number, or an
+  // empty field when not measured or not finite (a NaN or an infinity from a faulty sensor),
+  // so that the log reads back with read_rig_log() whatever the sensors sent.
+  static void number(char (&out)[32], double v) noexcept {
+    if (std::isfinite(v))
+      std::snprintf(out, sizeof out, "%.6g", v);
+    else
+      out[0] = '\0';
+  }
+
  public:
   explicit Log(const std::string& path) : path_(path), rows_(1 << 16) {
     file_ = std::fopen(path.c_str(), "w");
@@ -215,11 +226,19 @@ class ControlNode::Log {
       }
       const bool last = closing_;
       lock.unlock();
-      for (const auto& r : batch)
-        std::fprintf(file_, "%.6f,%llu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%s,%d\n", r.time_s,
-                     static_cast<unsigned long long>(r.seq), r.reference_mm, r.length_mm,
-                     r.length_est_mm, r.command_kpa, r.pressure_kpa, r.fiber, r.load_n, r.solve_ms,
-                     to_string(r.status), r.commanded ? 1 : 0);
+      for (const auto& r : batch) {
+        char v[7][32];
+        number(v[0], r.reference_mm);
+        number(v[1], r.length_mm);
+        number(v[2], r.length_est_mm);
+        number(v[3], r.command_kpa);
+        number(v[4], r.pressure_kpa);
+        number(v[5], r.fiber);
+        number(v[6], r.load_n);
+        std::fprintf(file_, "%.6f,%llu,%s,%s,%s,%s,%s,%s,%s,%.4f,%s,%d\n", r.time_s,
+                     static_cast<unsigned long long>(r.seq), v[0], v[1], v[2], v[3], v[4], v[5],
+                     v[6], r.solve_ms, to_string(r.status), r.commanded ? 1 : 0);
+      }
       std::fflush(file_);
       lock.lock();
       if (last && count_ == 0) return;

@@ -1,3 +1,19 @@
+# The `pamctl` tool as a user runs it: bad input, options and output paths (docs/errors.md).
+pamctl_add_test(test_tool_bad_input SOURCES test_tool_bad_input.cpp
+                LIBS pamctl_controllers pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_tool_bad_input pamctl_tool)
+
 # Every settings struct's validate() on out-of-range and contradictory values.
 pamctl_add_test(test_options_errors SOURCES test_options_errors.cpp
                 LIBS pamctl_controllers pamctl_estimators pamctl_transport pamctl_core)
+
+# Sensor faults and controller failures in the closed loop, with a real estimator.
+pamctl_add_test(test_runtime_faults SOURCES test_runtime_faults.cpp
+                LIBS pamctl_controllers pamctl_estimators pamctl_core)
+
+# SIGINT/SIGTERM at any moment for `pamctl track` and `pamctl node` (spawns the tool).
+pamctl_add_test(test_signals SOURCES test_signals.cpp LIBS pamctl_core)
+add_dependencies(test_signals pamctl_tool)
+if(TARGET pamctl_transport_fastdds)
+  target_compile_definitions(test_signals PRIVATE PAMCTL_TEST_FASTDDS=1)
+endif()

@@ -49,3 +49,6 @@ if(TARGET pamctl_transport_fastdds)
                   LIBS pamctl_controllers pamctl_estimators pamctl_core)
   add_dependencies(test_tracking_fastdds pamctl_tool)
 endif()
+
+# Sensor faults at the control node and its log (issue 7).
+pamctl_add_test(test_node_faults SOURCES test_node_faults.cpp LIBS pamctl_transport pamctl_core)

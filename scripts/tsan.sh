@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # ThreadSanitizer run of the threaded parts of pamctl (the `tsan` preset, build/tsan):
 #   - neural-network training with 2 worker threads (NnTrain.*, Golden.OneEpochOfTrain*),
-#   - the in-process transport and the rig/control nodes with their log writer thread,
+#   - the in-process transport and the rig/control nodes with their log writer thread (also
+#     with faulty sensor values, ControlNodeFaults.*),
 #   - Fast DDS participants in separate processes (FastDdsTransport.*, NodesOverFastDds.*: the
 #     `pamctl node` tool and the peers are TSan builds too, and a report makes them exit 66),
-#   - the closed loop across processes (rig node + control node over DDS, TrackingMatches...).
+#   - the closed loop across processes: rig node + control node (PID) over DDS, stopped by
+#     SIGINT/SIGTERM at many moments (Signals.Nodes*). NodesOverFastDds.TrackingMatches* runs
+#     the same loop but asserts tracking accuracy within 10 % of the in-process loop, which
+#     TSan's slowdown (5-15x, on a loaded machine) breaks by timing alone: it is left out here
+#     and runs in the default and ASan builds.
 # The rest of the suite is single-threaded (the in-process ClosedLoop and the MPC included: no
 # threads, the MPC deadline is a wall-clock check inside Ipopt's callback) and runs under
 # ASan+UBSan (scripts/test.sh asan). Keeping to these tests keeps the TSan stage of .ci/run
@@ -16,8 +21,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 targets=(pamctl_tool transport_peer test_nn test_transport_core test_nodes test_transport_fastdds
-         test_nodes_fastdds test_tracking_fastdds)
-tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.)'
+         test_nodes_fastdds test_node_faults test_signals)
+tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.|ControlNodeFaults\.|Signals\.Nodes)'
+skip='TrackingMatchesTheInProcessClosedLoop'
 
 mkdir -p build && cmake --preset tsan >build/tsan.configure.log 2>&1 || { cat build/tsan.configure.log; exit 1; }
 # Targets that this configuration lacks (no Fast DDS) are skipped, not an error.
@@ -26,4 +32,4 @@ for t in "${targets[@]}"; do
   if ninja -C build/tsan -t targets all | grep -q "^$t:"; then available+=("$t"); fi
 done
 cmake --build --preset tsan --target "${available[@]}"
-ctest --preset tsan -R "$tests" "$@"
+ctest --preset tsan -R "$tests" -E "$skip" "$@"

@@ -182,6 +182,7 @@ TEST(ControllerFaults, MpcSolverFailureFallsBackAndIsLogged) {
   TruthEstimator truth;
   MpcSettings ms = MpcSettings::simulated_rig();
   ms.max_iter = 1;
+  ms.deadline_ms = 10000.0;  // only the iteration limit, also in slow (sanitizer) builds
   MpcController mpc(PlantModel::simulated_rig(), ms);
   StepReference ref;
   ClosedLoopSettings cs;

@@ -111,6 +111,7 @@ TEST_F(Signals, NodesStoppedAtAnyMomentExitCleanlyWithACompleteLog) {
     ChildProcess control(node("control", kDomain, log));
     // 0 s (during start-up) ... 2.8 s (running); the rig is stopped at another moment.
     std::this_thread::sleep_for(std::chrono::milliseconds(400 * k));
+    const auto signalled = ChildProcess::Clock::now();
     control.signal(sig);
     std::this_thread::sleep_for(std::chrono::milliseconds(50 * k));
     rig.signal(sig);
@@ -118,6 +119,11 @@ TEST_F(Signals, NodesStoppedAtAnyMomentExitCleanlyWithACompleteLog) {
     ASSERT_TRUE(c.has_value() && r.has_value()) << "moment " << k;
     const std::string where = "moment " + std::to_string(k);
     // 0, or killed by the signal before the handler was installed: then no log exists yet.
+    // Once the node has said it is up, the handler is in place: the stop must be clean.
+    const auto up = control.wait_line("control: control_waiting", 0ms);
+    if (up && up->time < signalled) {
+      EXPECT_EQ(*c, 0) << where << ": signalled after start-up: " << control.output();
+    }
     if (*c == 0) {
       ++clean;
       EXPECT_NE(control.output().find("control: summary:"), std::string::npos) << control.output();
@@ -132,7 +138,7 @@ TEST_F(Signals, NodesStoppedAtAnyMomentExitCleanlyWithACompleteLog) {
     for (const auto& e : entries()) EXPECT_EQ(e, "control.csv") << where;
   }
   std::printf("nodes: %d of 8 control nodes stopped cleanly (exit 0)\n", clean);
-  EXPECT_GE(clean, 6) << "after start-up every stop must be clean";
+  EXPECT_GE(clean, 1) << "the last moments are long after start-up";
 }
 #endif
 

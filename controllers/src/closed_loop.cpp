@@ -258,16 +258,19 @@ Dataset ClosedLoop::log_dataset() const {
   for (auto& v : c) v.reserve(n);
   std::vector<std::string> status;
   status.reserve(n);
+  // A faulty sensor's +-inf is logged as "not measured" (an empty field, NaN): the rig-log
+  // format has no infinities, and the tick's status says what happened.
+  const auto logged = [](double v) { return std::isfinite(v) ? v : kNotMeasured; };
   for (const TickRecord& r : log_) {
     c[0].push_back(r.time_s);
-    c[1].push_back(r.reference_mm);
-    c[2].push_back(r.length_mm);
-    c[3].push_back(r.length_est_mm);
-    c[4].push_back(r.command_kpa);
-    c[5].push_back(r.pressure_kpa);
-    c[6].push_back(r.fiber);
-    c[7].push_back(r.load_n);
-    c[8].push_back(r.solve_ms);
+    c[1].push_back(logged(r.reference_mm));
+    c[2].push_back(logged(r.length_mm));
+    c[3].push_back(logged(r.length_est_mm));
+    c[4].push_back(logged(r.command_kpa));
+    c[5].push_back(logged(r.pressure_kpa));
+    c[6].push_back(logged(r.fiber));
+    c[7].push_back(logged(r.load_n));
+    c[8].push_back(logged(r.solve_ms));
     status.emplace_back(to_string(r.status));
   }
   Dataset d;

@@ -164,7 +164,8 @@ void MpcSettings::validate() const {
   check(std::isfinite(weight_slack_l2) && weight_slack_l2 > 0.0, "weight_slack_l2", weight_slack_l2,
         "> 0");
   check(std::isfinite(min_kpa), "min_kpa", min_kpa, "a finite value");
-  check(std::isfinite(max_kpa) && max_kpa > min_kpa, "max_kpa", max_kpa, "> min_kpa");
+  check(std::isfinite(max_kpa) && max_kpa > min_kpa && max_kpa <= kMaxCommandKpa, "max_kpa",
+        max_kpa, "> min_kpa and <= 300 kPa (kMaxCommandKpa)");
   check(std::isfinite(rate_kpa_per_s) && rate_kpa_per_s > 0.0, "rate_kpa_per_s", rate_kpa_per_s,
         "a finite value > 0");
   check(std::isfinite(length_min_mm), "length_min_mm", length_min_mm, "a finite value");

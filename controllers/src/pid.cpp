@@ -31,7 +31,8 @@ void PidGains::validate() const {
   check(setpoint_weight_d >= 0.0 && setpoint_weight_d <= 1.0, "setpoint_weight_d",
         setpoint_weight_d, "a value in [0, 1]");
   check(std::isfinite(min_kpa), "min_kpa", min_kpa, "a finite value");
-  check(std::isfinite(max_kpa) && max_kpa > min_kpa, "max_kpa", max_kpa, "finite and > min_kpa");
+  check(std::isfinite(max_kpa) && max_kpa > min_kpa && max_kpa <= kMaxCommandKpa, "max_kpa",
+        max_kpa, "> min_kpa and <= 300 kPa (kMaxCommandKpa)");
   check(!std::isnan(slew_kpa_per_s) && slew_kpa_per_s > 0.0, "slew_kpa_per_s", slew_kpa_per_s,
         "> 0 kPa/s (inf: no limit)");
   check(std::isfinite(integral_min_kpa) && integral_min_kpa <= 0.0, "integral_min_kpa",

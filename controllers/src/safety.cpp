@@ -9,12 +9,14 @@
 namespace pamctl {
 
 void SafetySettings::validate() const {
-  if (!std::isfinite(min_kpa) || min_kpa < 0.0 || min_kpa >= 1000.0)
-    throw ConfigError("SafetySettings.min_kpa",
-                      "got " + std::to_string(min_kpa) + ", expected 0 <= min_kpa < 1000");
-  if (!std::isfinite(max_kpa) || max_kpa <= min_kpa || max_kpa > 1000.0)
-    throw ConfigError("SafetySettings.max_kpa",
-                      "got " + std::to_string(max_kpa) + ", expected min_kpa < max_kpa <= 1000");
+  if (!std::isfinite(min_kpa) || min_kpa < 0.0 || min_kpa >= kMaxCommandKpa)
+    throw ConfigError(
+        "SafetySettings.min_kpa",
+        "got " + std::to_string(min_kpa) + ", expected 0 <= min_kpa < 300 (kMaxCommandKpa)");
+  if (!std::isfinite(max_kpa) || max_kpa <= min_kpa || max_kpa > kMaxCommandKpa)
+    throw ConfigError(
+        "SafetySettings.max_kpa",
+        "got " + std::to_string(max_kpa) + ", expected min_kpa < max_kpa <= 300 (kMaxCommandKpa)");
   if (std::isnan(rate_kpa_per_s) || rate_kpa_per_s <= 0.0)
     throw ConfigError("SafetySettings.rate_kpa_per_s",
                       "got " + std::to_string(rate_kpa_per_s) + ", expected > 0 (inf: no limit)");
@@ -76,6 +78,7 @@ void SafeController::reset(double initial_command_kpa) noexcept {
   last_ = ShapedCommand{shaper_.last_command_kpa(), Status::kOk, false};
   controller_status_ = Status::kOk;
   was_invalid_ = false;
+  failing_s_ = 0.0;
 }
 
 ControlOutput SafeController::update(const ControlInput& in) noexcept {
@@ -92,6 +95,14 @@ ControlOutput SafeController::update(const ControlInput& in) noexcept {
     // controller that has nothing to offer returns NaN or kInvalidInput / kNotConfigured.
     valid = std::isfinite(raw.command_kpa) && raw.status != Status::kInvalidInput &&
             raw.status != Status::kNotConfigured;
+    // Fallback plans are fine for a moment, not for good: after hold_s of nothing else the
+    // command is held and vented like an invalid one (failing_s_ survives the controller's
+    // reset, so a controller that fails again right after it keeps counting).
+    const bool fallback =
+        raw.status == Status::kSolverFailed || raw.status == Status::kDeadlineMissed || !valid;
+    const double dt = std::isfinite(in.dt_s) && in.dt_s > 0.0 ? in.dt_s : 0.0;
+    failing_s_ = fallback ? failing_s_ + dt : 0.0;
+    if (failing_s_ > shaper_.settings().hold_s) valid = false;
   } else {
     was_invalid_ = true;
     controller_status_ = Status::kInvalidInput;

@@ -179,6 +179,17 @@ void run_evaluate(const EvaluateArgs& a) {
   for (std::size_t m = 0; m < models.size(); ++m) {
     evs.push_back(evaluate(*models[m], data));
     labels.push_back(evs.back().kind);
+    std::size_t scored = 0;
+    for (const auto& t : evs.back().targets) scored += t.rows;
+    if (scored == 0) {
+      std::string files;
+      for (const auto& d : a.data) files += (files.empty() ? "" : ", ") + d;
+      // nothing to score is an input error, not an RMSE of "-"
+      throw DataError(a.data.size() == 1 ? a.data.front() : files, 0, "",
+                      "no row can be scored for model " + a.models[m] + ": every run is shorter " +
+                          "than its lookback (" + std::to_string(evs.back().excluded_per_run + 1) +
+                          " rows) or has no finite ground truth");
+    }
   }
   // Two models of the same kind are told apart by their file names.
   for (std::size_t m = 0; m < labels.size(); ++m)

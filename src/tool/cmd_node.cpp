@@ -150,7 +150,7 @@ void setup_node(CLI::App& app) {
   static double command_kpa = 0.0;
   static double preroll_s = 0.0;
   static int horizon = 20;
-  static double deadline_ms = 0.0;
+  static double deadline_ms = std::nan("");
   static std::uint64_t reference_seed = 1;
   auto* control =
       node->add_subcommand("control",
@@ -229,8 +229,9 @@ void setup_node(CLI::App& app) {
         ms.horizon = horizon;
         ms.dt_s = 1.0 / ctl_common.rate_hz;
         // a solve must leave the node time to publish within the period
-        ms.deadline_ms =
-            deadline_ms > 0.0 ? deadline_ms : std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
+        ms.deadline_ms = !std::isnan(deadline_ms)
+                             ? deadline_ms
+                             : std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
         ms.validate();
         controller = std::make_unique<MpcController>(model, ms);
       }

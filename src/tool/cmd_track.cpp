@@ -36,7 +36,7 @@ struct TrackArgs {
   std::string plant;
   std::string format = "text";
   std::string out;
-  double deadline_ms = 0.0;
+  double deadline_ms = std::nan("");  // not given: the preset's
   int horizon = 20;
 };
 
@@ -74,7 +74,7 @@ void run_track(const TrackArgs& a) {
     MpcSettings ms = MpcSettings::simulated_rig();
     ms.horizon = a.horizon;
     ms.dt_s = 1.0 / a.rate_hz;
-    if (a.deadline_ms > 0.0) ms.deadline_ms = a.deadline_ms;
+    if (!std::isnan(a.deadline_ms)) ms.deadline_ms = a.deadline_ms;  // validate() checks it
     controller = std::make_unique<MpcController>(model, ms);
     settings.preview_ticks = static_cast<std::size_t>(a.horizon);
   }

@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
@@ -28,22 +29,26 @@ extern "C" void on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);
 }
 
+// "Option not given": any value a user gives, 0 and negatives too, reaches validate(), which
+// names the field and the range.
+constexpr int kUnset = std::numeric_limits<int>::min();
+
 struct TrainArgs {
   std::string model;
   std::vector<std::string> data;
   std::string out;
   std::string preset = "paper";
-  int epochs = 0;
-  int batch = 0;
+  int epochs = kUnset;
+  int batch = kUnset;
   double lr = 0.0;
-  int hidden = 0;
-  int layers = 0;
-  int lookback = 0;
-  int filter = 0;
+  int hidden = kUnset;
+  int layers = kUnset;
+  int lookback = kUnset;
+  int filter = kUnset;
   double val_split = -1.0;
   int patience = -1;
   long long seed = -1;
-  int threads = 0;
+  int threads = kUnset;
   std::vector<std::string> inputs;
   std::vector<std::string> targets;
   std::string log;
@@ -66,21 +71,31 @@ void run_train(const TrainArgs& a) {
     throw UsageError("--preset: expected paper or fast, found '" + a.preset + "'");
   if (!a.inputs.empty()) s.inputs = a.inputs;
   if (!a.targets.empty()) s.targets = a.targets;
-  if (a.epochs > 0) s.epochs = a.epochs;
-  if (a.batch > 0) s.batch = a.batch;
+  // size-typed settings: a negative count cannot be represented, refuse it here
+  const auto count = [](int v, const char* option) {
+    if (v < 0)
+      throw UsageError(std::string(option) + ": expected a count >= 1, found " + std::to_string(v));
+    return static_cast<std::size_t>(v);
+  };
+  if (a.epochs != kUnset) s.epochs = a.epochs;
+  if (a.batch != kUnset) s.batch = a.batch;
   if (a.lr > 0.0) {
     s.lr = a.lr;
     if (s.lr_min > s.lr) s.lr_min = s.lr;
   }
-  if (a.layers > 0) s.hidden.resize(static_cast<std::size_t>(a.layers), s.hidden.back());
-  if (a.hidden > 0)
+  if (a.layers != kUnset) {
+    if (a.layers < 1)
+      throw UsageError("--layers: expected 1..16, found " + std::to_string(a.layers));
+    s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
+  }
+  if (a.hidden != kUnset)
     for (int& h : s.hidden) h = a.hidden;
-  if (a.lookback > 0) s.lookback = static_cast<std::size_t>(a.lookback);
-  if (a.filter > 0) s.filter_window = static_cast<std::size_t>(a.filter);
+  if (a.lookback != kUnset) s.lookback = count(a.lookback, "--lookback");
+  if (a.filter != kUnset) s.filter_window = count(a.filter, "--filter");
   if (a.val_split >= 0.0) s.val_split = a.val_split;
   if (a.patience >= 0) s.patience = a.patience;
   if (a.seed >= 0) s.seed = static_cast<std::uint64_t>(a.seed);
-  if (a.threads > 0) s.threads = a.threads;
+  if (a.threads != kUnset) s.threads = a.threads;
   s.validate();
 
   std::vector<std::string> needed = s.inputs;

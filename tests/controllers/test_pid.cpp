@@ -16,7 +16,7 @@ PidGains plain(double kp, double ki, double kd = 0.0) {
   g.kd_kpa_s_per_mm = kd;
   g.feedforward = false;
   g.min_kpa = -1000.0;  // unclamped unless a test says otherwise
-  g.max_kpa = 1000.0;
+  g.max_kpa = 300.0;    // the highest limit validate() accepts (kMaxCommandKpa)
   g.integral_min_kpa = -1000.0;
   g.integral_max_kpa = 1000.0;
   return g;

@@ -126,11 +126,9 @@ TEST(OptionsErrors, ValidateRefusesOutOfRangeAndContradictorySettingsNamingTheFi
   }
 }
 
-// A pressure limit above the rig's 300 kPa (the paper's regulator maximum, Section 2.4).
-// Disabled: SafetySettings::validate() accepts max_kpa up to 1000 and PidGains/MpcSettings
-// have no upper bound (controllers/src/{safety,pid,mpc}.cpp); the change is with the
-// controllers' owner. Enable it with that change.
-TEST(OptionsErrors, DISABLED_PressureLimitAbove300KpaIsRefused) {
+// A pressure limit above the rig's 300 kPa (the paper's regulator maximum, Section 2.4):
+// refused by every settings struct that carries one (pamctl::kMaxCommandKpa).
+TEST(OptionsErrors, PressureLimitAbove300KpaIsRefused) {
   const std::vector<Case> above = {
       {"safety max 301 kPa", with<SafetySettings>([](auto& s) { s.max_kpa = 301.0; }),
        "SafetySettings.max_kpa", "301"},

@@ -158,17 +158,17 @@ INSTANTIATE_TEST_SUITE_P(Kinds, SensorFaults,
                                            FaultCase{"Both", Fault::kBoth}),
                          [](const auto& info) { return std::string(info.param.name); });
 
-// An infinite sensor value in the loop's log: ClosedLoop::log_dataset() keeps it, and
-// write_rig_log() refuses it ("column 'fiber': cannot write: row 100: inf is not a finite
-// number"), so `pamctl track` would lose the whole log at the end of such a run. Disabled until
-// log_dataset() records non-finite sensor values as not measured (controllers/src/closed_loop.cpp).
-TEST(SensorFaultLog, DISABLED_InfiniteSensorValueIsRecordedAsNotMeasured) {
-  FaultyRig rig(Fault::kInf, 15.0, 18.0);
+// An infinite sensor value in the loop's log: write_rig_log() refuses infinities, so
+// ClosedLoop::log_dataset() records them as not measured, or `pamctl track` would lose the
+// whole log at the end of such a run.
+TEST(SensorFaultLog, InfiniteSensorValueIsRecordedAsNotMeasured) {
+  FaultyRig rig(Fault::kInf, 15.0, 18.0);  // loop time 10 ... 13 s (5 s pre-roll)
   std::unique_ptr<Estimator> est = fresh_linear_model();
   PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
   TriangleReference ref;
   ClosedLoopSettings cs;
   cs.duration_s = 25.0;
+  cs.safety.hold_s = 1.0;  // the timing expect_log_records() checks
   ClosedLoop loop(rig, *est, pid, ref, cs);
   const LoopSummary s = loop.run(1, LoadProfile(1.7));
   expect_log_records(loop, s.safety_ticks);
@@ -187,6 +187,7 @@ TEST(ControllerFaults, MpcSolverFailureFallsBackAndIsLogged) {
   StepReference ref;
   ClosedLoopSettings cs;
   cs.duration_s = 10.0;
+  cs.preroll_s = 0.0;  // the failures start at the first logged tick (a failing pre-roll vents)
   ClosedLoop loop(sim, truth, mpc, ref, cs);
   const LoopSummary s = loop.run(3, LoadProfile(1.7));
   ASSERT_EQ(loop.log().size(), 100u);
@@ -219,27 +220,37 @@ TEST(ControllerFaults, MpcDeadlineMissFallsBackOnThePlanAndIsLogged) {
   StepReference ref;
   ClosedLoopSettings cs;
   cs.duration_s = 10.0;
+  cs.preroll_s = 0.0;  // the failures start at the first logged tick (a failing pre-roll vents)
   ClosedLoop loop(sim, truth, mpc, ref, cs);
   const LoopSummary s = loop.run(4, LoadProfile(1.7));
   const auto& log = loop.log();
   ASSERT_EQ(log.size(), 100u);
   EXPECT_EQ(log[0].status, Status::kDeadlineMissed);
-  // Each tick runs on the shifted plan of the last good solve (here: the held initial command)
-  // until it is exhausted after the horizon; that tick is held by the safety policy, which then
-  // resets the MPC, and the cycle repeats. The command stays finite, inside the limits, and
-  // every tick is marked. (Note: a persistently failing MPC thus holds its last command for
-  // good instead of venting after hold_s; see docs/errors.md.)
-  std::size_t held = 0;
-  for (const TickRecord& r : log) {
-    EXPECT_TRUE(r.status == Status::kDeadlineMissed || r.status == Status::kHolding)
+  // The first hold_s (0.5 s) run on the shifted plan of the last good solve (here: the held
+  // initial command); a controller that has done nothing but fall back for longer than hold_s
+  // is then treated like an invalid estimate: the command is held for hold_s and vented. Every
+  // tick is marked and the command stays finite and inside the limits.
+  std::size_t fallback = 0, vented = 0;
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    const TickRecord& r = log[k];
+    EXPECT_TRUE(r.status == Status::kDeadlineMissed || r.status == Status::kHolding ||
+                r.status == Status::kVented)
         << to_string(r.status);
     EXPECT_TRUE(std::isfinite(r.command_kpa));
     EXPECT_GE(r.command_kpa, cs.safety.min_kpa);
     EXPECT_LE(r.command_kpa, cs.safety.max_kpa);
-    held += r.status == Status::kHolding ? 1 : 0;
+    if (k < 5) {
+      EXPECT_EQ(r.status, Status::kDeadlineMissed) << "tick " << k;
+    }
+    fallback += r.status == Status::kDeadlineMissed ? 1 : 0;
+    vented += r.status == Status::kVented ? 1 : 0;
+    if (k >= 15) {  // 0.5 s of fallbacks + 0.5 s held
+      EXPECT_EQ(r.status, Status::kVented) << "tick " << k;
+      EXPECT_EQ(r.command_kpa, cs.safety.min_kpa) << "tick " << k;
+    }
   }
-  EXPECT_GT(held, 0u) << "the plan is exhausted after the horizon";
-  EXPECT_EQ(s.safety_ticks, held);
+  EXPECT_GT(vented, 80u);
+  EXPECT_EQ(s.fallback_ticks, fallback);
   EXPECT_EQ(s.fallback_ticks + s.safety_ticks, log.size());
 }
 

@@ -217,6 +217,19 @@ TEST_F(ToolBadInput, RunsShorterThanTheLookbackAreNotScored) {
   const Dataset d = read_rig_log(p("pred.csv"));
   ASSERT_EQ(d.rows(), 90u);
   for (std::size_t k = 0; k < 10; ++k) EXPECT_TRUE(std::isfinite(d.numeric("length_est_mm")[k]));
+
+  // Only short runs: nothing can be scored, which is an input error (exit 2), not an RMSE.
+  std::string only_short = "time_s,pressure_kpa,fiber,length_mm,run\n";
+  for (std::size_t k = 0, at = text.find('\n') + 1; k < 10; ++k) {
+    const std::size_t nl = text.find('\n', at);
+    only_short += text.substr(at, nl - at + 1);
+    at = nl + 1;
+  }
+  write_text(p("short.csv"), only_short);
+  r = run("evaluate --model " + p("lstm.json") + " --data " + p("short.csv"));
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.err.find("short.csv"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("shorter than its lookback (30 rows)"), std::string::npos) << r.err;
 }
 
 // Model files: truncated, wrong format or version, wrong shapes, non-finite weights.
@@ -354,6 +367,25 @@ TEST_F(ToolBadInput, OutOfRangeOptionsExitTwoNamingTheSetting) {
        {"got 0"}},
       {"load above 3 N", track + " --controller pid --load-n 7", "--load-n", {"0 ... 3", "7"}},
       {"unknown controller", track + " --load-n 1.7 --controller lqr", "--controller", {"'lqr'"}},
+      {"MPC deadline -1 ms",
+       track + " --load-n 1.7 --controller mpc --deadline-ms -1",
+       "setting 'MpcSettings.deadline_ms'",
+       {"-1"}},
+      // a given 0 is a value, never "not given": validate() refuses it
+      {"lookback 0",
+       "train --model lstm --preset fast --data " + p("good.csv") + " --lookback 0 --out " +
+           p("log.csv"),
+       "setting 'TrainSettings.lookback'",
+       {"found 0"}},
+      {"epochs 0",
+       "train --model lstm --preset fast --data " + p("good.csv") + " --epochs 0 --out " +
+           p("log.csv"),
+       "setting 'TrainSettings.epochs'",
+       {"found 0"}},
+      {"negative lookback",
+       "train --model lstm --data " + p("good.csv") + " --lookback -3 --out " + p("log.csv"),
+       "--lookback",
+       {"found -3"}},
   };
   for (const Case& c : cases) {
     write_text(p("log.csv"), "previous\n");

@@ -9,6 +9,10 @@
 
 namespace pamctl {
 
+/// The highest pressure any pamctl controller or safety layer may command [kPa]: the rating
+/// of the paper's muscle and E/P regulator (0-300 kPa). Settings above it are refused.
+inline constexpr double kMaxCommandKpa = 300.0;
+
 /// What a controller sees at one tick.
 struct ControlInput {
   double time_s = 0.0;                   ///< loop time [s]

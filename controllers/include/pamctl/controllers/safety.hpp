@@ -22,7 +22,8 @@ struct SafetySettings {
   /// How long the last valid command is held while the input is invalid [s] before venting.
   double hold_s = 0.5;
 
-  /// Throws ConfigError naming the field: 0 <= min_kpa < max_kpa <= 1000, rate_kpa_per_s > 0,
+  /// Throws ConfigError naming the field: 0 <= min_kpa < max_kpa <= 300 (kMaxCommandKpa),
+  /// rate_kpa_per_s > 0,
   /// 0 <= hold_s <= 3600 (all finite except rate_kpa_per_s, which may be infinite).
   void validate() const;
 };
@@ -77,7 +78,9 @@ class SafeController {
   /// One tick: `in.estimate_status` and `in.length_est_mm` decide whether the estimate is
   /// usable. Returns the shaped command; `status` is the shaper's status when it overrides
   /// (kHolding, kVented, kSaturated), otherwise the controller's (kOk, kSolverFailed,
-  /// kDeadlineMissed, ...); `solve_ms` is the controller's. Real-time safe.
+  /// kDeadlineMissed, ...); `solve_ms` is the controller's. A controller that keeps failing
+  /// (only fallback plans, kSolverFailed / kDeadlineMissed) for longer than `hold_s` is
+  /// treated like an invalid estimate: hold, then vent, until it solves again. Real-time safe.
   ControlOutput update(const ControlInput& in) noexcept;
   /// The controller's own status of the last tick (kInvalidInput when it was skipped).
   Status controller_status() const noexcept { return controller_status_; }
@@ -93,6 +96,7 @@ class SafeController {
   ShapedCommand last_;
   Status controller_status_ = Status::kOk;
   bool was_invalid_ = false;
+  double failing_s_ = 0.0;  ///< time the controller has only produced fallback plans [s]
 };
 
 }  // namespace pamctl

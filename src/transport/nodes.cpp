@@ -371,7 +371,6 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   le.seq = m.seq;
   le.length_mm = est.length_mm;
   le.status = est.status;
-  if (estimate_pub_->publish(le) != Status::kOk) ++stats_.publish_failures;
 
   LogRow row{time_s,  reference_mm_, m.length_mm, est.length_mm, kNotMeasured, m.pressure_kpa,
              m.fiber, m.load_n,      0.0,         m.seq,         est.status,   false};
@@ -412,6 +411,9 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
                   rig, static_cast<unsigned long long>(m.seq));
     }
   }
+  // The estimate goes out after the command: the command closes the loop, the estimate is for
+  // observers, and a second DDS write before the command would add its cost to the latency.
+  if (estimate_pub_->publish(le) != Status::kOk) ++stats_.publish_failures;
   if (log_ && !log_->push(row)) ++stats_.log_rows_dropped;
   return status_.state != before;
 }

@@ -52,14 +52,14 @@ done
 # The paper trains on open-loop protocols; in the loop the controller drives the muscle along
 # paths those protocols never visit (fast reversals, saturation), and the estimate degrades.
 # A lab calibrates for the loop the same way it calibrates at all: with the laser still there,
-# it closes the loop on the laser for a few minutes and trains on those runs too.
-say "closed-loop calibration runs with the laser in the loop (4 training loads x 2 references)"
+# it closes the loop on the laser for eight minutes and trains on those runs too.
+say "closed-loop calibration runs with the laser in the loop (4 training loads x 3 references)"
 cal=()
 for load in 1.2 1.7 2.1 2.6; do
-  for ref in smooth-random triangle; do
+  for ref in smooth-random triangle step; do
     f="$OUT/cal_${ref}_${load}.csv"
     "$PAMCTL" track --controller pid --estimator truth --reference "$ref" --load-n "$load" \
-      --duration-s 60 --seed "$(( ${#cal[@]} / 2 + 11 ))" --out "$f" >/dev/null
+      --duration-s 40 --seed "$(( ${#cal[@]} / 2 + 11 ))" --out "$f" >/dev/null
     cal+=(--data "$f")
   done
 done

@@ -83,11 +83,7 @@ void run_train(const TrainArgs& a) {
     s.lr = a.lr;
     if (s.lr_min > s.lr) s.lr_min = s.lr;
   }
-  if (a.layers != kUnset) {
-    if (a.layers < 1)
-      throw UsageError("--layers: expected 1..16, found " + std::to_string(a.layers));
-    s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
-  }
+  if (a.layers != kUnset) s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
   if (a.hidden != kUnset)
     for (int& h : s.hidden) h = a.hidden;
   if (a.lookback != kUnset) s.lookback = count(a.lookback, "--lookback");

@@ -174,22 +174,41 @@ TEST(SensorFaultLog, InfiniteSensorValueIsRecordedAsNotMeasured) {
   expect_log_records(loop, s.safety_ticks);
 }
 
+// A 10 s step-reference run of an MPC with settings `ms` on the simulator, true length fed
+// back, no pre-roll: the failures start at the first logged tick (a failing pre-roll vents).
+struct FailingMpcRun {
+  static ClosedLoopSettings settings() {
+    ClosedLoopSettings c;
+    c.duration_s = 10.0;
+    c.preroll_s = 0.0;
+    return c;
+  }
+  FailingMpcRun(std::uint64_t seed, const MpcSettings& ms)
+      : sim(SimulatorParams::paper(), seed),
+        mpc(PlantModel::simulated_rig(), ms),
+        cs(settings()),
+        loop(sim, truth, mpc, ref, cs),
+        s(loop.run(seed, LoadProfile(1.7))) {}
+  RigSimulator sim;
+  TruthEstimator truth;
+  MpcController mpc;
+  StepReference ref;
+  ClosedLoopSettings cs;
+  ClosedLoop loop;
+  LoopSummary s;
+};
+
 // An MPC that cannot finish a solve (one Ipopt iteration): every tick is a solver failure; the
 // loop keeps going on the fallback (the shifted plan, then the safety policy), never commands a
 // non-finite or out-of-range pressure, and every tick's status is logged.
 TEST(ControllerFaults, MpcSolverFailureFallsBackAndIsLogged) {
-  RigSimulator sim(SimulatorParams::paper(), 3);
-  TruthEstimator truth;
   MpcSettings ms = MpcSettings::simulated_rig();
   ms.max_iter = 1;
   ms.deadline_ms = 10000.0;  // only the iteration limit, also in slow (sanitizer) builds
-  MpcController mpc(PlantModel::simulated_rig(), ms);
-  StepReference ref;
-  ClosedLoopSettings cs;
-  cs.duration_s = 10.0;
-  cs.preroll_s = 0.0;  // the failures start at the first logged tick (a failing pre-roll vents)
-  ClosedLoop loop(sim, truth, mpc, ref, cs);
-  const LoopSummary s = loop.run(3, LoadProfile(1.7));
+  const FailingMpcRun run(3, ms);
+  const ClosedLoop& loop = run.loop;
+  const ClosedLoopSettings& cs = run.cs;
+  const LoopSummary& s = run.s;
   ASSERT_EQ(loop.log().size(), 100u);
   std::size_t failed = 0;
   for (const TickRecord& r : loop.log()) {
@@ -212,18 +231,12 @@ TEST(ControllerFaults, MpcSolverFailureFallsBackAndIsLogged) {
 
 // The deadline: an impossible one (1 ns) makes every solve stop at once.
 TEST(ControllerFaults, MpcDeadlineMissFallsBackOnThePlanAndIsLogged) {
-  RigSimulator sim(SimulatorParams::paper(), 4);
-  TruthEstimator truth;
   MpcSettings ms = MpcSettings::simulated_rig();
   ms.deadline_ms = 1e-6;
-  MpcController mpc(PlantModel::simulated_rig(), ms);
-  StepReference ref;
-  ClosedLoopSettings cs;
-  cs.duration_s = 10.0;
-  cs.preroll_s = 0.0;  // the failures start at the first logged tick (a failing pre-roll vents)
-  ClosedLoop loop(sim, truth, mpc, ref, cs);
-  const LoopSummary s = loop.run(4, LoadProfile(1.7));
-  const auto& log = loop.log();
+  const FailingMpcRun run(4, ms);
+  const ClosedLoopSettings& cs = run.cs;
+  const LoopSummary& s = run.s;
+  const auto& log = run.loop.log();
   ASSERT_EQ(log.size(), 100u);
   EXPECT_EQ(log[0].status, Status::kDeadlineMissed);
   // The first hold_s (0.5 s) run on the shifted plan of the last good solve (here: the held

@@ -154,6 +154,13 @@ def test_identified_plant_model_feeds_the_pid():
     assert inv == pytest.approx(p[3], abs=1.0)
     back = pamctl.parse_plant_model(model.to_json(), "mem.json")
     assert back.dead_time_s == model.dead_time_s
+    # the rubber's creep is part of the fit and survives the file round trip
+    assert 0.0 <= model.creep_fraction <= 0.9
+    assert back.creep_fraction == model.creep_fraction
+    assert back.creep_time_s == model.creep_time_s
+    back.creep_fraction = 2.0
+    with pytest.raises(pamctl.ModelError, match="creep_fraction"):
+        back.validate()
     pid = pamctl.PidController(pamctl.PidGains.simulated_rig(), model)
     loop = pamctl.ClosedLoop(pamctl.RigSimulator(seed=3), pamctl.TruthEstimator(), pid,
                              pamctl.StepReference(),
@@ -168,6 +175,11 @@ def test_settings_are_validated():
     with pytest.raises(pamctl.ConfigError, match="rate_hz"):
         pamctl.ClosedLoop(LagMuscle(), pamctl.TruthEstimator(), pid_without_model(),
                           pamctl.StepReference(), s)
+    g = pamctl.PidGains.simulated_rig()
+    assert g.reference_model and g.feedforward_lead_s > 0.0  # the preset is two-degree-of-freedom
+    g.feedforward_lead_s = -1.0
+    with pytest.raises(pamctl.ConfigError, match="feedforward_lead_s"):
+        g.validate()
     g = pamctl.PidGains()
     g.max_kpa = -5.0
     with pytest.raises(pamctl.ConfigError):

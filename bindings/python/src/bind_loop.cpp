@@ -107,6 +107,8 @@ void bind_loop(py::module_& m) {
       .def_readwrite("schedule_max_scale", &PidGains::schedule_max_scale)
       .def_readwrite("nominal_load_n", &PidGains::nominal_load_n)
       .def_readwrite("reference_rate_mm_per_s", &PidGains::reference_rate_mm_per_s)
+      .def_readwrite("reference_model", &PidGains::reference_model)
+      .def_readwrite("feedforward_lead_s", &PidGains::feedforward_lead_s)
       .def("validate", &PidGains::validate)
       .def_static("simulated_rig", &PidGains::simulated_rig);
 
@@ -118,6 +120,8 @@ void bind_loop(py::module_& m) {
       .def_readwrite("dead_time_s", &PlantModel::dead_time_s)
       .def_readwrite("pressure_lag_s", &PlantModel::pressure_lag_s)
       .def_readwrite("length_lag_s", &PlantModel::length_lag_s)
+      .def_readwrite("creep_fraction", &PlantModel::creep_fraction)
+      .def_readwrite("creep_time_s", &PlantModel::creep_time_s)
       .def_readwrite("offset_mm", &PlantModel::offset_mm)
       .def_readwrite("load_slope_mm_per_n", &PlantModel::load_slope_mm_per_n)
       .def_readwrite("load_ref_n", &PlantModel::load_ref_n)

@@ -8,6 +8,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 #include <pamctl/controllers/closed_loop.hpp>
@@ -96,25 +97,19 @@ void run_track(const TrackArgs& a) {
     j["rate_hz"] = a.rate_hz;
     j["duration_s"] = a.duration_s;
     j["seed"] = a.seed;
-    j["ticks"] = s.ticks;
-    j["tracking_rmse_mm"] = json_number(s.tracking_rmse_mm);
-    j["estimation_rmse_mm"] = json_number(s.estimation_rmse_mm);
-    j["max_error_mm"] = json_number(s.max_error_mm);
-    j["saturation_s"] = s.saturation_s;
-    j["solve_ms_median"] = s.solve_ms_median;
-    j["solve_ms_p99"] = s.solve_ms_p99;
-    j["solve_ms_max"] = s.solve_ms_max;
-    j["fallback_ticks"] = s.fallback_ticks;
-    j["safety_ticks"] = s.safety_ticks;
-    j["max_overshoot_mm"] = json_number(s.max_overshoot_mm);
-    j["max_settling_s"] = json_number(s.max_settling_s);
+    const auto put = [](nlohmann::json& o, const char* name, auto v) {
+      if constexpr (std::is_floating_point_v<decltype(v)>)
+        o[name] = json_number(v);  // non-finite (never settled, no truth) becomes null
+      else
+        o[name] = v;
+    };
+    s.for_each_scalar([&](const char* name, auto v) { put(j, name, v); });
     nlohmann::json steps = nlohmann::json::array();
-    for (const StepMetrics& m : s.steps)
-      steps.push_back({{"time_s", m.time_s},
-                       {"from_mm", m.from_mm},
-                       {"to_mm", m.to_mm},
-                       {"overshoot_mm", m.overshoot_mm},
-                       {"settling_s", json_number(m.settling_s)}});
+    for (const StepMetrics& m : s.steps) {
+      nlohmann::json step;
+      for_each_field(m, [&](const char* name, double v) { put(step, name, v); });
+      steps.push_back(step);
+    }
     j["steps"] = steps;
     j["log"] = a.out;
     std::cout << j.dump(2) << "\n";

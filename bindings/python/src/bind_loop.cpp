@@ -46,23 +46,13 @@ LoadProfile to_load(const py::object& load) {
 
 py::dict summary_dict(const LoopSummary& s) {
   py::dict d;
-  d["ticks"] = s.ticks;
-  d["tracking_rmse_mm"] = s.tracking_rmse_mm;
-  d["estimation_rmse_mm"] = s.estimation_rmse_mm;
-  d["max_error_mm"] = s.max_error_mm;
-  d["saturation_s"] = s.saturation_s;
-  d["solve_ms_median"] = s.solve_ms_median;
-  d["solve_ms_p99"] = s.solve_ms_p99;
-  d["solve_ms_max"] = s.solve_ms_max;
-  d["fallback_ticks"] = s.fallback_ticks;
-  d["safety_ticks"] = s.safety_ticks;
-  d["max_overshoot_mm"] = s.max_overshoot_mm;
-  d["max_settling_s"] = s.max_settling_s;
+  s.for_each_scalar([&](const char* name, auto v) { d[name] = v; });
   py::list steps;
-  for (const auto& m : s.steps)
-    steps.append(py::dict(py::arg("time_s") = m.time_s, py::arg("from_mm") = m.from_mm,
-                          py::arg("to_mm") = m.to_mm, py::arg("overshoot_mm") = m.overshoot_mm,
-                          py::arg("settling_s") = m.settling_s));
+  for (const auto& m : s.steps) {
+    py::dict step;
+    for_each_field(m, [&](const char* name, double v) { step[name] = v; });
+    steps.append(step);
+  }
   d["steps"] = steps;
   return d;
 }

@@ -87,7 +87,37 @@ struct LoopSummary {
   std::vector<StepMetrics> steps;          ///< one per reference jump
   double max_overshoot_mm = kNotMeasured;  ///< max over steps
   double max_settling_s = kNotMeasured;    ///< max over steps (NaN if one never settled)
+
+  /// Calls `f(name, value)` for every scalar field, in declaration order, with the names that
+  /// `pamctl track --format json` and Python's LoopSummary.to_dict() use; counts are passed as
+  /// std::size_t, the rest as double (so `f` is usually a generic lambda). The one list of
+  /// fields, so every output carries all of them.
+  template <class F>
+  void for_each_scalar(F&& f) const {
+    f("ticks", ticks);
+    f("tracking_rmse_mm", tracking_rmse_mm);
+    f("estimation_rmse_mm", estimation_rmse_mm);
+    f("max_error_mm", max_error_mm);
+    f("saturation_s", saturation_s);
+    f("solve_ms_median", solve_ms_median);
+    f("solve_ms_p99", solve_ms_p99);
+    f("solve_ms_max", solve_ms_max);
+    f("fallback_ticks", fallback_ticks);
+    f("safety_ticks", safety_ticks);
+    f("max_overshoot_mm", max_overshoot_mm);
+    f("max_settling_s", max_settling_s);
+  }
 };
+
+/// Calls `f(name, value)` for every field of a step's metrics (see LoopSummary::for_each_scalar).
+template <class F>
+void for_each_field(const StepMetrics& m, F&& f) {
+  f("time_s", m.time_s);
+  f("from_mm", m.from_mm);
+  f("to_mm", m.to_mm);
+  f("overshoot_mm", m.overshoot_mm);
+  f("settling_s", m.settling_s);
+}
 
 /// Computes the summary of a logged run (also usable on logs from elsewhere).
 /// `step_times_s` are the times of reference jumps; each step is measured from its jump to

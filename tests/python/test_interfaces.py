@@ -6,39 +6,16 @@ import numpy as np
 import pytest
 
 import pamctl
+from lag_plant import LagPlant
 
 
-class FirstOrderPlant(pamctl.Plant):
+class FirstOrderPlant(LagPlant):
     """A muscle whose pressure follows the command with a first-order lag and whose length
     falls linearly with pressure: simple enough to check every sample analytically."""
 
     def __init__(self, tau_s=0.5):
-        super().__init__()
-        self.tau_s = tau_s
-        self.load_n = 1.0
-        self.reset(0)
-
-    def reset(self, seed):
-        self.t = 0.0
-        self.p = 0.0
-        self.seed = seed
-
-    def step(self, command_kpa, dt_s):
-        a = math.exp(-dt_s / self.tau_s)
-        self.p = a * self.p + (1.0 - a) * command_kpa
-        self.t += dt_s
-        return pamctl.Sample(time_s=self.t, pressure_kpa=self.p, fiber=2.0 - self.p / 1000.0,
-                             load_n=self.load_n, length_mm=100.0 - self.p / 20.0,
-                             command_kpa=command_kpa)
-
-    def set_load(self, load_n):
-        self.load_n = load_n
-
-    def set_load_profile(self, profile):
-        self.load_n = profile.at(self.t)
-
-    def time_s(self):
-        return self.t
+        super().__init__(tau_s, 1.0, lambda p, load_n: 100.0 - p / 20.0,
+                         lambda p: 2.0 - p / 1000.0)
 
 
 def test_python_plant_driven_by_cpp_loop_matches_analytic_response():

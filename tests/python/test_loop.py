@@ -7,45 +7,19 @@ import numpy as np
 import pytest
 
 import pamctl
+from lag_plant import LagPlant
 
 
-class LagMuscle(pamctl.Plant):
-    """Pressure follows the command through a first-order lag; the length is a static map of
-    pressure and load. Records every call so the test can compare with the loop's log."""
+class LagMuscle(LagPlant):
+    """Pressure through a 0.3 s lag; the length a saturating static map of pressure and load.
+    Records every call so the test can compare with the loop's log."""
 
     def __init__(self, tau_s=0.3):
-        super().__init__()
-        self.tau_s = tau_s
-        self.load_n = 1.2
-        self.steps = []
-        self.reset(0)
-
-    def reset(self, seed):
-        self.t, self.p = 0.0, 0.0
-        self.seed = seed
-        self.steps = []
+        super().__init__(tau_s, 1.2, self.length_mm, lambda p: 1.0)
 
     @staticmethod
     def length_mm(p, load_n):
         return 100.0 + 0.3 * load_n - 17.0 * (1.0 - math.exp(-p / 150.0))
-
-    def step(self, command_kpa, dt_s):
-        a = math.exp(-dt_s / self.tau_s)
-        self.p = a * self.p + (1.0 - a) * command_kpa
-        self.t += dt_s
-        self.steps.append((command_kpa, dt_s, self.p))
-        return pamctl.Sample(time_s=self.t, pressure_kpa=self.p, fiber=1.0, load_n=self.load_n,
-                             length_mm=self.length_mm(self.p, self.load_n),
-                             command_kpa=command_kpa)
-
-    def set_load(self, load_n):
-        self.load_n = load_n
-
-    def set_load_profile(self, profile):
-        self.load_n = profile.at(self.t)
-
-    def time_s(self):
-        return self.t
 
 
 def pid_without_model():

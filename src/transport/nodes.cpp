@@ -32,8 +32,13 @@ void print_state_line(std::FILE* out, const char* node, const NodeStatus& s) {
   std::fflush(out);
 }
 
-void format_into(NodeStatus& st, const char* fmt, va_list args) noexcept {
+// Sets state, stamp and text of a node's status and publishes it (both nodes' set_state).
+void publish_state(NodeStatus& st, Publisher<NodeStatus>& pub, NodeState s, std::int64_t stamp_ns,
+                   const char* fmt, va_list args) noexcept {
+  st.state = s;
+  st.stamp_ns = stamp_ns;
   std::vsnprintf(st.text.data(), st.text.size(), fmt, args);
+  pub.publish(st);
 }
 
 // Sleeps until steady time `t_ns` or until `stop` is set (checked every 50 ms).
@@ -67,13 +72,10 @@ RigNode::RigNode(Transport& transport, Plant& plant)
 RigNode::~RigNode() = default;
 
 void RigNode::set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept {
-  status_.state = s;
-  status_.stamp_ns = stamp_ns;
   va_list args;
   va_start(args, fmt);
-  format_into(status_, fmt, args);
+  publish_state(status_, *status_pub_, s, stamp_ns, fmt, args);
   va_end(args);
-  status_pub_->publish(status_);
 }
 
 bool RigNode::tick(std::int64_t now_ns) noexcept {
@@ -307,13 +309,10 @@ ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller&
 ControlNode::~ControlNode() = default;
 
 void ControlNode::set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept {
-  status_.state = s;
-  status_.stamp_ns = stamp_ns;
   va_list args;
   va_start(args, fmt);
-  format_into(status_, fmt, args);
+  publish_state(status_, *status_pub_, s, stamp_ns, fmt, args);
   va_end(args);
-  status_pub_->publish(status_);
 }
 
 ControlStats ControlNode::stats() const noexcept {

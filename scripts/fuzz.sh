@@ -4,6 +4,9 @@
 # a regression test: copy it to tests/fuzz/corpus/<target>/ (test_fuzz_corpus replays it) and
 # add a named test for the bug next to the loader's tests.
 #
+# Line tables (-g1) are all a finding's stack needs, and the parsers gain nothing from -march:
+# both keep this build short.
+#
 # Usage: scripts/fuzz.sh [seconds per target, default 60]
 set -euo pipefail
 
@@ -14,6 +17,7 @@ build="$root/build/fuzz"
 echo "fuzz: configuring $build (clang++, address,undefined + libFuzzer)"
 cmake -S "$root" -B "$build" -G Ninja \
   -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" -DPAMCTL_MARCH= \
   -DPAMCTL_FUZZ=ON -DPAMCTL_SANITIZE=address,undefined,fuzzer-no-link -DPAMCTL_WERROR=OFF \
   -DBUILD_SHARED_LIBS=OFF -DPAMCTL_BUILD_TESTS=ON -DPAMCTL_BUILD_EXAMPLES=OFF \
   -DPAMCTL_BUILD_PYTHON=OFF -DPAMCTL_WITH_FASTDDS=OFF >"$build.configure.log" 2>&1 ||

@@ -121,8 +121,11 @@ double worst_error(const A& actual, const json& expected) {
 // on the order of float32 accumulation, which differs between builds (-O3 vs the sanitizer
 // build's -O2 vectorise differently: one tensor went from 1.8e-5 to 3.2e-5), so the scale is
 // the network's: pamctl's worst float32 gradient error must be within 1e-5, or within twice
-// PyTorch's worst float32 error on the same network, and never beyond 1e-4. The 1e-5
-// comparison of the same kernels is the double test below.
+// PyTorch's worst float32 error on the same network, and never beyond 1e-3 (a wrong gradient
+// term errs by O(1)). The sanitizer builds (-O1, compiler default CPU: SSE2 instead of the
+// AVX-512 kernels) put the MLP's dense.1.bias, a small gradient (rms 0.013 against 0.1-0.9
+// for the other tensors) that is a cancelling sum, at 1.2e-4; PyTorch float32 has 6.8e-4
+// there. The 1e-5 comparison of the same kernels is the double test below.
 TEST_P(Golden, TrainingLossAndGradientsMatchPytorch) {
   std::vector<Tensor> grads;
   const double loss = loss_and_gradients(*net, windows.data(), targets.data(), count, &grads);
@@ -146,7 +149,7 @@ TEST_P(Golden, TrainingLossAndGradientsMatchPytorch) {
     }
     theirs_worst = std::max(theirs_worst, theirs);
   }
-  EXPECT_LE(ours_worst, std::min(1e-4, std::max(1e-5, 2.0 * theirs_worst)))
+  EXPECT_LE(ours_worst, std::min(1e-3, std::max(1e-5, 2.0 * theirs_worst)))
       << worst_name << " (PyTorch float32 worst " << theirs_worst << ")";
 }
 

@@ -80,6 +80,34 @@ void ModelInfo::validate(const std::string& file) const {
   check_vector(p.input_std, inputs.size(), true, file, "preprocessing.input_std");
   check_vector(p.target_mean, targets.size(), false, file, "preprocessing.target_mean");
   check_vector(p.target_std, targets.size(), true, file, "preprocessing.target_std");
+  if (!p.input_min.empty() || !p.input_max.empty()) {
+    check_vector(p.input_min, inputs.size(), false, file, "input_range.min");
+    check_vector(p.input_max, inputs.size(), false, file, "input_range.max");
+    for (std::size_t i = 0; i < inputs.size(); ++i)
+      if (!(p.input_min[i] <= p.input_max[i]))
+        throw ModelError(file, "input_range.min[" + std::to_string(i) + "]",
+                         "expected at most input_range.max[" + std::to_string(i) + "] (" +
+                             std::to_string(p.input_max[i]) + "), found " +
+                             std::to_string(p.input_min[i]));
+  }
+  if (!std::isfinite(p.range_margin) || p.range_margin < 0.0)
+    throw ModelError(file, "input_range.margin",
+                     "expected a finite number >= 0, found " + std::to_string(p.range_margin));
+}
+
+void SensorCheckSettings::validate() const {
+  const auto fail = [](const char* field, const std::string& detail) {
+    throw ConfigError(std::string("SensorCheckSettings.") + field, detail);
+  };
+  if (!(frozen_after_s >= 0.0 && frozen_after_s <= 3600.0))
+    fail("frozen_after_s", "expected 0 (off) ... 3600 s, found " + std::to_string(frozen_after_s));
+  if (!(frozen_resolution >= 0.0) || !std::isfinite(frozen_resolution))
+    fail("frozen_resolution",
+         "expected a finite value >= 0, found " + std::to_string(frozen_resolution));
+  if (!(fallback_dt_s > 0.0 && fallback_dt_s <= 60.0))
+    fail("fallback_dt_s", "expected (0, 60] s, found " + std::to_string(fallback_dt_s));
+  for (const auto& name : frozen_inputs)
+    if (name.empty()) fail("frozen_inputs", "empty input name");
 }
 
 InputPipeline::InputPipeline(const ModelInfo& info)
@@ -144,6 +172,42 @@ ModelEstimator::ModelEstimator(ModelInfo info)
     sample_fields_.push_back(sample_field(s.name));
     if (sample_fields_.back() == nullptr) maps_sample_ = false;
   }
+  set_sensor_checks(SensorCheckSettings{});
+}
+
+void ModelEstimator::set_sensor_checks(const SensorCheckSettings& settings) {
+  settings.validate();
+  const std::size_t n_in = info_.inputs.size();
+  std::vector<char> watch(n_in, 0);
+  // The default list names inputs a model may not have; a list the user gave must match.
+  const bool is_default = settings.frozen_inputs == SensorCheckSettings{}.frozen_inputs;
+  for (const auto& name : settings.frozen_inputs) {
+    bool found = false;
+    for (std::size_t i = 0; i < n_in; ++i)
+      if (info_.inputs[i].name == name) watch[i] = 1, found = true;
+    if (!found && !is_default) {
+      std::string have;
+      for (const auto& s : info_.inputs) have += (have.empty() ? "" : ", ") + s.name;
+      throw ConfigError("SensorCheckSettings.frozen_inputs",
+                        "'" + name + "' is not an input of this " + info_.kind +
+                            " model (its inputs: " + have + ")");
+    }
+  }
+  checks_ = settings;
+  range_on_ = settings.check_range && !info_.preprocessing.input_min.empty();
+  frozen_watch_ = std::move(watch);
+  frozen_value_.assign(n_in, 0.0);
+  frozen_since_s_.assign(n_in, std::nan(""));
+  frozen_started_ = false;
+  clock_s_ = 0.0;
+}
+
+bool ModelEstimator::in_range(const double* x) const noexcept {
+  if (!range_on_) return true;
+  const Preprocessing& p = info_.preprocessing;
+  for (std::size_t i = 0; i < p.input_min.size(); ++i)
+    if (x[i] < p.input_min[i] || x[i] > p.input_max[i]) return false;
+  return true;
 }
 
 std::vector<std::string> ModelEstimator::input_names() const {
@@ -162,18 +226,53 @@ Estimate ModelEstimator::update(const Sample& sample) noexcept {
   if (!maps_sample_) return Estimate{last_[0], Status::kNotConfigured};
   for (std::size_t i = 0; i < sample_fields_.size(); ++i)
     sample_inputs_[i] = sample.*sample_fields_[i];
-  return update(sample_inputs_.data(), sample_inputs_.size(), nullptr);
+  return update_at(sample_inputs_.data(), sample_inputs_.size(), nullptr, sample.time_s);
 }
 
 Estimate ModelEstimator::update(const double* inputs, std::size_t n, double* outputs) noexcept {
+  return update_at(inputs, n, outputs, kNotMeasured);
+}
+
+Estimate ModelEstimator::update_at(const double* inputs, std::size_t n, double* outputs,
+                                   double time_s) noexcept {
   const std::size_t n_out = last_.size();
+  const std::size_t n_in = info_.inputs.size();
   Status status = Status::kInvalidInput;
-  if (inputs != nullptr && n == info_.inputs.size() && pipeline_.push(inputs)) {
-    infer(pipeline_.window(), out_norm_.data());
-    const Preprocessing& p = info_.preprocessing;
-    for (std::size_t t = 0; t < n_out; ++t)
-      last_[t] = static_cast<double>(out_norm_[t]) * p.target_std[t] + p.target_mean[t];
-    status = pipeline_.samples() < pipeline_.warm_up() ? Status::kWarmingUp : Status::kOk;
+  bool finite = inputs != nullptr && n == n_in;
+  for (std::size_t i = 0; finite && i < n_in; ++i) finite = std::isfinite(inputs[i]);
+  if (finite) {
+    // The check's clock: the sample's own time where it has one (any rate), else counted
+    // periods. A clock that goes back (a new run without reset()) restarts every stretch.
+    const double t = std::isfinite(time_s) ? time_s
+                     : frozen_started_     ? clock_s_ + checks_.fallback_dt_s
+                                           : 0.0;
+    frozen_started_ = true;
+    clock_s_ = t;
+    bool frozen = false;
+    if (checks_.frozen_after_s > 0.0) {
+      for (std::size_t i = 0; i < n_in; ++i) {
+        if (!frozen_watch_[i]) continue;
+        if (std::isnan(frozen_since_s_[i]) || t < frozen_since_s_[i] ||
+            std::abs(inputs[i] - frozen_value_[i]) > checks_.frozen_resolution) {
+          frozen_value_[i] = inputs[i];
+          frozen_since_s_[i] = t;
+        } else if (t - frozen_since_s_[i] > checks_.frozen_after_s) {
+          frozen = true;
+        }
+      }
+    }
+    if (!in_range(inputs)) {
+      status = Status::kOutOfRange;
+    } else if (frozen) {
+      status = Status::kSensorFrozen;
+    } else if (pipeline_.push(inputs)) {
+      infer(pipeline_.window(), out_norm_.data());
+      const Preprocessing& p = info_.preprocessing;
+      for (std::size_t t_out = 0; t_out < n_out; ++t_out)
+        last_[t_out] =
+            static_cast<double>(out_norm_[t_out]) * p.target_std[t_out] + p.target_mean[t_out];
+      status = pipeline_.samples() < pipeline_.warm_up() ? Status::kWarmingUp : Status::kOk;
+    }
   }
   if (outputs != nullptr) std::copy(last_.begin(), last_.end(), outputs);
   return Estimate{last_[0], status};
@@ -181,6 +280,9 @@ Estimate ModelEstimator::update(const double* inputs, std::size_t n, double* out
 
 void ModelEstimator::reset() noexcept {
   pipeline_.reset();
+  std::fill(frozen_since_s_.begin(), frozen_since_s_.end(), std::nan(""));
+  frozen_started_ = false;
+  clock_s_ = 0.0;
   std::copy(info_.preprocessing.target_mean.begin(), info_.preprocessing.target_mean.end(),
             last_.begin());
 }
@@ -220,14 +322,15 @@ std::vector<std::vector<double>> ModelEstimator::predict_targets(const Dataset& 
       std::size_t r_end = r;
       for (; r_end < run.end && chunk_rows.size() < kChunk; ++r_end) {
         for (std::size_t i = 0; i < n_in; ++i) x[i] = (*columns[i])[r_end];
-        if (pipeline.push(x.data())) {
+        if (in_range(x.data()) && pipeline.push(x.data())) {
           chunk_rows.push_back(r_end);
           windows.insert(windows.end(), pipeline.window(), pipeline.window() + window_size);
         }
       }
       out.assign(chunk_rows.size() * n_out, 0.0f);
       if (!chunk_rows.empty()) infer_batch(windows.data(), chunk_rows.size(), out.data(), threads);
-      // Rows whose inputs were not finite hold the last valid estimate, as update() does.
+      // Rows whose inputs were not finite or out of range hold the last valid estimate, as
+      // update() does.
       std::size_t k = 0;
       for (std::size_t row = r; row < r_end; ++row) {
         if (k < chunk_rows.size() && chunk_rows[k] == row) {

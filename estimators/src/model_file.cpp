@@ -109,7 +109,7 @@ Json info_to_json(const ModelInfo& info) {
   const Preprocessing& p = info.preprocessing;
   Json training = Json::object();
   for (const auto& [k, v] : info.training) training[k] = v;
-  return Json{
+  Json doc{
       {"format", kModelFormatName},
       {"version", kModelFormatVersion},
       {"kind", info.kind},
@@ -122,8 +122,12 @@ Json info_to_json(const ModelInfo& info) {
         {"target_mean", p.target_mean},
         {"target_std", p.target_std}}},
       {"lookback", info.lookback},
-      {"training", training},
   };
+  // Optional (absent in files written before it existed, and in imports without it).
+  if (!p.input_min.empty())
+    doc["input_range"] = {{"margin", p.range_margin}, {"min", p.input_min}, {"max", p.input_max}};
+  doc["training"] = training;
+  return doc;
 }
 
 ModelInfo info_from_json(const Json& doc, const Reader& r) {
@@ -157,6 +161,14 @@ ModelInfo info_from_json(const Json& doc, const Reader& r) {
   info.preprocessing.target_mean = r.numbers_at(pre, "target_mean", "preprocessing");
   info.preprocessing.target_std = r.numbers_at(pre, "target_std", "preprocessing");
   info.lookback = static_cast<std::size_t>(r.integer_at(doc, "lookback", "", 1, 100000));
+  if (doc.find("input_range") != doc.end()) {
+    const Json& range = doc["input_range"];
+    if (!range.is_object()) r.fail("input_range", "expected an object {margin, min, max}");
+    info.preprocessing.input_min = r.numbers_at(range, "min", "input_range");
+    info.preprocessing.input_max = r.numbers_at(range, "max", "input_range");
+    info.preprocessing.range_margin =
+        range.find("margin") != range.end() ? r.number_at(range, "margin", "input_range") : 0.0;
+  }
   const auto it = doc.find("training");
   if (it != doc.end() && it->is_object())
     for (const auto& [k, v] : it->items())

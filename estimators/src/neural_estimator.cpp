@@ -160,6 +160,7 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
   const Eigen::MatrixXd y = columns(data, s.targets);
   fit_normalisation(x, info.preprocessing.input_mean, info.preprocessing.input_std);
   fit_normalisation(y, info.preprocessing.target_mean, info.preprocessing.target_std);
+  fit_input_range(data, s.inputs, s.range_margin, info.preprocessing);
   info.validate();
 
   // Windows through the same pipeline the estimator streams with: training sees exactly

@@ -94,6 +94,8 @@ void TrainSettings::validate() const {
   check(beta2 >= 0.0 && beta2 < 1.0, "beta2", "expected [0, 1), found " + show(beta2));
   check(val_split >= 0.0 && val_split <= 0.5, "val_split",
         "expected [0, 0.5], found " + show(val_split));
+  check(range_margin >= 0.0 && range_margin <= 100.0, "range_margin",
+        "expected [0, 100] (fraction of the training span), found " + show(range_margin));
   check(patience >= 0, "patience", "expected >= 0 (0 = off), found " + std::to_string(patience));
   check(lr_min >= 0.0 && lr_min <= lr, "lr_min",
         "expected [0, lr=" + show(lr) + "], found " + show(lr_min));
@@ -131,6 +133,7 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
   if (kind == EstimatorKind::kLinear) {
     ModelInfo info =
         detail::make_info("linear", settings.inputs, settings.targets, settings.filter_window, 1);
+    detail::fit_input_range(train_data, settings.inputs, settings.range_margin, info.preprocessing);
     info.training = {{"rows", std::to_string(train_data.rows())},
                      {"runs", std::to_string(train_data.runs().size())},
                      {"method", "least squares (column-pivoting QR), one fit per target"}};

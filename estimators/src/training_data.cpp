@@ -1,6 +1,8 @@
 #include "training_data.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <pamctl/error.hpp>
 
 namespace pamctl::detail {
@@ -71,6 +73,32 @@ void fit_normalisation(const Eigen::MatrixXd& m, std::vector<double>& mean,
     mean[static_cast<std::size_t>(j)] = mu;
     std[static_cast<std::size_t>(j)] = sd > 1e-9 * std::max(1.0, std::abs(mu)) ? sd : 1.0;
   }
+}
+
+void fit_input_range(const Dataset& data, const std::vector<std::string>& names, double margin,
+                     Preprocessing& p) {
+  const Eigen::MatrixXd m = columns(data, names);
+  std::vector<double> lo(names.size()), hi(names.size());
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    double a = std::numeric_limits<double>::infinity(), b = -a;
+    for (Eigen::Index r = 0; r < m.rows(); ++r) {
+      const double v = m(r, j);
+      if (!std::isfinite(v)) continue;
+      a = std::min(a, v);
+      b = std::max(b, v);
+    }
+    if (!(a <= b)) {
+      p.input_min.clear();
+      p.input_max.clear();
+      return;
+    }
+    const double span = b - a > 0.0 ? b - a : std::max(1.0, std::abs(a));
+    lo[static_cast<std::size_t>(j)] = a - margin * span;
+    hi[static_cast<std::size_t>(j)] = b + margin * span;
+  }
+  p.input_min = std::move(lo);
+  p.input_max = std::move(hi);
+  p.range_margin = margin;
 }
 
 ModelInfo make_info(const std::string& kind, const std::vector<std::string>& inputs,

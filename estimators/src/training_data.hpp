@@ -24,6 +24,13 @@ Eigen::MatrixXd columns(const Dataset& data, const std::vector<std::string>& nam
 void fit_normalisation(const Eigen::MatrixXd& m, std::vector<double>& mean,
                        std::vector<double>& std);
 
+/// The plausible range of each named raw column over its finite entries: [min - m, max + m]
+/// with m = margin x (max - min), or margin x max(1, |value|) for a constant column (a span of
+/// 0 would refuse any other value). Sets p.input_min, p.input_max and p.range_margin; a column
+/// without finite values leaves no range at all. Throws DataError for a missing column.
+void fit_input_range(const Dataset& data, const std::vector<std::string>& names, double margin,
+                     Preprocessing& p);
+
 /// A ModelInfo with names, units, filter window and lookback set (normalisation empty).
 ModelInfo make_info(const std::string& kind, const std::vector<std::string>& inputs,
                     const std::vector<std::string>& targets, std::size_t filter_window,

@@ -10,7 +10,7 @@ namespace pamctl {
 enum class Status : std::uint8_t {
   kOk = 0,          ///< result valid
   kWarmingUp,       ///< result valid but based on a window not yet filled with real samples
-  kInvalidInput,    ///< an input was NaN, infinite or out of its physical range; output held
+  kInvalidInput,    ///< an input was NaN or infinite (or missing); output held
   kHolding,         ///< safety policy: the last valid command is held
   kVented,          ///< safety policy: the command was set to 0 kPa
   kSolverFailed,    ///< an optimiser failed; a fallback plan was used
@@ -18,6 +18,13 @@ enum class Status : std::uint8_t {
   kSaturated,       ///< output valid but clamped to a limit
   kNotConfigured,   ///< the object was used before it was set up
   kTransportError,  ///< a message could not be sent or a peer is lost
+  /// A finite input outside the plausible range the model learned from its training data;
+  /// output held, the sample does not enter the window (appended: integer values of the
+  /// statuses above are unchanged for logs and DDS messages).
+  kOutOfRange,
+  /// An input has repeated the same value for longer than the frozen-sensor limit (a sensor
+  /// or its acquisition stopped updating); output held until the value changes.
+  kSensorFrozen,
 };
 
 /// A static, never-null name for a status ("ok", "warming_up", ...), used in logs.
@@ -43,6 +50,10 @@ constexpr const char* to_string(Status s) noexcept {
       return "not_configured";
     case Status::kTransportError:
       return "transport_error";
+    case Status::kOutOfRange:
+      return "out_of_range";
+    case Status::kSensorFrozen:
+      return "sensor_frozen";
   }
   return "unknown";
 }

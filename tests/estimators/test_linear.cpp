@@ -96,7 +96,7 @@ TEST(InputPipeline, MovingAverageAndWindowMatchAHandComputation) {
   info.kind = "linear";
   info.inputs = signals_from_names({"x"});
   info.targets = signals_from_names({"y"});
-  info.preprocessing = {3, {1.0}, {2.0}, {0.0}, {1.0}};
+  info.preprocessing = {3, {1.0}, {2.0}, {0.0}, {1.0}, {}, {}, 0.0};
   info.lookback = 4;
   InputPipeline p(info);
   const double xs[] = {1.0, 4.0, 7.0, 13.0, 1.0};
@@ -181,7 +181,7 @@ TEST(Evaluate, RmsePerPatternLoadAndOverallByHand) {
   info.kind = "linear";
   info.inputs = signals_from_names({col::kFiber});
   info.targets = signals_from_names({col::kLength});
-  info.preprocessing = {1, {0.0}, {1.0}, {0.0}, {1.0}};
+  info.preprocessing = {1, {0.0}, {1.0}, {0.0}, {1.0}, {}, {}, 0.0};
   const LinearEstimator model(info, Eigen::MatrixXd::Ones(1, 1), Eigen::VectorXd::Zero(1));
   Dataset d;
   const double errors[3][2] = {{1.0, -1.0}, {3.0, 4.0}, {0.5, 0.5}};

@@ -101,7 +101,7 @@ TEST(NeuralEstimator, MismatchedNetworkAndInfoAreRefused) {
   info.kind = "lstm";
   info.inputs = signals_from_names({"pressure_kpa", "fiber"});
   info.targets = signals_from_names({"length_mm"});
-  info.preprocessing = {1, {0, 0}, {1, 1}, {0}, {1}};
+  info.preprocessing = {1, {0, 0}, {1, 1}, {0}, {1}, {}, {}, 0.0};
   info.lookback = 4;
   nn::NetworkSpec spec;
   spec.hidden = {4};

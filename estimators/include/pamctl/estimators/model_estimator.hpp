@@ -49,6 +49,15 @@ struct Preprocessing {
   /// Normalisation of the targets, fitted on the training set; the model works in z units.
   std::vector<double> target_mean;
   std::vector<double> target_std;
+  /// Plausible range of each raw input (before filtering), in physical units: the training
+  /// data's min and max, each widened by `range_margin` x (max - min). A finite input outside
+  /// [input_min, input_max] is reported as Status::kOutOfRange. Both empty: no range known
+  /// (model files written before the range existed, or imported without one); no check.
+  std::vector<double> input_min;
+  std::vector<double> input_max;
+  /// The widening used for input_min / input_max, as a fraction of the training span
+  /// (provenance only; the bounds are stored already widened).
+  double range_margin = 0.0;
 };
 
 /// Everything about a trained estimator except its model parameters.
@@ -63,8 +72,41 @@ struct ModelInfo {
   std::vector<std::pair<std::string, std::string>> training;
 
   /// Throws ModelError(file, field, ...) if sizes disagree or a value is non-finite or
-  /// non-positive where it must be positive.
+  /// non-positive where it must be positive, or input_min > input_max.
   void validate(const std::string& file = {}) const;
+};
+
+/// Default widening of the trained input range, as a fraction of the training data's span on
+/// each side (TrainSettings::range_margin). 0.25 leaves a quarter of the span for operation
+/// beyond the training protocols (closed loop, other loads) while refusing what no healthy
+/// sensor of the rig reads (docs/model-format.md, "input_range").
+inline constexpr double kDefaultRangeMargin = 0.25;
+
+/// The plausibility checks a trained estimator applies to every streamed sample before it
+/// enters the pipeline (docs/errors.md, "Faults at run time"). Plain settings; validate().
+struct SensorCheckSettings {
+  /// Report finite inputs outside the model's stored plausible range as kOutOfRange (models
+  /// without a stored range are never checked).
+  bool check_range = true;
+  /// An input whose value has stayed within `frozen_resolution` of the same value for longer
+  /// than this [s] is reported as kSensorFrozen until it changes; 0 turns the check off.
+  /// [0, 3600]. The default (5 s) is 50 samples at the paper's 10 Hz: the simulated fiber
+  /// signal (0.6 mV detector noise on a 0.8 mV ADC step) never repeats a code that long.
+  double frozen_after_s = 5.0;
+  /// Largest change that still counts as "the same value" [input units], >= 0 (0: only an
+  /// exact repeat, what a stalled acquisition produces).
+  double frozen_resolution = 0.0;
+  /// Inputs the frozen check watches (model input names). Default: the fiber signal only.
+  /// The pressure is left out on purpose: a vented muscle reads exactly 0 kPa (or the sensor's
+  /// clamp) for as long as it rests, which is healthy, and would trip the check.
+  /// Names the model lacks are ignored for the default list and refused otherwise.
+  std::vector<std::string> frozen_inputs = {"fiber"};
+  /// Sample period assumed for the frozen check when a sample carries no finite time_s
+  /// (update(const double*, ...) has none) [s], (0, 60]. Default: the paper's 10 Hz.
+  double fallback_dt_s = 0.1;
+
+  /// Throws ConfigError naming the field ("SensorCheckSettings.frozen_after_s") and range.
+  void validate() const;
 };
 
 /// Causal moving average + normalisation + lookback window for one run of one model. It is
@@ -101,12 +143,17 @@ class InputPipeline {
   std::size_t samples_ = 0;
 };
 
-/// Base of the trained estimators. Streaming: update() pushes a sample through the
+/// Base of the trained estimators. Streaming: update() checks the sample, pushes it through the
 /// InputPipeline and runs the model on the window; the status is kWarmingUp until the window
-/// holds real samples only, kInvalidInput (with the last valid estimate, or the training mean
-/// before the first one) for a non-finite input, kNotConfigured for the Sample overload when
+/// holds real samples only. A rejected sample does not enter the window and returns the last
+/// valid estimate (or the training mean before the first one) with, in this order of
+/// precedence: kInvalidInput for a non-finite input, kOutOfRange for a finite input outside
+/// the stored plausible range, kSensorFrozen for a watched input that has not changed for
+/// longer than SensorCheckSettings::frozen_after_s. kNotConfigured for the Sample overload when
 /// an input is not a Sample field. Offline: predict() runs every run through its own pipeline
-/// and the model in batches, so it equals streaming row by row.
+/// and the model in batches, so it equals streaming row by row (non-finite and out-of-range
+/// rows hold the estimate as in streaming; the frozen check, a live-stream fault, is
+/// streaming only).
 class ModelEstimator : public Estimator {
  public:
   Estimate update(const Sample& sample) noexcept override;
@@ -123,6 +170,11 @@ class ModelEstimator : public Estimator {
   const ModelInfo& info() const noexcept { return info_; }
   /// Threads predict() may use (default 2; 0 = all hardware threads).
   void set_threads(int threads) noexcept { threads_ = threads; }
+  /// Replaces the plausibility checks (validated; throws ConfigError, e.g. for a frozen input
+  /// the model does not have) and forgets the frozen-check history. Not real-time safe.
+  void set_sensor_checks(const SensorCheckSettings& settings);
+  /// The plausibility checks in use.
+  const SensorCheckSettings& sensor_checks() const noexcept { return checks_; }
 
  protected:
   /// Takes a valid `info` (throws ModelError otherwise) and allocates all streaming state.
@@ -143,6 +195,18 @@ class ModelEstimator : public Estimator {
   std::vector<float> out_norm_;
   std::vector<double> last_;
   int threads_ = 2;
+
+  Estimate update_at(const double* inputs, std::size_t n, double* outputs, double time_s) noexcept;
+  bool in_range(const double* inputs) const noexcept;
+  // Frozen check: per input, whether it is watched, the value its current constant stretch
+  // started with and when; the check's clock (sample time or counted fallback periods).
+  SensorCheckSettings checks_;
+  bool range_on_ = false;
+  std::vector<char> frozen_watch_;
+  std::vector<double> frozen_value_;
+  std::vector<double> frozen_since_s_;
+  bool frozen_started_ = false;
+  double clock_s_ = 0.0;
 };
 
 }  // namespace pamctl

@@ -66,6 +66,10 @@ struct TrainSettings {
   double beta2 = 0.999;    ///< Adam, [0, 1)
   double val_split = 0.1;  ///< Table 1 "data split rate 0.9": shuffled windows held out, [0, 0.5]
   int patience = 0;        ///< stop after this many epochs without improvement (0 = never)
+  /// Widening of the plausible input range stored in the model (min and max of the raw
+  /// training inputs, each moved out by this fraction of max - min), [0, 100]. Streamed
+  /// inputs beyond it are reported as Status::kOutOfRange (docs/model-format.md).
+  double range_margin = kDefaultRangeMargin;
   LrSchedule lr_schedule = LrSchedule::kConstant;
   double lr_min = 0.0;     ///< final lr of the cosine schedule, [0, lr]
   std::uint64_t seed = 1;  ///< initialisation, shuffling, split; same seed + threads = same model

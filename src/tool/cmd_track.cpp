@@ -1,13 +1,19 @@
 // `pamctl track`: close the loop (simulator -> estimator -> controller -> simulator) on a
-// reference, write the per-tick log and print the summary.
+// reference, write the per-tick log and print the summary. SIGINT / SIGTERM stop the loop
+// after the current tick: the partial log is written (atomically) and the summary so far
+// printed, then the process exits 128 + signal (130 / 143), as `pamctl train` does.
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <pamctl/controllers/closed_loop.hpp>
@@ -16,6 +22,7 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/simulator.hpp>
@@ -24,6 +31,16 @@
 
 namespace pamctl::tool {
 namespace {
+
+// Set by the first SIGINT / SIGTERM: the loop stops after the current tick.
+std::atomic<int> g_signal{0};
+
+extern "C" void on_track_stop_signal(int sig) {
+  g_signal.store(sig);
+  // A second signal ends the process the usual way.
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
 
 struct TrackArgs {
   std::string controller;
@@ -38,6 +55,51 @@ struct TrackArgs {
   std::string out;
   double deadline_ms = std::nan("");  // not given: the preset's
   int horizon = 20;
+  bool no_range_check = false;
+  double frozen_after_s = SensorCheckSettings{}.frozen_after_s;
+  double frozen_resolution = SensorCheckSettings{}.frozen_resolution;
+  std::vector<std::string> frozen_inputs;  // empty: the default
+  bool checks_given = false;
+};
+
+// Passes every call through to the estimator and keeps the status of each streamed update, so
+// that the log can say why a tick was held or vented (out_of_range, sensor_frozen, ...), not
+// only that it was. Memory reserved up front: update() does not allocate.
+class StatusRecorder final : public Estimator {
+ public:
+  StatusRecorder(Estimator& inner, std::size_t capacity) : inner_(inner) {
+    statuses_.reserve(capacity);
+  }
+  Estimate update(const Sample& sample) noexcept override { return record(inner_.update(sample)); }
+  Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override {
+    return record(inner_.update(inputs, n, outputs));
+  }
+  void reset() noexcept override {
+    inner_.reset();
+    statuses_.clear();
+  }
+  std::string_view kind() const noexcept override { return inner_.kind(); }
+  std::size_t lookback() const noexcept override { return inner_.lookback(); }
+  std::vector<double> predict(const Dataset& data) const override { return inner_.predict(data); }
+  void save(const std::string& path) const override { inner_.save(path); }
+  std::vector<std::string> input_names() const override { return inner_.input_names(); }
+  std::vector<std::string> target_names() const override { return inner_.target_names(); }
+  /// The statuses of the last `n` updates, as log text.
+  std::vector<std::string> last(std::size_t n) const {
+    std::vector<std::string> out;
+    const std::size_t from = statuses_.size() > n ? statuses_.size() - n : 0;
+    for (std::size_t k = from; k < statuses_.size(); ++k) out.emplace_back(to_string(statuses_[k]));
+    out.resize(n, "");
+    return out;
+  }
+
+ private:
+  Estimate record(const Estimate& e) noexcept {
+    if (statuses_.size() < statuses_.capacity()) statuses_.push_back(e.status);
+    return e;
+  }
+  Estimator& inner_;
+  std::vector<Status> statuses_;
 };
 
 std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
@@ -64,6 +126,18 @@ void run_track(const TrackArgs& a) {
   rs.seed = a.seed;
   std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
   std::unique_ptr<Estimator> estimator = make_estimator(a.estimator);
+  if (auto* model = dynamic_cast<ModelEstimator*>(estimator.get())) {
+    SensorCheckSettings checks;
+    checks.check_range = !a.no_range_check;
+    checks.frozen_after_s = a.frozen_after_s;
+    checks.frozen_resolution = a.frozen_resolution;
+    if (!a.frozen_inputs.empty()) checks.frozen_inputs = a.frozen_inputs;
+    model->set_sensor_checks(checks);  // ConfigError names the field
+  } else if (a.checks_given) {
+    throw UsageError(
+        "--no-range-check, --frozen-*: the sensor checks belong to a trained model; '" +
+        a.estimator + "' has none");
+  }
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
 
@@ -80,12 +154,39 @@ void run_track(const TrackArgs& a) {
   }
 
   RigSimulator sim(SimulatorParams::paper(), a.seed);
-  ClosedLoop loop(sim, *estimator, *controller, *reference, settings);
-  const LoopSummary s = loop.run(a.seed, LoadProfile(a.load_n));
+  const auto ticks = static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz));
+  const auto preroll = static_cast<std::size_t>(std::lround(settings.preroll_s * settings.rate_hz));
+  StatusRecorder recorder(*estimator, preroll + ticks + 1);
+  ClosedLoop loop(sim, recorder, *controller, *reference, settings);
+  g_signal.store(0);
+  std::signal(SIGINT, on_track_stop_signal);
+  std::signal(SIGTERM, on_track_stop_signal);
+  loop.reset(a.seed, LoadProfile(a.load_n));
+  for (std::size_t k = 0; k < ticks && g_signal.load() == 0; ++k) (void)loop.tick();
+  const int stopped_by = g_signal.load();
+  const LoopSummary s = loop.summary();
   Dataset log = loop.log_dataset();
+  log.set_text("estimate_status", recorder.last(log.rows()));
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
+  if (stopped_by != 0)
+    log.metadata.emplace_back(
+        "interrupted", stopped_by == SIGINT ? std::string("SIGINT") : std::string("SIGTERM"));
   write_rig_log(a.out, log);
+  // From here a signal only makes the exit status say the run was stopped.
+  const auto finish = [&] {
+    std::fflush(stdout);
+    const int sig = stopped_by != 0 ? stopped_by : g_signal.load();
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (sig != 0) {
+      std::fprintf(stderr,
+                   "track: stopped by %s after %zu of %zu ticks; log and summary cover them\n",
+                   sig == SIGINT ? "SIGINT" : "SIGTERM", s.ticks, ticks);
+      std::fflush(stderr);
+      std::exit(128 + sig);  // the shell's status for a process ended by the signal
+    }
+  };
 
   if (a.format == "json") {
     nlohmann::json j;
@@ -117,7 +218,10 @@ void run_track(const TrackArgs& a) {
                        {"settling_s", json_number(m.settling_s)}});
     j["steps"] = steps;
     j["log"] = a.out;
+    j["interrupted"] = stopped_by != 0;
     std::cout << j.dump(2) << "\n";
+    std::cout.flush();
+    finish();
     return;
   }
   std::printf("track: %s controller, %s estimator, %s reference, load %.2f N, %.0f s at %g Hz\n",
@@ -135,6 +239,8 @@ void run_track(const TrackArgs& a) {
     std::printf("  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
                 s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
   std::printf("  log              %s\n", a.out.c_str());
+  if (stopped_by != 0) std::printf("  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
+  finish();
 }
 
 void setup_track(CLI::App& app) {
@@ -161,8 +267,27 @@ void setup_track(CLI::App& app) {
   cmd->add_option("--deadline-ms", a->deadline_ms,
                   "MPC wall-clock deadline per solve [ms] (default: the preset's)");
   cmd->add_option("--format", a->format, "Summary format: text or json")->capture_default_str();
+  auto* g = cmd->add_option_group("Sensor checks", "Plausibility checks of a trained model");
+  g->add_flag("--no-range-check", a->no_range_check,
+              "Use inputs outside the plausible range stored in the model (default: such a "
+              "sample is out_of_range and the loop holds, then vents)");
+  g->add_option("--frozen-after-s", a->frozen_after_s,
+                "A watched input repeating its value longer than this is sensor_frozen [s]; "
+                "0 = off")
+      ->capture_default_str();
+  g->add_option("--frozen-resolution", a->frozen_resolution,
+                "Largest change that counts as the same value [input units]")
+      ->capture_default_str();
+  g->add_option("--frozen-inputs", a->frozen_inputs,
+                "Inputs the frozen check watches (default: fiber; pressure reads 0 kPa at rest)")
+      ->delimiter(',');
   cmd->add_option("--out", a->out, "Per-tick log (CSV)")->required();
-  cmd->callback([a] { run_track(*a); });
+  cmd->callback([a, cmd] {
+    a->checks_given = cmd->count("--no-range-check") + cmd->count("--frozen-after-s") +
+                          cmd->count("--frozen-resolution") + cmd->count("--frozen-inputs") >
+                      0;
+    run_track(*a);
+  });
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // SIGINT and SIGTERM at any moment (docs/errors.md, "Stopping pamctl"):
-// - `pamctl track` keeps no handler: the signal ends it (exit status 128 + signal in a shell),
-//   and its log, written once at the end through write_file_atomically(), is then either the
-//   previous file untouched or the complete new log; never a partial or temporary file.
+// - `pamctl track` stops the loop after the current tick, writes the partial log (complete
+//   rows, through write_file_atomically()), prints the summary of the ticks run and exits
+//   128 + signal (130 / 143), like `pamctl train`. A signal that arrives before the handler is
+//   installed (the first milliseconds) ends the process with the same status and leaves the
+//   previous log untouched. Never a half-written or temporary file.
 // - `pamctl node rig` / `pamctl node control` stop cleanly on either signal (vent, drain the
 //   log, delete the participant) and exit 0; a signal that arrives before the handler is
 //   installed (the first milliseconds) ends the process before any log is opened.
@@ -23,52 +25,72 @@ using namespace std::chrono_literals;
 
 class Signals : public ToolTest {};
 
-// 12 moments from the start (before main) to well past the end of a run (which takes as long
-// as the first, unsignalled run); each run is checked.
-TEST_F(Signals, TrackStoppedAtAnyMomentLeavesTheOldLogOrTheCompleteNewOne) {
+// The number after "after " in "track: stopped by SIGINT after 123 of 1000000 ticks".
+long stopped_after_ticks(const std::string& output) {
+  const auto at = output.find("track: stopped by ");
+  if (at == std::string::npos) return -1;
+  const auto after = output.find(" after ", at);
+  return after == std::string::npos ? -1 : std::stol(output.substr(after + 7));
+}
+
+// A run that would take hours (2e4 s at 10 Hz: seconds of CPU here), signalled at 10 moments from
+// before main to well into the run; each stop is checked.
+TEST_F(Signals, TrackStoppedAtAnyMomentWritesThePartialLogAndTheSummary) {
   const std::string out = p("log.csv");
   const std::string old_text = "# an earlier log\ntime_s,pressure_kpa,fiber\n0,1,2\n";
-  // How long a whole run takes here, so the moments cover it (sanitizer builds are slower).
-  const auto t0 = ChildProcess::Clock::now();
-  std::vector<std::string> cmd = {PAMCTL_TOOL_PATH, "track", "--controller", "pid",
-                                  "--estimator",    "truth", "--reference",  "random",
-                                  "--load-n",       "1.7",   "--duration-s", "300",
-                                  "--out",          out};
-  {
-    ChildProcess whole(cmd);
-    ASSERT_EQ(whole.wait_exit(60s), 0) << whole.output();
-  }
-  const auto run_ms =
-      std::chrono::duration_cast<std::chrono::milliseconds>(ChildProcess::Clock::now() - t0);
-  const std::size_t rows = read_rig_log(out).rows();
-  ASSERT_EQ(rows, 3000u);
-  int completed = 0, stopped = 0;
-  for (int k = 0; k < 12; ++k) {
+  const std::vector<std::string> cmd = {PAMCTL_TOOL_PATH, "track", "--controller", "pid",
+                                        "--estimator",    "truth", "--reference",  "step",
+                                        "--load-n",       "1.7",   "--duration-s", "20000",
+                                        "--out",          out};
+  int partial = 0;
+  for (int k = 0; k < 10; ++k) {
+    const std::string where = "moment " + std::to_string(k);
     write_text(out, old_text);
     const int sig = k % 2 == 0 ? SIGINT : SIGTERM;
     ChildProcess run(cmd);
-    std::this_thread::sleep_for(run_ms * k / 6);  // 0 ... 180 % of a run
+    std::this_thread::sleep_for(std::chrono::milliseconds(k * k * 15));  // 0 ... 1.2 s
     run.signal(sig);
     const auto code = run.wait_exit(60s);
-    ASSERT_TRUE(code.has_value());
+    ASSERT_TRUE(code.has_value()) << where;
+    EXPECT_EQ(*code, 128 + sig) << where << ": " << run.output();
+    EXPECT_EQ(entries(), std::vector<std::string>{"log.csv"}) << where;
     const std::string now = slurp(out);
-    if (*code == 0) {
-      ++completed;
-      EXPECT_EQ(read_rig_log(out).rows(), rows) << "moment " << k;
-    } else {
-      ++stopped;
-      EXPECT_EQ(*code, 128 + sig) << "moment " << k << ": " << run.output();
-      // Stopped during the write: the signal waits for the rename, so the log is complete.
-      if (now != old_text) {
-        EXPECT_EQ(read_rig_log(out).rows(), rows) << "moment " << k;
-      }
+    if (now == old_text) {
+      // Ended before the handler was in place: nothing was written.
+      EXPECT_EQ(run.output().find("track: stopped by"), std::string::npos) << where;
+      continue;
     }
-    EXPECT_EQ(entries(), std::vector<std::string>{"log.csv"}) << "moment " << k;
+    ++partial;
+    ASSERT_EQ(now.back(), '\n') << where << ": the last row is cut";
+    const Dataset log = read_rig_log(out, RigLogReadOptions{{"time_s"}});
+    EXPECT_EQ(log.meta("interrupted"), sig == SIGINT ? "SIGINT" : "SIGTERM") << where;
+    EXPECT_EQ(static_cast<long>(log.rows()), stopped_after_ticks(run.output()))
+        << where << ": " << run.output();
+    EXPECT_LT(log.rows(), 1000000u) << where;
+    EXPECT_TRUE(log.has_text("status") && log.has_text("estimate_status")) << where;
+    // The summary of the ticks run was printed.
+    EXPECT_NE(run.output().find("tracking RMSE"), std::string::npos) << where;
+    EXPECT_NE(run.output().find("interrupted      after"), std::string::npos) << where;
+    if (log.rows() > 1) {
+      const auto& t = log.numeric("time_s");
+      EXPECT_NEAR(t[1] - t[0], 0.1, 1e-9) << where;
+    }
   }
-  std::printf("track: a run takes %lld ms; %d of 12 runs completed, %d stopped by the signal\n",
-              static_cast<long long>(run_ms.count()), completed, stopped);
-  // Which moments complete depends on the machine's load; the invariants above hold for each.
-  EXPECT_GT(stopped, 0);
+  std::printf("track: %d of 10 signalled runs wrote a partial log\n", partial);
+  EXPECT_GE(partial, 5) << "the later moments are long after start-up";
+}
+
+// A run that ends before the signal: exit 0 and the complete log, no "interrupted".
+TEST_F(Signals, TrackRunToItsEndIsNotMarkedInterrupted) {
+  const std::string out = p("log.csv");
+  ChildProcess run({PAMCTL_TOOL_PATH, "track", "--controller", "pid", "--estimator", "truth",
+                    "--reference", "step", "--load-n", "1.7", "--duration-s", "30", "--format",
+                    "json", "--out", out});
+  ASSERT_EQ(run.wait_exit(60s), 0) << run.output();
+  const Dataset log = read_rig_log(out);
+  EXPECT_EQ(log.rows(), 300u);
+  EXPECT_EQ(log.meta("interrupted", "no"), "no");
+  EXPECT_NE(run.output().find("\"interrupted\": false"), std::string::npos) << run.output();
 }
 
 #ifdef PAMCTL_TEST_FASTDDS

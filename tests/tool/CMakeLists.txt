@@ -17,3 +17,8 @@ add_dependencies(test_signals pamctl_tool)
 if(TARGET pamctl_transport_fastdds)
   target_compile_definitions(test_signals PRIVATE PAMCTL_TEST_FASTDDS=1)
 endif()
+
+# `pamctl track` with a trained model whose sensor checks trip (range, frozen) and their options.
+pamctl_add_test(test_track_checks SOURCES test_track_checks.cpp
+                LIBS pamctl_estimators pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_track_checks pamctl_tool)

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -18,6 +19,7 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/protocols.hpp>
 #include <pamctl/rig_log.hpp>
@@ -26,7 +28,10 @@
 namespace pamctl {
 namespace {
 
-enum class Fault { kNan, kInf, kBoth };
+enum class Fault { kNan, kInf, kBoth, kOutOfRange, kFrozen };
+
+// A pressure no healthy sensor of the rig reads (its regulator stops at 300 kPa).
+constexpr double kImplausibleKpa = 2000.0;
 
 // The simulated rig with a sensor fault between two plant times.
 class FaultyRig final : public Plant {
@@ -42,6 +47,11 @@ class FaultyRig final : public Plant {
         s.pressure_kpa = std::numeric_limits<double>::quiet_NaN();
       if (fault_ == Fault::kInf || fault_ == Fault::kBoth)
         s.fiber = std::numeric_limits<double>::infinity();
+      if (fault_ == Fault::kOutOfRange) s.pressure_kpa = kImplausibleKpa;
+      // A stalled acquisition: the fiber repeats the last value it read before the fault.
+      if (fault_ == Fault::kFrozen) s.fiber = stuck_fiber_;
+    } else {
+      stuck_fiber_ = s.fiber;
     }
     return s;
   }
@@ -55,6 +65,33 @@ class FaultyRig final : public Plant {
   Fault fault_;
   double from_, to_;
   int faulty_ = 0;
+  double stuck_fiber_ = 0.0;
+};
+
+// Passes an estimator through and counts the statuses it reports (the loop's own log keeps
+// the safety policy's status; `pamctl track` adds the estimator's as estimate_status).
+class CountingEstimator final : public Estimator {
+ public:
+  explicit CountingEstimator(std::unique_ptr<Estimator> inner) : inner_(std::move(inner)) {}
+  Estimate update(const Sample& s) noexcept override {
+    const Estimate e = inner_->update(s);
+    ++counts_[static_cast<std::size_t>(e.status)];
+    return e;
+  }
+  void reset() noexcept override {
+    inner_->reset();
+    counts_.fill(0);
+  }
+  std::string_view kind() const noexcept override { return inner_->kind(); }
+  std::size_t lookback() const noexcept override { return inner_->lookback(); }
+  std::vector<double> predict(const Dataset& d) const override { return inner_->predict(d); }
+  void save(const std::string& path) const override { inner_->save(path); }
+  std::size_t count(Status s) const { return counts_[static_cast<std::size_t>(s)]; }
+  Estimator& inner() { return *inner_; }
+
+ private:
+  std::unique_ptr<Estimator> inner_;
+  std::array<std::size_t, 256> counts_{};
 };
 
 // The paper's linear fit (Eq. 2), trained once per process on the simulated training set and
@@ -79,14 +116,15 @@ double worst_error_mm(const std::vector<TickRecord>& log, std::size_t from) {
 }
 
 // The loop's log, formatted as a rig log and read back, has the status of every tick.
-void expect_log_records(const ClosedLoop& loop, std::size_t safety_ticks) {
+void expect_log_records(const ClosedLoop& loop, std::size_t safety_ticks,
+                        std::size_t holding_tick = 105, std::size_t vented_tick = 125) {
   // (Read with only time_s required: the faulty rows have empty, i.e. not measured, sensors.)
   const Dataset d = parse_rig_log(format_rig_log(loop.log_dataset(), "loop.csv"), "loop.csv",
                                   RigLogReadOptions{{"time_s"}});
   const auto& st = d.text("status");
   ASSERT_EQ(st.size(), loop.log().size());
-  EXPECT_EQ(st[105], "holding");
-  EXPECT_EQ(st[125], "vented");
+  EXPECT_EQ(st[holding_tick], "holding");
+  EXPECT_EQ(st[vented_tick], "vented");
   EXPECT_EQ(
       std::count(st.begin(), st.end(), "holding") + std::count(st.begin(), st.end(), "vented"),
       static_cast<std::ptrdiff_t>(safety_ticks));
@@ -119,9 +157,14 @@ TEST_P(SensorFaults, EstimatorFlagsTheLoopHoldsThenVentsLogsItAndRecovers) {
     (void)probe->update(ok);
     Sample bad = ok;
     bad.time_s = 0.1;
-    if (GetParam().fault != Fault::kInf) bad.pressure_kpa = std::nan("");
-    if (GetParam().fault != Fault::kNan) bad.fiber = std::numeric_limits<double>::infinity();
-    EXPECT_EQ(probe->update(bad).status, Status::kInvalidInput);
+    if (GetParam().fault == Fault::kOutOfRange) {
+      bad.pressure_kpa = kImplausibleKpa;
+      EXPECT_EQ(probe->update(bad).status, Status::kOutOfRange);
+    } else {
+      if (GetParam().fault != Fault::kInf) bad.pressure_kpa = std::nan("");
+      if (GetParam().fault != Fault::kNan) bad.fiber = std::numeric_limits<double>::infinity();
+      EXPECT_EQ(probe->update(bad).status, Status::kInvalidInput);
+    }
   }
 
   const auto& log = loop.log();
@@ -149,14 +192,79 @@ TEST_P(SensorFaults, EstimatorFlagsTheLoopHoldsThenVentsLogsItAndRecovers) {
   EXPECT_LT(worst_error_mm(log, 200), worst_error_mm(reference_loop.log(), 200) + 0.5);
 
   // The written log records it (an infinite value cannot be written yet: see below).
-  if (GetParam().fault == Fault::kNan) expect_log_records(loop, s.safety_ticks);
+  if (GetParam().fault != Fault::kInf && GetParam().fault != Fault::kBoth)
+    expect_log_records(loop, s.safety_ticks);
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, SensorFaults,
                          ::testing::Values(FaultCase{"NanPressure", Fault::kNan},
                                            FaultCase{"InfiniteFiber", Fault::kInf},
-                                           FaultCase{"Both", Fault::kBoth}),
+                                           FaultCase{"Both", Fault::kBoth},
+                                           FaultCase{"OutOfRangePressure", Fault::kOutOfRange}),
                          [](const auto& info) { return std::string(info.param.name); });
+
+// A fiber that stops updating (repeats its last value) for 5 s, with the frozen check set to
+// 1 s: the estimator keeps estimating for that second (a stuck value looks like a still muscle),
+// then reports sensor_frozen; the loop holds for hold_s, vents, and recovers when the fiber moves
+// again.
+TEST(SensorFaultFrozen, FrozenFiberIsFlaggedAfterTheLimitThenTheLoopHoldsVentsAndRecovers) {
+  FaultyRig rig(Fault::kFrozen, 15.0, 20.0);  // loop time 10 ... 15 s (5 s pre-roll)
+  CountingEstimator est(fresh_linear_model());
+  SensorCheckSettings checks;
+  checks.frozen_after_s = 1.0;
+  dynamic_cast<ModelEstimator&>(est.inner()).set_sensor_checks(checks);
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  TriangleReference ref;
+  ClosedLoopSettings cs;
+  cs.duration_s = 25.0;
+  cs.safety.hold_s = 1.0;
+  ClosedLoop loop(rig, est, pid, ref, cs);
+  const LoopSummary s = loop.run(1, LoadProfile(1.7));
+  const auto& log = loop.log();
+  ASSERT_EQ(log.size(), 250u);
+  // The fiber repeats from the sample at 10.0 s (its last fresh value is from 9.9 s).
+  EXPECT_TRUE(is_usable(log[105].status)) << to_string(log[105].status);
+  EXPECT_EQ(log[112].status, Status::kHolding) << to_string(log[112].status);
+  EXPECT_EQ(log[125].status, Status::kVented) << to_string(log[125].status);
+  EXPECT_DOUBLE_EQ(log[125].command_kpa, 0.0);
+  EXPECT_TRUE(is_usable(log[160].status)) << to_string(log[160].status);
+  // About 4 s of the 5 s were flagged (pre-roll and run), none before the fault.
+  EXPECT_NEAR(static_cast<double>(est.count(Status::kSensorFrozen)), 40.0, 2.0);
+  EXPECT_EQ(est.count(Status::kOutOfRange), 0u);
+  EXPECT_GE(s.safety_ticks, 38u);
+  expect_log_records(loop, s.safety_ticks, 112, 125);
+}
+
+// The checks must not reject normal operation: a model trained on the simulator's protocols,
+// in closed loop on every kind of reference, loads from 0 to the paper's 3 N maximum, at 10 and
+// 100 Hz, never trips the range or the frozen check (default settings).
+TEST(SensorChecksInClosedLoop, NeverTripOnHealthyRuns) {
+  struct Run {
+    const char* reference;
+    double load_n, rate_hz;
+  };
+  for (const Run& r :
+       {Run{"step", 0.0, 10.0}, Run{"triangle", 3.0, 10.0}, Run{"random", 1.7, 10.0},
+        Run{"sine", 2.6, 10.0}, Run{"smooth-random", 1.2, 100.0}, Run{"step", 3.0, 100.0}}) {
+    const std::string where = std::string(r.reference) + " " + std::to_string(r.load_n) + " N " +
+                              std::to_string(r.rate_hz);
+    RigSimulator sim(SimulatorParams::paper(), 7);
+    CountingEstimator est(fresh_linear_model());
+    PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+    ReferenceSettings rs;
+    rs.seed = 7;
+    const auto ref = make_reference(r.reference, rs);
+    ClosedLoopSettings cs;
+    cs.duration_s = 60.0;
+    cs.rate_hz = r.rate_hz;
+    ClosedLoop loop(sim, est, pid, *ref, cs);
+    const LoopSummary s = loop.run(7, LoadProfile(r.load_n));
+    EXPECT_EQ(est.count(Status::kOutOfRange), 0u) << where;
+    EXPECT_EQ(est.count(Status::kSensorFrozen), 0u) << where;
+    EXPECT_EQ(est.count(Status::kInvalidInput), 0u) << where;
+    EXPECT_EQ(s.safety_ticks, 0u) << where;
+  }
+}
 
 // An infinite sensor value in the loop's log: write_rig_log() refuses infinities, so
 // ClosedLoop::log_dataset() records them as not measured, or `pamctl track` would lose the

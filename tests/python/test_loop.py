@@ -7,45 +7,19 @@ import numpy as np
 import pytest
 
 import pamctl
+from lag_plant import LagPlant
 
 
-class LagMuscle(pamctl.Plant):
-    """Pressure follows the command through a first-order lag; the length is a static map of
-    pressure and load. Records every call so the test can compare with the loop's log."""
+class LagMuscle(LagPlant):
+    """Pressure through a 0.3 s lag; the length a saturating static map of pressure and load.
+    Records every call so the test can compare with the loop's log."""
 
     def __init__(self, tau_s=0.3):
-        super().__init__()
-        self.tau_s = tau_s
-        self.load_n = 1.2
-        self.steps = []
-        self.reset(0)
-
-    def reset(self, seed):
-        self.t, self.p = 0.0, 0.0
-        self.seed = seed
-        self.steps = []
+        super().__init__(tau_s, 1.2, self.length_mm, lambda p: 1.0)
 
     @staticmethod
     def length_mm(p, load_n):
         return 100.0 + 0.3 * load_n - 17.0 * (1.0 - math.exp(-p / 150.0))
-
-    def step(self, command_kpa, dt_s):
-        a = math.exp(-dt_s / self.tau_s)
-        self.p = a * self.p + (1.0 - a) * command_kpa
-        self.t += dt_s
-        self.steps.append((command_kpa, dt_s, self.p))
-        return pamctl.Sample(time_s=self.t, pressure_kpa=self.p, fiber=1.0, load_n=self.load_n,
-                             length_mm=self.length_mm(self.p, self.load_n),
-                             command_kpa=command_kpa)
-
-    def set_load(self, load_n):
-        self.load_n = load_n
-
-    def set_load_profile(self, profile):
-        self.load_n = profile.at(self.t)
-
-    def time_s(self):
-        return self.t
 
 
 def pid_without_model():
@@ -154,6 +128,13 @@ def test_identified_plant_model_feeds_the_pid():
     assert inv == pytest.approx(p[3], abs=1.0)
     back = pamctl.parse_plant_model(model.to_json(), "mem.json")
     assert back.dead_time_s == model.dead_time_s
+    # the rubber's creep is part of the fit and survives the file round trip
+    assert 0.0 <= model.creep_fraction <= 0.9
+    assert back.creep_fraction == model.creep_fraction
+    assert back.creep_time_s == model.creep_time_s
+    back.creep_fraction = 2.0
+    with pytest.raises(pamctl.ModelError, match="creep_fraction"):
+        back.validate()
     pid = pamctl.PidController(pamctl.PidGains.simulated_rig(), model)
     loop = pamctl.ClosedLoop(pamctl.RigSimulator(seed=3), pamctl.TruthEstimator(), pid,
                              pamctl.StepReference(),
@@ -168,6 +149,11 @@ def test_settings_are_validated():
     with pytest.raises(pamctl.ConfigError, match="rate_hz"):
         pamctl.ClosedLoop(LagMuscle(), pamctl.TruthEstimator(), pid_without_model(),
                           pamctl.StepReference(), s)
+    g = pamctl.PidGains.simulated_rig()
+    assert g.reference_model and g.feedforward_lead_s > 0.0  # the preset is two-degree-of-freedom
+    g.feedforward_lead_s = -1.0
+    with pytest.raises(pamctl.ConfigError, match="feedforward_lead_s"):
+        g.validate()
     g = pamctl.PidGains()
     g.max_kpa = -5.0
     with pytest.raises(pamctl.ConfigError):

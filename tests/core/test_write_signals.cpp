@@ -17,36 +17,15 @@
 #include <pamctl/error.hpp>
 #include <pamctl/rig_log.hpp>
 
+#include "../tool/tool_runner.hpp"
+
 namespace pamctl {
 namespace {
 
+using test::slurp;
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class WriteSignals : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "pamctl_write_signals_XXXXXX").string();
-    ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  std::vector<std::string> entries() const {
-    std::vector<std::string> out;
-    for (const auto& e : fs::directory_iterator(dir_)) out.push_back(e.path().filename());
-    return out;
-  }
-  fs::path dir_;
-};
+class WriteSignals : public test::ScratchTest {};
 
 // A child rewrites an 8 MiB file over and over (each write takes milliseconds: write + fsync);
 // the parent stops it at a different moment each round. Whatever the moment, the child dies of

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 
+#include "../tool/tool_runner.hpp"
 #include "synthetic.hpp"
 
 namespace pamctl::test {
@@ -21,42 +22,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using Result = ToolResult;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class ToolEstimators : public ::testing::Test {
+class ToolEstimators : public ToolTest {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("pamctl_tool_est_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    ToolTest::SetUp();
     write_rig_log(p("train.csv"), muscle_data({1.2, 2.6}, 120, 1, 0.0005));
     write_rig_log(p("test.csv"), muscle_data({1.9}, 100, 2, 0.0005));
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string p(const std::string& name) const { return (dir_ / name).string(); }
-
-  Result run(const std::string& args) const {
-    const std::string out = p("stdout.txt"), err = p("stderr.txt");
-    const std::string cmd = std::string(PAMCTL_TOOL_PATH) + " " + args + " >" + out + " 2>" + err;
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
-  }
-
-  fs::path dir_;
 };
 
 TEST_F(ToolEstimators, TrainPredictEvaluateLinear) {

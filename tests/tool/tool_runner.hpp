@@ -1,7 +1,9 @@
 #pragma once
 /// @file
-/// Runs the `pamctl` tool (PAMCTL_TOOL_PATH) as a user would, in a scratch folder, for the
-/// tests of what a user sees on bad input and on signals (docs/errors.md).
+/// The one scratch-folder fixture and `pamctl` runner of the tests (tests/tool, tests/core):
+/// ScratchTest gives each test its own temporary folder; ToolTest also runs the `pamctl` tool
+/// (PAMCTL_TOOL_PATH) in it as a user would, for the tests of what a user sees on bad input
+/// and on signals (docs/errors.md).
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -46,11 +48,11 @@ inline void write_text(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary) << text;
 }
 
-/// A scratch folder per test and a runner of the tool inside it.
-class ToolTest : public ::testing::Test {
+/// A scratch folder per test (removed with everything in it afterwards).
+class ScratchTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "pamctl_tool_test_XXXXXX").string();
+    std::string tmpl = (fs::temp_directory_path() / "pamctl_test_XXXXXX").string();
     ASSERT_NE(::mkdtemp(tmpl.data()), nullptr);
     dir_ = tmpl;
   }
@@ -58,8 +60,23 @@ class ToolTest : public ::testing::Test {
     std::error_code ec;
     fs::remove_all(dir_, ec);
   }
+  /// The path of `name` inside the scratch folder.
   std::string p(const std::string& name) const { return (dir_ / name).string(); }
 
+  /// The files in the scratch folder, sorted (to see that nothing was added or left behind).
+  std::vector<std::string> entries() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  fs::path dir_;
+};
+
+/// A scratch folder per test and a runner of the tool inside it.
+class ToolTest : public ScratchTest {
+ protected:
   /// Runs `pamctl <args>` (through sh: `prefix` may set limits, e.g. "ulimit -f 64; ").
   ToolResult run(const std::string& args, const std::string& prefix = "") const {
     const std::string out = p(".stdout"), err = p(".stderr");
@@ -74,16 +91,6 @@ class ToolTest : public ::testing::Test {
     fs::remove(err);
     return r;
   }
-
-  /// The files in the scratch folder, sorted (to see that nothing was added or left behind).
-  std::vector<std::string> entries() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-  fs::path dir_;
 };
 
 }  // namespace pamctl::test

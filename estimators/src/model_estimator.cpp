@@ -287,6 +287,28 @@ void ModelEstimator::reset() noexcept {
             last_.begin());
 }
 
+std::size_t ModelEstimator::rows_out_of_range(const Dataset& data) const {
+  if (!range_on_) return 0;
+  const std::size_t n_in = info_.inputs.size();
+  std::vector<const std::vector<double>*> columns;
+  for (const auto& s : info_.inputs) {
+    if (!data.has_numeric(s.name))
+      throw DataError("", 0, s.name, "the model's input column is missing from the data");
+    columns.push_back(&data.numeric(s.name));
+  }
+  std::vector<double> x(n_in);
+  std::size_t count = 0;
+  for (std::size_t r = 0; r < data.rows(); ++r) {
+    bool finite = true;
+    for (std::size_t i = 0; i < n_in; ++i) {
+      x[i] = (*columns[i])[r];
+      finite = finite && std::isfinite(x[i]);
+    }
+    count += finite && !in_range(x.data()) ? 1 : 0;
+  }
+  return count;
+}
+
 std::vector<double> ModelEstimator::predict(const Dataset& data) const {
   return predict_targets(data).front();
 }

@@ -97,6 +97,27 @@ TEST_F(TrackChecks, FrozenOptionsReachTheEstimator) {
   EXPECT_EQ(log.text("status").back(), "vented");
 }
 
+// Offline, the same model holds its estimate over the rows beyond its range; `pamctl evaluate`
+// says how many there were instead of hiding them in the RMSE. Data inside the range: silent.
+TEST_F(TrackChecks, EvaluateWarnsAboutRowsOutsideTheRange) {
+  write_rig_log(p("test.csv"), simulate_set(ProtocolSet::kTest));
+  const Dataset test = read_rig_log(p("test.csv"));
+  const auto& pressure = test.numeric("pressure_kpa");
+  const auto above = static_cast<std::size_t>(
+      std::count_if(pressure.begin(), pressure.end(), [](double v) { return v > 100.0; }));
+  ASSERT_GT(above, 100u);
+  ToolResult r = run("evaluate --model '" + model(100.0) + "' --data '" + p("test.csv") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("evaluate: warning: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" " + std::to_string(above) + " of " + std::to_string(test.rows()) +
+                       " rows have an input outside the model's plausible range"),
+            std::string::npos)
+      << r.err;
+  r = run("evaluate --model '" + model() + "' --data '" + p("test.csv") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+}
+
 TEST_F(TrackChecks, BadCheckOptionsNameTheField) {
   const std::string m = model();
   struct Case {

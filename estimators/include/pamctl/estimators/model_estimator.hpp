@@ -173,6 +173,10 @@ class ModelEstimator : public Estimator {
   /// Replaces the plausibility checks (validated; throws ConfigError, e.g. for a frozen input
   /// the model does not have) and forgets the frozen-check history. Not real-time safe.
   void set_sensor_checks(const SensorCheckSettings& settings);
+  /// Rows of `data` whose inputs are finite but outside the stored plausible range (0 without
+  /// a range or with check_range off): the rows predict() holds over besides non-finite ones.
+  /// Throws DataError if an input column is missing.
+  std::size_t rows_out_of_range(const Dataset& data) const;
   /// The plausibility checks in use.
   const SensorCheckSettings& sensor_checks() const noexcept { return checks_; }
 

@@ -91,7 +91,8 @@ struct SensorCheckSettings {
   /// An input whose value has stayed within `frozen_resolution` of the same value for longer
   /// than this [s] is reported as kSensorFrozen until it changes; 0 turns the check off.
   /// [0, 3600]. The default (5 s) is 50 samples at the paper's 10 Hz: the simulated fiber
-  /// signal (0.6 mV detector noise on a 0.8 mV ADC step) never repeats a code that long.
+  /// signal (0.6 mV detector noise on a 0.8 mV ADC step) repeats a value at most 11 samples
+  /// (1.1 s) in the 10 Hz training set and 17 ms at 1 kHz (docs/errors.md).
   double frozen_after_s = 5.0;
   /// Largest change that still counts as "the same value" [input units], >= 0 (0: only an
   /// exact repeat, what a stalled acquisition produces).

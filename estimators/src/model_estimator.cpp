@@ -344,15 +344,17 @@ std::vector<std::vector<double>> ModelEstimator::predict_targets(const Dataset& 
       std::size_t r_end = r;
       for (; r_end < run.end && chunk_rows.size() < kChunk; ++r_end) {
         for (std::size_t i = 0; i < n_in; ++i) x[i] = (*columns[i])[r_end];
-        if (in_range(x.data()) && pipeline.push(x.data())) {
+        if (pipeline.push(x.data())) {
           chunk_rows.push_back(r_end);
           windows.insert(windows.end(), pipeline.window(), pipeline.window() + window_size);
         }
       }
       out.assign(chunk_rows.size() * n_out, 0.0f);
       if (!chunk_rows.empty()) infer_batch(windows.data(), chunk_rows.size(), out.data(), threads);
-      // Rows whose inputs were not finite or out of range hold the last valid estimate, as
-      // update() does.
+      // Rows whose inputs were not finite hold the last valid estimate, as update() does.
+      // Out-of-range rows are not held here: offline, on recordings from another rig or other
+      // loads, the user asks what the model says (the tools warn with rows_out_of_range());
+      // holding is the real-time safety policy of update().
       std::size_t k = 0;
       for (std::size_t row = r; row < r_end; ++row) {
         if (k < chunk_rows.size() && chunk_rows[k] == row) {

@@ -27,6 +27,9 @@ enum class Status : std::uint8_t {
   kSensorFrozen,
 };
 
+/// The last enumerator: loops over every status run from kOk to it.
+inline constexpr Status kLastStatus = Status::kSensorFrozen;
+
 /// A static, never-null name for a status ("ok", "warming_up", ...), used in logs.
 constexpr const char* to_string(Status s) noexcept {
   switch (s) {

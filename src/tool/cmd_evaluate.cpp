@@ -179,15 +179,17 @@ void run_evaluate(const EvaluateArgs& a) {
   for (std::size_t m = 0; m < models.size(); ++m) {
     evs.push_back(evaluate(*models[m], data));
     labels.push_back(evs.back().kind);
-    // Data unlike the training data (another rig, other loads) is scored on held estimates
-    // where it leaves the model's plausible range: say so rather than hide it in the RMSE.
+    // Data unlike the training data (another rig, other loads) is scored on extrapolated
+    // estimates where it leaves the model's plausible range: say so rather than hide it.
     if (const auto* model = dynamic_cast<const ModelEstimator*>(models[m].get())) {
       const std::size_t out = model->rows_out_of_range(data);
       if (out > 0)
-        std::fprintf(stderr,
-                     "evaluate: warning: %s: %zu of %zu rows have an input outside the model's "
-                     "plausible range (input_range); their estimates are held, as in streaming\n",
-                     a.models[m].c_str(), out, data.rows());
+        std::fprintf(
+            stderr,
+            "evaluate: warning: %s: %zu of %zu rows have an input outside the model's "
+            "plausible range (input_range): the model extrapolates there (a stream would refuse "
+            "them as out_of_range)\n",
+            a.models[m].c_str(), out, data.rows());
     }
     std::size_t scored = 0;
     for (const auto& t : evs.back().targets) scored += t.rows;

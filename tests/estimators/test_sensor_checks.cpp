@@ -186,8 +186,15 @@ TEST(SensorChecks, OutOfRangeHoldsTheEstimateAndStaysOutOfTheWindow) {
   EXPECT_TRUE(is_usable(est->update(b).status));
 }
 
-TEST(SensorChecks, OfflinePredictHoldsOverOutOfRangeRowsLikeStreaming) {
+// Offline, the model's answer is wanted even outside its range (another rig's recordings):
+// predict() equals a stream with the range check off, and rows_out_of_range() counts the rows
+// that a checked stream refuses.
+TEST(SensorChecks, OfflinePredictExtrapolatesOverOutOfRangeRowsAndCountsThem) {
   auto est = linear_model();
+  auto unchecked = linear_model();
+  SensorCheckSettings off;
+  off.check_range = false;
+  unchecked->set_sensor_checks(off);
   Dataset d = simulate_set(ProtocolSet::kManual, SimulateOptions{});
   auto p = d.numeric(col::kPressure);
   for (std::size_t r = 300; r < 320; ++r) p[r] = 5000.0;
@@ -196,13 +203,16 @@ TEST(SensorChecks, OfflinePredictHoldsOverOutOfRangeRowsLikeStreaming) {
   const auto& f = d.numeric(col::kFiber);
   const auto& t = d.numeric(col::kTime);
   for (std::size_t r = 0; r < d.rows(); ++r) {
-    const Estimate e = est->update(Sample{t[r], p[r], f[r], 1.5, kNotMeasured, 0.0});
-    ASSERT_EQ(e.length_mm, offline[r]) << r;
+    const Sample s{t[r], p[r], f[r], 1.5, kNotMeasured, 0.0};
+    const Estimate e = est->update(s);
+    ASSERT_EQ(unchecked->update(s).length_mm, offline[r]) << r;
     if (r >= 300 && r < 320) {
       EXPECT_EQ(e.status, Status::kOutOfRange);
-      EXPECT_EQ(offline[r], offline[299]);
+      EXPECT_EQ(e.length_mm, offline[299]);                  // the stream holds
+      EXPECT_GT(std::abs(offline[r] - offline[299]), 10.0);  // offline: 5000 kPa, far off
     }
   }
+  EXPECT_EQ(est->rows_out_of_range(d), 20u);
 }
 
 // A model file without "input_range" (written before it existed, or imported) loads and is

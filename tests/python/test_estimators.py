@@ -181,3 +181,34 @@ def test_evaluate_matches_an_independent_rmse(kind, data, request):
     assert t["by_group"]["step"] == pytest.approx(
         np.sqrt(np.mean((est[step] - truth[step]) ** 2)), rel=1e-9)
     assert pamctl.rmse([1.0, np.nan], [0.0, 3.0]) == 1.0
+
+
+def test_sensor_checks_refuse_implausible_streams_but_not_offline_data(data):
+    model, _ = pamctl.train_estimator("linear", data)
+    lo, hi = model.input_range
+    p = data["pressure_kpa"]
+    # the learned range brackets the training data, widened by the default 25 % of the span
+    assert lo[0] < p.min() and hi[0] > p.max()
+    assert hi[0] - lo[0] == pytest.approx(1.5 * (p.max() - p.min()), rel=1e-6)
+    ok = model.update(pamctl.Sample(time_s=0.0, pressure_kpa=100.0, fiber=1.5))
+    assert ok.status.usable
+    bad = model.update(pamctl.Sample(time_s=0.1, pressure_kpa=hi[0] + 50.0, fiber=1.5))
+    assert bad.status == pamctl.Status.OUT_OF_RANGE and not bad.status.usable
+    assert bad.length_mm == ok.length_mm  # held
+    assert str(bad.status) == "out_of_range"
+    assert pamctl.status_from_string("sensor_frozen") == pamctl.Status.SENSOR_FROZEN
+    # offline, a recording beyond the range is counted and extrapolated, not held
+    cols = data.to_dict()
+    cols["pressure_kpa"] = cols["pressure_kpa"].copy()
+    cols["pressure_kpa"][5:9] = hi[0] + 50.0
+    odd = pamctl.Dataset(cols, metadata=data.metadata)
+    assert model.rows_out_of_range(odd) == 4
+    assert np.all(np.diff(model.predict(odd)[4:10]) != 0.0)
+    checks = pamctl.SensorCheckSettings()
+    checks.check_range = False
+    model.set_sensor_checks(checks)
+    assert model.rows_out_of_range(odd) == 0
+    assert model.update(pamctl.Sample(time_s=0.2, pressure_kpa=hi[0] + 50.0, fiber=1.5)).status.usable
+    checks.frozen_after_s = -1.0
+    with pytest.raises(pamctl.ConfigError, match="frozen_after_s"):
+        model.set_sensor_checks(checks)

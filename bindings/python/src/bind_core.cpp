@@ -93,6 +93,10 @@ void bind_core(py::module_& m) {
       .value("SATURATED", Status::kSaturated, "valid but clamped to a limit")
       .value("NOT_CONFIGURED", Status::kNotConfigured, "used before being set up")
       .value("TRANSPORT_ERROR", Status::kTransportError, "message lost or peer gone")
+      .value("OUT_OF_RANGE", Status::kOutOfRange,
+             "a finite input outside the model's plausible range; output held")
+      .value("SENSOR_FROZEN", Status::kSensorFrozen,
+             "an input repeated the same value too long; output held")
       .def_property_readonly(
           "usable", [](Status s) { return is_usable(s); },
           "True for ok, warming_up and saturated: the accompanying value may be used.");
@@ -103,7 +107,7 @@ void bind_core(py::module_& m) {
   m.def(
       "status_from_string",
       [](const std::string& name) {
-        for (int i = 0; i <= static_cast<int>(Status::kTransportError); ++i)
+        for (int i = 0; i <= static_cast<int>(kLastStatus); ++i)
           if (name == to_string(static_cast<Status>(i))) return static_cast<Status>(i);
         throw ConfigError("status", "unknown status '" + name + "'");
       },

@@ -163,6 +163,7 @@ void bind_training(py::module_& m) {
       .def_readwrite("targets", &TrainSettings::targets)
       .def_readwrite("filter_window", &TrainSettings::filter_window)
       .def_readwrite("lookback", &TrainSettings::lookback)
+      .def_readwrite("range_margin", &TrainSettings::range_margin)
       .def_readwrite("hidden", &TrainSettings::hidden)
       .def_readwrite("batchnorm", &TrainSettings::batchnorm)
       .def_readwrite("prelu", &TrainSettings::prelu)
@@ -211,6 +212,18 @@ void bind_training(py::module_& m) {
           "Writes the history as CSV (epoch, train_loss, val_loss, val_rmse_<unit>, lr, "
           "elapsed_s, best), the training log `python3 -m pamctl.plot training` reads.");
 
+  py::class_<SensorCheckSettings>(
+      m, "SensorCheckSettings",
+      "Streaming plausibility checks of a trained estimator: the learned input range and the "
+      "frozen-sensor detector (statuses OUT_OF_RANGE, SENSOR_FROZEN).")
+      .def(py::init<>())
+      .def_readwrite("check_range", &SensorCheckSettings::check_range)
+      .def_readwrite("frozen_after_s", &SensorCheckSettings::frozen_after_s)
+      .def_readwrite("frozen_resolution", &SensorCheckSettings::frozen_resolution)
+      .def_readwrite("frozen_inputs", &SensorCheckSettings::frozen_inputs)
+      .def_readwrite("fallback_dt_s", &SensorCheckSettings::fallback_dt_s)
+      .def("validate", &SensorCheckSettings::validate);
+
   py::class_<ModelEstimator, Estimator, std::shared_ptr<ModelEstimator>>(
       m, "ModelEstimator", "A trained estimator (linear, MLP or LSTM) from a model file.")
       .def_property_readonly("info",
@@ -231,7 +244,20 @@ void bind_training(py::module_& m) {
                                return d;
                              })
       .def("set_threads", &ModelEstimator::set_threads, py::arg("threads"),
-           "Worker threads of the batch predict() (default 2).");
+           "Worker threads of the batch predict() (default 2).")
+      .def_property_readonly(
+          "input_range",
+          [](const ModelEstimator& e) {
+            const Preprocessing& p = e.info().preprocessing;
+            return py::make_tuple(to_numpy(std::vector<double>(p.input_min)),
+                                  to_numpy(std::vector<double>(p.input_max)));
+          },
+          "(min, max) arrays of the plausible raw inputs, in input order (empty: unchecked).")
+      .def("set_sensor_checks", &ModelEstimator::set_sensor_checks, py::arg("settings"),
+           "Sets the streaming range and frozen-sensor checks (ConfigError if invalid).")
+      .def_property_readonly("sensor_checks", &ModelEstimator::sensor_checks)
+      .def("rows_out_of_range", &ModelEstimator::rows_out_of_range, py::arg("data"),
+           "Rows of `data` with a finite input outside input_range (a stream refuses them).");
 
   py::class_<LinearEstimator, ModelEstimator, std::shared_ptr<LinearEstimator>>(
       m, "LinearEstimator", "Multiple linear regression l = a s + b p + c (Eq. 2).")

@@ -152,9 +152,11 @@ class InputPipeline {
 /// the stored plausible range, kSensorFrozen for a watched input that has not changed for
 /// longer than SensorCheckSettings::frozen_after_s. kNotConfigured for the Sample overload when
 /// an input is not a Sample field. Offline: predict() runs every run through its own pipeline
-/// and the model in batches, so it equals streaming row by row (non-finite and out-of-range
-/// rows hold the estimate as in streaming; the frozen check, a live-stream fault, is
-/// streaming only).
+/// and the model in batches, so it equals streaming row by row with the sensor checks off
+/// (non-finite rows hold the estimate as in streaming). The range and frozen checks are
+/// real-time safety policies and streaming only: offline, on recordings from another rig or
+/// other loads, predict() gives what the model says (extrapolating) and rows_out_of_range()
+/// counts the rows a stream would have refused.
 class ModelEstimator : public Estimator {
  public:
   Estimate update(const Sample& sample) noexcept override;

@@ -16,6 +16,19 @@
 #include "tool.hpp"
 
 namespace pamctl::tool {
+
+void warn_rows_out_of_range(const char* command, const std::string& model_path,
+                            const Estimator& model, const Dataset& data) {
+  const auto* trained = dynamic_cast<const ModelEstimator*>(&model);
+  if (trained == nullptr) return;
+  const std::size_t out = trained->rows_out_of_range(data);
+  if (out > 0)
+    std::fprintf(stderr,
+                 "%s: warning: %s: %zu of %zu rows have an input outside the model's plausible "
+                 "range (input_range); their estimates are held, as in streaming\n",
+                 command, model_path.c_str(), out, data.rows());
+}
+
 namespace {
 
 struct EvaluateArgs {
@@ -181,14 +194,7 @@ void run_evaluate(const EvaluateArgs& a) {
     labels.push_back(evs.back().kind);
     // Data unlike the training data (another rig, other loads) is scored on held estimates
     // where it leaves the model's plausible range: say so rather than hide it in the RMSE.
-    if (const auto* model = dynamic_cast<const ModelEstimator*>(models[m].get())) {
-      const std::size_t out = model->rows_out_of_range(data);
-      if (out > 0)
-        std::fprintf(stderr,
-                     "evaluate: warning: %s: %zu of %zu rows have an input outside the model's "
-                     "plausible range (input_range); their estimates are held, as in streaming\n",
-                     a.models[m].c_str(), out, data.rows());
-    }
+    warn_rows_out_of_range("evaluate", a.models[m], *models[m], data);
     std::size_t scored = 0;
     for (const auto& t : evs.back().targets) scored += t.rows;
     if (scored == 0) {
@@ -229,6 +235,10 @@ void setup_evaluate(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   c->add_option("--format", a->format, "text (Table 2 layout) or json");
+  c->footer(
+      "Rows whose inputs leave a model's plausible range (input_range in the model file) hold\n"
+      "the last estimate, as in streaming; stderr then says how many: 'evaluate: warning:\n"
+      "<model>: N of M rows have an input outside the model's plausible range ...'.");
   c->callback([a] { run_evaluate(*a); });
 }
 

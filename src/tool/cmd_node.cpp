@@ -62,17 +62,6 @@ void add_common(CLI::App* cmd, CommonOptions& o) {
 }
 
 #ifdef PAMCTL_HAVE_FASTDDS
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop_signal(int) { g_stop.store(true); }
-
-void install_signal_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
 transport::TransportOptions transport_options(const CommonOptions& o) {
   transport::TransportOptions t;
   t.rig = o.rig;
@@ -198,12 +187,13 @@ void setup_node(CLI::App& app) {
     const auto dopts = dds_options(rig_common, "rig");
     RigSimulator sim(SimulatorParams::paper(), seed);
     sim.set_load(load_n);
-    install_signal_handlers();
+    // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
+    StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(rig_common.realtime_priority);
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
       transport::RigNode node(*bus, sim);
-      node.run(g_stop, stdout, rig_common.duration_s);
+      node.run(stop_signals.flag(), stdout, rig_common.duration_s);
     }
     bus.reset();  // deletes the participant before exit
   });
@@ -252,12 +242,13 @@ void setup_node(CLI::App& app) {
     settings.log_path = log_path;
     if (controller_spec == "mpc") settings.preview_ticks = static_cast<std::size_t>(horizon);
     settings.validate();
-    install_signal_handlers();
+    // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
+    StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(ctl_common.realtime_priority);
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
       transport::ControlNode node(*bus, *estimator, *controller, settings, reference.get());
-      node.run(g_stop, stdout, ctl_common.duration_s);
+      node.run(stop_signals.flag(), stdout, ctl_common.duration_s);
     }
     bus.reset();
   });

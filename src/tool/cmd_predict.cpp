@@ -41,6 +41,7 @@ void run_predict(const PredictArgs& a) {
   const auto model = load_estimator(a.model);
   Dataset data = read_for_model(a.data, *model, a.model, model->input_names());
   const auto targets = model->target_names();
+  warn_rows_out_of_range("predict", a.model, *model, data);  // same wording as evaluate
   auto estimates = model->predict_targets(data);
   for (std::size_t t = 0; t < targets.size(); ++t)
     data.set_numeric(estimate_column_name(targets[t]), std::move(estimates[t]));
@@ -56,6 +57,9 @@ void setup_predict(CLI::App& app) {
   c->add_option("--data", a->data, "rig log to estimate")->required()->check(CLI::ExistingFile);
   c->add_option("--out", a->out, "rig log to write, with a <target>_est column per target")
       ->required();
+  c->footer(
+      "Rows whose inputs leave the model's plausible range (input_range) hold the last\n"
+      "estimate; stderr then says how many, as pamctl evaluate does.");
   c->callback([a] { run_predict(*a); });
 }
 

@@ -2,7 +2,6 @@
 // reference, write the per-tick log and print the summary. SIGINT / SIGTERM stop the loop
 // after the current tick: the partial log is written (atomically) and the summary so far
 // printed, then the process exits 128 + signal (130 / 143), as `pamctl train` does.
-#include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -32,16 +31,6 @@
 
 namespace pamctl::tool {
 namespace {
-
-// Set by the first SIGINT / SIGTERM: the loop stops after the current tick.
-std::atomic<int> g_signal{0};
-
-extern "C" void on_track_stop_signal(int sig) {
-  g_signal.store(sig);
-  // A second signal ends the process the usual way.
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-}
 
 struct TrackArgs {
   std::string controller;
@@ -159,33 +148,29 @@ void run_track(const TrackArgs& a) {
   const auto preroll = static_cast<std::size_t>(std::lround(settings.preroll_s * settings.rate_hz));
   StatusRecorder recorder(*estimator, preroll + ticks + 1);
   ClosedLoop loop(sim, recorder, *controller, *reference, settings);
-  g_signal.store(0);
-  std::signal(SIGINT, on_track_stop_signal);
-  std::signal(SIGTERM, on_track_stop_signal);
+  // The first SIGINT / SIGTERM stops the loop after the current tick; a second one ends the
+  // process at once.
+  StopSignals stop_signals({SIGINT, SIGTERM});
   loop.reset(a.seed, LoadProfile(a.load_n));
-  for (std::size_t k = 0; k < ticks && g_signal.load() == 0; ++k) (void)loop.tick();
-  const int stopped_by = g_signal.load();
+  for (std::size_t k = 0; k < ticks && !stop_signals.stop_requested(); ++k) (void)loop.tick();
+  const bool stopped = stop_signals.stop_requested();
   const LoopSummary s = loop.summary();
   Dataset log = loop.log_dataset();
   log.set_text("estimate_status", recorder.last(log.rows()));
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
-  if (stopped_by != 0)
-    log.metadata.emplace_back(
-        "interrupted", stopped_by == SIGINT ? std::string("SIGINT") : std::string("SIGTERM"));
+  if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
   write_rig_log(a.out, log);
   // From here a signal only makes the exit status say the run was stopped.
   const auto finish = [&] {
     std::fflush(stdout);
-    const int sig = stopped_by != 0 ? stopped_by : g_signal.load();
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    if (sig != 0) {
+    stop_signals.restore();
+    if (stop_signals.stop_requested()) {
       std::fprintf(stderr,
                    "track: stopped by %s after %zu of %zu ticks; log and summary cover them\n",
-                   sig == SIGINT ? "SIGINT" : "SIGTERM", s.ticks, ticks);
+                   stop_signals.signal_name(), s.ticks, ticks);
       std::fflush(stderr);
-      std::exit(128 + sig);  // the shell's status for a process ended by the signal
+      std::exit(stop_signals.exit_code());  // the shell's status for a process ended by it
     }
   };
 
@@ -213,7 +198,7 @@ void run_track(const TrackArgs& a) {
     }
     j["steps"] = steps;
     j["log"] = a.out;
-    j["interrupted"] = stopped_by != 0;
+    j["interrupted"] = stopped;
     std::cout << j.dump(2) << "\n";
     std::cout.flush();
     finish();
@@ -234,7 +219,7 @@ void run_track(const TrackArgs& a) {
     std::printf("  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
                 s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
   std::printf("  log              %s\n", a.out.c_str());
-  if (stopped_by != 0) std::printf("  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
+  if (stopped) std::printf("  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
   finish();
 }
 
@@ -277,6 +262,15 @@ void setup_track(CLI::App& app) {
                 "Inputs the frozen check watches (default: fiber; pressure reads 0 kPa at rest)")
       ->delimiter(',');
   cmd->add_option("--out", a->out, "Per-tick log (CSV)")->required();
+  cmd->footer(
+      "Log: the loop's columns (time_s, reference_mm, length_mm, length_est_mm, command_kpa,\n"
+      "pressure_kpa, fiber, load_n, solve_ms, status) plus estimate_status, the estimator's own\n"
+      "status of the tick (ok, warming_up, invalid_input, out_of_range, sensor_frozen): why a\n"
+      "tick was held or vented. An unusable estimate holds the last command for 0.5 s, then\n"
+      "vents (docs/controllers.md).\n"
+      "SIGINT / SIGTERM: the loop stops after the current tick, the partial log is written\n"
+      "(metadata interrupted=SIGINT|SIGTERM) and the summary so far printed (json:\n"
+      "\"interrupted\": true); exit 130 / 143. A second signal ends the process at once.");
   cmd->callback([a, cmd] {
     a->checks_given = cmd->count("--no-range-check") + cmd->count("--frozen-after-s") +
                           cmd->count("--frozen-resolution") + cmd->count("--frozen-inputs") >

@@ -1,12 +1,12 @@
 // `pamctl train`: fits a linear, MLP or LSTM estimator on rig logs and writes its model file.
 
-#include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
 #include <sstream>
@@ -17,17 +17,6 @@
 
 namespace pamctl::tool {
 namespace {
-
-std::atomic<bool> g_stop{false};
-
-/// Exit status of a training stopped by Ctrl-C (after the model and the log are written).
-constexpr int kExitInterrupted = 130;
-
-extern "C" void on_sigint(int) {
-  g_stop.store(true);
-  // A second Ctrl-C ends the process the usual way.
-  std::signal(SIGINT, SIG_DFL);
-}
 
 // "Option not given": any value a user gives, 0 and negatives too, reaches validate(), which
 // names the field and the range.
@@ -101,6 +90,9 @@ void run_train(const TrainArgs& a) {
                data.rows(), data.runs().size(), a.data.size());
 
   std::unique_ptr<Progress> progress;
+  // Ctrl-C (SIGINT) stops neural training after the current batch with the best weights so
+  // far; a second Ctrl-C ends the process at once. Linear fits are not interruptible.
+  std::optional<StopSignals> stop_signals;
   const std::string unit = unit_from_name(s.targets.front());
   // The log is rewritten atomically after every epoch: whenever the process stops (Ctrl-C,
   // kill), the file on disk is a complete CSV of the epochs done. Linear fits have no epochs:
@@ -119,13 +111,13 @@ void run_train(const TrainArgs& a) {
         log.write(a.log);
       }
     };
-    g_stop.store(false);
-    s.stop = &g_stop;
-    std::signal(SIGINT, on_sigint);
+    stop_signals.emplace(std::initializer_list<int>{SIGINT});
+    s.stop = &stop_signals->flag();
   }
   TrainSummary summary;
   const auto model = train_estimator(kind, data, s, &summary);
-  std::signal(SIGINT, SIG_DFL);
+  const int interrupt_exit_code = stop_signals ? stop_signals->exit_code() : 0;
+  stop_signals.reset();  // from here Ctrl-C ends the process the usual way
   // An interrupted or early-stopped run ends the bar where it stopped, not at the planned end.
   if (progress && summary.epochs_run == s.epochs) progress->finish();
   progress.reset();
@@ -144,7 +136,7 @@ void run_train(const TrainArgs& a) {
   // the shell's usual status for SIGINT (128 + 2).
   if (summary.interrupted) {
     std::fflush(stderr);
-    std::exit(kExitInterrupted);
+    std::exit(interrupt_exit_code != 0 ? interrupt_exit_code : 128 + SIGINT);
   }
 }
 
@@ -176,6 +168,9 @@ void setup_train(CLI::App& app) {
   c->add_option("--log", a->log,
                 "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best), "
                 "complete after every epoch");
+  c->footer(
+      "Ctrl-C (SIGINT) stops mlp / lstm training after the current batch: the model (best\n"
+      "weights so far) and the log are written, exit 130. A second Ctrl-C ends it at once.");
   c->callback([a] { run_train(*a); });
 }
 

@@ -1,8 +1,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -27,7 +29,91 @@ std::string format_eta(double s) {
   return buf;
 }
 
+// StopSignals state, process-wide because a signal handler can only reach globals. Every
+// member is a lock-free atomic, so the handler's stores are async-signal-safe.
+constexpr int kMaxWatched = 4;
+std::atomic<bool> g_stop_flag{false};
+std::atomic<int> g_stop_signal{0};
+std::atomic<int> g_watched[kMaxWatched];
+std::atomic<int> g_watched_count{0};
+std::atomic<bool> g_stop_signals_live{false};
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free,
+              "the stop-signal handler needs lock-free atomics");
+
+extern "C" void on_stop_signal(int sig) {
+  int expected = 0;
+  g_stop_signal.compare_exchange_strong(expected, sig);  // keep the first one
+  g_stop_flag.store(true);
+  // A second signal ends the process the usual way (sigaction is async-signal-safe).
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  const int n = g_watched_count.load();
+  for (int i = 0; i < n; ++i) sigaction(g_watched[i].load(), &dfl, nullptr);
+}
+
 }  // namespace
+
+StopSignals::StopSignals(std::initializer_list<int> signals) {
+  if (signals.size() == 0 || signals.size() > static_cast<std::size_t>(kMaxSignals))
+    throw std::logic_error("StopSignals: 1 to 4 signals expected");
+  if (g_stop_signals_live.exchange(true))
+    throw std::logic_error("StopSignals: only one instance at a time");
+  g_stop_flag.store(false);
+  g_stop_signal.store(0);
+  for (const int sig : signals) {
+    signals_[count_] = sig;
+    g_watched[count_].store(sig);
+    ++count_;
+  }
+  g_watched_count.store(count_);
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int i = 0; i < count_; ++i) sigaddset(&sa.sa_mask, signals_[i]);  // one handler at a time
+  sa.sa_flags = SA_RESTART;  // interrupted writes to the log or the terminal carry on
+  for (int i = 0; i < count_; ++i) sigaction(signals_[i], &sa, &previous_[i]);
+}
+
+StopSignals::~StopSignals() {
+  restore();
+  g_stop_signals_live.store(false);
+}
+
+bool StopSignals::stop_requested() const noexcept { return g_stop_flag.load(); }
+
+int StopSignals::signal_number() const noexcept { return g_stop_signal.load(); }
+
+const char* StopSignals::signal_name() const noexcept {
+  switch (signal_number()) {
+    case 0:
+      return "";
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    case SIGQUIT:
+      return "SIGQUIT";
+    default:
+      return "signal";
+  }
+}
+
+int StopSignals::exit_code() const noexcept {
+  const int sig = signal_number();
+  return sig == 0 ? 0 : 128 + sig;
+}
+
+std::atomic<bool>& StopSignals::flag() noexcept { return g_stop_flag; }
+
+void StopSignals::restore() noexcept {
+  if (restored_) return;
+  restored_ = true;
+  g_watched_count.store(0);
+  for (int i = 0; i < count_; ++i) sigaction(signals_[i], &previous_[i], nullptr);
+}
 
 bool register_command(const char* name, SetupFn setup) {
   registry().emplace_back(name, setup);

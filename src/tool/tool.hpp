@@ -6,13 +6,21 @@
 ///
 /// Exit codes: 0 success, 2 bad input or usage (one line on stderr), 1 internal error.
 
+#include <signal.h>  // sigaction (POSIX)
+#include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
 #include <CLI/CLI.hpp>
 #include <pamctl/error.hpp>
+
+namespace pamctl {
+class Dataset;
+class Estimator;
+}  // namespace pamctl
 
 namespace pamctl::tool {
 
@@ -49,6 +57,53 @@ class Progress {
   bool finished_ = false;
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_;
+};
+
+/// Offline prediction holds the estimate over rows whose inputs leave a trained model's
+/// plausible range (ModelEstimator::rows_out_of_range), as streaming does. When `model` is a
+/// ModelEstimator and `data` has such rows, prints one line on stderr:
+/// "<command>: warning: <model_path>: N of M rows have an input outside the model's plausible
+/// range (input_range); their estimates are held, as in streaming". Silent otherwise.
+void warn_rows_out_of_range(const char* command, const std::string& model_path,
+                            const Estimator& model, const Dataset& data);
+
+/// Graceful stop on SIGINT / SIGTERM for one long-running command (`train`, `track`, the
+/// nodes). While an instance lives, the first of the given signals only raises a flag that the
+/// command polls to finish its current step and write its output; it also puts every watched
+/// signal back to its default action, so a second signal ends the process at once. The
+/// destructor (or restore()) puts back the actions that were installed before.
+///
+/// The handler is async-signal-safe: it stores to two lock-free atomics and calls sigaction.
+/// One instance at a time (the flag is process-wide); a second live instance is a logic_error.
+class StopSignals {
+ public:
+  /// Installs the handler for `signals` (e.g. {SIGINT} or {SIGINT, SIGTERM}) and clears the flag.
+  explicit StopSignals(std::initializer_list<int> signals);
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+  /// True once a watched signal arrived (also after restore()).
+  bool stop_requested() const noexcept;
+  /// The first signal that arrived, 0 while none did.
+  int signal_number() const noexcept;
+  /// "SIGINT", "SIGTERM", ... for the first signal; "" while none arrived.
+  const char* signal_name() const noexcept;
+  /// The shell's status for a process ended by that signal, 128 + signal (130 for SIGINT,
+  /// 143 for SIGTERM); 0 while none arrived.
+  int exit_code() const noexcept;
+  /// The flag itself, for code that polls an atomic (TrainSettings::stop, Node::run).
+  std::atomic<bool>& flag() noexcept;
+  /// Puts the previous actions back now; later signals act as before the instance existed.
+  /// The flag and signal number keep their values. Idempotent.
+  void restore() noexcept;
+
+ private:
+  static constexpr int kMaxSignals = 4;
+  int signals_[kMaxSignals] = {};
+  struct sigaction previous_[kMaxSignals] = {};
+  int count_ = 0;
+  bool restored_ = false;
 };
 
 }  // namespace pamctl::tool

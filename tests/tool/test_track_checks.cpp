@@ -118,6 +118,28 @@ TEST_F(TrackChecks, EvaluateWarnsAboutRowsOutsideTheRange) {
   EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
 }
 
+TEST_F(TrackChecks, PredictWarnsAboutRowsOutsideTheRangeLikeEvaluate) {
+  write_rig_log(p("test.csv"), simulate_set(ProtocolSet::kTest));
+  const Dataset test = read_rig_log(p("test.csv"));
+  const auto& pressure = test.numeric("pressure_kpa");
+  const auto above = static_cast<std::size_t>(
+      std::count_if(pressure.begin(), pressure.end(), [](double v) { return v > 100.0; }));
+  ASSERT_GT(above, 100u);
+  ToolResult r = run("predict --model '" + model(100.0) + "' --data '" + p("test.csv") +
+                     "' --out '" + p("narrow_est.csv") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("predict: warning: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" " + std::to_string(above) + " of " + std::to_string(test.rows()) +
+                       " rows have an input outside the model's plausible range"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(read_rig_log(p("narrow_est.csv")).rows(), test.rows());  // still written in full
+  r = run("predict --model '" + model() + "' --data '" + p("test.csv") + "' --out '" +
+          p("est.csv") + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+}
+
 TEST_F(TrackChecks, BadCheckOptionsNameTheField) {
   const std::string m = model();
   struct Case {

@@ -97,7 +97,7 @@ TEST_F(TrackChecks, FrozenOptionsReachTheEstimator) {
   EXPECT_EQ(log.text("status").back(), "vented");
 }
 
-// Offline, the same model holds its estimate over the rows beyond its range; `pamctl evaluate`
+// Offline, the same model extrapolates over the rows beyond its range; `pamctl evaluate`
 // says how many there were instead of hiding them in the RMSE. Data inside the range: silent.
 TEST_F(TrackChecks, EvaluateWarnsAboutRowsOutsideTheRange) {
   write_rig_log(p("test.csv"), simulate_set(ProtocolSet::kTest));

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <utility>
+
+#include "regulator_stage.hpp"
 
 namespace pamctl::detail {
 namespace {
@@ -13,15 +17,18 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     : model_(model), s_(s), n_(s.horizon) {
   s_.validate();
   model_.validate();
-  a_p_ = std::exp(-s_.dt_s / model_.pressure_lag_s);
+  k_fill_ = 1.0 / model_.pressure_lag_s;
+  k_exhaust_ = 1.0 / model_.exhaust_lag_s;
+  blend_kpa_ = model_.lag_blend_kpa;
   b_l_ = std::exp(-s_.dt_s / model_.length_lag_s);
   b_c_ = std::exp(-s_.dt_s / model_.creep_time_s);
   cf_ = model_.creep_fraction;
   const double delay = model_.dead_time_s / s_.dt_s;
   delay_m_ = static_cast<int>(std::floor(delay + 1e-9));
   const double phi = std::max(0.0, delay - delay_m_);
-  a1_ = std::pow(a_p_, 1.0 - phi);
   split_ = phi > 1e-9;
+  h_old_s_ = split_ ? phi * s_.dt_s : 0.0;
+  h_new_s_ = split_ ? (1.0 - phi) * s_.dt_s : s_.dt_s;
   past_.assign(static_cast<std::size_t>(delay_m_ + 1), 0.0);
   ref_.assign(static_cast<std::size_t>(n_), 100.0);
   u_ss_.assign(static_cast<std::size_t>(n_), 0.0);
@@ -31,7 +38,7 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     jac_col_.push_back(col);
   };
   const int N = n_;
-  for (int k = 0; k < N; ++k) {  // regulator rows 0..N-1: g = p_{k+1} - a p_k - ... u
+  for (int k = 0; k < N; ++k) {  // regulator rows 0..N-1: g = p_{k+1} - P(p_k, u_old, u_new)
     add(k, ip(k + 1));
     if (k >= 1) add(k, ip(k));
     if (split_ && k - delay_m_ - 1 >= 0) add(k, iu(k - delay_m_ - 1));
@@ -59,10 +66,14 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     add(5 * N + k - 1, ic(k));
     add(5 * N + k - 1, is(k));
   }
-  // Hessian, lower triangle.
+  // Hessian, lower triangle: every pair once, positions looked up by (row, col).
+  std::map<std::pair<int, int>, int> pos;
   auto addh = [&](int r, int c) {
-    hess_row_.push_back(std::max(r, c));
-    hess_col_.push_back(std::min(r, c));
+    const std::pair<int, int> key{std::max(r, c), std::min(r, c)};
+    if (pos.count(key)) return;
+    pos[key] = static_cast<int>(hess_row_.size());
+    hess_row_.push_back(key.first);
+    hess_col_.push_back(key.second);
   };
   for (int k = 0; k < N; ++k) {
     addh(iu(k), iu(k));
@@ -75,6 +86,73 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     addh(ic(k), ic(k));
   }
   for (int k = 1; k <= N; ++k) addh(is(k), is(k));
+  // Regulator rows: every pair of their variables (p_k, u_{k-m-1}, u_{k-m}).
+  h_reg_.assign(static_cast<std::size_t>(N), {-1, -1, -1, -1, -1, -1});
+  for (int k = 0; k < N; ++k) {
+    const int vp = k >= 1 ? ip(k) : -1;
+    const int vo = (split_ && k - delay_m_ - 1 >= 0) ? iu(k - delay_m_ - 1) : -1;
+    const int vn = k - delay_m_ >= 0 ? iu(k - delay_m_) : -1;
+    const int pairs[6][2] = {{vp, vp}, {vp, vo}, {vp, vn}, {vo, vo}, {vo, vn}, {vn, vn}};
+    for (int q = 0; q < 6; ++q)
+      if (pairs[q][0] >= 0 && pairs[q][1] >= 0) addh(pairs[q][0], pairs[q][1]);
+  }
+  auto at = [&](int r, int c) { return pos.at({std::max(r, c), std::min(r, c)}); };
+  for (int k = 0; k < N; ++k) {
+    h_uu_.push_back(at(iu(k), iu(k)));
+    h_uu1_.push_back(k >= 1 ? at(iu(k), iu(k - 1)) : -1);
+  }
+  for (int k = 1; k <= N; ++k) {
+    h_pp_.push_back(at(ip(k), ip(k)));
+    h_ll_.push_back(at(il(k), il(k)));
+    h_cl_.push_back(at(ic(k), il(k)));
+    h_cc_.push_back(at(ic(k), ic(k)));
+    h_ss_.push_back(at(is(k), is(k)));
+  }
+  for (int k = 0; k < N; ++k) {
+    const int vp = k >= 1 ? ip(k) : -1;
+    const int vo = (split_ && k - delay_m_ - 1 >= 0) ? iu(k - delay_m_ - 1) : -1;
+    const int vn = k - delay_m_ >= 0 ? iu(k - delay_m_) : -1;
+    const int pairs[6][2] = {{vp, vp}, {vp, vo}, {vp, vn}, {vo, vo}, {vo, vn}, {vn, vn}};
+    for (int q = 0; q < 6; ++q)
+      if (pairs[q][0] >= 0 && pairs[q][1] >= 0)
+        h_reg_[static_cast<std::size_t>(k)][static_cast<std::size_t>(q)] =
+            at(pairs[q][0], pairs[q][1]);
+  }
+}
+
+MpcProblem::RegulatorRow MpcProblem::regulator_row(double p, double u_old,
+                                                   double u_new) const noexcept {
+  RegulatorRow r{};
+  if (!split_) {
+    const RegulatorStage st = regulator_stage(p, u_new, h_new_s_, k_fill_, k_exhaust_, blend_kpa_);
+    r.value = st.q;
+    r.dp = st.dq_dp;
+    r.dnew = st.dq_du;
+    r.hpp = st.d2_pp;
+    r.hpn = st.d2_pu;
+    r.hnn = st.d2_uu;
+    return r;
+  }
+  // Two stages: u_old for the dead time's fraction of the tick, then u_new.
+  const RegulatorStage a = regulator_stage(p, u_old, h_old_s_, k_fill_, k_exhaust_, blend_kpa_);
+  const RegulatorStage b = regulator_stage(a.q, u_new, h_new_s_, k_fill_, k_exhaust_, blend_kpa_);
+  r.value = b.q;
+  r.dp = b.dq_dp * a.dq_dp;
+  r.dold = b.dq_dp * a.dq_du;
+  r.dnew = b.dq_du;
+  r.hpp = b.d2_pp * a.dq_dp * a.dq_dp + b.dq_dp * a.d2_pp;
+  r.hpo = b.d2_pp * a.dq_dp * a.dq_du + b.dq_dp * a.d2_pu;
+  r.hoo = b.d2_pp * a.dq_du * a.dq_du + b.dq_dp * a.d2_uu;
+  r.hpn = b.d2_pu * a.dq_dp;
+  r.hon = b.d2_pu * a.dq_du;
+  r.hnn = b.d2_uu;
+  return r;
+}
+
+MpcProblem::RegulatorRow MpcProblem::regulator_row_at(const double* x, int k) const noexcept {
+  auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
+  const double p = k >= 1 ? x[ip(k)] : tick_.p0_kpa;
+  return regulator_row(p, u_at(k - delay_m_ - 1), u_at(k - delay_m_));
 }
 
 double MpcProblem::past_u(int j) const noexcept {
@@ -109,13 +187,7 @@ void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) cons
     x_u[is(k)] = kInf;
   }
   for (int k = 0; k < N; ++k) {
-    // Known terms of the regulator recursion move to the right-hand side.
-    double rhs = k == 0 ? a_p_ * tick_.p0_kpa : 0.0;
-    const int j_old = k - delay_m_ - 1;
-    const int j_new = k - delay_m_;
-    if (split_ && j_old < 0) rhs += (a1_ - a_p_) * past_u(j_old);
-    if (j_new < 0) rhs += (1.0 - a1_) * past_u(j_new);
-    g_l[k] = g_u[k] = rhs;
+    g_l[k] = g_u[k] = 0.0;  // the known pressure and past commands enter g itself
     const double lrhs = k == 0 ? b_l_ * tick_.l0_mm : 0.0;
     g_l[N + k] = g_u[N + k] = lrhs;
     const double crhs = k == 0 ? b_c_ * tick_.creep0_mm : 0.0;
@@ -167,11 +239,7 @@ void MpcProblem::grad_f(const double* x, double* g) const noexcept {
 void MpcProblem::g(const double* x, double* out) const noexcept {
   const int N = n_;
   for (int k = 0; k < N; ++k) {
-    double v = x[ip(k + 1)];
-    if (k >= 1) v -= a_p_ * x[ip(k)];
-    if (split_ && k - delay_m_ - 1 >= 0) v -= (a1_ - a_p_) * x[iu(k - delay_m_ - 1)];
-    if (k - delay_m_ >= 0) v -= (1.0 - a1_) * x[iu(k - delay_m_)];
-    out[k] = v;
+    out[k] = x[ip(k + 1)] - regulator_row_at(x, k).value;
     const double lss = model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
     double w = x[il(k + 1)] - (1.0 - b_l_) * lss;
     if (k >= 1) w -= b_l_ * x[il(k)];
@@ -190,10 +258,11 @@ void MpcProblem::jac_values(const double* x, double* v) const noexcept {
   int i = 0;
   const int N = n_;
   for (int k = 0; k < N; ++k) {
+    const RegulatorRow r = regulator_row_at(x, k);
     v[i++] = 1.0;
-    if (k >= 1) v[i++] = -a_p_;
-    if (split_ && k - delay_m_ - 1 >= 0) v[i++] = -(a1_ - a_p_);
-    if (k - delay_m_ >= 0) v[i++] = -(1.0 - a1_);
+    if (k >= 1) v[i++] = -r.dp;
+    if (split_ && k - delay_m_ - 1 >= 0) v[i++] = -r.dold;
+    if (k - delay_m_ >= 0) v[i++] = -r.dnew;
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
@@ -221,23 +290,32 @@ void MpcProblem::jac_values(const double* x, double* v) const noexcept {
 
 void MpcProblem::hess_values(const double* x, double sigma, const double* lambda,
                              double* v) const noexcept {
-  int i = 0;
   const int N = n_;
+  std::fill(v, v + nnz_hess(), 0.0);
   for (int k = 0; k < N; ++k) {
     const double dd = (k + 1 < N) ? 2.0 : 1.0;  // u_k appears in du_k and du_{k+1}
-    v[i++] = sigma * (2.0 * s_.weight_du * dd + 2.0 * s_.weight_u);
-    if (k >= 1) v[i++] = sigma * (-2.0 * s_.weight_du);
+    v[h_uu_[static_cast<std::size_t>(k)]] += sigma * (2.0 * s_.weight_du * dd + 2.0 * s_.weight_u);
+    if (k >= 1) v[h_uu1_[static_cast<std::size_t>(k)]] += sigma * (-2.0 * s_.weight_du);
   }
-  for (int k = 1; k <= N; ++k)
-    v[i++] = -(lambda[N + k - 1] * (1.0 - b_l_) + lambda[2 * N + k - 1] * (1.0 - b_c_)) *
-             model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
   const double q2 = sigma * 2.0 * s_.weight_tracking;
   for (int k = 1; k <= N; ++k) {
-    v[i++] = q2 * (1.0 - cf_) * (1.0 - cf_);
-    v[i++] = q2 * (1.0 - cf_) * cf_;
-    v[i++] = q2 * cf_ * cf_;
+    const auto j = static_cast<std::size_t>(k - 1);
+    v[h_pp_[j]] += -(lambda[N + k - 1] * (1.0 - b_l_) + lambda[2 * N + k - 1] * (1.0 - b_c_)) *
+                   model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
+    v[h_ll_[j]] += q2 * (1.0 - cf_) * (1.0 - cf_);
+    v[h_cl_[j]] += q2 * (1.0 - cf_) * cf_;
+    v[h_cc_[j]] += q2 * cf_ * cf_;
+    v[h_ss_[j]] += sigma * 2.0 * s_.weight_slack_l2;
   }
-  for (int k = 1; k <= N; ++k) v[i++] = sigma * 2.0 * s_.weight_slack_l2;
+  // Regulator rows g_k = p_{k+1} - P(...): the Lagrangian gets -lambda_k d2P.
+  for (int k = 0; k < N; ++k) {
+    const RegulatorRow r = regulator_row_at(x, k);
+    const double lk = -lambda[k];
+    const double h[6] = {r.hpp, r.hpo, r.hpn, r.hoo, r.hon, r.hnn};
+    const std::array<int, 6>& at = h_reg_[static_cast<std::size_t>(k)];
+    for (std::size_t q = 0; q < 6; ++q)
+      if (at[q] >= 0) v[at[q]] += lk * h[q];
+  }
 }
 
 void MpcProblem::complete_from_u(double* x) const noexcept {
@@ -247,7 +325,7 @@ void MpcProblem::complete_from_u(double* x) const noexcept {
   auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
   const double d = tick_.disturbance_mm;
   for (int k = 0; k < n_; ++k) {
-    p = a_p_ * p + (a1_ - a_p_) * u_at(k - delay_m_ - 1) + (1.0 - a1_) * u_at(k - delay_m_);
+    p = regulator_row(p, u_at(k - delay_m_ - 1), u_at(k - delay_m_)).value;
     const double lss = model_.static_length_mm(p, tick_.load_n);
     l = b_l_ * l + (1.0 - b_l_) * lss;
     c = b_c_ * c + (1.0 - b_c_) * lss;

@@ -3,6 +3,7 @@
 // Jacobian and Hessian values in raw arrays. The Ipopt adapter (mpc.cpp) forwards to it; the
 // tests check its derivatives by finite differences. Not installed; internal to pamctl.
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -71,13 +72,25 @@ class MpcProblem {
   const MpcSettings& settings() const noexcept { return s_; }
 
  private:
+  // Regulator row k: p_{k+1} = P(p_k, u_old = u_{k-m-1}, u_new = u_{k-m}) and its first and
+  // second derivatives (o: u_old, n: u_new).
+  struct RegulatorRow {
+    double value, dp, dold, dnew, hpp, hpo, hpn, hoo, hon, hnn;
+  };
+  RegulatorRow regulator_row(double p, double u_old, double u_new) const noexcept;
+  RegulatorRow regulator_row_at(const double* x, int k) const noexcept;
   double past_u(int j) const noexcept;  // u_j for j < 0
   PlantModel model_;
   MpcSettings s_;
   int n_;
-  double a_p_, a1_, b_l_, b_c_, cf_;
+  double k_fill_, k_exhaust_, blend_kpa_, h_old_s_, h_new_s_;  // regulator
+  double b_l_, b_c_, cf_;
   int delay_m_;
   bool split_;  // the dead time has a fractional part: two u's per pressure step
+  // Hessian value positions: of (u_k, u_k), (u_k, u_{k-1}), (p_k, p_k), the length block, s_k
+  // and, per regulator row, of its pairs pp, po, pn, oo, on, nn (-1: not a variable pair).
+  std::vector<int> h_uu_, h_uu1_, h_pp_, h_ll_, h_cl_, h_cc_, h_ss_;
+  std::vector<std::array<int, 6>> h_reg_;
   MpcTickData tick_;
   std::vector<double> past_;  // u_{-1}, u_{-2}, ...
   std::vector<double> ref_;   // r_1..r_N

@@ -160,8 +160,8 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       const double r_ahead = reference_ahead(in, g.feedforward_lead_s);
       const double target = (r_ahead - c * model_creep_mm_) / (1.0 - c);
       p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
-      // Advance the reference model over this tick under u_ff: exact zero-order hold with the
-      // dead time split into m whole ticks and a fraction phi (as the MPC's regulator rows).
+      // Advance the reference model over this tick under u_ff: zero-order hold with the dead
+      // time split into m whole ticks and a fraction phi (as the MPC's regulator rows).
       if (!initialised_) std::fill(ff_history_.begin(), ff_history_.end(), model_p_kpa_);
       for (std::size_t j = ff_history_.size() - 1; j > 0; --j) ff_history_[j] = ff_history_[j - 1];
       ff_history_[0] = p_ss;
@@ -171,9 +171,9 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       const std::size_t last = ff_history_.size() - 1;
       const double u_new = ff_history_[std::min(m, last)];
       const double u_old = ff_history_[std::min(m + 1, last)];
-      const double ap = std::exp(-dt / pm.pressure_lag_s);
-      const double ap1 = std::pow(ap, 1.0 - phi);
-      model_p_kpa_ = ap * model_p_kpa_ + (ap1 - ap) * u_old + (1.0 - ap1) * u_new;
+      // Fill and exhaust lags: u_old for the dead time's fraction of the tick, then u_new.
+      if (phi > 1e-9) model_p_kpa_ = pm.regulator_step_kpa(model_p_kpa_, u_old, phi * dt);
+      model_p_kpa_ = pm.regulator_step_kpa(model_p_kpa_, u_new, (1.0 - phi) * dt);
       const double lss = pm.static_length_mm(model_p_kpa_, load);
       const double af = std::exp(-dt / pm.length_lag_s);
       const double ac = std::exp(-dt / pm.creep_time_s);

@@ -13,6 +13,8 @@
 #include <pamctl/error.hpp>
 #include <pamctl/rig_log.hpp>
 
+#include "regulator_stage.hpp"
+
 namespace pamctl {
 namespace {
 
@@ -36,6 +38,7 @@ PlantModel PlantModel::nominal() {
   PlantModel m;
   m.dead_time_s = 0.05;
   m.pressure_lag_s = 0.15;
+  m.exhaust_lag_s = 0.15;
   m.length_lag_s = 0.08;
   m.offset_mm = 100.0;
   m.load_slope_mm_per_n = 0.6;
@@ -66,12 +69,16 @@ PlantModel PlantModel::nominal() {
 PlantModel PlantModel::simulated_rig() {
   // `pamctl simulate --protocol train --seed 1 --rate-hz 100 --out train100.csv` then
   // `pamctl identify --data train100.csv --out plant.json` on the current simulator (100 Hz
-  // resolves the 80 ms dead time). Fit: one-step pressure RMSE 0.30 kPa, free-run length
+  // resolves the 80 ms dead time). Fit: one-step pressure RMSE 0.28 kPa (fill and exhaust
+  // lags and the slew-rate limit; 0.30 kPa with one lag), free-run length
   // RMSE 0.58 mm (the rest is mostly the braid hysteresis, left to the disturbance
   // estimate). tests/controllers/test_plant_model.cpp re-identifies and compares.
   PlantModel m;
   m.dead_time_s = 0.08;
-  m.pressure_lag_s = 0.285824;
+  m.pressure_lag_s = 0.297939;
+  m.exhaust_lag_s = 0.197596;
+  m.lag_blend_kpa = 2.0;
+  m.pressure_rate_kpa_per_s = 500.183;
   m.length_lag_s = 0.0994806;
   m.creep_fraction = 0.452344;
   m.creep_time_s = 7.05838;
@@ -84,7 +91,7 @@ PlantModel PlantModel::simulated_rig() {
   m.high_load_mm = {0, 7.39723, 10.8482, 0, 0, 0, 2.95052, 0, 0};
   m.fit_static_rmse_mm = 1.99871;
   m.fit_simulation_rmse_mm = 0.582502;
-  m.fit_pressure_rmse_kpa = 0.303575;
+  m.fit_pressure_rmse_kpa = 0.279998;
   m.source = "simulated_rig";
   return m;
 }
@@ -96,7 +103,14 @@ void PlantModel::validate() const {
   if (!std::isfinite(dead_time_s) || dead_time_s < 0.0 || dead_time_s > 5.0)
     fail("regulator.dead_time_s", "got " + num(dead_time_s) + ", expected 0 <= value <= 5 s");
   if (!std::isfinite(pressure_lag_s) || pressure_lag_s <= 0.0 || pressure_lag_s > 100.0)
-    fail("regulator.lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
+    fail("regulator.fill_lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(exhaust_lag_s) || exhaust_lag_s <= 0.0 || exhaust_lag_s > 100.0)
+    fail("regulator.exhaust_lag_s", "got " + num(exhaust_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
+    fail("regulator.blend_kpa", "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
+  if (std::isnan(pressure_rate_kpa_per_s) || pressure_rate_kpa_per_s <= 0.0)
+    fail("regulator.rate_limit_kpa_per_s",
+         "got " + num(pressure_rate_kpa_per_s) + ", expected > 0 kPa/s (absent: no limit)");
   if (!std::isfinite(length_lag_s) || length_lag_s <= 0.0 || length_lag_s > 100.0)
     fail("length.lag_s", "got " + num(length_lag_s) + ", expected 0 < value <= 100 s");
   if (!std::isfinite(creep_fraction) || creep_fraction < 0.0 || creep_fraction > 0.9)
@@ -130,6 +144,13 @@ void PlantModel::validate() const {
       fail("static_map.high_load_mm" + idx,
            "got " + num(high_load_mm[j]) + ", expected a finite weight >= 0 (monotone map)");
   }
+}
+
+double PlantModel::regulator_step_kpa(double pressure_kpa, double command_kpa,
+                                      double h_s) const noexcept {
+  return detail::regulator_stage_limited(pressure_kpa, command_kpa, h_s, 1.0 / pressure_lag_s,
+                                         1.0 / exhaust_lag_s, lag_blend_kpa,
+                                         pressure_rate_kpa_per_s);
 }
 
 double PlantModel::static_length_mm(double p, double load_n) const noexcept {
@@ -188,8 +209,13 @@ double PlantModel::inverse_static_kpa(double length_mm, double load_n, double mi
 std::string to_json(const PlantModel& m) {
   nlohmann::json j;
   j["format"] = "pamctl-plant";
-  j["version"] = 1;
-  j["regulator"] = {{"dead_time_s", m.dead_time_s}, {"lag_s", m.pressure_lag_s}};
+  j["version"] = 2;
+  j["regulator"] = {{"dead_time_s", m.dead_time_s},
+                    {"fill_lag_s", m.pressure_lag_s},
+                    {"exhaust_lag_s", m.exhaust_lag_s},
+                    {"blend_kpa", m.lag_blend_kpa}};
+  if (std::isfinite(m.pressure_rate_kpa_per_s))
+    j["regulator"]["rate_limit_kpa_per_s"] = m.pressure_rate_kpa_per_s;
   j["length"] = {{"lag_s", m.length_lag_s},
                  {"creep_fraction", m.creep_fraction},
                  {"creep_time_s", m.creep_time_s}};
@@ -251,13 +277,22 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
   if (!fmt.is_string() || fmt.get<std::string>() != "pamctl-plant")
     throw ModelError(name, "format", "expected \"pamctl-plant\", got " + fmt.dump());
   const double version = number(j, "", "version");
-  if (version != 1.0)
-    throw ModelError(name, "version", "got " + num(version) + ", this build reads version 1");
+  if (version != 1.0 && version != 2.0)
+    throw ModelError(name, "version", "got " + num(version) + ", this build reads versions 1, 2");
   PlantModel m;
   m.source = name;
   const auto& reg = at(j, "", "regulator");
   m.dead_time_s = number(reg, "regulator.", "dead_time_s");
-  m.pressure_lag_s = number(reg, "regulator.", "lag_s");
+  if (version == 1.0) {  // one lag for both directions
+    m.pressure_lag_s = number(reg, "regulator.", "lag_s");
+    m.exhaust_lag_s = m.pressure_lag_s;
+  } else {
+    m.pressure_lag_s = number(reg, "regulator.", "fill_lag_s");
+    m.exhaust_lag_s = number(reg, "regulator.", "exhaust_lag_s");
+    m.lag_blend_kpa = number(reg, "regulator.", "blend_kpa");
+    if (reg.contains("rate_limit_kpa_per_s"))
+      m.pressure_rate_kpa_per_s = number(reg, "regulator.", "rate_limit_kpa_per_s");
+  }
   const auto& len = at(j, "", "length");
   m.length_lag_s = number(len, "length.", "lag_s");
   // Optional (files written before the creep term have first-order length dynamics).
@@ -308,6 +343,12 @@ void IdentifySettings::validate() const {
                       "got " + std::to_string(basis_size) + ", expected 2 ... 40");
   if (!std::isfinite(ridge) || ridge < 0.0)
     throw ConfigError("IdentifySettings.ridge", "got " + num(ridge) + ", expected >= 0");
+  if (!std::isfinite(asymmetry_min_gain) || asymmetry_min_gain < 0.0 || asymmetry_min_gain >= 1.0)
+    throw ConfigError("IdentifySettings.asymmetry_min_gain",
+                      "got " + num(asymmetry_min_gain) + ", expected 0 <= value < 1");
+  if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
+    throw ConfigError("IdentifySettings.lag_blend_kpa",
+                      "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
 }
 
 namespace {
@@ -409,6 +450,34 @@ double pressure_residual(const std::vector<RunData>& runs, double ts, double d, 
   return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
 }
 
+// The same with separate fill and exhaust lags (the two-stage step of the dead time's split
+// interval, as the MPC's regulator rows).
+double pressure_residual_asymmetric(const std::vector<RunData>& runs, double ts, double d,
+                                    double tau_fill, double tau_exhaust, double blend_kpa,
+                                    double rate_kpa_per_s) {
+  const int m = static_cast<int>(std::floor(d / ts + 1e-9));
+  const double phi = d / ts - m;
+  const double kf = 1.0 / tau_fill;
+  const double ke = 1.0 / tau_exhaust;
+  double sse = 0.0;
+  std::size_t n = 0;
+  for (const RunData& r : runs) {
+    for (std::size_t k = static_cast<std::size_t>(m); k + 1 < r.p.size(); ++k) {
+      const double u_new = r.u[k + 1 - static_cast<std::size_t>(m)];
+      const double u_old = r.u[k - static_cast<std::size_t>(m)];
+      double q = r.p[k];
+      if (phi > 1e-9)
+        q = detail::regulator_stage_limited(q, u_old, phi * ts, kf, ke, blend_kpa, rate_kpa_per_s);
+      q = detail::regulator_stage_limited(q, u_new, (1.0 - phi) * ts, kf, ke, blend_kpa,
+                                          rate_kpa_per_s);
+      const double e = r.p[k + 1] - q;
+      sse += e * e;
+      ++n;
+    }
+  }
+  return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+}
+
 }  // namespace
 
 PlantModel identify_plant(const Dataset& data, const std::string& name,
@@ -496,7 +565,143 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   }
   m.dead_time_s = best_d;
   m.pressure_lag_s = best_tau;
+  m.exhaust_lag_s = best_tau;
+  m.lag_blend_kpa = settings.lag_blend_kpa;
   m.fit_pressure_rmse_kpa = std::sqrt(best_sse);
+  {
+    // Then the slew-rate limit and separate fill and exhaust lags, each kept only if it lowers
+    // the one-step mean square clearly (relative gain >= asymmetry_min_gain).
+    const double keep = 1.0 - settings.asymmetry_min_gain;
+    const double inf = std::numeric_limits<double>::infinity();
+    double lf = std::log(best_tau);  // log fill lag
+    double le = lf;                  // log exhaust lag
+    double rate = inf;
+    auto cost = [&](double a, double b, double r) {
+      return pressure_residual_asymmetric(runs, ts, best_d, std::exp(a), std::exp(b),
+                                          settings.lag_blend_kpa, r);
+    };
+    // Golden section of f on [lo, hi]; returns the minimiser.
+    auto golden = [](double lo, double hi, int iters, auto&& f) {
+      double a = lo + 0.382 * (hi - lo);
+      double b = lo + 0.618 * (hi - lo);
+      double fa = f(a);
+      double fb = f(b);
+      for (int it = 0; it < iters; ++it) {
+        if (fa < fb) {
+          hi = b;
+          b = a;
+          fb = fa;
+          a = lo + 0.382 * (hi - lo);
+          fa = f(a);
+        } else {
+          lo = a;
+          a = b;
+          fa = fb;
+          b = lo + 0.618 * (hi - lo);
+          fb = f(b);
+        }
+      }
+      return 0.5 * (lo + hi);
+    };
+    // Lags by coordinate descent on (log fill, log exhaust) from the current values.
+    auto fit_lags = [&](bool asymmetric) {
+      double half = 0.5;
+      for (int round = 0; round < (asymmetric ? 4 : 2); ++round, half *= 0.4) {
+        if (!asymmetric) {
+          lf = le = golden(lf - half, lf + half, 20, [&](double x) { return cost(x, x, rate); });
+          continue;
+        }
+        lf = golden(lf - half, lf + half, 20, [&](double x) { return cost(x, le, rate); });
+        le = golden(le - half, le + half, 20, [&](double x) { return cost(lf, x, rate); });
+      }
+    };
+    double sse = best_sse;
+    const bool asym = settings.fit_asymmetric_lag;
+    fit_lags(asym);  // fill and exhaust lags, no rate limit
+    double sse_lags = cost(lf, le, rate);
+    if (settings.fit_rate_limit) {
+      // A rate from 10 to 10^5 kPa/s (log) with these lags, the lags again with it, the rate
+      // again; kept only if clearly better than no limit.
+      const double lf0 = lf;
+      const double le0 = le;
+      // The cost is flat above the largest rate in the data: a grid first, then golden
+      // section between the best point's neighbours.
+      auto fit_rate = [&](double lo, double hi) {
+        const int n_grid = 24;
+        const double step = (std::log(hi) - std::log(lo)) / (n_grid - 1);
+        int best_i = 0;
+        double best_c = inf;
+        for (int i = 0; i < n_grid; ++i) {
+          const double c = cost(lf, le, std::exp(std::log(lo) + i * step));
+          if (c < best_c) {
+            best_c = c;
+            best_i = i;
+          }
+        }
+        const double x0 = std::log(lo) + best_i * step;
+        rate = std::exp(
+            golden(x0 - step, x0 + step, 16, [&](double x) { return cost(lf, le, std::exp(x)); }));
+      };
+      fit_rate(10.0, 1e5);
+      fit_lags(asym);
+      fit_rate(rate / 2.0, rate * 2.0);
+      const double sse_rate = cost(lf, le, rate);
+      if (sse_rate <= keep * sse_lags) {
+        sse_lags = sse_rate;
+      } else {
+        rate = inf;
+        lf = lf0;
+        le = le0;
+      }
+    }
+    if (asym) {
+      // Separate lags only if clearly better than one shared lag (with the same rate limit).
+      const double lf_a = lf;
+      const double le_a = le;
+      lf = le = 0.5 * (lf + le);
+      fit_lags(false);
+      const double sse_sym = cost(lf, le, rate);
+      if (sse_lags <= keep * sse_sym) {
+        lf = lf_a;
+        le = le_a;
+      } else {
+        sse_lags = sse_sym;
+      }
+    }
+    // The dead time again with the final regulator (the grid used one lag and no rate limit,
+    // which can shift it by a quarter sample): move to a better neighbour, refit the lags.
+    const bool two_lags = lf != le;
+    const double d_grid = best_d;
+    for (int move = 0; move < 4; ++move) {
+      const double d0 = best_d;
+      double best_move = sse_lags;
+      double d_move = d0;
+      for (double dd : {d0 - ts / 4.0, d0 + ts / 4.0}) {
+        if (dd < -1e-12 || dd > settings.max_dead_time_s + 1e-12) continue;
+        best_d = std::max(0.0, dd);
+        const double c = cost(lf, le, rate);
+        if (c < best_move) {
+          best_move = c;
+          d_move = best_d;
+        }
+      }
+      best_d = d_move;
+      if (d_move == d0) break;
+      fit_lags(two_lags);
+      sse_lags = cost(lf, le, rate);
+    }
+    sse = std::min(sse, sse_lags);
+    if (sse_lags > best_sse) {  // never worse than the grid's shared lag
+      lf = le = std::log(best_tau);
+      rate = inf;
+      best_d = d_grid;
+    }
+    m.dead_time_s = best_d;
+    m.pressure_lag_s = std::exp(lf);
+    m.exhaust_lag_s = std::exp(le);
+    m.pressure_rate_kpa_per_s = rate;
+    m.fit_pressure_rmse_kpa = std::sqrt(sse);
+  }
 
   // --- Static map and length dynamics (output error). For given lags and creep fraction the
   // model length is a linear filter of l_ss(p, F), hence linear in (offset, load slope, a, b):
@@ -669,7 +874,6 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
   const double u_cmd = std::isfinite(command_kpa) ? std::clamp(command_kpa, 0.0, 300.0) : 0.0;
   const long n = std::max(1L, std::lround(dt_s / kPlantStepS));
   const double h = dt_s / static_cast<double>(n);
-  const double ap = std::exp(-h / model_.pressure_lag_s);
   const double al = std::exp(-h / model_.length_lag_s);
   const double ac = std::exp(-h / model_.creep_time_s);
   for (long i = 0; i < n; ++i) {
@@ -677,7 +881,7 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
     delay_[delay_head_] = u_cmd;
     delay_head_ = (delay_head_ + 1) % delay_.size();
     const double u_delayed = delay_[delay_head_];
-    pressure_kpa_ = ap * pressure_kpa_ + (1.0 - ap) * u_delayed;
+    pressure_kpa_ = model_.regulator_step_kpa(pressure_kpa_, u_delayed, h);
     time_s_ += h;
     const double load = profile_.at(time_s_);
     const double lss = model_.static_length_mm(pressure_kpa_, load);

@@ -1,5 +1,7 @@
-// `pamctl identify`: fit the grey-box prediction model (regulator dead time and lag, monotone
-// static map, length lag) to a rig log and write it as a plant file (docs/plant-format.md).
+// `pamctl identify`: fit the grey-box prediction model (regulator dead time and fill/exhaust
+// lags, monotone static map, length lag) to a rig log and write it as a plant file
+// (docs/plant-format.md).
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -18,6 +20,9 @@ struct IdentifyArgs {
   int basis = 9;
   double max_dead_time_s = 1.0;
   bool no_creep = false;
+  bool symmetric_lag = false;
+  bool no_rate_limit = false;
+  double lag_blend_kpa = 2.0;
 };
 
 void run_identify(const IdentifyArgs& a) {
@@ -28,12 +33,21 @@ void run_identify(const IdentifyArgs& a) {
   s.basis_size = a.basis;
   s.max_dead_time_s = a.max_dead_time_s;
   s.fit_creep = !a.no_creep;
+  s.fit_asymmetric_lag = !a.symmetric_lag;
+  s.lag_blend_kpa = a.lag_blend_kpa;
+  s.fit_rate_limit = !a.no_rate_limit;
   s.validate();
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);
   std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
-  std::printf("  regulator   dead time %.3f s, lag %.3f s (one-step RMSE %.2f kPa)\n",
-              m.dead_time_s, m.pressure_lag_s, m.fit_pressure_rmse_kpa);
+  std::printf(
+      "  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s (one-step RMSE %.2f "
+      "kPa)\n",
+      m.dead_time_s, m.pressure_lag_s, m.exhaust_lag_s, m.fit_pressure_rmse_kpa);
+  if (std::isfinite(m.pressure_rate_kpa_per_s))
+    std::printf("              slew-rate limit %.0f kPa/s\n", m.pressure_rate_kpa_per_s);
+  else
+    std::printf("              no slew-rate limit\n");
   std::printf(
       "  length      lag %.3f s, creep %.2f with %.2f s; static map RMSE %.3f mm, "
       "free-run RMSE %.3f mm\n",
@@ -57,6 +71,12 @@ void setup_identify(CLI::App& app) {
   cmd->add_option("--max-dead-time-s", a->max_dead_time_s, "Dead-time search range [s]")
       ->capture_default_str();
   cmd->add_flag("--no-creep", a->no_creep, "Fit first-order length dynamics only (no creep term)");
+  cmd->add_flag("--symmetric-lag", a->symmetric_lag,
+                "Fit one regulator lag for filling and exhausting");
+  cmd->add_flag("--no-rate-limit", a->no_rate_limit, "Fit no slew-rate limit of the regulator");
+  cmd->add_option("--lag-blend-kpa", a->lag_blend_kpa,
+                  "Width of the smooth switch between the fill and exhaust lags [kPa]")
+      ->capture_default_str();
   cmd->callback([a] { run_identify(*a); });
 }
 

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include <pamctl/controllers/mpc.hpp>
@@ -45,13 +46,9 @@ MpcProblem make_problem(const PlantModel& model, const MpcSettings& s, std::vect
   return p;
 }
 
-TEST(MpcProblem, GradientJacobianAndHessianMatchFiniteDifferences) {
+void check_derivatives(const PlantModel& model) {
   MpcSettings s;
   s.horizon = 8;
-  PlantModel model = PlantModel::simulated_rig();
-  model.dead_time_s = 0.13;     // a fractional dead time exercises the split regulator rows
-  model.creep_fraction = 0.35;  // the creep state couples into cost, bounds and Hessian
-  model.creep_time_s = 3.0;
   std::vector<double> x;
   MpcProblem p = make_problem(model, s, &x);
   const int n = p.n();
@@ -125,12 +122,57 @@ TEST(MpcProblem, GradientJacobianAndHessianMatchFiniteDifferences) {
   }
 }
 
+TEST(MpcProblem, GradientJacobianAndHessianMatchFiniteDifferences) {
+  PlantModel model = PlantModel::simulated_rig();
+  model.creep_fraction = 0.35;  // the creep state couples into cost, bounds and Hessian
+  model.creep_time_s = 3.0;
+  for (double dead_time_s : {0.13, 0.2}) {  // fractional: split regulator rows; whole ticks
+    model.dead_time_s = dead_time_s;
+    // Equal lags (the linear regulator of version-1 files), then unequal fill and exhaust
+    // lags with a blend wide enough that the jittered pressures of make_problem() sit inside
+    // it, so the blend's derivative terms are exercised, and a sharp blend.
+    for (const auto& [fill_s, exhaust_s, blend_kpa] :
+         {std::tuple{0.3, 0.3, 2.0}, std::tuple{0.32, 0.18, 15.0}, std::tuple{0.32, 0.18, 2.0},
+          std::tuple{0.15, 0.4, 8.0}}) {
+      SCOPED_TRACE(testing::Message()
+                   << "dead time " << dead_time_s << " s, fill " << fill_s << " s, exhaust "
+                   << exhaust_s << " s, blend " << blend_kpa << " kPa");
+      model.pressure_lag_s = fill_s;
+      model.exhaust_lag_s = exhaust_s;
+      model.lag_blend_kpa = blend_kpa;
+      check_derivatives(model);
+    }
+  }
+}
+
+// The regulator rows are the exact step of the asymmetric regulator: for equal lags the linear
+// zero-order hold, and for unequal ones the rate of the direction the pressure moves in.
+TEST(MpcProblem, RegulatorRowsStepTheFillAndExhaustLags) {
+  PlantModel model = PlantModel::simulated_rig();
+  model.dead_time_s = 0.0;
+  model.pressure_lag_s = 0.3;
+  model.exhaust_lag_s = 0.2;
+  model.lag_blend_kpa = 2.0;
+  MpcSettings s;
+  s.horizon = 4;
+  std::vector<double> x;
+  MpcProblem p = make_problem(model, s, &x);  // p0 = 120 kPa
+  for (double u : {200.0, 40.0}) {
+    for (int k = 0; k < s.horizon; ++k) x[static_cast<std::size_t>(p.iu(k))] = u;
+    p.complete_from_u(x.data());
+    const double tau = u > 120.0 ? 0.3 : 0.2;
+    const double expected = u + (120.0 - u) * std::exp(-0.1 / tau);
+    EXPECT_NEAR(x[static_cast<std::size_t>(p.ip(1))], expected, 1e-6 * std::abs(u - 120.0)) << u;
+  }
+}
+
 // A model whose static map is linear to 1e-7 over 0-300 kPa (a very wide logistic): the
 // program is then an equality-constrained quadratic with a closed-form solution.
 PlantModel linear_model() {
   PlantModel m;
   m.dead_time_s = 0.2;  // two whole ticks at 10 Hz
   m.pressure_lag_s = 0.3;
+  m.exhaust_lag_s = 0.3;  // one lag: the regulator is linear
   m.length_lag_s = 0.15;
   m.offset_mm = 100.0;
   m.load_slope_mm_per_n = 0.0;

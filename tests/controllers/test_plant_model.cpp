@@ -2,7 +2,10 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/dataset.hpp>
@@ -51,8 +54,59 @@ TEST(PlantModel, JsonRoundTrip) {
   const PlantModel back = load_plant_model(path);
   EXPECT_DOUBLE_EQ(back.dead_time_s, m.dead_time_s);
   EXPECT_DOUBLE_EQ(back.length_lag_s, m.length_lag_s);
+  EXPECT_DOUBLE_EQ(back.pressure_lag_s, m.pressure_lag_s);
+  EXPECT_DOUBLE_EQ(back.exhaust_lag_s, m.exhaust_lag_s);
+  EXPECT_DOUBLE_EQ(back.lag_blend_kpa, m.lag_blend_kpa);
   for (double p : {0.0, 100.0, 250.0})
     EXPECT_DOUBLE_EQ(back.static_length_mm(p, 2.0), m.static_length_mm(p, 2.0));
+}
+
+// Version-1 files have one regulator lag: it is both the fill and the exhaust lag.
+TEST(PlantModel, VersionOneFilesLoadWithEqualFillAndExhaustLags) {
+  const std::string v1 = R"({"format": "pamctl-plant", "version": 1,
+    "regulator": {"dead_time_s": 0.08, "lag_s": 0.27},
+    "length": {"lag_s": 0.1},
+    "static_map": {"form": "logistic-basis", "offset_mm": 100, "load_slope_mm_per_n": 0.5,
+                   "load_ref_n": 3, "width_kpa": 40, "centers_kpa": [0, 100],
+                   "low_load_mm": [5, 6], "high_load_mm": [4, 5]}})";
+  const PlantModel m = parse_plant_model(v1, "v1.json");
+  EXPECT_DOUBLE_EQ(m.pressure_lag_s, 0.27);
+  EXPECT_DOUBLE_EQ(m.exhaust_lag_s, 0.27);
+  // Equal lags: the step is the linear exact zero-order hold in both directions.
+  for (double u : {250.0, 10.0})
+    EXPECT_NEAR(m.regulator_step_kpa(120.0, u, 0.1), u + (120.0 - u) * std::exp(-0.1 / 0.27),
+                1e-12);
+  std::string no_lag = v1;
+  no_lag.replace(no_lag.find("\"lag_s\": 0.27"), 13, "\"fill_lag_s\": 0.27");
+  try {
+    (void)parse_plant_model(no_lag, "v1.json");
+    FAIL() << "a version-1 file needs regulator.lag_s";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.field(), "regulator.lag_s");
+  }
+  std::string v3 = v1;
+  v3.replace(v3.find("\"version\": 1"), 12, "\"version\": 3");
+  EXPECT_THROW((void)parse_plant_model(v3, "v3.json"), ModelError);
+}
+
+TEST(PlantModel, RegulatorStepUsesTheLagOfItsDirection) {
+  PlantModel m = PlantModel::nominal();
+  m.pressure_lag_s = 0.3;
+  m.exhaust_lag_s = 0.2;
+  m.lag_blend_kpa = 2.0;
+  EXPECT_NEAR(m.regulator_step_kpa(100.0, 200.0, 0.1), 200.0 - 100.0 * std::exp(-0.1 / 0.3), 1e-9);
+  EXPECT_NEAR(m.regulator_step_kpa(100.0, 0.0, 0.1), 100.0 * std::exp(-0.1 / 0.2), 1e-9);
+  EXPECT_DOUBLE_EQ(m.regulator_step_kpa(80.0, 80.0, 0.1), 80.0);
+  // Continuous through the switch: a step an epsilon either side of the command.
+  EXPECT_NEAR(m.regulator_step_kpa(80.0 - 1e-6, 80.0, 0.1),
+              m.regulator_step_kpa(80.0 + 1e-6, 80.0, 0.1), 3e-6);
+  m.exhaust_lag_s = -1.0;
+  try {
+    m.validate();
+    FAIL();
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.field(), "regulator.exhaust_lag_s");
+  }
 }
 
 TEST(PlantModel, LoaderErrorsNameFileAndField) {
@@ -85,6 +139,7 @@ TEST(PlantModel, IdentifyRecoversAKnownModel) {
   PlantModel truth = PlantModel::nominal();
   truth.dead_time_s = 0.08;
   truth.pressure_lag_s = 0.25;
+  truth.exhaust_lag_s = 0.25;
   truth.length_lag_s = 0.1;
   ModelPlant plant(truth);
   Dataset data;
@@ -107,16 +162,62 @@ TEST(PlantModel, IdentifyRecoversAKnownModel) {
   const PlantModel m = identify_plant(data, "known");
   EXPECT_NEAR(m.dead_time_s, 0.08, 0.0051);
   EXPECT_NEAR(m.pressure_lag_s, 0.25, 0.01);
+  // Symmetric data: no asymmetry is fitted (falls back to one lag exactly).
+  EXPECT_EQ(m.exhaust_lag_s, m.pressure_lag_s);
+  EXPECT_FALSE(std::isfinite(m.pressure_rate_kpa_per_s)) << m.pressure_rate_kpa_per_s;
   EXPECT_NEAR(m.length_lag_s, 0.1, 0.03);
   EXPECT_LT(m.fit_simulation_rmse_mm, 0.1);
   for (double p : {20.0, 100.0, 200.0, 280.0})
     EXPECT_NEAR(m.static_length_mm(p, 1.9), truth.static_length_mm(p, 1.9), 0.15) << p;
 }
 
+// Data from a regulator that fills slower (or faster) than it exhausts, with or without a
+// slew-rate limit: lags and limit are recovered.
+TEST(PlantModel, IdentifyRecoversUnequalFillAndExhaustLags) {
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  for (const auto& [fill_s, exhaust_s, rate_kpa_per_s] :
+       {std::tuple{0.3, 0.2, kNone}, std::tuple{0.15, 0.35, 400.0}}) {
+    PlantModel truth = PlantModel::nominal();
+    truth.dead_time_s = 0.06;
+    truth.pressure_lag_s = fill_s;
+    truth.exhaust_lag_s = exhaust_s;
+    truth.pressure_rate_kpa_per_s = rate_kpa_per_s;
+    truth.length_lag_s = 0.1;
+    ModelPlant plant(truth, 0.0, 0.2);  // with pressure noise
+    Dataset data;
+    std::uint64_t state = 7;
+    plant.set_load(1.7);
+    plant.reset(2);
+    double u = 0.0;
+    for (int k = 0; k < 2000; ++k) {  // 100 Hz, random levels every second
+      if (k % 100 == 0) {
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        u = 300.0 * static_cast<double>(state >> 11) / 9007199254740992.0;
+      }
+      data.append(plant.step(u, 0.01), 0, "random");
+    }
+    const PlantModel m = identify_plant(data, "asymmetric");
+    EXPECT_NEAR(m.dead_time_s, 0.06, 0.0051);
+    EXPECT_NEAR(m.pressure_lag_s, fill_s, 0.03 * fill_s)
+        << m.dead_time_s << " " << m.exhaust_lag_s << " " << m.pressure_rate_kpa_per_s;
+    EXPECT_NEAR(m.exhaust_lag_s, exhaust_s, 0.03 * exhaust_s);
+    if (std::isfinite(rate_kpa_per_s))
+      EXPECT_NEAR(m.pressure_rate_kpa_per_s, rate_kpa_per_s, 0.03 * rate_kpa_per_s);
+    else
+      EXPECT_FALSE(std::isfinite(m.pressure_rate_kpa_per_s)) << m.pressure_rate_kpa_per_s;
+    IdentifySettings one_lag;
+    one_lag.fit_asymmetric_lag = false;
+    const PlantModel sym = identify_plant(data, "asymmetric", one_lag);
+    EXPECT_EQ(sym.exhaust_lag_s, sym.pressure_lag_s);
+    EXPECT_GT(sym.fit_pressure_rmse_kpa, 1.5 * m.fit_pressure_rmse_kpa);
+  }
+}
+
 TEST(PlantModel, IdentifyRecoversAKnownCreep) {
   PlantModel truth = PlantModel::nominal();
   truth.dead_time_s = 0.06;
   truth.pressure_lag_s = 0.2;
+  truth.exhaust_lag_s = 0.2;
   truth.length_lag_s = 0.08;
   truth.creep_fraction = 0.3;
   truth.creep_time_s = 4.0;
@@ -165,6 +266,9 @@ TEST(PlantModel, SimulatedRigPresetMatchesAFreshIdentification) {
   const PlantModel preset = PlantModel::simulated_rig();
   EXPECT_NEAR(fresh.dead_time_s, preset.dead_time_s, 0.003);
   EXPECT_NEAR(fresh.pressure_lag_s, preset.pressure_lag_s, 0.02 * preset.pressure_lag_s);
+  EXPECT_NEAR(fresh.exhaust_lag_s, preset.exhaust_lag_s, 0.02 * preset.exhaust_lag_s);
+  EXPECT_NEAR(fresh.pressure_rate_kpa_per_s, preset.pressure_rate_kpa_per_s,
+              0.03 * preset.pressure_rate_kpa_per_s);
   EXPECT_NEAR(fresh.length_lag_s, preset.length_lag_s, 0.1 * preset.length_lag_s);
   EXPECT_NEAR(fresh.creep_fraction, preset.creep_fraction, 0.03);
   EXPECT_NEAR(fresh.creep_time_s, preset.creep_time_s, 0.1 * preset.creep_time_s);

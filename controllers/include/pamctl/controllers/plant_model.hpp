@@ -4,7 +4,10 @@
 /// inverts, identified from a rig log by `pamctl identify` (file format: docs/plant-format.md).
 ///
 /// Model (continuous time, controller-rate discretisation in the MPC):
-///   regulator   dp/dt = (u(t - dead_time_s) - p) / pressure_lag_s
+///   regulator   dp/dt = k(u_d - p) (u_d - p),   u_d = u(t - dead_time_s),
+///               1 / k(e) blends from exhaust_lag_s (e < 0) to pressure_lag_s (fill, e > 0):
+///               k(e) = 1/exhaust_lag_s + (1/pressure_lag_s - 1/exhaust_lag_s) sigma(e /
+///               lag_blend_kpa) (equal lags: the first-order lag of version-1 plant files)
 ///   length      l = (1 - c) x_f + c x_c,   dx_f/dt = (l_ss(p, F) - x_f) / length_lag_s,
 ///                                            dx_c/dt = (l_ss(p, F) - x_c) / creep_time_s
 ///               (c = creep_fraction: the share of a length change that comes only through the
@@ -18,6 +21,7 @@
 /// absorbs it.
 
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -29,8 +33,16 @@ namespace pamctl {
 
 /// The identified model's parameters (units in the names).
 struct PlantModel {
-  double dead_time_s = 0.05;         ///< regulator dead time [s]
-  double pressure_lag_s = 0.2;       ///< regulator + line first-order lag [s]
+  double dead_time_s = 0.05;  ///< regulator dead time [s]
+  /// Regulator + line first-order lag while filling (command above the pressure) [s]; in
+  /// version-1 plant files the only lag, for both directions.
+  double pressure_lag_s = 0.2;
+  double exhaust_lag_s = 0.2;  ///< the lag while exhausting (command below the pressure) [s]
+  double lag_blend_kpa = 2.0;  ///< width of the smooth switch between the two lags [kPa], > 0
+  /// The regulator's slew-rate limit |dp/dt| [kPa/s], > 0 (infinity: none). Simulated by
+  /// ModelPlant and the PID's reference model; the MPC's prediction leaves it out (its own
+  /// command-rate bound keeps the regulator below it in most moves).
+  double pressure_rate_kpa_per_s = std::numeric_limits<double>::infinity();
   double length_lag_s = 0.05;        ///< fast length dynamics [s]
   double creep_fraction = 0.0;       ///< c: share of the length change that creeps, [0, 0.9]
   double creep_time_s = 4.0;         ///< creep time constant [s], > length_lag_s
@@ -56,12 +68,18 @@ struct PlantModel {
   /// prediction model of `pamctl track` and the PID feedforward.
   static PlantModel simulated_rig();
 
-  /// Throws ModelError(file = `source`, field) unless the lags are > 0 and finite, the dead
+  /// Throws ModelError(file = `source`, field) unless the lags are > 0 and finite (blend width
+  /// > 0), the dead
   /// time is in [0, 5] s, the creep fraction in [0, 0.9] with a creep time >= the length lag, the
   /// basis vectors have equal non-zero size, weights are >= 0 and finite, width > 0 and load_ref_n
   /// > 0.
   void validate() const;
 
+  /// The regulator's pressure after `h_s` seconds at the constant (already delayed) command
+  /// `command_kpa` from `pressure_kpa` [kPa]: q = u - e exp(-h k(e)), e = u - p (exact for
+  /// equal lags, and for a hard fill/exhaust switch), its change clamped to
+  /// pressure_rate_kpa_per_s * h (exact for small h). Real-time safe.
+  double regulator_step_kpa(double pressure_kpa, double command_kpa, double h_s) const noexcept;
   /// l_ss(p, F) [mm]. Real-time safe.
   double static_length_mm(double pressure_kpa, double load_n) const noexcept;
   /// d l_ss / dp [mm/kPa] (<= 0). Real-time safe.
@@ -91,14 +109,24 @@ struct IdentifySettings {
   bool fit_creep = true;         ///< also fit creep_fraction and creep_time_s (else c = 0)
   int basis_size = 9;            ///< number of logistic basis functions
   double ridge = 1e-6;           ///< ridge on the basis weights (relative to the data scale)
+  /// Fit separate fill and exhaust lags; they are kept only if they lower the one-step pressure
+  /// error's mean square by at least `asymmetry_min_gain` (relative) over one shared lag.
+  bool fit_asymmetric_lag = true;
+  double asymmetry_min_gain = 0.02;  ///< relative mean-square gain needed, [0, 1)
+  /// Fit the regulator's slew-rate limit (kept only if it lowers the one-step mean square by
+  /// asymmetry_min_gain; else infinity). Fitting the lags without it on data where it acts
+  /// lengthens them.
+  bool fit_rate_limit = true;
+  double lag_blend_kpa = 2.0;  ///< PlantModel::lag_blend_kpa of the result [kPa], > 0
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
-  /// ridge >= 0.
+  /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0.
   void validate() const;
 };
 
 /// Fits the grey-box model to a rig log with columns time_s, command_kpa, pressure_kpa,
 /// load_n, length_mm (runs respected: nothing crosses a run boundary). Regulator dead time by
-/// grid search and lag by least squares on the measured pressure; the length dynamics (lag,
+/// grid search and one lag by least squares on the measured pressure, then separate fill and
+/// exhaust lags (kept only if they fit clearly better); the length dynamics (lag,
 /// creep fraction and time) by a grid search whose every candidate fits the static map by
 /// non-negative least squares to the free-run (output-error) length driven by the measured
 /// pressure (the model length is linear in the static map's weights), keeping the best. Throws

@@ -70,27 +70,30 @@ PlantModel PlantModel::simulated_rig() {
   // `pamctl simulate --protocol train --seed 1 --rate-hz 100 --out train100.csv` then
   // `pamctl identify --data train100.csv --out plant.json` on the current simulator (100 Hz
   // resolves the 80 ms dead time). Fit: one-step pressure RMSE 0.28 kPa (fill and exhaust
-  // lags and the slew-rate limit; 0.30 kPa with one lag), free-run length
-  // RMSE 0.58 mm (the rest is mostly the braid hysteresis, left to the disturbance
+  // lags and the slew-rate limit; 0.30 kPa with one lag). The length dynamics are chosen by
+  // the predicted change over pressure holds (IdentifySettings::prediction_horizon_s), which
+  // separates the rubber's creep from the braid hysteresis: creep 0.30 (the free-run
+  // criterion took 0.45 of hysteresis for creep, and the MPC then overshot steps by 2 mm),
+  // free-run length RMSE 0.89 mm (the rest is mostly the hysteresis, left to the disturbance
   // estimate). tests/controllers/test_plant_model.cpp re-identifies and compares.
   PlantModel m;
   m.dead_time_s = 0.08;
-  m.pressure_lag_s = 0.297939;
-  m.exhaust_lag_s = 0.197596;
-  m.lag_blend_kpa = 2.0;
-  m.pressure_rate_kpa_per_s = 500.183;
-  m.length_lag_s = 0.0994806;
-  m.creep_fraction = 0.452344;
-  m.creep_time_s = 7.05838;
-  m.offset_mm = 100.756;
-  m.load_slope_mm_per_n = 0.0872557;
+  m.pressure_lag_s = 0.297894;
+  m.exhaust_lag_s = 0.197507;
+  m.lag_blend_kpa = 2;
+  m.pressure_rate_kpa_per_s = 500.122;
+  m.length_lag_s = 0.112033;
+  m.creep_fraction = 0.3;
+  m.creep_time_s = 5.44276;
+  m.offset_mm = 100.35;
+  m.load_slope_mm_per_n = 0.295908;
   m.load_ref_n = 2.62108;
   m.width_kpa = 37.575;
   m.centers_kpa = {0, 37.575, 75.15, 112.725, 150.3, 187.875, 225.45, 263.025, 300.6};
-  m.low_load_mm = {0, 8.16901, 12.1006, 0, 0, 0, 0.812288, 3.05992, 0};
-  m.high_load_mm = {0, 7.39723, 10.8482, 0, 0, 0, 2.95052, 0, 0};
-  m.fit_static_rmse_mm = 1.99871;
-  m.fit_simulation_rmse_mm = 0.582502;
+  m.low_load_mm = {0, 5.19273, 14.1607, 0, 0, 0, 0.549511, 1.89839, 0};
+  m.high_load_mm = {11.3072, 0, 9.76968, 0, 0, 0, 3.24837, 0.188699, 0};
+  m.fit_static_rmse_mm = 1.82193;
+  m.fit_simulation_rmse_mm = 0.885319;
   m.fit_pressure_rmse_kpa = 0.279998;
   m.source = "simulated_rig";
   return m;
@@ -346,6 +349,10 @@ void IdentifySettings::validate() const {
   if (!std::isfinite(asymmetry_min_gain) || asymmetry_min_gain < 0.0 || asymmetry_min_gain >= 1.0)
     throw ConfigError("IdentifySettings.asymmetry_min_gain",
                       "got " + num(asymmetry_min_gain) + ", expected 0 <= value < 1");
+  if (!std::isfinite(prediction_horizon_s) || prediction_horizon_s < 0.0 ||
+      prediction_horizon_s > 60.0)
+    throw ConfigError("IdentifySettings.prediction_horizon_s",
+                      "got " + num(prediction_horizon_s) + ", expected 0 ... 60 s");
   if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
     throw ConfigError("IdentifySettings.lag_blend_kpa",
                       "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
@@ -734,7 +741,28 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   struct Candidate {
     double lag_s, creep, creep_s;
   };
-  double best_sim = std::numeric_limits<double>::infinity();
+  double best_score = std::numeric_limits<double>::infinity();
+  const int pred_steps = static_cast<int>(std::lround(settings.prediction_horizon_s / ts));
+  std::vector<double> y_model;
+  // Where the pressure stays within hold_band_kpa of its value at each sample: with the
+  // pressure held, the length still moves only by creep (hysteresis does not act), so the
+  // predicted change over such windows separates creep from the braid's hysteresis.
+  std::vector<std::vector<std::size_t>> hold_end;
+  for (const RunData& r : runs) {
+    std::vector<std::size_t> e(r.p.size(), 0);
+    for (std::size_t i = 0; i < r.p.size(); ++i) {
+      std::size_t j = i;
+      if (settings.hold_band_kpa > 0.0) {
+        while (j + 1 < r.p.size() && j < i + static_cast<std::size_t>(pred_steps) &&
+               std::abs(r.p[j + 1] - r.p[i]) <= settings.hold_band_kpa)
+          ++j;
+      } else {
+        j = r.p.size();
+      }
+      e[i] = j;
+    }
+    hold_end.push_back(std::move(e));
+  }
   PlantModel best = m;
   Eigen::MatrixXd G(nx, nx);
   Eigen::VectorXd b(nx), xf(nx), xc(nx), z(nx);
@@ -771,28 +799,46 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
     // Free-run simulation driven by the measured pressure (the same filter, on l_ss).
     double sse = 0.0;
     double sse_static = 0.0;
+    double sse_pred = 0.0;
     std::size_t n = 0;
+    std::size_t n_pred = 0;
     for (const RunData& r : runs) {
       double f = cand.static_length_mm(r.p[0], r.f[0]);
       double k = f;
+      y_model.assign(r.l.size(), 0.0);
+      y_model[0] = f;
       for (std::size_t i = 1; i < r.l.size(); ++i) {
         const double lss = cand.static_length_mm(r.p[i], r.f[i]);
         f = a * f + (1.0 - a) * lss;
         k = ac * k + (1.0 - ac) * lss;
-        const double e = (1.0 - c.creep) * f + c.creep * k - r.l[i];
+        y_model[i] = (1.0 - c.creep) * f + c.creep * k;
+        const double e = y_model[i] - r.l[i];
         sse += e * e;
         sse_static += (lss - r.l[i]) * (lss - r.l[i]);
         ++n;
       }
+      // The MPC predicts from the measured length, its offset from the model held (the
+      // output disturbance): the error of the predicted change over the horizon.
+      const std::vector<std::size_t>& hold = hold_end[static_cast<std::size_t>(&r - runs.data())];
+      for (std::size_t i = 0; pred_steps > 0 && i < r.l.size(); ++i)
+        for (int q = 1; q <= 4; ++q) {
+          const std::size_t j = i + static_cast<std::size_t>(q * pred_steps / 4);
+          if (j >= r.l.size() || j > hold[i]) break;
+          const double e = (y_model[j] - y_model[i]) - (r.l[j] - r.l[i]);
+          sse_pred += e * e;
+          ++n_pred;
+        }
     }
     const double rmse = std::sqrt(sse / static_cast<double>(n));
-    if (rmse < best_sim) {
-      best_sim = rmse;
+    const double score =
+        n_pred > 0 ? std::sqrt(sse_pred / static_cast<double>(n_pred)) : rmse;  // selection
+    if (score < best_score) {
+      best_score = score;
       best = cand;
       best.fit_simulation_rmse_mm = rmse;
       best.fit_static_rmse_mm = std::sqrt(sse_static / static_cast<double>(n));
     }
-    return rmse;
+    return score;
   };
   // Coarse grid, then coordinate refinement around the best candidate.
   const double lag_min = std::max(0.005, 0.2 * ts);

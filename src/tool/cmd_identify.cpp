@@ -23,6 +23,8 @@ struct IdentifyArgs {
   bool symmetric_lag = false;
   bool no_rate_limit = false;
   double lag_blend_kpa = 2.0;
+  double prediction_horizon_s = 4.0;
+  double hold_band_kpa = 2.0;
 };
 
 void run_identify(const IdentifyArgs& a) {
@@ -36,6 +38,8 @@ void run_identify(const IdentifyArgs& a) {
   s.fit_asymmetric_lag = !a.symmetric_lag;
   s.lag_blend_kpa = a.lag_blend_kpa;
   s.fit_rate_limit = !a.no_rate_limit;
+  s.prediction_horizon_s = a.prediction_horizon_s;
+  s.hold_band_kpa = a.hold_band_kpa;
   s.validate();
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);
@@ -74,6 +78,14 @@ void setup_identify(CLI::App& app) {
   cmd->add_flag("--symmetric-lag", a->symmetric_lag,
                 "Fit one regulator lag for filling and exhausting");
   cmd->add_flag("--no-rate-limit", a->no_rate_limit, "Fit no slew-rate limit of the regulator");
+  cmd->add_option("--prediction-horizon-s", a->prediction_horizon_s,
+                  "Choose the length dynamics by the error of the change predicted over this "
+                  "horizon [s] (0: by the free-run error)")
+      ->capture_default_str();
+  cmd->add_option("--hold-band-kpa", a->hold_band_kpa,
+                  "With --prediction-horizon-s: only windows with the pressure held within this "
+                  "band [kPa] (0: all)")
+      ->capture_default_str();
   cmd->add_option("--lag-blend-kpa", a->lag_blend_kpa,
                   "Width of the smooth switch between the fill and exhaust lags [kPa]")
       ->capture_default_str();

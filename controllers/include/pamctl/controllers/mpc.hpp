@@ -55,11 +55,14 @@ struct MpcSettings {
   double rate_kpa_per_s = 500.0;   ///< hard |du|/dt bound [kPa/s] (the regulator's own limit)
   double length_min_mm = 80.0;     ///< soft lower length bound [mm]
   double length_max_mm = 102.0;    ///< soft upper length bound [mm]
-  double disturbance_gain = 0.3;   ///< output-disturbance observer gain per tick, (0, 1]
-  double nominal_load_n = 1.9;     ///< load used when the input's load is NaN [N]
-  double deadline_ms = 50.0;       ///< wall-clock budget per solve [ms]
-  int max_iter = 100;              ///< Ipopt max_iter
-  double tol = 1e-5;               ///< Ipopt tol (1e-6 costs a third iteration per tick here)
+  /// Output-disturbance observer gain per tick, (0, 1]: 1 takes the estimate minus the model
+  /// each tick (best on the simulator with the truth and the LSTM estimate, see
+  /// docs/controllers.md).
+  double disturbance_gain = 1.0;
+  double nominal_load_n = 1.9;  ///< load used when the input's load is NaN [N]
+  double deadline_ms = 50.0;    ///< wall-clock budget per solve [ms]
+  int max_iter = 100;           ///< Ipopt max_iter
+  double tol = 1e-5;            ///< Ipopt tol (1e-6 costs a third iteration per tick here)
 
   /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
   /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,

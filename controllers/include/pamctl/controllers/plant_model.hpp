@@ -117,6 +117,14 @@ struct IdentifySettings {
   /// asymmetry_min_gain; else infinity). Fitting the lags without it on data where it acts
   /// lengthens them.
   bool fit_rate_limit = true;
+  /// How the length dynamics (lag, creep fraction and time) are chosen: 0 by the free-run
+  /// length error; > 0 by the error of the length change the model predicts over 1/4 ... 4/4
+  /// of this horizon [s] from each sample (the MPC's view: it predicts from the measured
+  /// length with the model's offset held as the output disturbance), [0, 60].
+  double prediction_horizon_s = 4.0;
+  /// With prediction_horizon_s > 0: count only windows over which the pressure stays within
+  /// this band of its start [kPa] (0: all windows).
+  double hold_band_kpa = 2.0;
   double lag_blend_kpa = 2.0;  ///< PlantModel::lag_blend_kpa of the result [kPa], > 0
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
   /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0.

@@ -12,6 +12,7 @@
 #include <pamctl/error.hpp>
 
 #include "mpc_problem.hpp"
+#include "regulator_stage.hpp"
 
 namespace pamctl {
 namespace {
@@ -234,6 +235,7 @@ struct MpcController::Impl {
   bool state_init = false;         // model length and disturbance initialised
   double model_length_mm = 100.0;  // fast length state of the model
   double model_creep_mm = 100.0;   // creep state of the model
+  double prev_lss_mm = 100.0;      // static length at the last tick's pressure
   double disturbance_mm = 0.0;
   MpcSolveInfo info;
 };
@@ -279,8 +281,8 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   }
   const double load = std::isfinite(in.load_n) ? in.load_n : s.nominal_load_n;
   const PlantModel& model = m.problem.model();
-  const double b = std::exp(-s.dt_s / model.length_lag_s);
-  const double bc = std::exp(-s.dt_s / model.creep_time_s);
+  const detail::HoldWeights hl = detail::first_order_hold(model.length_lag_s, s.dt_s);
+  const detail::HoldWeights hc = detail::first_order_hold(model.creep_time_s, s.dt_s);
   const double cf = model.creep_fraction;
   // Offset-free action: the model's length states run on the measured pressure; the
   // disturbance is what the estimate says beyond them (hysteresis, model error), low-pass
@@ -292,11 +294,14 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     m.disturbance_mm = in.length_est_mm - lss;
     m.state_init = true;
   } else {
-    m.model_length_mm = b * m.model_length_mm + (1.0 - b) * lss;
-    m.model_creep_mm = bc * m.model_creep_mm + (1.0 - bc) * lss;
+    // First-order hold between the last tick's static length and this one's (as the
+    // program's length rows).
+    m.model_length_mm = hl.a * m.model_length_mm + hl.w0 * m.prev_lss_mm + hl.w1 * lss;
+    m.model_creep_mm = hc.a * m.model_creep_mm + hc.w0 * m.prev_lss_mm + hc.w1 * lss;
     const double model_mm = (1.0 - cf) * m.model_length_mm + cf * m.model_creep_mm;
     m.disturbance_mm += s.disturbance_gain * (in.length_est_mm - model_mm - m.disturbance_mm);
   }
+  m.prev_lss_mm = lss;
   const int N = s.horizon;
   for (int k = 0; k < N; ++k)
     m.reference[static_cast<std::size_t>(k)] =

@@ -20,8 +20,14 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
   k_fill_ = 1.0 / model_.pressure_lag_s;
   k_exhaust_ = 1.0 / model_.exhaust_lag_s;
   blend_kpa_ = model_.lag_blend_kpa;
-  b_l_ = std::exp(-s_.dt_s / model_.length_lag_s);
-  b_c_ = std::exp(-s_.dt_s / model_.creep_time_s);
+  const HoldWeights hl = first_order_hold(model_.length_lag_s, s_.dt_s);
+  const HoldWeights hc = first_order_hold(model_.creep_time_s, s_.dt_s);
+  b_l_ = hl.a;
+  w0_l_ = hl.w0;
+  w1_l_ = hl.w1;
+  b_c_ = hc.a;
+  w0_c_ = hc.w0;
+  w1_c_ = hc.w1;
   cf_ = model_.creep_fraction;
   const double delay = model_.dead_time_s / s_.dt_s;
   delay_m_ = static_cast<int>(std::floor(delay + 1e-9));
@@ -48,11 +54,13 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     add(N + k, il(k + 1));
     if (k >= 1) add(N + k, il(k));
     add(N + k, ip(k + 1));
+    if (k >= 1) add(N + k, ip(k));
   }
   for (int k = 0; k < N; ++k) {  // creep rows 2N..3N-1: same with c and b_c
     add(2 * N + k, ic(k + 1));
     if (k >= 1) add(2 * N + k, ic(k));
     add(2 * N + k, ip(k + 1));
+    if (k >= 1) add(2 * N + k, ip(k));
   }
   for (int k = 0; k < N; ++k) {  // rate rows 3N..4N-1: g = u_k - u_{k-1}
     add(3 * N + k, iu(k));
@@ -188,9 +196,10 @@ void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) cons
   }
   for (int k = 0; k < N; ++k) {
     g_l[k] = g_u[k] = 0.0;  // the known pressure and past commands enter g itself
-    const double lrhs = k == 0 ? b_l_ * tick_.l0_mm : 0.0;
+    const double lss0 = model_.static_length_mm(tick_.p0_kpa, tick_.load_n);
+    const double lrhs = k == 0 ? b_l_ * tick_.l0_mm + w0_l_ * lss0 : 0.0;
     g_l[N + k] = g_u[N + k] = lrhs;
-    const double crhs = k == 0 ? b_c_ * tick_.creep0_mm : 0.0;
+    const double crhs = k == 0 ? b_c_ * tick_.creep0_mm + w0_c_ * lss0 : 0.0;
     g_l[2 * N + k] = g_u[2 * N + k] = crhs;
     const double r = s_.rate_kpa_per_s * s_.dt_s;
     const double base = k == 0 ? tick_.u_prev_kpa : 0.0;
@@ -241,11 +250,12 @@ void MpcProblem::g(const double* x, double* out) const noexcept {
   for (int k = 0; k < N; ++k) {
     out[k] = x[ip(k + 1)] - regulator_row_at(x, k).value;
     const double lss = model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
-    double w = x[il(k + 1)] - (1.0 - b_l_) * lss;
-    if (k >= 1) w -= b_l_ * x[il(k)];
+    const double lss_start = k >= 1 ? model_.static_length_mm(x[ip(k)], tick_.load_n) : 0.0;
+    double w = x[il(k + 1)] - w1_l_ * lss;
+    if (k >= 1) w -= b_l_ * x[il(k)] + w0_l_ * lss_start;
     out[N + k] = w;
-    double c = x[ic(k + 1)] - (1.0 - b_c_) * lss;
-    if (k >= 1) c -= b_c_ * x[ic(k)];
+    double c = x[ic(k + 1)] - w1_c_ * lss;
+    if (k >= 1) c -= b_c_ * x[ic(k)] + w0_c_ * lss_start;
     out[2 * N + k] = c;
     out[3 * N + k] = x[iu(k)] - (k >= 1 ? x[iu(k - 1)] : 0.0);
     out[4 * N + k] = length(x, k + 1) + x[is(k + 1)];
@@ -267,12 +277,14 @@ void MpcProblem::jac_values(const double* x, double* v) const noexcept {
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
     if (k >= 1) v[i++] = -b_l_;
-    v[i++] = -(1.0 - b_l_) * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    v[i++] = -w1_l_ * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) v[i++] = -w0_l_ * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
     if (k >= 1) v[i++] = -b_c_;
-    v[i++] = -(1.0 - b_c_) * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    v[i++] = -w1_c_ * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) v[i++] = -w0_c_ * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
@@ -300,8 +312,10 @@ void MpcProblem::hess_values(const double* x, double sigma, const double* lambda
   const double q2 = sigma * 2.0 * s_.weight_tracking;
   for (int k = 1; k <= N; ++k) {
     const auto j = static_cast<std::size_t>(k - 1);
-    v[h_pp_[j]] += -(lambda[N + k - 1] * (1.0 - b_l_) + lambda[2 * N + k - 1] * (1.0 - b_c_)) *
-                   model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
+    // p_k ends length rows k-1 and starts rows k (k < N).
+    double weight = lambda[N + k - 1] * w1_l_ + lambda[2 * N + k - 1] * w1_c_;
+    if (k < N) weight += lambda[N + k] * w0_l_ + lambda[2 * N + k] * w0_c_;
+    v[h_pp_[j]] += -weight * model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
     v[h_ll_[j]] += q2 * (1.0 - cf_) * (1.0 - cf_);
     v[h_cl_[j]] += q2 * (1.0 - cf_) * cf_;
     v[h_cc_[j]] += q2 * cf_ * cf_;
@@ -322,13 +336,15 @@ void MpcProblem::complete_from_u(double* x) const noexcept {
   double p = tick_.p0_kpa;
   double l = tick_.l0_mm;
   double c = tick_.creep0_mm;
+  double lss_prev = model_.static_length_mm(p, tick_.load_n);
   auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
   const double d = tick_.disturbance_mm;
   for (int k = 0; k < n_; ++k) {
     p = regulator_row(p, u_at(k - delay_m_ - 1), u_at(k - delay_m_)).value;
     const double lss = model_.static_length_mm(p, tick_.load_n);
-    l = b_l_ * l + (1.0 - b_l_) * lss;
-    c = b_c_ * c + (1.0 - b_c_) * lss;
+    l = b_l_ * l + w0_l_ * lss_prev + w1_l_ * lss;
+    c = b_c_ * c + w0_c_ * lss_prev + w1_c_ * lss;
+    lss_prev = lss;
     x[ip(k + 1)] = p;
     x[il(k + 1)] = l;
     x[ic(k + 1)] = c;

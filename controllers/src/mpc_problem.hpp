@@ -84,7 +84,8 @@ class MpcProblem {
   MpcSettings s_;
   int n_;
   double k_fill_, k_exhaust_, blend_kpa_, h_old_s_, h_new_s_;  // regulator
-  double b_l_, b_c_, cf_;
+  // Length rows: x_{k+1} = b x_k + w0 l_ss(p_k) + w1 l_ss(p_{k+1}) (first-order hold).
+  double b_l_, b_c_, cf_, w0_l_, w1_l_, w0_c_, w1_c_;
   int delay_m_;
   bool split_;  // the dead time has a fractional part: two u's per pressure step
   // Hessian value positions: of (u_k, u_k), (u_k, u_{k-1}), (p_k, p_k), the length block, s_k

@@ -63,4 +63,21 @@ inline double regulator_stage_limited(double p, double u, double h, double k_fil
   return u - sign * (rate / k) * std::exp(-k * (h - t_ramp));
 }
 
+/// A first-order lag x' = (v - x) / lag over one period h with the input v moving linearly
+/// from v0 to v1 (first-order hold): x1 = a x0 + w0 v0 + w1 v1, exact for the ramp. (Holding
+/// v1 over the whole period, x1 = a x0 + (1 - a) v1, makes the length answer a pressure change
+/// up to a period early: with a 0.11 s lag at 10 Hz it puts 0.67 on v1 instead of 0.25.)
+struct HoldWeights {
+  double a = 0.0;   ///< exp(-h / lag)
+  double w0 = 0.0;  ///< weight of the input at the period's start
+  double w1 = 0.0;  ///< weight of the input at its end
+};
+inline HoldWeights first_order_hold(double lag_s, double h_s) noexcept {
+  HoldWeights w;
+  w.a = std::exp(-h_s / lag_s);
+  w.w1 = 1.0 - (lag_s / h_s) * (1.0 - w.a);
+  w.w0 = (1.0 - w.a) - w.w1;
+  return w;
+}
+
 }  // namespace pamctl::detail

@@ -212,7 +212,7 @@ TEST(Mpc, IpoptSolveMatchesTheAnalyticQuadraticSolution) {
   ASSERT_EQ(out.status, Status::kOk);
 
   // Independent reference: condensed least squares. With c = slope of the linear map,
-  // l_{k+1} = b l_k + (1-b)(l_off - c p_{k+1}), p_{k+1} = a p_k + (1-a) u_{k-2}.
+  // l_{k+1} = b l_k + w0 (l_off - c p_k) + w1 (l_off - c p_{k+1}), p_{k+1} = a p_k + (1-a) u_{k-2}.
   const int N = 12;
   const double a = std::exp(-0.1 / 0.3), b = std::exp(-0.1 / 0.15);
   const double c = 0.06;
@@ -223,8 +223,12 @@ TEST(Mpc, IpoptSolveMatchesTheAnalyticQuadraticSolution) {
     double p = 100.0, len = in.length_est_mm;
     for (int k = 0; k < N; ++k) {
       const double uk = k - 2 >= 0 ? u(k - 2) : 100.0;  // past commands = 100 kPa
+      const double p_old = p;
       p = a * p + (1 - a) * uk;
-      len = b * len + (1 - b) * (l_off - c * p);
+      // The length lag's input l_off - c p moves linearly over the tick (first-order hold):
+      // exact weights of its start and end values.
+      const double w1 = 1.0 - (0.15 / 0.1) * (1.0 - b);
+      len = b * len + ((1 - b) - w1) * (l_off - c * p_old) + w1 * (l_off - c * p);
       l(k) = len;
     }
     return l;

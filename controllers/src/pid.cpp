@@ -58,7 +58,9 @@ PidGains PidGains::simulated_rig() {
   // Grid search on the current simulator with PlantModel::simulated_rig() (truth estimator,
   // triangle / smooth-random / step references at 1.2, 1.7 and 2.6 N, 10 Hz): see
   // docs/controllers.md. Two-degree-of-freedom: the feedforward (0.35 s ahead: the model's
-  // 0.08 s dead time plus 0.29 s regulator lag) does the steps, the feedback the model error.
+  // 0.08 s dead time plus its 0.2-0.3 s regulator lags) does the steps, the feedback the model
+  // error. (A first-order hold in the reference model's length states, as in the MPC, gave
+  // 0.58-0.61 instead of 0.60-0.66 mm step overshoot but 5-15 % more RMSE at every lead.)
   PidGains g;
   g.kp_kpa_per_mm = 16.0;
   g.ki_kpa_per_mm_s = 50.0;

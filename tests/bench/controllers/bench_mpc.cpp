@@ -110,6 +110,18 @@ void BM_MpcCold(benchmark::State& state) {
       },
       true);
 }
+// Baseline for the fill/exhaust regulator: the same preset with one lag for both directions
+// (the regulator rows then reduce to the linear zero-order hold).
+void BM_MpcWarmOneLag(benchmark::State& state) {
+  run(
+      state,
+      [] {
+        pamctl::PlantModel m = pamctl::PlantModel::simulated_rig();
+        m.exhaust_lag_s = m.pressure_lag_s;
+        return std::make_unique<pamctl::MpcController>(m, bench_settings());
+      },
+      false);
+}
 void BM_Pid(benchmark::State& state) {
   run(
       state,
@@ -122,6 +134,7 @@ void BM_Pid(benchmark::State& state) {
 
 BENCHMARK(BM_MpcWarm)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcCold)->Iterations(200)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcWarmOneLag)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pid)->Iterations(600)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -58,7 +58,9 @@ PidGains PidGains::simulated_rig() {
   // Grid search on the current simulator with PlantModel::simulated_rig() (truth estimator,
   // triangle / smooth-random / step references at 1.2, 1.7 and 2.6 N, 10 Hz): see
   // docs/controllers.md. Two-degree-of-freedom: the feedforward (0.35 s ahead: the model's
-  // 0.08 s dead time plus 0.29 s regulator lag) does the steps, the feedback the model error.
+  // 0.08 s dead time plus its 0.2-0.3 s regulator lags) does the steps, the feedback the model
+  // error. (A first-order hold in the reference model's length states, as in the MPC, gave
+  // 0.58-0.61 instead of 0.60-0.66 mm step overshoot but 5-15 % more RMSE at every lead.)
   PidGains g;
   g.kp_kpa_per_mm = 16.0;
   g.ki_kpa_per_mm_s = 50.0;
@@ -160,8 +162,8 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       const double r_ahead = reference_ahead(in, g.feedforward_lead_s);
       const double target = (r_ahead - c * model_creep_mm_) / (1.0 - c);
       p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
-      // Advance the reference model over this tick under u_ff: exact zero-order hold with the
-      // dead time split into m whole ticks and a fraction phi (as the MPC's regulator rows).
+      // Advance the reference model over this tick under u_ff: zero-order hold with the dead
+      // time split into m whole ticks and a fraction phi (as the MPC's regulator rows).
       if (!initialised_) std::fill(ff_history_.begin(), ff_history_.end(), model_p_kpa_);
       for (std::size_t j = ff_history_.size() - 1; j > 0; --j) ff_history_[j] = ff_history_[j - 1];
       ff_history_[0] = p_ss;
@@ -171,9 +173,9 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       const std::size_t last = ff_history_.size() - 1;
       const double u_new = ff_history_[std::min(m, last)];
       const double u_old = ff_history_[std::min(m + 1, last)];
-      const double ap = std::exp(-dt / pm.pressure_lag_s);
-      const double ap1 = std::pow(ap, 1.0 - phi);
-      model_p_kpa_ = ap * model_p_kpa_ + (ap1 - ap) * u_old + (1.0 - ap1) * u_new;
+      // Fill and exhaust lags: u_old for the dead time's fraction of the tick, then u_new.
+      if (phi > 1e-9) model_p_kpa_ = pm.regulator_step_kpa(model_p_kpa_, u_old, phi * dt);
+      model_p_kpa_ = pm.regulator_step_kpa(model_p_kpa_, u_new, (1.0 - phi) * dt);
       const double lss = pm.static_length_mm(model_p_kpa_, load);
       const double af = std::exp(-dt / pm.length_lag_s);
       const double ac = std::exp(-dt / pm.creep_time_s);

@@ -13,6 +13,8 @@
 #include <pamctl/error.hpp>
 #include <pamctl/rig_log.hpp>
 
+#include "regulator_stage.hpp"
+
 namespace pamctl {
 namespace {
 
@@ -36,6 +38,7 @@ PlantModel PlantModel::nominal() {
   PlantModel m;
   m.dead_time_s = 0.05;
   m.pressure_lag_s = 0.15;
+  m.exhaust_lag_s = 0.15;
   m.length_lag_s = 0.08;
   m.offset_mm = 100.0;
   m.load_slope_mm_per_n = 0.6;
@@ -66,25 +69,32 @@ PlantModel PlantModel::nominal() {
 PlantModel PlantModel::simulated_rig() {
   // `pamctl simulate --protocol train --seed 1 --rate-hz 100 --out train100.csv` then
   // `pamctl identify --data train100.csv --out plant.json` on the current simulator (100 Hz
-  // resolves the 80 ms dead time). Fit: one-step pressure RMSE 0.30 kPa, free-run length
-  // RMSE 0.58 mm (the rest is mostly the braid hysteresis, left to the disturbance
+  // resolves the 80 ms dead time). Fit: one-step pressure RMSE 0.28 kPa (fill and exhaust
+  // lags and the slew-rate limit; 0.30 kPa with one lag). The length dynamics are chosen by
+  // the predicted change over pressure holds (IdentifySettings::prediction_horizon_s), which
+  // separates the rubber's creep from the braid hysteresis: creep 0.30 (the free-run
+  // criterion took 0.45 of hysteresis for creep, and the MPC then overshot steps by 2 mm),
+  // free-run length RMSE 0.89 mm (the rest is mostly the hysteresis, left to the disturbance
   // estimate). tests/controllers/test_plant_model.cpp re-identifies and compares.
   PlantModel m;
   m.dead_time_s = 0.08;
-  m.pressure_lag_s = 0.285824;
-  m.length_lag_s = 0.0994806;
-  m.creep_fraction = 0.452344;
-  m.creep_time_s = 7.05838;
-  m.offset_mm = 100.756;
-  m.load_slope_mm_per_n = 0.0872557;
+  m.pressure_lag_s = 0.297894;
+  m.exhaust_lag_s = 0.197507;
+  m.lag_blend_kpa = 2;
+  m.pressure_rate_kpa_per_s = 500.122;
+  m.length_lag_s = 0.112033;
+  m.creep_fraction = 0.3;
+  m.creep_time_s = 5.44276;
+  m.offset_mm = 100.35;
+  m.load_slope_mm_per_n = 0.295908;
   m.load_ref_n = 2.62108;
   m.width_kpa = 37.575;
   m.centers_kpa = {0, 37.575, 75.15, 112.725, 150.3, 187.875, 225.45, 263.025, 300.6};
-  m.low_load_mm = {0, 8.16901, 12.1006, 0, 0, 0, 0.812288, 3.05992, 0};
-  m.high_load_mm = {0, 7.39723, 10.8482, 0, 0, 0, 2.95052, 0, 0};
-  m.fit_static_rmse_mm = 1.99871;
-  m.fit_simulation_rmse_mm = 0.582502;
-  m.fit_pressure_rmse_kpa = 0.303575;
+  m.low_load_mm = {0, 5.19273, 14.1607, 0, 0, 0, 0.549511, 1.89839, 0};
+  m.high_load_mm = {11.3072, 0, 9.76968, 0, 0, 0, 3.24837, 0.188699, 0};
+  m.fit_static_rmse_mm = 1.82193;
+  m.fit_simulation_rmse_mm = 0.885319;
+  m.fit_pressure_rmse_kpa = 0.279998;
   m.source = "simulated_rig";
   return m;
 }
@@ -96,7 +106,14 @@ void PlantModel::validate() const {
   if (!std::isfinite(dead_time_s) || dead_time_s < 0.0 || dead_time_s > 5.0)
     fail("regulator.dead_time_s", "got " + num(dead_time_s) + ", expected 0 <= value <= 5 s");
   if (!std::isfinite(pressure_lag_s) || pressure_lag_s <= 0.0 || pressure_lag_s > 100.0)
-    fail("regulator.lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
+    fail("regulator.fill_lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(exhaust_lag_s) || exhaust_lag_s <= 0.0 || exhaust_lag_s > 100.0)
+    fail("regulator.exhaust_lag_s", "got " + num(exhaust_lag_s) + ", expected 0 < value <= 100 s");
+  if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
+    fail("regulator.blend_kpa", "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
+  if (std::isnan(pressure_rate_kpa_per_s) || pressure_rate_kpa_per_s <= 0.0)
+    fail("regulator.rate_limit_kpa_per_s",
+         "got " + num(pressure_rate_kpa_per_s) + ", expected > 0 kPa/s (absent: no limit)");
   if (!std::isfinite(length_lag_s) || length_lag_s <= 0.0 || length_lag_s > 100.0)
     fail("length.lag_s", "got " + num(length_lag_s) + ", expected 0 < value <= 100 s");
   if (!std::isfinite(creep_fraction) || creep_fraction < 0.0 || creep_fraction > 0.9)
@@ -130,6 +147,13 @@ void PlantModel::validate() const {
       fail("static_map.high_load_mm" + idx,
            "got " + num(high_load_mm[j]) + ", expected a finite weight >= 0 (monotone map)");
   }
+}
+
+double PlantModel::regulator_step_kpa(double pressure_kpa, double command_kpa,
+                                      double h_s) const noexcept {
+  return detail::regulator_stage_limited(pressure_kpa, command_kpa, h_s, 1.0 / pressure_lag_s,
+                                         1.0 / exhaust_lag_s, lag_blend_kpa,
+                                         pressure_rate_kpa_per_s);
 }
 
 double PlantModel::static_length_mm(double p, double load_n) const noexcept {
@@ -188,8 +212,13 @@ double PlantModel::inverse_static_kpa(double length_mm, double load_n, double mi
 std::string to_json(const PlantModel& m) {
   nlohmann::json j;
   j["format"] = "pamctl-plant";
-  j["version"] = 1;
-  j["regulator"] = {{"dead_time_s", m.dead_time_s}, {"lag_s", m.pressure_lag_s}};
+  j["version"] = 2;
+  j["regulator"] = {{"dead_time_s", m.dead_time_s},
+                    {"fill_lag_s", m.pressure_lag_s},
+                    {"exhaust_lag_s", m.exhaust_lag_s},
+                    {"blend_kpa", m.lag_blend_kpa}};
+  if (std::isfinite(m.pressure_rate_kpa_per_s))
+    j["regulator"]["rate_limit_kpa_per_s"] = m.pressure_rate_kpa_per_s;
   j["length"] = {{"lag_s", m.length_lag_s},
                  {"creep_fraction", m.creep_fraction},
                  {"creep_time_s", m.creep_time_s}};
@@ -251,13 +280,22 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
   if (!fmt.is_string() || fmt.get<std::string>() != "pamctl-plant")
     throw ModelError(name, "format", "expected \"pamctl-plant\", got " + fmt.dump());
   const double version = number(j, "", "version");
-  if (version != 1.0)
-    throw ModelError(name, "version", "got " + num(version) + ", this build reads version 1");
+  if (version != 1.0 && version != 2.0)
+    throw ModelError(name, "version", "got " + num(version) + ", this build reads versions 1, 2");
   PlantModel m;
   m.source = name;
   const auto& reg = at(j, "", "regulator");
   m.dead_time_s = number(reg, "regulator.", "dead_time_s");
-  m.pressure_lag_s = number(reg, "regulator.", "lag_s");
+  if (version == 1.0) {  // one lag for both directions
+    m.pressure_lag_s = number(reg, "regulator.", "lag_s");
+    m.exhaust_lag_s = m.pressure_lag_s;
+  } else {
+    m.pressure_lag_s = number(reg, "regulator.", "fill_lag_s");
+    m.exhaust_lag_s = number(reg, "regulator.", "exhaust_lag_s");
+    m.lag_blend_kpa = number(reg, "regulator.", "blend_kpa");
+    if (reg.contains("rate_limit_kpa_per_s"))
+      m.pressure_rate_kpa_per_s = number(reg, "regulator.", "rate_limit_kpa_per_s");
+  }
   const auto& len = at(j, "", "length");
   m.length_lag_s = number(len, "length.", "lag_s");
   // Optional (files written before the creep term have first-order length dynamics).
@@ -308,6 +346,16 @@ void IdentifySettings::validate() const {
                       "got " + std::to_string(basis_size) + ", expected 2 ... 40");
   if (!std::isfinite(ridge) || ridge < 0.0)
     throw ConfigError("IdentifySettings.ridge", "got " + num(ridge) + ", expected >= 0");
+  if (!std::isfinite(asymmetry_min_gain) || asymmetry_min_gain < 0.0 || asymmetry_min_gain >= 1.0)
+    throw ConfigError("IdentifySettings.asymmetry_min_gain",
+                      "got " + num(asymmetry_min_gain) + ", expected 0 <= value < 1");
+  if (!std::isfinite(prediction_horizon_s) || prediction_horizon_s < 0.0 ||
+      prediction_horizon_s > 60.0)
+    throw ConfigError("IdentifySettings.prediction_horizon_s",
+                      "got " + num(prediction_horizon_s) + ", expected 0 ... 60 s");
+  if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
+    throw ConfigError("IdentifySettings.lag_blend_kpa",
+                      "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
 }
 
 namespace {
@@ -409,6 +457,34 @@ double pressure_residual(const std::vector<RunData>& runs, double ts, double d, 
   return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
 }
 
+// The same with separate fill and exhaust lags (the two-stage step of the dead time's split
+// interval, as the MPC's regulator rows).
+double pressure_residual_asymmetric(const std::vector<RunData>& runs, double ts, double d,
+                                    double tau_fill, double tau_exhaust, double blend_kpa,
+                                    double rate_kpa_per_s) {
+  const int m = static_cast<int>(std::floor(d / ts + 1e-9));
+  const double phi = d / ts - m;
+  const double kf = 1.0 / tau_fill;
+  const double ke = 1.0 / tau_exhaust;
+  double sse = 0.0;
+  std::size_t n = 0;
+  for (const RunData& r : runs) {
+    for (std::size_t k = static_cast<std::size_t>(m); k + 1 < r.p.size(); ++k) {
+      const double u_new = r.u[k + 1 - static_cast<std::size_t>(m)];
+      const double u_old = r.u[k - static_cast<std::size_t>(m)];
+      double q = r.p[k];
+      if (phi > 1e-9)
+        q = detail::regulator_stage_limited(q, u_old, phi * ts, kf, ke, blend_kpa, rate_kpa_per_s);
+      q = detail::regulator_stage_limited(q, u_new, (1.0 - phi) * ts, kf, ke, blend_kpa,
+                                          rate_kpa_per_s);
+      const double e = r.p[k + 1] - q;
+      sse += e * e;
+      ++n;
+    }
+  }
+  return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+}
+
 }  // namespace
 
 PlantModel identify_plant(const Dataset& data, const std::string& name,
@@ -496,7 +572,143 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   }
   m.dead_time_s = best_d;
   m.pressure_lag_s = best_tau;
+  m.exhaust_lag_s = best_tau;
+  m.lag_blend_kpa = settings.lag_blend_kpa;
   m.fit_pressure_rmse_kpa = std::sqrt(best_sse);
+  {
+    // Then the slew-rate limit and separate fill and exhaust lags, each kept only if it lowers
+    // the one-step mean square clearly (relative gain >= asymmetry_min_gain).
+    const double keep = 1.0 - settings.asymmetry_min_gain;
+    const double inf = std::numeric_limits<double>::infinity();
+    double lf = std::log(best_tau);  // log fill lag
+    double le = lf;                  // log exhaust lag
+    double rate = inf;
+    auto cost = [&](double a, double b, double r) {
+      return pressure_residual_asymmetric(runs, ts, best_d, std::exp(a), std::exp(b),
+                                          settings.lag_blend_kpa, r);
+    };
+    // Golden section of f on [lo, hi]; returns the minimiser.
+    auto golden = [](double lo, double hi, int iters, auto&& f) {
+      double a = lo + 0.382 * (hi - lo);
+      double b = lo + 0.618 * (hi - lo);
+      double fa = f(a);
+      double fb = f(b);
+      for (int it = 0; it < iters; ++it) {
+        if (fa < fb) {
+          hi = b;
+          b = a;
+          fb = fa;
+          a = lo + 0.382 * (hi - lo);
+          fa = f(a);
+        } else {
+          lo = a;
+          a = b;
+          fa = fb;
+          b = lo + 0.618 * (hi - lo);
+          fb = f(b);
+        }
+      }
+      return 0.5 * (lo + hi);
+    };
+    // Lags by coordinate descent on (log fill, log exhaust) from the current values.
+    auto fit_lags = [&](bool asymmetric) {
+      double half = 0.5;
+      for (int round = 0; round < (asymmetric ? 4 : 2); ++round, half *= 0.4) {
+        if (!asymmetric) {
+          lf = le = golden(lf - half, lf + half, 20, [&](double x) { return cost(x, x, rate); });
+          continue;
+        }
+        lf = golden(lf - half, lf + half, 20, [&](double x) { return cost(x, le, rate); });
+        le = golden(le - half, le + half, 20, [&](double x) { return cost(lf, x, rate); });
+      }
+    };
+    double sse = best_sse;
+    const bool asym = settings.fit_asymmetric_lag;
+    fit_lags(asym);  // fill and exhaust lags, no rate limit
+    double sse_lags = cost(lf, le, rate);
+    if (settings.fit_rate_limit) {
+      // A rate from 10 to 10^5 kPa/s (log) with these lags, the lags again with it, the rate
+      // again; kept only if clearly better than no limit.
+      const double lf0 = lf;
+      const double le0 = le;
+      // The cost is flat above the largest rate in the data: a grid first, then golden
+      // section between the best point's neighbours.
+      auto fit_rate = [&](double lo, double hi) {
+        const int n_grid = 24;
+        const double step = (std::log(hi) - std::log(lo)) / (n_grid - 1);
+        int best_i = 0;
+        double best_c = inf;
+        for (int i = 0; i < n_grid; ++i) {
+          const double c = cost(lf, le, std::exp(std::log(lo) + i * step));
+          if (c < best_c) {
+            best_c = c;
+            best_i = i;
+          }
+        }
+        const double x0 = std::log(lo) + best_i * step;
+        rate = std::exp(
+            golden(x0 - step, x0 + step, 16, [&](double x) { return cost(lf, le, std::exp(x)); }));
+      };
+      fit_rate(10.0, 1e5);
+      fit_lags(asym);
+      fit_rate(rate / 2.0, rate * 2.0);
+      const double sse_rate = cost(lf, le, rate);
+      if (sse_rate <= keep * sse_lags) {
+        sse_lags = sse_rate;
+      } else {
+        rate = inf;
+        lf = lf0;
+        le = le0;
+      }
+    }
+    if (asym) {
+      // Separate lags only if clearly better than one shared lag (with the same rate limit).
+      const double lf_a = lf;
+      const double le_a = le;
+      lf = le = 0.5 * (lf + le);
+      fit_lags(false);
+      const double sse_sym = cost(lf, le, rate);
+      if (sse_lags <= keep * sse_sym) {
+        lf = lf_a;
+        le = le_a;
+      } else {
+        sse_lags = sse_sym;
+      }
+    }
+    // The dead time again with the final regulator (the grid used one lag and no rate limit,
+    // which can shift it by a quarter sample): move to a better neighbour, refit the lags.
+    const bool two_lags = lf != le;
+    const double d_grid = best_d;
+    for (int move = 0; move < 4; ++move) {
+      const double d0 = best_d;
+      double best_move = sse_lags;
+      double d_move = d0;
+      for (double dd : {d0 - ts / 4.0, d0 + ts / 4.0}) {
+        if (dd < -1e-12 || dd > settings.max_dead_time_s + 1e-12) continue;
+        best_d = std::max(0.0, dd);
+        const double c = cost(lf, le, rate);
+        if (c < best_move) {
+          best_move = c;
+          d_move = best_d;
+        }
+      }
+      best_d = d_move;
+      if (d_move == d0) break;
+      fit_lags(two_lags);
+      sse_lags = cost(lf, le, rate);
+    }
+    sse = std::min(sse, sse_lags);
+    if (sse_lags > best_sse) {  // never worse than the grid's shared lag
+      lf = le = std::log(best_tau);
+      rate = inf;
+      best_d = d_grid;
+    }
+    m.dead_time_s = best_d;
+    m.pressure_lag_s = std::exp(lf);
+    m.exhaust_lag_s = std::exp(le);
+    m.pressure_rate_kpa_per_s = rate;
+    m.fit_pressure_rmse_kpa = std::sqrt(sse);
+  }
 
   // --- Static map and length dynamics (output error). For given lags and creep fraction the
   // model length is a linear filter of l_ss(p, F), hence linear in (offset, load slope, a, b):
@@ -529,7 +741,28 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   struct Candidate {
     double lag_s, creep, creep_s;
   };
-  double best_sim = std::numeric_limits<double>::infinity();
+  double best_score = std::numeric_limits<double>::infinity();
+  const int pred_steps = static_cast<int>(std::lround(settings.prediction_horizon_s / ts));
+  std::vector<double> y_model;
+  // Where the pressure stays within hold_band_kpa of its value at each sample: with the
+  // pressure held, the length still moves only by creep (hysteresis does not act), so the
+  // predicted change over such windows separates creep from the braid's hysteresis.
+  std::vector<std::vector<std::size_t>> hold_end;
+  for (const RunData& r : runs) {
+    std::vector<std::size_t> e(r.p.size(), 0);
+    for (std::size_t i = 0; i < r.p.size(); ++i) {
+      std::size_t j = i;
+      if (settings.hold_band_kpa > 0.0) {
+        while (j + 1 < r.p.size() && j < i + static_cast<std::size_t>(pred_steps) &&
+               std::abs(r.p[j + 1] - r.p[i]) <= settings.hold_band_kpa)
+          ++j;
+      } else {
+        j = r.p.size();
+      }
+      e[i] = j;
+    }
+    hold_end.push_back(std::move(e));
+  }
   PlantModel best = m;
   Eigen::MatrixXd G(nx, nx);
   Eigen::VectorXd b(nx), xf(nx), xc(nx), z(nx);
@@ -566,28 +799,46 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
     // Free-run simulation driven by the measured pressure (the same filter, on l_ss).
     double sse = 0.0;
     double sse_static = 0.0;
+    double sse_pred = 0.0;
     std::size_t n = 0;
+    std::size_t n_pred = 0;
     for (const RunData& r : runs) {
       double f = cand.static_length_mm(r.p[0], r.f[0]);
       double k = f;
+      y_model.assign(r.l.size(), 0.0);
+      y_model[0] = f;
       for (std::size_t i = 1; i < r.l.size(); ++i) {
         const double lss = cand.static_length_mm(r.p[i], r.f[i]);
         f = a * f + (1.0 - a) * lss;
         k = ac * k + (1.0 - ac) * lss;
-        const double e = (1.0 - c.creep) * f + c.creep * k - r.l[i];
+        y_model[i] = (1.0 - c.creep) * f + c.creep * k;
+        const double e = y_model[i] - r.l[i];
         sse += e * e;
         sse_static += (lss - r.l[i]) * (lss - r.l[i]);
         ++n;
       }
+      // The MPC predicts from the measured length, its offset from the model held (the
+      // output disturbance): the error of the predicted change over the horizon.
+      const std::vector<std::size_t>& hold = hold_end[static_cast<std::size_t>(&r - runs.data())];
+      for (std::size_t i = 0; pred_steps > 0 && i < r.l.size(); ++i)
+        for (int q = 1; q <= 4; ++q) {
+          const std::size_t j = i + static_cast<std::size_t>(q * pred_steps / 4);
+          if (j >= r.l.size() || j > hold[i]) break;
+          const double e = (y_model[j] - y_model[i]) - (r.l[j] - r.l[i]);
+          sse_pred += e * e;
+          ++n_pred;
+        }
     }
     const double rmse = std::sqrt(sse / static_cast<double>(n));
-    if (rmse < best_sim) {
-      best_sim = rmse;
+    const double score =
+        n_pred > 0 ? std::sqrt(sse_pred / static_cast<double>(n_pred)) : rmse;  // selection
+    if (score < best_score) {
+      best_score = score;
       best = cand;
       best.fit_simulation_rmse_mm = rmse;
       best.fit_static_rmse_mm = std::sqrt(sse_static / static_cast<double>(n));
     }
-    return rmse;
+    return score;
   };
   // Coarse grid, then coordinate refinement around the best candidate.
   const double lag_min = std::max(0.005, 0.2 * ts);
@@ -669,7 +920,6 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
   const double u_cmd = std::isfinite(command_kpa) ? std::clamp(command_kpa, 0.0, 300.0) : 0.0;
   const long n = std::max(1L, std::lround(dt_s / kPlantStepS));
   const double h = dt_s / static_cast<double>(n);
-  const double ap = std::exp(-h / model_.pressure_lag_s);
   const double al = std::exp(-h / model_.length_lag_s);
   const double ac = std::exp(-h / model_.creep_time_s);
   for (long i = 0; i < n; ++i) {
@@ -677,7 +927,7 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
     delay_[delay_head_] = u_cmd;
     delay_head_ = (delay_head_ + 1) % delay_.size();
     const double u_delayed = delay_[delay_head_];
-    pressure_kpa_ = ap * pressure_kpa_ + (1.0 - ap) * u_delayed;
+    pressure_kpa_ = model_.regulator_step_kpa(pressure_kpa_, u_delayed, h);
     time_s_ += h;
     const double load = profile_.at(time_s_);
     const double lss = model_.static_length_mm(pressure_kpa_, load);

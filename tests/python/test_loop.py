@@ -132,6 +132,17 @@ def test_identified_plant_model_feeds_the_pid():
     assert 0.0 <= model.creep_fraction <= 0.9
     assert back.creep_fraction == model.creep_fraction
     assert back.creep_time_s == model.creep_time_s
+    # the simulated regulator exhausts faster than it fills: the fit finds it, and a step of
+    # the model's regulator moves faster down than up
+    assert model.exhaust_lag_s < model.pressure_lag_s
+    assert back.exhaust_lag_s == model.exhaust_lag_s
+    up = model.regulator_step_kpa(100.0, 200.0, 0.1) - 100.0
+    down = 100.0 - model.regulator_step_kpa(100.0, 0.0, 0.1)
+    assert 0.0 < up < down
+    symmetric = pamctl.IdentifySettings()
+    symmetric.fit_asymmetric_lag = False
+    sym = pamctl.identify_plant(sim_data, "sim_train", symmetric)
+    assert sym.exhaust_lag_s == sym.pressure_lag_s
     back.creep_fraction = 2.0
     with pytest.raises(pamctl.ModelError, match="creep_fraction"):
         back.validate()

@@ -108,7 +108,15 @@ void bind_loop(py::module_& m) {
                          "used by the PID feedforward and the MPC.")
       .def(py::init<>())
       .def_readwrite("dead_time_s", &PlantModel::dead_time_s)
-      .def_readwrite("pressure_lag_s", &PlantModel::pressure_lag_s)
+      .def_readwrite("pressure_lag_s", &PlantModel::pressure_lag_s,
+                     "regulator lag while filling [s] (both ways when equal to exhaust_lag_s)")
+      .def_readwrite("exhaust_lag_s", &PlantModel::exhaust_lag_s)
+      .def_readwrite("lag_blend_kpa", &PlantModel::lag_blend_kpa)
+      .def_readwrite("pressure_rate_kpa_per_s", &PlantModel::pressure_rate_kpa_per_s,
+                     "regulator slew-rate limit [kPa/s] (inf: none)")
+      .def("regulator_step_kpa", &PlantModel::regulator_step_kpa, py::arg("pressure_kpa"),
+           py::arg("command_kpa"), py::arg("h_s"),
+           "The model regulator's pressure after h_s [s] at a constant (delayed) command.")
       .def_readwrite("length_lag_s", &PlantModel::length_lag_s)
       .def_readwrite("creep_fraction", &PlantModel::creep_fraction)
       .def_readwrite("creep_time_s", &PlantModel::creep_time_s)
@@ -167,6 +175,13 @@ void bind_loop(py::module_& m) {
       .def_readwrite("max_dead_time_s", &IdentifySettings::max_dead_time_s)
       .def_readwrite("basis_size", &IdentifySettings::basis_size)
       .def_readwrite("ridge", &IdentifySettings::ridge)
+      .def_readwrite("fit_creep", &IdentifySettings::fit_creep)
+      .def_readwrite("fit_asymmetric_lag", &IdentifySettings::fit_asymmetric_lag)
+      .def_readwrite("asymmetry_min_gain", &IdentifySettings::asymmetry_min_gain)
+      .def_readwrite("fit_rate_limit", &IdentifySettings::fit_rate_limit)
+      .def_readwrite("prediction_horizon_s", &IdentifySettings::prediction_horizon_s)
+      .def_readwrite("hold_band_kpa", &IdentifySettings::hold_band_kpa)
+      .def_readwrite("lag_blend_kpa", &IdentifySettings::lag_blend_kpa)
       .def("validate", &IdentifySettings::validate);
   m.def(
       "identify_plant",

@@ -9,7 +9,9 @@ cd "$(dirname "$0")/.."
 # and examples are built by scripts/test.sh)
 targets=(pamctl)
 cmake --preset default >/dev/null
-if cmake --build --preset default --target help | grep -q pamctl_python; then
+# (the list is read whole first: `... | grep -q` under pipefail fails when grep quits early)
+build_targets="$(cmake --build --preset default --target help)"
+if grep -q pamctl_python <<<"$build_targets"; then
   targets+=(pamctl_python)
 fi
 bash scripts/build.sh default "${targets[@]}"
@@ -27,7 +29,7 @@ say "simulating the paper's sets (train: 4 loads, test: 3 new loads, manual regu
 for model in linear mlp lstm; do
   say "training the $model estimator (fast preset) on the train set"
   log_opt=()
-  if "$PAMCTL" train --help 2>/dev/null | grep -q -- '--log'; then
+  if grep -q -- '--log' <<<"$("$PAMCTL" train --help 2>/dev/null)"; then
     log_opt=(--log "$OUT/train_log_$model.csv")
   fi
   "$PAMCTL" train --model "$model" --preset fast --data "$OUT/sim_train.csv" \
@@ -65,7 +67,7 @@ for load in 1.2 1.7 2.1 2.6; do
 done
 say "training the lstm_loop estimator (fast preset) on the train set + the calibration runs"
 log_opt=()
-if "$PAMCTL" train --help 2>/dev/null | grep -q -- '--log'; then
+if grep -q -- '--log' <<<"$("$PAMCTL" train --help 2>/dev/null)"; then
   log_opt=(--log "$OUT/train_log_lstm_loop.csv")
 fi
 "$PAMCTL" train --model lstm --preset fast --data "$OUT/sim_train.csv" "${cal[@]}" \

@@ -27,9 +27,16 @@ skip='TrackingMatchesTheInProcessClosedLoop'
 
 mkdir -p build && cmake --preset tsan >build/tsan.configure.log 2>&1 || { cat build/tsan.configure.log; exit 1; }
 # Targets that this configuration lacks (no Fast DDS) are skipped, not an error.
+# The target list is read once: `ninja ... | grep -q` under pipefail fails at random (grep -q
+# exits at the first match, ninja then dies of SIGPIPE), which silently dropped targets.
+all_targets="$(ninja -C build/tsan -t targets all)"
 available=()
 for t in "${targets[@]}"; do
-  if ninja -C build/tsan -t targets all | grep -q "^$t:"; then available+=("$t"); fi
+  if grep -q "^$t:" <<<"$all_targets"; then available+=("$t"); fi
 done
+missing=()
+for t in "${targets[@]}"; do [[ " ${available[*]} " == *" $t "* ]] || missing+=("$t"); done
+echo "tsan: building ${available[*]}"
+[[ ${#missing[@]} -eq 0 ]] || echo "tsan: not in this configuration (skipped): ${missing[*]}"
 cmake --build --preset tsan --target "${available[@]}"
 ctest --preset tsan -R "$tests" -E "$skip" "$@"

@@ -151,7 +151,10 @@ TEST_F(Signals, NodesStoppedAtAnyMomentExitCleanlyWithACompleteLog) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50 * k));
     rig.signal(sig);
     const auto c = control.wait_exit(20s), r = rig.wait_exit(20s);
-    ASSERT_TRUE(c.has_value() && r.has_value()) << "moment " << k;
+    ASSERT_TRUE(c.has_value() && r.has_value())
+        << "moment " << k << ": " << (c ? "" : "control node still running; ")
+        << (r ? "" : "rig node still running; ") << "control output: " << control.output()
+        << " rig output: " << rig.output();
     const std::string where = "moment " + std::to_string(k);
     // 0, or killed by the signal before the handler was installed: then no log exists yet.
     // Once the node has said it is up, the handler is in place: the stop must be clean.

@@ -179,6 +179,8 @@ void MpcSettings::validate() const {
   check(std::isfinite(deadline_ms) && deadline_ms > 0.0, "deadline_ms", deadline_ms, "> 0 ms");
   check(max_iter >= 1, "max_iter", max_iter, ">= 1");
   check(std::isfinite(tol) && tol > 0.0, "tol", tol, "> 0");
+  check(std::isfinite(warm_mu_init) && warm_mu_init > 0.0 && warm_mu_init <= 1.0, "warm_mu_init",
+        warm_mu_init, "0 < mu <= 1");
 }
 
 MpcSettings MpcSettings::simulated_rig() { return MpcSettings{}; }
@@ -201,6 +203,9 @@ struct MpcController::Impl {
     o.SetIntegerValue("max_iter", s.max_iter);
     o.SetNumericValue("tol", s.tol);
     o.SetNumericValue("acceptable_tol", 1e-4);
+    // One solve of the KKT system per step unless its residual asks for refinement (Ipopt's
+    // default forces one refinement pass: a second MUMPS solve every step).
+    o.SetIntegerValue("min_refinement_steps", 0);
     o.SetNumericValue("warm_start_bound_push", 1e-6);
     o.SetNumericValue("warm_start_bound_frac", 1e-6);
     o.SetNumericValue("warm_start_slack_bound_push", 1e-6);
@@ -215,10 +220,15 @@ struct MpcController::Impl {
   }
 
   // Cold solves start from Ipopt's own barrier defaults; warm ones from the shifted solution.
+  // After the first solve the structure (dimensions, sparsity) never changes:
+  // warm_start_same_structure=yes lets Ipopt's adapter and MUMPS keep their structure
+  // (measured: about 2 % of a warm solve; MUMPS still redoes its analysis per solve in 3.11).
+  // On the first solve Ipopt refuses it (nothing to reuse yet).
   void set_warm_options(bool w) {
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("warm_start_init_point", w ? "yes" : "no");
-    o.SetNumericValue("mu_init", w ? 1e-4 : 0.1);
+    o.SetNumericValue("mu_init", w ? settings.warm_mu_init : 0.1);
+    o.SetStringValue("warm_start_same_structure", first_solve ? "no" : "yes");
   }
 
   MpcSettings settings;

@@ -94,16 +94,18 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     addh(ic(k), ic(k));
   }
   for (int k = 1; k <= N; ++k) addh(is(k), is(k));
-  // Regulator rows: every pair of their variables (p_k, u_{k-m-1}, u_{k-m}).
-  h_reg_.assign(static_cast<std::size_t>(N), {-1, -1, -1, -1, -1, -1});
-  for (int k = 0; k < N; ++k) {
+  // Regulator rows: every pair of their variables (p_k, u_{k-m-1}, u_{k-m}), in the order of
+  // RegulatorRow's second derivatives pp, po, pn, oo, on, nn; -1 where one is not a variable.
+  auto regulator_pairs = [&](int k) {
     const int vp = k >= 1 ? ip(k) : -1;
     const int vo = (split_ && k - delay_m_ - 1 >= 0) ? iu(k - delay_m_ - 1) : -1;
     const int vn = k - delay_m_ >= 0 ? iu(k - delay_m_) : -1;
-    const int pairs[6][2] = {{vp, vp}, {vp, vo}, {vp, vn}, {vo, vo}, {vo, vn}, {vn, vn}};
-    for (int q = 0; q < 6; ++q)
-      if (pairs[q][0] >= 0 && pairs[q][1] >= 0) addh(pairs[q][0], pairs[q][1]);
-  }
+    return std::array<std::array<int, 2>, 6>{
+        {{vp, vp}, {vp, vo}, {vp, vn}, {vo, vo}, {vo, vn}, {vn, vn}}};
+  };
+  for (int k = 0; k < N; ++k)
+    for (const auto& pr : regulator_pairs(k))
+      if (pr[0] >= 0 && pr[1] >= 0) addh(pr[0], pr[1]);
   auto at = [&](int r, int c) { return pos.at({std::max(r, c), std::min(r, c)}); };
   for (int k = 0; k < N; ++k) {
     h_uu_.push_back(at(iu(k), iu(k)));
@@ -116,15 +118,12 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
     h_cc_.push_back(at(ic(k), ic(k)));
     h_ss_.push_back(at(is(k), is(k)));
   }
+  h_reg_.assign(static_cast<std::size_t>(N), {-1, -1, -1, -1, -1, -1});
   for (int k = 0; k < N; ++k) {
-    const int vp = k >= 1 ? ip(k) : -1;
-    const int vo = (split_ && k - delay_m_ - 1 >= 0) ? iu(k - delay_m_ - 1) : -1;
-    const int vn = k - delay_m_ >= 0 ? iu(k - delay_m_) : -1;
-    const int pairs[6][2] = {{vp, vp}, {vp, vo}, {vp, vn}, {vo, vo}, {vo, vn}, {vn, vn}};
-    for (int q = 0; q < 6; ++q)
+    const auto pairs = regulator_pairs(k);
+    for (std::size_t q = 0; q < pairs.size(); ++q)
       if (pairs[q][0] >= 0 && pairs[q][1] >= 0)
-        h_reg_[static_cast<std::size_t>(k)][static_cast<std::size_t>(q)] =
-            at(pairs[q][0], pairs[q][1]);
+        h_reg_[static_cast<std::size_t>(k)][q] = at(pairs[q][0], pairs[q][1]);
   }
 }
 

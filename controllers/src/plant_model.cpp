@@ -197,14 +197,24 @@ double PlantModel::inverse_static_kpa(double length_mm, double load_n, double mi
   // l_ss is non-increasing in p: above l_ss(lo) -> lo, below l_ss(hi) -> hi.
   if (length_mm >= static_length_mm(lo, load_n)) return lo;
   if (length_mm <= static_length_mm(hi, load_n)) return hi;
-  for (int i = 0; i < 60 && hi - lo > 1e-9; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    if (static_length_mm(mid, load_n) > length_mm)
-      lo = mid;
+  // Safeguarded Newton: Newton steps on l_ss(p) = length inside the bracket [lo, hi], a
+  // bisection step whenever Newton would leave it or the slope is flat. Converges in a handful
+  // of steps where bisection to 1e-9 kPa took about 38 (the MPC calls this N times per tick).
+  double p = 0.5 * (lo + hi);
+  for (int i = 0; i < 100 && hi - lo > 1e-9; ++i) {
+    const double r = static_length_mm(p, load_n) - length_mm;
+    if (r == 0.0) return p;
+    if (r > 0.0)
+      lo = p;  // still too long: more pressure
     else
-      hi = mid;
+      hi = p;
+    const double slope = static_slope_mm_per_kpa(p, load_n);
+    const double newton = slope < 0.0 ? p - r / slope : lo - 1.0;
+    const double next = (newton > lo && newton < hi) ? newton : 0.5 * (lo + hi);
+    if (std::abs(next - p) < 1e-10) return next;
+    p = next;
   }
-  return 0.5 * (lo + hi);
+  return p;
 }
 
 // ---------------------------------------------------------------- JSON plant files
@@ -431,58 +441,60 @@ struct RunData {
   std::vector<double> t, u, p, f, l;
 };
 
-// One-step pressure prediction for a dead time d and lag tau at period ts (ZOH command, exact).
-double pressure_residual(const std::vector<RunData>& runs, double ts, double d, double tau,
-                         std::size_t* count) {
-  const double a = std::exp(-ts / tau);
+// Mean squared one-step pressure prediction error over every run for a dead time d at period
+// ts; predict(p_k, u_old, u_new, phi) is the model's p_{k+1}. Rig-log convention
+// (pamctl/sample.hpp): row k+1's command is the one applied during (t_k, t_k+1]. Delayed by
+// d = (m + phi) periods, the regulator sees u[k-m] for the first phi of the interval and
+// u[k+1-m] for the rest.
+template <class Predict>
+double one_step_pressure_mse(const std::vector<RunData>& runs, double ts, double d,
+                             const Predict& predict, std::size_t* count) {
   const int m = static_cast<int>(std::floor(d / ts + 1e-9));
   const double phi = d / ts - m;
-  const double a1 = std::pow(a, 1.0 - phi);
+  const auto um = static_cast<std::size_t>(m);
   double sse = 0.0;
   std::size_t n = 0;
-  for (const RunData& r : runs) {
-    // Rig-log convention (pamctl/sample.hpp): row k+1's command is the one applied during
-    // (t_k, t_k+1]. Delayed by d = (m + phi) periods, the regulator sees u[k-m] for the first
-    // phi of the interval and u[k+1-m] for the rest.
-    for (std::size_t k = static_cast<std::size_t>(m); k + 1 < r.p.size(); ++k) {
-      const double u_new = r.u[k + 1 - static_cast<std::size_t>(m)];
-      const double u_old = r.u[k - static_cast<std::size_t>(m)];
-      const double pred = a * r.p[k] + (a1 - a) * u_old + (1.0 - a1) * u_new;
-      const double e = r.p[k + 1] - pred;
+  for (const RunData& r : runs)
+    for (std::size_t k = um; k + 1 < r.p.size(); ++k) {
+      const double e = r.p[k + 1] - predict(r.p[k], r.u[k - um], r.u[k + 1 - um], phi);
       sse += e * e;
       ++n;
     }
-  }
   if (count) *count = n;
   return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
 }
 
-// The same with separate fill and exhaust lags (the two-stage step of the dead time's split
-// interval, as the MPC's regulator rows).
+// One lag tau for both directions (ZOH command, exact).
+double pressure_residual(const std::vector<RunData>& runs, double ts, double d, double tau,
+                         std::size_t* count) {
+  const double a = std::exp(-ts / tau);
+  return one_step_pressure_mse(
+      runs, ts, d,
+      [&](double p, double u_old, double u_new, double phi) {
+        const double a1 = std::pow(a, 1.0 - phi);
+        return a * p + (a1 - a) * u_old + (1.0 - a1) * u_new;
+      },
+      count);
+}
+
+// Separate fill and exhaust lags (the two-stage step of the dead time's split interval, as the
+// MPC's regulator rows).
 double pressure_residual_asymmetric(const std::vector<RunData>& runs, double ts, double d,
                                     double tau_fill, double tau_exhaust, double blend_kpa,
                                     double rate_kpa_per_s) {
-  const int m = static_cast<int>(std::floor(d / ts + 1e-9));
-  const double phi = d / ts - m;
   const double kf = 1.0 / tau_fill;
   const double ke = 1.0 / tau_exhaust;
-  double sse = 0.0;
-  std::size_t n = 0;
-  for (const RunData& r : runs) {
-    for (std::size_t k = static_cast<std::size_t>(m); k + 1 < r.p.size(); ++k) {
-      const double u_new = r.u[k + 1 - static_cast<std::size_t>(m)];
-      const double u_old = r.u[k - static_cast<std::size_t>(m)];
-      double q = r.p[k];
-      if (phi > 1e-9)
-        q = detail::regulator_stage_limited(q, u_old, phi * ts, kf, ke, blend_kpa, rate_kpa_per_s);
-      q = detail::regulator_stage_limited(q, u_new, (1.0 - phi) * ts, kf, ke, blend_kpa,
-                                          rate_kpa_per_s);
-      const double e = r.p[k + 1] - q;
-      sse += e * e;
-      ++n;
-    }
-  }
-  return n ? sse / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+  return one_step_pressure_mse(
+      runs, ts, d,
+      [&](double p, double u_old, double u_new, double phi) {
+        double q = p;
+        if (phi > 1e-9)
+          q = detail::regulator_stage_limited(q, u_old, phi * ts, kf, ke, blend_kpa,
+                                              rate_kpa_per_s);
+        return detail::regulator_stage_limited(q, u_new, (1.0 - phi) * ts, kf, ke, blend_kpa,
+                                               rate_kpa_per_s);
+      },
+      nullptr);
 }
 
 }  // namespace

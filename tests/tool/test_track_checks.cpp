@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -22,8 +23,8 @@ class TrackChecks : public ToolTest {
  protected:
   // The paper's linear fit on the simulated training set, optionally with its stored pressure
   // range narrowed to [lo, hi] kPa (a model trained on gentler runs than the loop asks for).
-  std::string model(double pressure_max_kpa = 0.0) {
-    const std::string f = p("linear.json");
+  std::string model(double pressure_max_kpa = 0.0, const std::string& name = "linear.json") {
+    const std::string f = p(name);
     train_estimator(EstimatorKind::kLinear, simulate_set(ProtocolSet::kTrain), TrainSettings{})
         ->save(f);
     if (pressure_max_kpa > 0.0) {
@@ -39,6 +40,28 @@ class TrackChecks : public ToolTest {
   std::string track(const std::string& model_file, const std::string& extra) {
     return "track --controller pid --estimator '" + model_file +
            "' --reference step --load-n 1.7 --duration-s 60 --out '" + p("log.csv") + "' " + extra;
+  }
+  // Offline, the same model extrapolates over the rows beyond its range; `pamctl evaluate` and
+  // `pamctl predict` say how many there were instead of hiding them in the RMSE or the output.
+  // Data inside the range: silent. `command(model)` is the tool's command line for that model.
+  void expect_offline_range_warning(const std::string& verb,
+                                    const std::function<std::string(const std::string&)>& command,
+                                    const std::string& narrow, const std::string& full) {
+    const Dataset test = read_rig_log(p("test.csv"));
+    const auto& pressure = test.numeric("pressure_kpa");
+    const auto above = static_cast<std::size_t>(
+        std::count_if(pressure.begin(), pressure.end(), [](double v) { return v > 100.0; }));
+    ASSERT_GT(above, 100u);
+    ToolResult r = run(command(narrow));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find(verb + ": warning: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(" " + std::to_string(above) + " of " + std::to_string(test.rows()) +
+                         " rows have an input outside the model's plausible range"),
+              std::string::npos)
+        << r.err;
+    r = run(command(full));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
   }
 };
 
@@ -97,47 +120,27 @@ TEST_F(TrackChecks, FrozenOptionsReachTheEstimator) {
   EXPECT_EQ(log.text("status").back(), "vented");
 }
 
-// Offline, the same model extrapolates over the rows beyond its range; `pamctl evaluate`
-// says how many there were instead of hiding them in the RMSE. Data inside the range: silent.
 TEST_F(TrackChecks, EvaluateWarnsAboutRowsOutsideTheRange) {
   write_rig_log(p("test.csv"), simulate_set(ProtocolSet::kTest));
-  const Dataset test = read_rig_log(p("test.csv"));
-  const auto& pressure = test.numeric("pressure_kpa");
-  const auto above = static_cast<std::size_t>(
-      std::count_if(pressure.begin(), pressure.end(), [](double v) { return v > 100.0; }));
-  ASSERT_GT(above, 100u);
-  ToolResult r = run("evaluate --model '" + model(100.0) + "' --data '" + p("test.csv") + "'");
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("evaluate: warning: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(" " + std::to_string(above) + " of " + std::to_string(test.rows()) +
-                       " rows have an input outside the model's plausible range"),
-            std::string::npos)
-      << r.err;
-  r = run("evaluate --model '" + model() + "' --data '" + p("test.csv") + "'");
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  expect_offline_range_warning(
+      "evaluate",
+      [&](const std::string& m) {
+        return "evaluate --model '" + m + "' --data '" + p("test.csv") + "'";
+      },
+      model(100.0, "narrow.json"), model(0.0, "full.json"));
 }
 
 TEST_F(TrackChecks, PredictWarnsAboutRowsOutsideTheRangeLikeEvaluate) {
   write_rig_log(p("test.csv"), simulate_set(ProtocolSet::kTest));
-  const Dataset test = read_rig_log(p("test.csv"));
-  const auto& pressure = test.numeric("pressure_kpa");
-  const auto above = static_cast<std::size_t>(
-      std::count_if(pressure.begin(), pressure.end(), [](double v) { return v > 100.0; }));
-  ASSERT_GT(above, 100u);
-  ToolResult r = run("predict --model '" + model(100.0) + "' --data '" + p("test.csv") +
-                     "' --out '" + p("narrow_est.csv") + "'");
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("predict: warning: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(" " + std::to_string(above) + " of " + std::to_string(test.rows()) +
-                       " rows have an input outside the model's plausible range"),
-            std::string::npos)
-      << r.err;
-  EXPECT_EQ(read_rig_log(p("narrow_est.csv")).rows(), test.rows());  // still written in full
-  r = run("predict --model '" + model() + "' --data '" + p("test.csv") + "' --out '" +
-          p("est.csv") + "'");
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  expect_offline_range_warning(
+      "predict",
+      [&](const std::string& m) {
+        return "predict --model '" + m + "' --data '" + p("test.csv") + "' --out '" + p("est.csv") +
+               "'";
+      },
+      model(100.0, "narrow.json"), model(0.0, "full.json"));
+  // Still written in full, out-of-range rows included.
+  EXPECT_EQ(read_rig_log(p("est.csv")).rows(), read_rig_log(p("test.csv")).rows());
 }
 
 TEST_F(TrackChecks, BadCheckOptionsNameTheField) {

@@ -28,6 +28,7 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("deadline_ms", &MpcSettings::deadline_ms)
       .def_readwrite("max_iter", &MpcSettings::max_iter)
       .def_readwrite("tol", &MpcSettings::tol)
+      .def_readwrite("warm_mu_init", &MpcSettings::warm_mu_init)
       .def("validate", &MpcSettings::validate)
       .def_static("simulated_rig", &MpcSettings::simulated_rig);
 

@@ -122,6 +122,18 @@ void BM_MpcWarmOneLag(benchmark::State& state) {
       },
       false);
 }
+// Baseline for the warm start: the recipe, which restarts every warm solve at
+// mu_init = 1e-4 (the solution's own multipliers sit near mu = 1e-6).
+void BM_MpcWarmMu1e4(benchmark::State& state) {
+  run(
+      state,
+      [] {
+        pamctl::MpcSettings s = bench_settings();
+        s.warm_mu_init = 1e-4;
+        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(), s);
+      },
+      false);
+}
 void BM_Pid(benchmark::State& state) {
   run(
       state,
@@ -135,6 +147,7 @@ void BM_Pid(benchmark::State& state) {
 BENCHMARK(BM_MpcWarm)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcCold)->Iterations(200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcWarmOneLag)->Iterations(600)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcWarmMu1e4)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pid)->Iterations(600)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -63,10 +63,14 @@ struct MpcSettings {
   double deadline_ms = 50.0;    ///< wall-clock budget per solve [ms]
   int max_iter = 100;           ///< Ipopt max_iter
   double tol = 1e-5;            ///< Ipopt tol (1e-6 costs a third iteration per tick here)
+  /// Barrier parameter a warm solve starts from. The previous solution's multipliers sit at its
+  /// final mu (about tol / 10), so restarting at 1e-4 walks the central path back and costs a
+  /// third iteration per tick; 1e-6 keeps the warm start where it ended (docs/controllers.md).
+  double warm_mu_init = 1e-6;
 
   /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
   /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,
-  /// 0 < disturbance_gain <= 1, deadline_ms > 0, max_iter >= 1, tol > 0.
+  /// 0 < disturbance_gain <= 1, deadline_ms > 0, max_iter >= 1, tol > 0, 0 < warm_mu_init <= 1.
   void validate() const;
   /// Settings used with PlantModel::simulated_rig() on the rig simulator at 10 Hz.
   static MpcSettings simulated_rig();

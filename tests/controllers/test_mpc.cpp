@@ -319,6 +319,52 @@ TEST(MpcSettings, ValidateNamesTheField) {
   s = MpcSettings{};
   s.deadline_ms = 0.0;
   EXPECT_THROW(MpcController(PlantModel::nominal(), s), ConfigError);
+  for (double mu : {0.0, -1e-6, 2.0, std::nan("")}) {
+    s = MpcSettings{};
+    s.warm_mu_init = mu;
+    try {
+      s.validate();
+      FAIL() << mu;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), "MpcSettings.warm_mu_init");
+    }
+  }
+}
+
+// The warm start's barrier level changes how fast a solve ends, not where: the recipe
+// (warm mu_init = 1e-4) and the preset (1e-6) give the same commands on the same closed loop
+// within the solver's tolerance.
+TEST(MpcController, WarmBarrierLevelDoesNotChangeTheCommands) {
+  MpcSettings fast = MpcSettings::simulated_rig();
+  fast.deadline_ms = 1000.0;
+  MpcSettings recipe = fast;
+  recipe.warm_mu_init = 1e-4;
+  MpcController a(PlantModel::simulated_rig(), fast);
+  MpcController b(PlantModel::simulated_rig(), recipe);
+  PlantModel plant = PlantModel::simulated_rig();
+  double p = 0.0;
+  double l = plant.static_length_mm(0.0, 1.9);
+  double iterations_a = 0.0, iterations_b = 0.0;
+  for (int k = 0; k < 80; ++k) {
+    ControlInput in;
+    in.time_s = 0.1 * k;
+    in.dt_s = 0.1;
+    in.reference_mm = k < 40 ? 90.0 : 96.0;
+    in.length_est_mm = l;
+    in.pressure_kpa = p;
+    in.load_n = 1.9;
+    const ControlOutput ua = a.update(in);
+    const ControlOutput ub = b.update(in);
+    ASSERT_TRUE(ua.status == Status::kOk || ua.status == Status::kSaturated) << k;
+    ASSERT_TRUE(ub.status == Status::kOk || ub.status == Status::kSaturated) << k;
+    EXPECT_NEAR(ua.command_kpa, ub.command_kpa, 0.5) << k;
+    iterations_a += a.last_solve().iterations;
+    iterations_b += b.last_solve().iterations;
+    // A crude plant: first-order pressure and length on the model's static map.
+    p += 0.3 * (ua.command_kpa - p);
+    l += 0.5 * (plant.static_length_mm(p, 1.9) - l);
+  }
+  EXPECT_LT(iterations_a, iterations_b);  // what the lower level is for
 }
 
 }  // namespace

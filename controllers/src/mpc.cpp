@@ -117,15 +117,17 @@ class MpcNlp final : public Ipopt::TNLP {
     std::copy(z_U, z_U + n, z_u_.begin());
     std::copy(lambda, lambda + m, lambda_.begin());
     objective_ = obj_value;
+    finalized_ = true;
   }
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number,
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number mu,
                              Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
+    mu_ = mu;
     return Clock::now() < deadline_;  // false: Ipopt stops with User_Requested_Stop
   }
 
-  // Warm start: the previous solution, one tick later.
+  // Warm start from the previous solution, shifted one tick: its first move was applied.
   void shift_warm_start() noexcept {
     x_ = x_out_;
     const int N = p_.horizon();
@@ -135,6 +137,15 @@ class MpcNlp final : public Ipopt::TNLP {
       shift_block(z_u_.data() + b * N, N);
     }
     for (int b = 0; b < 6; ++b) shift_block(lambda_.data() + b * N, N);
+  }
+  // Warm start from an interrupted solve's iterate, which was never applied (the fallback
+  // was): not shifted, since the rig did not move along it, and moved to the nearest feasible
+  // point, since its first move may break the rate limit from the command actually sent and
+  // its states start from a pressure the rig does not have. (Shifted and unprojected, every
+  // such solve began 50 kPa infeasible and spent its budget on feasibility alone.)
+  void resume_warm_start() noexcept {
+    x_ = x_out_;
+    p_.make_feasible(x_.data());
   }
   void cold_start() noexcept {
     p_.initial_guess(x_.data());
@@ -148,6 +159,8 @@ class MpcNlp final : public Ipopt::TNLP {
   std::vector<double> x_out_;                   // last solution
   double objective_ = 0.0;
   int iterations_ = 0;
+  double mu_ = 0.0;         // barrier parameter at the last iteration
+  bool finalized_ = false;  // Ipopt handed back its last iterate (x_out_ and multipliers)
   Clock::time_point deadline_{};
 };
 
@@ -227,7 +240,7 @@ struct MpcController::Impl {
   void set_warm_options(bool w) {
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("warm_start_init_point", w ? "yes" : "no");
-    o.SetNumericValue("mu_init", w ? settings.warm_mu_init : 0.1);
+    o.SetNumericValue("mu_init", !w ? 0.1 : resume_mu > 0.0 ? resume_mu : settings.warm_mu_init);
     o.SetStringValue("warm_start_same_structure", first_solve ? "no" : "yes");
   }
 
@@ -241,6 +254,7 @@ struct MpcController::Impl {
   std::vector<double> predicted;   // l_1..l_N + d of the last good plan
   int plan_age = 0;                // ticks since the last good plan
   bool have_solution = false;      // a previous solution exists (warm start possible)
+  double resume_mu = 0.0;          // > 0: the last solve ran out of budget at this barrier level
   bool first_solve = true;         // OptimizeTNLP before ReOptimizeTNLP
   bool state_init = false;         // model length and disturbance initialised
   double model_length_mm = 100.0;  // fast length state of the model
@@ -274,6 +288,7 @@ void MpcController::reset(double initial_command_kpa) noexcept {
   std::fill(m.plan.begin(), m.plan.end(), u);
   m.plan_age = 0;
   m.have_solution = false;
+  m.resume_mu = 0.0;
   m.state_init = false;
   m.disturbance_mm = 0.0;
 }
@@ -328,7 +343,9 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   m.problem.set_tick(d, m.past.data(), m.reference.data());
 
   const bool warm = m.have_solution;
-  if (warm)
+  if (warm && m.resume_mu > 0.0)
+    m.nlp->resume_warm_start();
+  else if (warm)
     m.nlp->shift_warm_start();
   else
     m.nlp->cold_start();
@@ -339,6 +356,7 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     m.nlp->deadline_ =
         Clock::now() + std::chrono::microseconds(static_cast<long>(s.deadline_ms * 1000.0));
     m.nlp->iterations_ = 0;
+    m.nlp->finalized_ = false;
     st = m.first_solve ? m.app->OptimizeTNLP(m.nlp) : m.app->ReOptimizeTNLP(m.nlp);
     m.first_solve = false;
   }
@@ -361,6 +379,7 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     }
     m.plan_age = 0;
     m.have_solution = true;
+    m.resume_mu = 0.0;
     u = m.plan[0];
     m.info.objective = m.nlp->objective_;
     const double eps = 1e-3;
@@ -368,7 +387,16 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   } else {
     // Fallback: the shifted previous plan; once exhausted, nothing defined to offer.
     ++m.plan_age;
-    m.have_solution = false;  // next solve cold: the failed iterate is no starting point
+    // Out of budget (deadline or max_iter): Ipopt's last iterate is interior and on its way,
+    // so the next tick continues from it, shifted, at its barrier level: a deadline shorter
+    // than one solve (a cold start takes several warm solves' time) spreads the solve over a
+    // few ticks instead of restarting cold every tick and never finishing. Any other failure:
+    // the iterate is no starting point, the next solve is cold.
+    const bool out_of_budget =
+        st == Ipopt::User_Requested_Stop || st == Ipopt::Maximum_Iterations_Exceeded;
+    m.have_solution =
+        out_of_budget && m.nlp->finalized_ && std::isfinite(m.nlp->mu_) && m.nlp->mu_ > 0.0;
+    m.resume_mu = m.have_solution ? std::min(m.nlp->mu_, 0.1) : 0.0;
     out.status = st == Ipopt::User_Requested_Stop ? Status::kDeadlineMissed : Status::kSolverFailed;
     if (m.plan_age < N) {
       u = m.plan[static_cast<std::size_t>(m.plan_age)];

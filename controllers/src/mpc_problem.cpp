@@ -354,6 +354,18 @@ void MpcProblem::complete_from_u(double* x) const noexcept {
   }
 }
 
+void MpcProblem::make_feasible(double* x) const noexcept {
+  const double r = s_.rate_kpa_per_s * s_.dt_s;
+  double prev = tick_.u_prev_kpa;
+  for (int k = 0; k < n_; ++k) {
+    double u = std::clamp(x[iu(k)], prev - r, prev + r);
+    u = std::clamp(u, s_.min_kpa, s_.max_kpa);
+    x[iu(k)] = u;
+    prev = u;
+  }
+  complete_from_u(x);
+}
+
 void MpcProblem::initial_guess(double* x) const noexcept {
   const double u = std::clamp(tick_.u_prev_kpa, s_.min_kpa, s_.max_kpa);
   for (int k = 0; k < n_; ++k) x[iu(k)] = u;

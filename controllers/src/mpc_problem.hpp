@@ -66,6 +66,10 @@ class MpcProblem {
   void initial_guess(double* x) const noexcept;
   /// Fills p and l from the u block of x (model rollout) and sets s to the violations.
   void complete_from_u(double* x) const noexcept;
+  /// Moves the u block of x into the command bounds and the rate limit from u_prev (each u_k
+  /// the nearest value reachable from u_{k-1}), then complete_from_u: a feasible point next to
+  /// x. For a warm start whose plan was not applied.
+  void make_feasible(double* x) const noexcept;
 
   const MpcTickData& tick() const noexcept { return tick_; }
   const PlantModel& model() const noexcept { return model_; }

@@ -107,7 +107,11 @@ ControlOutput SafeController::update(const ControlInput& in) noexcept {
     was_invalid_ = true;
     controller_status_ = Status::kInvalidInput;
   }
-  if (!valid) was_invalid_ = true;
+  // Only a controller that was skipped is reset when it comes back (bumplessly, to what is
+  // applied). One that ran but whose command was held or vented keeps its state: an MPC that
+  // ran out of budget continues its solve from Ipopt's last iterate, and resetting it every
+  // tick would restart it cold each time, so a deadline shorter than a cold solve never
+  // finished one and the loop vented for good.
   last_ = shaper_.shape(raw.command_kpa, valid, in.dt_s);
   ControlOutput out;
   out.command_kpa = last_.command_kpa;

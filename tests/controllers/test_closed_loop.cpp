@@ -200,6 +200,28 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
   EXPECT_EQ(sm.fallback_ticks, 0u);
 }
 
+// A per-tick budget below a cold solve (iterations here, so the test does not depend on the
+// machine's speed; a deadline behaves the same): the first solves run out of budget, the
+// loop holds and may vent, but the MPC continues its solve over the next ticks unreset and
+// then tracks. (Before, the safety wrapper reset it every tick once it vented, every solve
+// restarted cold, and the run vented to the end.)
+TEST(ClosedLoop, MpcWithABudgetBelowAColdSolveStillTakesOver) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
+  ClosedLoopSettings cs;
+  cs.duration_s = 30.0;
+  MpcSettings ms = MpcSettings::simulated_rig();
+  ms.deadline_ms = 10000.0;
+  ms.max_iter = 4;
+  MpcController mpc(PlantModel::simulated_rig(), ms);
+  ClosedLoop loop(sim, truth, mpc, *ref, cs);
+  const LoopSummary s = loop.run(2, LoadProfile(1.7));
+  EXPECT_GT(s.fallback_ticks, 0u);  // the budget did bite
+  EXPECT_LT(s.safety_ticks, s.ticks / 10) << s.safety_ticks << " of " << s.ticks;
+  EXPECT_LT(s.tracking_rmse_mm, 0.5);
+}
+
 }  // namespace
 }  // namespace pamctl
 

@@ -307,6 +307,38 @@ TEST(Mpc, DeadlineFallsBackToTheShiftedPlan) {
   (void)plan;
 }
 
+// A solve that runs out of budget (here max_iter, deterministic; a deadline behaves the same)
+// leaves Ipopt's iterate as the next tick's warm start at its barrier level: a cold start that
+// needs about 16 iterations finishes over a few ticks of 3, instead of restarting cold every
+// tick and never finishing. Until then the fallback is the held initial command.
+TEST(Mpc, ASolveOutOfBudgetContinuesOnTheNextTick) {
+  MpcSettings s;
+  s.deadline_ms = 10000.0;
+  s.max_iter = 3;
+  MpcController mpc(PlantModel::simulated_rig(), s);
+  mpc.reset(0.0);
+  ControlInput in;
+  in.dt_s = 0.1;
+  in.pressure_kpa = 0.0;
+  in.load_n = 1.7;
+  in.length_est_mm = PlantModel::simulated_rig().static_length_mm(0.0, 1.7);
+  in.reference_mm = 92.0;
+  ControlOutput out = mpc.update(in);
+  ASSERT_EQ(out.status, Status::kSolverFailed);  // 3 iterations do not finish a cold start
+  EXPECT_DOUBLE_EQ(out.command_kpa, 0.0);
+  int ticks = 1;
+  while (out.status == Status::kSolverFailed && ticks < 15) {
+    EXPECT_DOUBLE_EQ(out.command_kpa, 0.0) << ticks;
+    out = mpc.update(in);
+    EXPECT_TRUE(mpc.last_solve().warm) << ticks;  // continued, not restarted cold
+    ++ticks;
+  }
+  EXPECT_GE(ticks, 3);  // it did need the ticks: the test is about continuing
+  EXPECT_TRUE(out.status == Status::kOk || out.status == Status::kSaturated)
+      << "still failing after " << ticks << " ticks";
+  EXPECT_GT(out.command_kpa, 20.0);  // it contracts the muscle towards 92 mm
+}
+
 TEST(MpcSettings, ValidateNamesTheField) {
   MpcSettings s;
   s.horizon = 1;

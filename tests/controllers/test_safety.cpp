@@ -146,5 +146,39 @@ TEST(SafeController, ControllerFailureIsHeldButFallbackPlansPass) {
   EXPECT_DOUBLE_EQ(out.command_kpa, 110.0);
 }
 
+// Fallback plans for longer than hold_s are vented like no command, but the controller keeps
+// running unreset (an MPC continuing a solve over several ticks must not be restarted every
+// tick), and its commands pass again as soon as it succeeds, ramped at the rate limit.
+TEST(SafeController, AFailingControllerIsVentedButNotResetAndComesBack) {
+  ScriptedController ctl;
+  SafetySettings s;
+  s.hold_s = 0.2;
+  s.rate_kpa_per_s = 500.0;
+  SafeController safe(ctl, s);
+  safe.reset(100.0);
+  const int resets = ctl.resets;
+  ControlInput in;
+  in.dt_s = 0.1;
+  ctl.status = Status::kDeadlineMissed;
+  ctl.command = 100.0;
+  ControlOutput out{};
+  for (int k = 0; k < 5; ++k) out = safe.update(in);
+  EXPECT_EQ(out.status, Status::kVented);
+  EXPECT_DOUBLE_EQ(out.command_kpa, 0.0);
+  const int updates = ctl.updates;
+  out = safe.update(in);
+  EXPECT_EQ(ctl.updates, updates + 1);  // still run every tick
+  EXPECT_EQ(ctl.resets, resets);        // and never reset
+  ctl.status = Status::kOk;
+  ctl.command = 120.0;
+  out = safe.update(in);
+  EXPECT_EQ(out.status, Status::kSaturated);  // rate-limited on the way back up
+  EXPECT_DOUBLE_EQ(out.command_kpa, 50.0);
+  EXPECT_EQ(ctl.resets, resets);
+  for (int k = 0; k < 3; ++k) out = safe.update(in);
+  EXPECT_EQ(out.status, Status::kOk);
+  EXPECT_DOUBLE_EQ(out.command_kpa, 120.0);
+}
+
 }  // namespace
 }  // namespace pamctl

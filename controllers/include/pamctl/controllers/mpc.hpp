@@ -21,11 +21,14 @@
 /// Ipopt usage (facts measured on 3.11.9): one IpoptApplication per controller, ReOptimizeTNLP
 /// each tick with the same structure; exact sparse Jacobian and Hessian (hand-written, checked
 /// against finite differences in the tests); warm start from the shifted previous primal and
-/// all multipliers (warm_start_init_point=yes, bound pushes 1e-6, mu_init=1e-4,
+/// all multipliers (warm_start_init_point=yes, bound pushes 1e-6, mu_init = warm_mu_init,
 /// mu_strategy=monotone); mumps_mem_percent=5, print_level=0, sb=yes; a steady_clock deadline
 /// checked in intermediate_callback (3.11 never resets max_cpu_time between re-solves); on
-/// failure or deadline the shifted previous plan; one process-wide mutex around solves (MUMPS
-/// is not thread-safe).
+/// failure or deadline the shifted previous plan. A solve that ran out of budget (deadline or
+/// max_iter) is continued on the next tick from Ipopt's last iterate (made feasible, at its
+/// barrier level), so a budget below one cold solve spreads it over a few ticks; any other
+/// failure makes the next solve cold. One process-wide mutex around solves (MUMPS is not
+/// thread-safe).
 ///
 /// Real-time note: our own code in update() does not allocate (every buffer is sized in the
 /// constructor), but Ipopt allocates internally during each solve; this controller is

@@ -68,7 +68,10 @@ class CommandShaper {
 
 /// A controller behind the safety policy: the per-tick piece shared by ClosedLoop and the DDS
 /// control node. It skips the controller while the estimate is unusable, resets it bumplessly
-/// (to the command actually applied) when the estimate returns, and shapes every command.
+/// (to the command actually applied) when the estimate returns, and shapes every command. A
+/// controller that ran but whose command was held or vented (it failed, or its fallback plans
+/// outlasted hold_s) is not reset: it keeps its state and its work, e.g. an MPC continuing a
+/// solve that ran out of budget, and its commands pass again once it succeeds.
 class SafeController {
  public:
   /// `controller` must outlive this object. Throws ConfigError if `settings` is invalid.

@@ -750,6 +750,9 @@ namespace {
 bool needs_quotes(std::string_view s) noexcept {
   if (s.empty()) return false;
   if (is_space(s.front()) || is_space(s.back()) || s.front() == '#') return true;
+  // A name that starts with a byte-order mark: unquoted at the start of the file, the reader
+  // would take it for the file's BOM and drop it (found by the rig_log fuzzer).
+  if (s.size() >= 3 && s.compare(0, 3, "\xEF\xBB\xBF") == 0) return true;
   return s.find_first_of(",\"") != std::string_view::npos;
 }
 

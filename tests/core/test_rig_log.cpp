@@ -208,6 +208,20 @@ TEST(RigLog, AwkwardColumnNamesAreQuotedAndRoundTrip) {
   expect_same(d, parse_rig_log(text, "names.csv", kOnlyTime));
 }
 
+// A first column whose name starts with U+FEFF, without metadata above the header: written
+// bare it would open the file with what a reader strips as the byte-order mark (the rig_log
+// fuzzer's finding: "\t<BOM>\ttime_s,\ttime_s,\tp" parsed, formatted, parsed lost 3 bytes).
+TEST(RigLog, AColumnNameStartingWithAByteOrderMarkRoundTrips) {
+  Dataset d;
+  d.set_numeric("\xEF\xBB\xBF\t\xEF\xBB\xBFtime_s", {1.0});
+  d.set_numeric("time_s", {0.0});
+  d.set_numeric("p", {2.0});
+  const std::string text = format_rig_log(d, "bom.csv");
+  EXPECT_EQ(text.front(), '"');
+  expect_same(d, parse_rig_log(text, "bom.csv", kOnlyTime));
+  expect_same(d, parse_rig_log("\xEF\xBB\xBF" + text, "bom.csv", kOnlyTime));  // with a BOM
+}
+
 TEST(RigLog, ColumnOrderIsFreeAndUnknownColumnsAreCarried) {
   const Dataset d = parse_rig_log(
       "fiber,strain,time_s,operator,pressure_kpa\n"

@@ -232,7 +232,8 @@ struct MpcController::Impl {
       throw ConfigError("MpcController", "Ipopt failed to initialise");
   }
 
-  // Cold solves start from Ipopt's own barrier defaults; warm ones from the shifted solution.
+  // Cold solves start from Ipopt's own barrier defaults; warm ones from the shifted solution
+  // at warm_mu_init, or from an interrupted solve's iterate at the barrier level it reached.
   // After the first solve the structure (dimensions, sparsity) never changes:
   // warm_start_same_structure=yes lets Ipopt's adapter and MUMPS keep their structure
   // (measured: about 2 % of a warm solve; MUMPS still redoes its analysis per solve in 3.11).
@@ -388,10 +389,10 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     // Fallback: the shifted previous plan; once exhausted, nothing defined to offer.
     ++m.plan_age;
     // Out of budget (deadline or max_iter): Ipopt's last iterate is interior and on its way,
-    // so the next tick continues from it, shifted, at its barrier level: a deadline shorter
-    // than one solve (a cold start takes several warm solves' time) spreads the solve over a
-    // few ticks instead of restarting cold every tick and never finishing. Any other failure:
-    // the iterate is no starting point, the next solve is cold.
+    // so the next tick continues from it (resume_warm_start), at its barrier level: a deadline
+    // shorter than one solve (a cold start takes several warm solves' time) spreads the solve
+    // over a few ticks instead of restarting cold every tick and never finishing. Any other
+    // failure: the iterate is no starting point, the next solve is cold.
     const bool out_of_budget =
         st == Ipopt::User_Requested_Stop || st == Ipopt::Maximum_Iterations_Exceeded;
     m.have_solution =

@@ -216,7 +216,11 @@ const TickRecord& ClosedLoop::tick() noexcept {
   rec.load_n = last_sample_.load_n;
   rec.solve_ms = out.solve_ms;
   rec.status = out.status;
-  rec.saturated = safe_.last().clamped;
+  // At a limit of the command range: asked for by the controller (0.001 kPa, the MPC's
+  // tolerance for an active bound) or clamped there by the safety layer.
+  const SafetySettings& range = settings_.safety;
+  rec.saturated = safe_.last().clamped || out.command_kpa <= range.min_kpa + 1e-3 ||
+                  out.command_kpa >= range.max_kpa - 1e-3;
   if (log_.size() < log_.capacity()) log_.push_back(rec);  // never reallocates
   last_record_ = rec;
 

@@ -96,6 +96,34 @@ TEST(ClosedLoop, StepMetricsAreMeasuredPerStep) {
   EXPECT_GE(settled, 2);
 }
 
+TEST(ClosedLoop, SaturationTimeCountsTheCommandAtItsLimits) {
+  // Steps down to 70 mm, which 300 kPa cannot reach (about 83 mm): the PID sits at its upper
+  // limit there. The controller itself keeps the request inside 0-300 kPa, so the safety
+  // layer never clamps; the saturation time must still count those ticks.
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  ReferenceSettings rs;
+  rs.min_mm = 70.0;
+  rs.max_mm = 99.0;
+  StepReference ref(rs);
+  ClosedLoopSettings cs;
+  cs.duration_s = 30.0;
+  ClosedLoop loop(sim, truth, pid, ref, cs);
+  const LoopSummary s = loop.run(1, LoadProfile(1.7));
+  int at_limit = 0;
+  int clamped = 0;
+  for (const TickRecord& r : loop.log()) {
+    const bool at = r.command_kpa >= cs.safety.max_kpa - 1e-3 || r.command_kpa <= 1e-3;
+    at_limit += at ? 1 : 0;
+    EXPECT_EQ(r.saturated, at) << "t = " << r.time_s << " s, command " << r.command_kpa;
+    clamped += r.command_kpa > cs.safety.max_kpa ? 1 : 0;
+  }
+  EXPECT_EQ(clamped, 0);
+  EXPECT_GE(at_limit, 30);  // most of the 6 s at 70 mm, at least
+  EXPECT_NEAR(s.saturation_s, 0.1 * at_limit, 1e-9);
+}
+
 TEST(ClosedLoop, SummaryMetricsOnAHandMadeLog) {
   std::vector<TickRecord> log;
   for (int k = 0; k < 40; ++k) {

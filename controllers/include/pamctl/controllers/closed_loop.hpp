@@ -58,7 +58,7 @@ struct TickRecord {
   double load_n = kNotMeasured;
   double solve_ms = 0.0;
   Status status = Status::kOk;  ///< final status of the tick (SafeController::update)
-  bool saturated = false;       ///< the request was clamped to the command range
+  bool saturated = false;       ///< the command sat at a limit of the command range (0, 300 kPa)
 };
 
 /// Metrics of one step of the reference (step-like references only).
@@ -78,7 +78,7 @@ struct LoopSummary {
   double tracking_rmse_mm = kNotMeasured;    ///< RMS of true length - reference (eq. 3)
   double estimation_rmse_mm = kNotMeasured;  ///< RMS of estimate - true length (eq. 3)
   double max_error_mm = kNotMeasured;        ///< max |true length - reference|
-  double saturation_s = 0.0;                 ///< time with the request clamped to 0 or 300 kPa
+  double saturation_s = 0.0;                 ///< time with the command at 0 or 300 kPa [s]
   double solve_ms_median = 0.0;
   double solve_ms_p99 = 0.0;
   double solve_ms_max = 0.0;

@@ -111,20 +111,25 @@ void PidController::reset(double initial_command_kpa) noexcept {
 
 namespace {
 
-// The reference at time_s + lead_s: interpolated in the preview (preview[k] is at time_s +
-// (k + 1) dt), held at its last entry; the current reference without a preview.
-double reference_ahead(const ControlInput& in, double lead_s) noexcept {
-  if (lead_s <= 0.0 || in.preview_mm == nullptr || in.preview_size == 0) return in.reference_mm;
+// The reference at time_s + lead_s, slope-limited like the current one: interpolated in the
+// preview (preview[k] is at time_s + (k + 1) dt) after each entry is clamped to within
+// max_step_mm of the one before, starting from the limited current reference r_now_mm; held
+// at its last entry; r_now_mm without a preview. Allocation-free: O(lead_s / dt).
+double reference_ahead(const ControlInput& in, double lead_s, double r_now_mm,
+                       double max_step_mm) noexcept {
+  if (lead_s <= 0.0 || in.preview_mm == nullptr || in.preview_size == 0) return r_now_mm;
   const double pos = lead_s / in.dt_s;  // 0: now, 1: preview[0], ...
-  const auto i = static_cast<std::size_t>(std::floor(pos));
-  auto at = [&](std::size_t k) {  // k = 0: now
-    if (k == 0) return in.reference_mm;
-    const double v = in.preview_mm[std::min(k, in.preview_size) - 1];
-    return std::isfinite(v) ? v : in.reference_mm;
-  };
-  if (i >= in.preview_size) return at(in.preview_size);
+  const auto i = std::min(static_cast<std::size_t>(std::floor(pos)), in.preview_size);
+  double before = r_now_mm;  // the limited entry at index i
+  double x = r_now_mm;
+  for (std::size_t k = 1; k <= std::min(i + 1, in.preview_size); ++k) {
+    const double v = in.preview_mm[k - 1];
+    x = std::clamp(std::isfinite(v) ? v : x, x - max_step_mm, x + max_step_mm);
+    if (k == i) before = x;
+  }
+  if (i >= in.preview_size) return before;
   const double w = pos - static_cast<double>(i);
-  return (1.0 - w) * at(i) + w * at(i + 1);
+  return (1.0 - w) * before + w * x;
 }
 
 }  // namespace
@@ -159,7 +164,7 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       }
       r_fb = (1.0 - c) * model_fast_mm_ + c * model_creep_mm_;
       // Static length that brings the length to the reference despite the creep still to come.
-      const double r_ahead = reference_ahead(in, g.feedforward_lead_s);
+      const double r_ahead = reference_ahead(in, g.feedforward_lead_s, r, max_dr);
       const double target = (r_ahead - c * model_creep_mm_) / (1.0 - c);
       p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
       // Advance the reference model over this tick under u_ff: zero-order hold with the dead
@@ -182,8 +187,8 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
       model_fast_mm_ = af * model_fast_mm_ + (1.0 - af) * lss;
       model_creep_mm_ = ac * model_creep_mm_ + (1.0 - ac) * lss;
     } else {
-      p_ss = pm.inverse_static_kpa(reference_ahead(in, g.feedforward_lead_s), load, g.min_kpa,
-                                   g.max_kpa);
+      p_ss = pm.inverse_static_kpa(reference_ahead(in, g.feedforward_lead_s, r, max_dr), load,
+                                   g.min_kpa, g.max_kpa);
     }
     if (g.feedforward) ff_kpa_ = p_ss;
     if (g.gain_schedule) {

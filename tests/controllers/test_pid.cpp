@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <pamctl/controllers/pid.hpp>
+#include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/error.hpp>
 
 namespace pamctl {
@@ -191,6 +194,37 @@ TEST(Pid, ReferenceRateLimitTurnsAStepIntoARamp) {
   PidGains bad = g;
   bad.reference_rate_mm_per_s = 0.0;
   EXPECT_THROW(bad.validate(), ConfigError);
+}
+
+TEST(Pid, ReferenceRateLimitAlsoShapesTheTwoDofFeedforward) {
+  // The two-degree-of-freedom preset reads the reference ahead in the preview; with a rate
+  // limit it must read the ramp, not the step. Independent reference: a PID without a limit
+  // fed the ramp (and its preview) by hand commands the same on every tick.
+  PidGains limited = PidGains::simulated_rig();
+  limited.reference_rate_mm_per_s = 2.0;  // 0.2 mm per 0.1 s tick
+  PidController a(limited, PlantModel::simulated_rig());
+  PidController b(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  a.reset(40.0);
+  b.reset(40.0);
+  const int n = 60;
+  const int preview = 20;
+  std::vector<double> raw(n + preview + 1);
+  std::vector<double> ramp(raw.size());
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    raw[k] = k < 3 ? 90.0 : 85.0;
+    ramp[k] = k == 0 ? raw[0] : std::clamp(raw[k], ramp[k - 1] - 0.2, ramp[k - 1] + 0.2);
+  }
+  for (int k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    ControlInput in = input(raw[i], 90.0 - 0.1 * k);
+    in.pressure_kpa = 40.0 + k;
+    in.preview_mm = raw.data() + i + 1;
+    in.preview_size = preview;
+    ControlInput by_hand = in;
+    by_hand.reference_mm = ramp[i];
+    by_hand.preview_mm = ramp.data() + i + 1;
+    EXPECT_NEAR(a.update(in).command_kpa, b.update(by_hand).command_kpa, 1e-9) << "tick " << k;
+  }
 }
 
 }  // namespace

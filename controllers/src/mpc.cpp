@@ -194,6 +194,8 @@ void MpcSettings::validate() const {
   check(std::isfinite(tol) && tol > 0.0, "tol", tol, "> 0");
   check(std::isfinite(warm_mu_init) && warm_mu_init > 0.0 && warm_mu_init <= 1.0, "warm_mu_init",
         warm_mu_init, "0 < mu <= 1");
+  check(!std::isnan(reference_rate_mm_per_s) && reference_rate_mm_per_s > 0.0,
+        "reference_rate_mm_per_s", reference_rate_mm_per_s, "> 0 mm/s (inf: no limit)");
 }
 
 MpcSettings MpcSettings::simulated_rig() { return MpcSettings{}; }
@@ -262,6 +264,7 @@ struct MpcController::Impl {
   double model_creep_mm = 100.0;   // creep state of the model
   double prev_lss_mm = 100.0;      // static length at the last tick's pressure
   double disturbance_mm = 0.0;
+  double shaped_reference_mm = kNotMeasured;  // the rate-limited reference (NaN: not started)
   MpcSolveInfo info;
 };
 
@@ -292,6 +295,7 @@ void MpcController::reset(double initial_command_kpa) noexcept {
   m.resume_mu = 0.0;
   m.state_init = false;
   m.disturbance_mm = 0.0;
+  m.shaped_reference_mm = kNotMeasured;
 }
 
 ControlOutput MpcController::update(const ControlInput& in) noexcept {
@@ -329,11 +333,20 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   }
   m.prev_lss_mm = lss;
   const int N = s.horizon;
-  for (int k = 0; k < N; ++k)
-    m.reference[static_cast<std::size_t>(k)] =
-        (in.preview_mm && static_cast<std::size_t>(k) < in.preview_size) ? in.preview_mm[k]
-        : (in.preview_mm && in.preview_size > 0) ? in.preview_mm[in.preview_size - 1]
-                                                 : in.reference_mm;
+  // The reference over the horizon, slope-limited from the last tick's shaped value (a no-op
+  // with the default infinite rate).
+  const double max_step = s.reference_rate_mm_per_s * s.dt_s;
+  double shaped = std::isfinite(m.shaped_reference_mm) ? m.shaped_reference_mm : in.reference_mm;
+  shaped = std::clamp(in.reference_mm, shaped - max_step, shaped + max_step);
+  m.shaped_reference_mm = shaped;
+  for (int k = 0; k < N; ++k) {
+    double r = (in.preview_mm && static_cast<std::size_t>(k) < in.preview_size) ? in.preview_mm[k]
+               : (in.preview_mm && in.preview_size > 0) ? in.preview_mm[in.preview_size - 1]
+                                                        : in.reference_mm;
+    if (!std::isfinite(r)) r = shaped;
+    shaped = std::clamp(r, shaped - max_step, shaped + max_step);
+    m.reference[static_cast<std::size_t>(k)] = shaped;
+  }
   detail::MpcTickData d;
   d.p0_kpa = in.pressure_kpa;
   d.l0_mm = m.model_length_mm;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -43,7 +44,8 @@ struct TrackArgs {
   std::string plant;
   std::string format = "text";
   std::string out;
-  double deadline_ms = std::nan("");  // not given: the preset's
+  double deadline_ms = std::nan("");                                // not given: the preset's
+  double reference_rate = std::numeric_limits<double>::infinity();  // not given: no limit
   int horizon = 20;
   bool no_range_check = false;
   double frozen_after_s = SensorCheckSettings{}.frozen_after_s;
@@ -133,12 +135,15 @@ void run_track(const TrackArgs& a) {
 
   std::unique_ptr<Controller> controller;
   if (a.controller == "pid") {
-    controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
+    PidGains gains = PidGains::simulated_rig();
+    gains.reference_rate_mm_per_s = a.reference_rate;  // validated by the controller
+    controller = std::make_unique<PidController>(gains, model);
   } else {
     MpcSettings ms = MpcSettings::simulated_rig();
     ms.horizon = a.horizon;
     ms.dt_s = 1.0 / a.rate_hz;
     if (!std::isnan(a.deadline_ms)) ms.deadline_ms = a.deadline_ms;  // validate() checks it
+    ms.reference_rate_mm_per_s = a.reference_rate;
     controller = std::make_unique<MpcController>(model, ms);
     settings.preview_ticks = static_cast<std::size_t>(a.horizon);
   }
@@ -246,6 +251,9 @@ void setup_track(CLI::App& app) {
   cmd->add_option("--horizon", a->horizon, "MPC horizon [ticks]")->capture_default_str();
   cmd->add_option("--deadline-ms", a->deadline_ms,
                   "MPC wall-clock deadline per solve [ms] (default: the preset's)");
+  cmd->add_option("--reference-rate-mm-s", a->reference_rate,
+                  "Slope limit of the reference the controller tracks [mm/s] (default: none); a "
+                  "step becomes a ramp, metrics still use the step");
   cmd->add_option("--format", a->format, "Summary format: text or json")->capture_default_str();
   auto* g = cmd->add_option_group("Sensor checks", "Plausibility checks of a trained model");
   g->add_flag("--no-range-check", a->no_range_check,

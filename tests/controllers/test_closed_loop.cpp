@@ -228,6 +228,37 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
   EXPECT_EQ(sm.fallback_ticks, 0u);
 }
 
+// The MPC's reference rate limit: venting or filling flat out into a step drives the length
+// past the new level (the prediction model has no braid hysteresis); tracking a 10 mm/s ramp
+// instead keeps the overshoot small. A triangle's slope (1.4 mm/s) is below the limit, so it
+// passes unchanged and the run is the same as without the limit.
+TEST(ClosedLoop, MpcReferenceRateLimitTamesStepsAndLeavesSlowReferencesAlone) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  auto run = [&](const char* reference, double rate_mm_per_s, double duration_s) {
+    const std::unique_ptr<ReferenceSource> ref = make_reference(reference);
+    ClosedLoopSettings cs;
+    cs.duration_s = duration_s;
+    MpcSettings ms = MpcSettings::simulated_rig();
+    ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
+    ms.reference_rate_mm_per_s = rate_mm_per_s;
+    MpcController mpc(PlantModel::simulated_rig(), ms);
+    ClosedLoop loop(sim, truth, mpc, *ref, cs);
+    return loop.run(1, LoadProfile(1.7));
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  const LoopSummary steps = run("step", inf, 30.0);
+  const LoopSummary ramps = run("step", 10.0, 30.0);
+  ASSERT_EQ(ramps.steps.size(), 4u);
+  EXPECT_LT(ramps.max_overshoot_mm, 0.5);
+  EXPECT_LT(ramps.max_overshoot_mm, steps.max_overshoot_mm);
+  EXPECT_DOUBLE_EQ(run("triangle", 10.0, 20.0).tracking_rmse_mm,
+                   run("triangle", inf, 20.0).tracking_rmse_mm);
+  MpcSettings bad;
+  bad.reference_rate_mm_per_s = 0.0;
+  EXPECT_THROW(bad.validate(), ConfigError);
+}
+
 // A per-tick budget below a cold solve (iterations here, so the test does not depend on the
 // machine's speed; a deadline behaves the same): the first solves run out of budget, the
 // loop holds and may vent, but the MPC continues its solve over the next ticks unreset and

@@ -169,6 +169,11 @@ def test_settings_are_validated():
     g.max_kpa = -5.0
     with pytest.raises(pamctl.ConfigError):
         g.validate()
+    m = pamctl.MpcSettings.simulated_rig()
+    assert m.reference_rate_mm_per_s == float("inf")  # off unless asked for
+    m.reference_rate_mm_per_s = -2.0
+    with pytest.raises(pamctl.ConfigError, match="reference_rate_mm_per_s"):
+        m.validate()
     ref = pamctl.make_reference("sine", pamctl.ReferenceSettings(min_mm=88.0, max_mm=96.0))
     v = ref(np.linspace(0.0, 40.0, 81))
     assert 87.9 < v.min() and v.max() < 96.1

@@ -371,6 +371,14 @@ TEST_F(ToolBadInput, OutOfRangeOptionsExitTwoNamingTheSetting) {
        track + " --load-n 1.7 --controller mpc --deadline-ms -1",
        "setting 'MpcSettings.deadline_ms'",
        {"-1"}},
+      {"PID reference rate 0 mm/s",
+       track + " --load-n 1.7 --controller pid --reference-rate-mm-s 0",
+       "setting 'PidGains.reference_rate_mm_per_s'",
+       {"got 0", "> 0 mm/s"}},
+      {"MPC reference rate -3 mm/s",
+       track + " --load-n 1.7 --controller mpc --reference-rate-mm-s -3",
+       "setting 'MpcSettings.reference_rate_mm_per_s'",
+       {"-3", "> 0 mm/s"}},
       // a given 0 is a value, never "not given": validate() refuses it
       {"lookback 0",
        "train --model lstm --preset fast --data " + p("good.csv") + " --lookback 0 --out " +

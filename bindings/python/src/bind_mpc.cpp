@@ -29,6 +29,7 @@ void bind_mpc(py::module_& m) {
       .def_readwrite("max_iter", &MpcSettings::max_iter)
       .def_readwrite("tol", &MpcSettings::tol)
       .def_readwrite("warm_mu_init", &MpcSettings::warm_mu_init)
+      .def_readwrite("reference_rate_mm_per_s", &MpcSettings::reference_rate_mm_per_s)
       .def("validate", &MpcSettings::validate)
       .def_static("simulated_rig", &MpcSettings::simulated_rig);
 

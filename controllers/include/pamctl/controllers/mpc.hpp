@@ -35,6 +35,7 @@
 /// therefore bounded in time by its deadline, not allocation-free.
 
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <string_view>
 #include <vector>
@@ -70,10 +71,17 @@ struct MpcSettings {
   /// final mu (about tol / 10), so restarting at 1e-4 walks the central path back and costs a
   /// third iteration per tick; 1e-6 keeps the warm start where it ended (docs/controllers.md).
   double warm_mu_init = 1e-6;
+  /// Reference rate limit [mm/s] (infinity: off), as PidGains::reference_rate_mm_per_s: the
+  /// MPC tracks a copy of the reference and its preview whose slope is limited, so a step
+  /// becomes a ramp (no venting or filling flat out into the braid's hysteresis) while slower
+  /// references (the triangle, smooth random) pass unchanged. Metrics still compare with the
+  /// unshaped reference.
+  double reference_rate_mm_per_s = std::numeric_limits<double>::infinity();
 
   /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
   /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,
-  /// 0 < disturbance_gain <= 1, deadline_ms > 0, max_iter >= 1, tol > 0, 0 < warm_mu_init <= 1.
+  /// 0 < disturbance_gain <= 1, deadline_ms > 0, max_iter >= 1, tol > 0, 0 < warm_mu_init <= 1,
+  /// reference_rate_mm_per_s > 0 (infinity allowed).
   void validate() const;
   /// Settings used with PlantModel::simulated_rig() on the rig simulator at 10 Hz.
   static MpcSettings simulated_rig();

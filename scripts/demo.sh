@@ -72,6 +72,15 @@ if grep -q -- '--log' <<<"$("$PAMCTL" train --help 2>/dev/null)"; then
 fi
 "$PAMCTL" train --model lstm --preset fast --data "$OUT/sim_train.csv" "${cal[@]}" \
   --out "$OUT/model_lstm_loop.json" "${log_opt[@]}"
+# The rig knows its load (the hung weight, or the force gauge): given to the estimator as a
+# third input it separates the load's microbending from the contraction's macrobending.
+say "training the lstm_load estimator: lstm_loop's data, inputs pressure, fiber and load"
+log_opt=()
+if grep -q -- '--log' <<<"$("$PAMCTL" train --help 2>/dev/null)"; then
+  log_opt=(--log "$OUT/train_log_lstm_load.csv")
+fi
+"$PAMCTL" train --model lstm --preset fast --data "$OUT/sim_train.csv" "${cal[@]}" \
+  --inputs pressure_kpa fiber load_n --out "$OUT/model_lstm_load.json" "${log_opt[@]}"
 
 say "closed loop on the estimate: triangle reference (0.05 Hz), new load 1.9 N, 60 s"
 printf '%-34s %12s %12s %10s\n' "feedback / controller" "track [mm]" "estim [mm]" "max [mm]"
@@ -84,9 +93,11 @@ run_track() {  # name controller estimator
 run_track truth_pid pid truth
 run_track lstm_pid pid "$OUT/model_lstm.json"
 run_track lstm_loop_pid pid "$OUT/model_lstm_loop.json"
+run_track lstm_load_pid pid "$OUT/model_lstm_load.json"
 run_track linear_pid pid "$OUT/model_linear.json"
 run_track lstm_mpc mpc "$OUT/model_lstm.json"
 run_track lstm_loop_mpc mpc "$OUT/model_lstm_loop.json"
+run_track lstm_load_mpc mpc "$OUT/model_lstm_load.json"
 
 say "figures and report"
 PYTHONPATH="$PWD/build/default/bindings/python:$PWD/bindings/python" \

@@ -46,7 +46,7 @@ MODEL_ORDER = ("lstm", "mlp", "linear")
 MODEL_LABEL = {"lstm": "LSTM", "mlp": "MLP", "linear": "Multiple linear regression"}
 
 
-_FEEDBACK_ORDER = {"truth": 0, "lstm": 1, "lstm_loop": 2, "mlp": 3, "linear": 4}
+_FEEDBACK_ORDER = {"truth": 0, "lstm": 1, "lstm_loop": 2, "lstm_load": 3, "mlp": 4, "linear": 5}
 _CONTROLLER_ORDER = {"pid": 0, "mpc": 1}
 
 
@@ -343,6 +343,10 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
                    "plus closed-loop calibration runs recorded with the laser in the loop "
                    "(`cal_*.csv`). The loop drives the muscle along paths the open-loop protocols "
                    "never visit, which is where the paper-trained estimate degrades.\n")
+        if any(_split_track(n)[0] == "lstm_load" for n in tracks):
+            r.text("`lstm_load` is trained on `lstm_loop`'s runs with the load as a third input "
+                   "(`pamctl train --inputs pressure_kpa fiber load_n`): the rig knows its load, "
+                   "and with it the estimator tells the load's microbending from contraction.\n")
         for title, group in _track_groups(list(tracks)):
             part = {n: tracks[n] for n in group}
             r.figure(plot.tracking, "fig_tracking_%s.png" % "_".join(part),

@@ -209,7 +209,9 @@ struct MpcController::Impl {
         past(static_cast<std::size_t>(problem.past_needed()), 0.0),
         reference(static_cast<std::size_t>(s.horizon), 100.0),
         plan(static_cast<std::size_t>(s.horizon), 0.0),
-        predicted(static_cast<std::size_t>(s.horizon), 0.0) {
+        predicted(static_cast<std::size_t>(s.horizon), 0.0),
+        hysteresis_mm(static_cast<std::size_t>(s.horizon), 0.0),
+        plan_pressure_kpa(static_cast<std::size_t>(s.horizon), 0.0) {
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("sb", "yes");
     o.SetIntegerValue("print_level", 0);
@@ -265,6 +267,13 @@ struct MpcController::Impl {
   double prev_lss_mm = 100.0;      // static length at the last tick's pressure
   double disturbance_mm = 0.0;
   double shaped_reference_mm = kNotMeasured;  // the rate-limited reference (NaN: not started)
+  // The model's hysteresis: play states now, and the term over the horizon along the last
+  // good plan's pressures (hysteresis_mm[k] belongs to l_{k+1}).
+  double play_mm[PlantModel::kMaxHysteresisElements] = {};
+  double hysteresis_now_mm = 0.0;
+  std::vector<double> hysteresis_mm;
+  std::vector<double> plan_pressure_kpa;  // p_1..p_N of the last good plan
+  bool have_plan_pressure = false;
   MpcSolveInfo info;
 };
 
@@ -296,6 +305,8 @@ void MpcController::reset(double initial_command_kpa) noexcept {
   m.state_init = false;
   m.disturbance_mm = 0.0;
   m.shaped_reference_mm = kNotMeasured;
+  m.have_plan_pressure = false;
+  m.hysteresis_now_mm = 0.0;
 }
 
 ControlOutput MpcController::update(const ControlInput& in) noexcept {
@@ -318,10 +329,12 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   // disturbance is what the estimate says beyond them (hysteresis, model error), low-pass
   // filtered.
   const double lss = model.static_length_mm(in.pressure_kpa, load);
+  if (!m.state_init) std::fill(std::begin(m.play_mm), std::end(m.play_mm), lss);
+  m.hysteresis_now_mm = model.hysteresis_step_mm(m.play_mm, lss, in.pressure_kpa);
   if (!m.state_init) {
     m.model_length_mm = lss;
     m.model_creep_mm = lss;
-    m.disturbance_mm = in.length_est_mm - lss;
+    m.disturbance_mm = in.length_est_mm - lss - m.hysteresis_now_mm;
     m.state_init = true;
   } else {
     // First-order hold between the last tick's static length and this one's (as the
@@ -329,7 +342,8 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     m.model_length_mm = hl.a * m.model_length_mm + hl.w0 * m.prev_lss_mm + hl.w1 * lss;
     m.model_creep_mm = hc.a * m.model_creep_mm + hc.w0 * m.prev_lss_mm + hc.w1 * lss;
     const double model_mm = (1.0 - cf) * m.model_length_mm + cf * m.model_creep_mm;
-    m.disturbance_mm += s.disturbance_gain * (in.length_est_mm - model_mm - m.disturbance_mm);
+    m.disturbance_mm +=
+        s.disturbance_gain * (in.length_est_mm - model_mm - m.hysteresis_now_mm - m.disturbance_mm);
   }
   m.prev_lss_mm = lss;
   const int N = s.horizon;
@@ -346,6 +360,22 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     if (!std::isfinite(r)) r = shaped;
     shaped = std::clamp(r, shaped - max_step, shaped + max_step);
     m.reference[static_cast<std::size_t>(k)] = shaped;
+  }
+  // The hysteresis term over the horizon, along the last good plan's pressures shifted by a
+  // tick (without one: held at its present value). It enters as a known offset on each
+  // predicted length, so the program aims the hysteresis-free model at r_k - h_k.
+  {
+    double z[PlantModel::kMaxHysteresisElements];
+    std::copy(std::begin(m.play_mm), std::end(m.play_mm), z);
+    for (int k = 0; k < N; ++k) {
+      double h = m.hysteresis_now_mm;
+      if (m.have_plan_pressure) {
+        const double pk = m.plan_pressure_kpa[static_cast<std::size_t>(std::min(k + 1, N - 1))];
+        h = model.hysteresis_step_mm(z, model.static_length_mm(pk, load), pk);
+      }
+      m.hysteresis_mm[static_cast<std::size_t>(k)] = h;
+      m.reference[static_cast<std::size_t>(k)] -= h;
+    }
   }
   detail::MpcTickData d;
   d.p0_kpa = in.pressure_kpa;
@@ -388,9 +418,13 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   if (ok) {
     for (int k = 0; k < N; ++k) {
       m.plan[static_cast<std::size_t>(k)] = x[static_cast<std::size_t>(m.problem.iu(k))];
-      m.predicted[static_cast<std::size_t>(k)] =
-          m.problem.length(x.data(), k + 1) + m.disturbance_mm;
+      m.predicted[static_cast<std::size_t>(k)] = m.problem.length(x.data(), k + 1) +
+                                                 m.disturbance_mm +
+                                                 m.hysteresis_mm[static_cast<std::size_t>(k)];
+      m.plan_pressure_kpa[static_cast<std::size_t>(k)] =
+          x[static_cast<std::size_t>(m.problem.ip(k + 1))];
     }
+    m.have_plan_pressure = true;
     m.plan_age = 0;
     m.have_solution = true;
     m.resume_mu = 0.0;

@@ -74,8 +74,11 @@ PlantModel PlantModel::simulated_rig() {
   // the predicted change over pressure holds (IdentifySettings::prediction_horizon_s), which
   // separates the rubber's creep from the braid hysteresis: creep 0.30 (the free-run
   // criterion took 0.45 of hysteresis for creep, and the MPC then overshot steps by 2 mm),
-  // free-run length RMSE 0.89 mm (the rest is mostly the hysteresis, left to the disturbance
-  // estimate). tests/controllers/test_plant_model.cpp re-identifies and compares.
+  // free-run length RMSE 0.89 mm without the hysteresis term. The hysteresis term, fitted to the
+  // same predicted changes (IdentifySettings::fit_hysteresis), has plays of 0.87-3.83 mm and
+  // half its friction at 30 kPa; with it the MPC tracks the triangle and smooth random 20-45 %
+  // closer (docs/controllers.md). tests/controllers/test_plant_model.cpp re-identifies and
+  // compares.
   PlantModel m;
   m.dead_time_s = 0.08;
   m.pressure_lag_s = 0.297894;
@@ -94,6 +97,9 @@ PlantModel PlantModel::simulated_rig() {
   m.high_load_mm = {11.3072, 0, 9.76968, 0, 0, 0, 3.24837, 0.188699, 0};
   m.fit_static_rmse_mm = 1.82193;
   m.fit_simulation_rmse_mm = 0.885319;
+  m.hysteresis_play_mm = {0.87, 1.74, 2.61, 3.828};
+  m.hysteresis_weights = {0.235991, 0.0987662, 0.0775985, 0.0876677};
+  m.hysteresis_pressure_kpa = 30.06;
   m.fit_pressure_rmse_kpa = 0.279998;
   m.source = "simulated_rig";
   return m;
@@ -147,6 +153,38 @@ void PlantModel::validate() const {
       fail("static_map.high_load_mm" + idx,
            "got " + num(high_load_mm[j]) + ", expected a finite weight >= 0 (monotone map)");
   }
+  if (hysteresis_play_mm.size() > kMaxHysteresisElements)
+    fail("hysteresis.play_mm", "got " + std::to_string(hysteresis_play_mm.size()) +
+                                   " plays, expected at most " +
+                                   std::to_string(kMaxHysteresisElements));
+  if (hysteresis_weights.size() != hysteresis_play_mm.size())
+    fail("hysteresis.weights", "expected " + std::to_string(hysteresis_play_mm.size()) +
+                                   " weights (one per play), got " +
+                                   std::to_string(hysteresis_weights.size()));
+  for (std::size_t i = 0; i < hysteresis_play_mm.size(); ++i) {
+    const std::string idx = "[" + std::to_string(i) + "]";
+    if (!std::isfinite(hysteresis_play_mm[i]) || hysteresis_play_mm[i] <= 0.0)
+      fail("hysteresis.play_mm" + idx,
+           "got " + num(hysteresis_play_mm[i]) + ", expected a finite half-width > 0 mm");
+    if (!std::isfinite(hysteresis_weights[i]) || hysteresis_weights[i] < 0.0)
+      fail("hysteresis.weights" + idx,
+           "got " + num(hysteresis_weights[i]) + ", expected a finite weight >= 0");
+  }
+  if (!std::isfinite(hysteresis_pressure_kpa) || hysteresis_pressure_kpa <= 0.0)
+    fail("hysteresis.pressure_kpa",
+         "got " + num(hysteresis_pressure_kpa) + ", expected a finite pressure > 0 kPa");
+}
+
+double PlantModel::hysteresis_step_mm(double* z_mm, double static_mm,
+                                      double pressure_kpa) const noexcept {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < hysteresis_play_mm.size(); ++i) {
+    const double r = hysteresis_play_mm[i];
+    z_mm[i] = std::clamp(z_mm[i], static_mm - r, static_mm + r);
+    sum += hysteresis_weights[i] * (z_mm[i] - static_mm);
+  }
+  const double p = std::max(0.0, pressure_kpa);
+  return p / (p + hysteresis_pressure_kpa) * sum;
 }
 
 double PlantModel::regulator_step_kpa(double pressure_kpa, double command_kpa,
@@ -240,6 +278,11 @@ std::string to_json(const PlantModel& m) {
                      {"centers_kpa", m.centers_kpa},
                      {"low_load_mm", m.low_load_mm},
                      {"high_load_mm", m.high_load_mm}};
+  if (!m.hysteresis_play_mm.empty())
+    j["hysteresis"] = {{"form", "play-operators"},
+                       {"play_mm", m.hysteresis_play_mm},
+                       {"weights", m.hysteresis_weights},
+                       {"pressure_kpa", m.hysteresis_pressure_kpa}};
   nlohmann::json fit;
   auto put = [&](const char* k, double v) {
     if (std::isfinite(v)) fit[k] = v;
@@ -324,6 +367,15 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
   m.centers_kpa = vec(sm, "static_map.", "centers_kpa");
   m.low_load_mm = vec(sm, "static_map.", "low_load_mm");
   m.high_load_mm = vec(sm, "static_map.", "high_load_mm");
+  if (j.contains("hysteresis")) {  // optional: files without it have no hysteresis term
+    const auto& hy = j["hysteresis"];
+    const nlohmann::json& hform = at(hy, "hysteresis.", "form");
+    if (!hform.is_string() || hform.get<std::string>() != "play-operators")
+      throw ModelError(name, "hysteresis.form", "expected \"play-operators\", got " + hform.dump());
+    m.hysteresis_play_mm = vec(hy, "hysteresis.", "play_mm");
+    m.hysteresis_weights = vec(hy, "hysteresis.", "weights");
+    m.hysteresis_pressure_kpa = number(hy, "hysteresis.", "pressure_kpa");
+  }
   if (j.contains("fit") && j["fit"].is_object()) {
     const auto& fit = j["fit"];
     auto opt = [&](const char* k, double& dst) {
@@ -366,6 +418,10 @@ void IdentifySettings::validate() const {
   if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
     throw ConfigError("IdentifySettings.lag_blend_kpa",
                       "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
+  if (!std::isfinite(hysteresis_min_gain) || hysteresis_min_gain < 0.0 ||
+      hysteresis_min_gain >= 1.0)
+    throw ConfigError("IdentifySettings.hysteresis_min_gain",
+                      "got " + num(hysteresis_min_gain) + ", expected 0 <= value < 1");
 }
 
 namespace {
@@ -898,6 +954,125 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
     step_tc *= 0.5;
   }
   if (best.creep_fraction == 0.0) best.creep_time_s = std::max(4.0, best.length_lag_s);
+
+  // --- Hysteresis (optional): a Prandtl-Ishlinskii term fitted to what the length model leaves.
+  // Plays spread over the data's length span; for each pressure scale on a grid the term is
+  // linear in the weights (the play states follow the model's static length, which does not
+  // depend on them): one NNLS each, the best kept if clearly better. The criterion is the
+  // MPC's, as for the length dynamics: the error of the length change over 1/4 ... 4/4 of the
+  // prediction horizon (its offset is the disturbance estimate's); with no horizon, the
+  // free-run error.
+  if (settings.fit_hysteresis) {
+    double l_lo = std::numeric_limits<double>::infinity();
+    double l_hi = -l_lo;
+    for (const RunData& r : runs)
+      for (double v : r.l) {
+        l_lo = std::min(l_lo, v);
+        l_hi = std::max(l_hi, v);
+      }
+    constexpr int nh = 6;
+    const double fractions[nh] = {0.02, 0.05, 0.1, 0.15, 0.22, 0.3};
+    std::vector<double> plays(nh);
+    for (int i = 0; i < nh; ++i) plays[static_cast<std::size_t>(i)] = fractions[i] * (l_hi - l_lo);
+    // Free-run residual and static length of every sample under the chosen model.
+    const double a = std::exp(-ts / best.length_lag_s);
+    const double ac = std::exp(-ts / best.creep_time_s);
+    const double c = best.creep_fraction;
+    std::vector<std::vector<double>> residual(runs.size()), lss_run(runs.size());
+    for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+      const RunData& r = runs[ri];
+      double f = best.static_length_mm(r.p[0], r.f[0]);
+      double k = f;
+      residual[ri].assign(r.l.size(), r.l[0] - f);
+      lss_run[ri].assign(r.l.size(), f);
+      for (std::size_t i = 1; i < r.l.size(); ++i) {
+        const double lss = best.static_length_mm(r.p[i], r.f[i]);
+        f = a * f + (1.0 - a) * lss;
+        k = ac * k + (1.0 - ac) * lss;
+        lss_run[ri][i] = lss;
+        residual[ri][i] = r.l[i] - ((1.0 - c) * f + c * k);
+      }
+    }
+    // Pairs (i, j) whose error counts: changes over the horizon's quarters, or levels.
+    auto for_pairs = [&](std::size_t n, auto&& use) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (pred_steps <= 0) {
+          use(i, i);
+          continue;
+        }
+        for (int q = 1; q <= 4; ++q) {
+          const std::size_t j = i + static_cast<std::size_t>(q * pred_steps / 4);
+          if (j >= n) break;
+          use(i, j);
+        }
+      }
+    };
+    double sse0 = 0.0;
+    for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+      const std::vector<double>& e = residual[ri];
+      for_pairs(e.size(), [&](std::size_t i, std::size_t j) {
+        const double d = pred_steps > 0 ? e[j] - e[i] : e[i];
+        sse0 += d * d;
+      });
+    }
+    double best_sse = sse0;
+    Eigen::VectorXd best_w;
+    double best_ph = best.hysteresis_pressure_kpa;
+    Eigen::MatrixXd Gh(nh, nh);
+    Eigen::MatrixXd feat;
+    Eigen::VectorXd bh(nh), zh(nh), df(nh);
+    for (double ph_fraction : {0.05, 0.1, 0.2, 0.4, 0.8}) {
+      const double ph = ph_fraction * p_max;
+      Gh.setZero();
+      bh.setZero();
+      for (std::size_t ri = 0; ri < runs.size(); ++ri) {
+        const RunData& r = runs[ri];
+        const std::vector<double>& e = residual[ri];
+        feat.resize(nh, static_cast<Eigen::Index>(r.l.size()));
+        zh.setConstant(lss_run[ri][0]);
+        for (std::size_t i = 0; i < r.l.size(); ++i) {
+          const double lss = lss_run[ri][i];
+          const double pp = std::max(0.0, r.p[i]);
+          for (int j = 0; j < nh; ++j) {
+            const double rj = plays[static_cast<std::size_t>(j)];
+            zh(j) = std::clamp(zh(j), lss - rj, lss + rj);
+            feat(j, static_cast<Eigen::Index>(i)) = pp / (pp + ph) * (zh(j) - lss);
+          }
+        }
+        for_pairs(e.size(), [&](std::size_t i, std::size_t j) {
+          const auto ci = static_cast<Eigen::Index>(i);
+          const auto cj = static_cast<Eigen::Index>(j);
+          double d;
+          if (pred_steps > 0) {
+            df = feat.col(cj) - feat.col(ci);
+            d = e[j] - e[i];
+          } else {
+            df = feat.col(ci);
+            d = e[i];
+          }
+          Gh.selfadjointView<Eigen::Lower>().rankUpdate(df);
+          bh += d * df;
+        });
+      }
+      Eigen::MatrixXd Gs = Gh.selfadjointView<Eigen::Lower>();
+      Gs.diagonal().array() += settings.ridge * Gs.diagonal().mean() + 1e-12;
+      const Eigen::VectorXd w = nnls(Gs, bh, 0);
+      const double sse = sse0 - 2.0 * w.dot(bh) + w.dot(Gs * w);
+      if (sse < best_sse) {
+        best_sse = sse;
+        best_w = w;
+        best_ph = ph;
+      }
+    }
+    if (best_w.size() == nh && best_sse <= (1.0 - settings.hysteresis_min_gain) * sse0) {
+      for (int j = 0; j < nh; ++j)
+        if (best_w(j) > 1e-9) {
+          best.hysteresis_play_mm.push_back(plays[static_cast<std::size_t>(j)]);
+          best.hysteresis_weights.push_back(best_w(j));
+        }
+      best.hysteresis_pressure_kpa = best_ph;
+    }
+  }
   best.validate();
   return best;
 }
@@ -926,6 +1101,8 @@ void ModelPlant::reset(std::uint64_t seed) {
   pressure_kpa_ = 0.0;
   fast_mm_ = model_.static_length_mm(0.0, profile_.at(0.0));
   creep_mm_ = fast_mm_;
+  std::fill(std::begin(play_mm_), std::end(play_mm_), fast_mm_);
+  hysteresis_mm_ = 0.0;
 }
 
 Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
@@ -945,6 +1122,7 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
     const double lss = model_.static_length_mm(pressure_kpa_, load);
     fast_mm_ = al * fast_mm_ + (1.0 - al) * lss;
     creep_mm_ = ac * creep_mm_ + (1.0 - ac) * lss;
+    hysteresis_mm_ = model_.hysteresis_step_mm(play_mm_, lss, pressure_kpa_);
   }
   Sample s;
   s.time_s = time_s_;
@@ -952,7 +1130,8 @@ Sample ModelPlant::step(double command_kpa, double dt_s) noexcept {
   s.load_n = profile_.at(time_s_);
   s.pressure_kpa = pressure_kpa_ + pressure_noise_kpa_ * normal_(rng_);
   const double c = model_.creep_fraction;
-  s.length_mm = (1.0 - c) * fast_mm_ + c * creep_mm_ + length_noise_mm_ * normal_(rng_);
+  s.length_mm =
+      (1.0 - c) * fast_mm_ + c * creep_mm_ + hysteresis_mm_ + length_noise_mm_ * normal_(rng_);
   return s;
 }
 

@@ -22,6 +22,7 @@ struct IdentifyArgs {
   bool no_creep = false;
   bool symmetric_lag = false;
   bool no_rate_limit = false;
+  bool no_hysteresis = false;
   double lag_blend_kpa = 2.0;
   double prediction_horizon_s = 4.0;
   double hold_band_kpa = 2.0;
@@ -38,6 +39,7 @@ void run_identify(const IdentifyArgs& a) {
   s.fit_asymmetric_lag = !a.symmetric_lag;
   s.lag_blend_kpa = a.lag_blend_kpa;
   s.fit_rate_limit = !a.no_rate_limit;
+  s.fit_hysteresis = !a.no_hysteresis;
   s.prediction_horizon_s = a.prediction_horizon_s;
   s.hold_band_kpa = a.hold_band_kpa;
   s.validate();
@@ -59,6 +61,18 @@ void run_identify(const IdentifyArgs& a) {
       m.fit_simulation_rmse_mm);
   std::printf("  static map  %.2f mm at 0 kPa/0 N, %.2f mm at 300 kPa/%.1f N\n",
               m.static_length_mm(0.0, 0.0), m.static_length_mm(300.0, m.load_ref_n), m.load_ref_n);
+  if (m.hysteresis_play_mm.empty()) {
+    std::printf("  hysteresis  none (%s)\n", a.no_hysteresis ? "--no-hysteresis" : "no clear gain");
+  } else {
+    double offset = 0.0;  // the term's largest size, both branches apart, at high pressure
+    for (std::size_t i = 0; i < m.hysteresis_play_mm.size(); ++i)
+      offset += m.hysteresis_weights[i] * m.hysteresis_play_mm[i];
+    std::printf(
+        "  hysteresis  %zu plays %.2f-%.2f mm, half the friction at %.0f kPa, up to "
+        "+-%.2f mm\n",
+        m.hysteresis_play_mm.size(), m.hysteresis_play_mm.front(), m.hysteresis_play_mm.back(),
+        m.hysteresis_pressure_kpa, offset);
+  }
   std::printf("  wrote       %s\n", a.out.c_str());
 }
 
@@ -78,6 +92,8 @@ void setup_identify(CLI::App& app) {
   cmd->add_flag("--symmetric-lag", a->symmetric_lag,
                 "Fit one regulator lag for filling and exhausting");
   cmd->add_flag("--no-rate-limit", a->no_rate_limit, "Fit no slew-rate limit of the regulator");
+  cmd->add_flag("--no-hysteresis", a->no_hysteresis,
+                "Fit no hysteresis term (the MPC's disturbance estimate then absorbs it)");
   cmd->add_option("--prediction-horizon-s", a->prediction_horizon_s,
                   "Choose the length dynamics by the error of the change predicted over this "
                   "horizon [s] (0: by the free-run error)")

@@ -259,6 +259,32 @@ TEST(ClosedLoop, MpcReferenceRateLimitTamesStepsAndLeavesSlowReferencesAlone) {
   EXPECT_THROW(bad.validate(), ConfigError);
 }
 
+// The prediction model's hysteresis term: the same MPC with the term removed tracks the
+// triangle worse on the simulator (its braid friction holds the length at each reversal, which
+// the term predicts and the hysteresis-free model leaves to the disturbance estimate).
+TEST(ClosedLoop, MpcWithTheHysteresisTermTracksCloser) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
+  ClosedLoopSettings cs;
+  cs.duration_s = 30.0;
+  MpcSettings ms = MpcSettings::simulated_rig();
+  ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
+  PlantModel without = PlantModel::simulated_rig();
+  ASSERT_FALSE(without.hysteresis_play_mm.empty());
+  without.hysteresis_play_mm.clear();
+  without.hysteresis_weights.clear();
+  MpcController with_term(PlantModel::simulated_rig(), ms);
+  MpcController no_term(without, ms);
+  ClosedLoop a(sim, truth, with_term, *ref, cs);
+  const LoopSummary sa = a.run(1, LoadProfile(1.7));
+  ClosedLoop b(sim, truth, no_term, *ref, cs);
+  const LoopSummary sb = b.run(1, LoadProfile(1.7));
+  EXPECT_LT(sa.tracking_rmse_mm, 0.85 * sb.tracking_rmse_mm)
+      << "with " << sa.tracking_rmse_mm << " mm, without " << sb.tracking_rmse_mm << " mm";
+  EXPECT_EQ(sa.fallback_ticks, 0u);
+}
+
 // A per-tick budget below a cold solve (iterations here, so the test does not depend on the
 // machine's speed; a deadline behaves the same): the first solves run out of budget, the
 // loop holds and may vent, but the MPC continues its solve over the next ticks unreset and
@@ -292,12 +318,17 @@ namespace {
 // little overshoot and no slow creep tail; the same gains without the reference model
 // integrate y - r through every step and overshoot.
 TEST(ClosedLoop, TwoDofPidStepsCleanlyOnAModelExactPlant) {
-  ModelPlant plant(PlantModel::simulated_rig());
+  // The PID's reference model has no hysteresis term, so the exact plant is the model without
+  // it.
+  PlantModel exact = PlantModel::simulated_rig();
+  exact.hysteresis_play_mm.clear();
+  exact.hysteresis_weights.clear();
+  ModelPlant plant(exact);
   TruthEstimator truth;
   const std::unique_ptr<ReferenceSource> ref = make_reference("step");
   ClosedLoopSettings cs;
   cs.duration_s = 30.0;
-  PidController two_dof(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  PidController two_dof(PidGains::simulated_rig(), exact);
   ClosedLoop loop(plant, truth, two_dof, *ref, cs);
   const LoopSummary s = loop.run(1, LoadProfile(1.7));
   ASSERT_EQ(s.steps.size(), 4u);
@@ -311,7 +342,7 @@ TEST(ClosedLoop, TwoDofPidStepsCleanlyOnAModelExactPlant) {
   PidGains g = PidGains::simulated_rig();
   g.reference_model = false;
   g.feedforward_lead_s = 0.0;
-  PidController one_dof(g, PlantModel::simulated_rig());
+  PidController one_dof(g, exact);
   ClosedLoop loop1(plant, truth, one_dof, *ref, cs);
   const LoopSummary s1 = loop1.run(1, LoadProfile(1.7));
   EXPECT_GT(s1.max_overshoot_mm, 2.0 * s.max_overshoot_mm + 0.2);

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <tuple>
@@ -59,6 +61,54 @@ TEST(PlantModel, JsonRoundTrip) {
   EXPECT_DOUBLE_EQ(back.lag_blend_kpa, m.lag_blend_kpa);
   for (double p : {0.0, 100.0, 250.0})
     EXPECT_DOUBLE_EQ(back.static_length_mm(p, 2.0), m.static_length_mm(p, 2.0));
+  ASSERT_FALSE(m.hysteresis_play_mm.empty());
+  EXPECT_EQ(back.hysteresis_play_mm, m.hysteresis_play_mm);
+  EXPECT_EQ(back.hysteresis_weights, m.hysteresis_weights);
+  EXPECT_DOUBLE_EQ(back.hysteresis_pressure_kpa, m.hysteresis_pressure_kpa);
+  // A model without hysteresis writes no block, and reads back without one.
+  const PlantModel none = parse_plant_model(to_json(PlantModel::nominal()), "none.json");
+  EXPECT_TRUE(none.hysteresis_play_mm.empty());
+  EXPECT_EQ(to_json(PlantModel::nominal()).find("hysteresis"), std::string::npos);
+}
+
+// The hysteresis term by hand: one play of half-width 1 mm, weight 0.5, half the friction at
+// 60 kPa (so the factor is 0.25 at 60 kPa).
+TEST(PlantModel, HysteresisTermByHand) {
+  PlantModel m = PlantModel::nominal();
+  double z[PlantModel::kMaxHysteresisElements] = {90.0};
+  EXPECT_DOUBLE_EQ(m.hysteresis_step_mm(z, 95.0, 60.0), 0.0);  // no hysteresis: no term
+  m.hysteresis_play_mm = {1.0};
+  m.hysteresis_weights = {0.5};
+  m.hysteresis_pressure_kpa = 60.0;
+  m.validate();
+  EXPECT_NEAR(m.hysteresis_step_mm(z, 92.0, 60.0), 0.25 * (91.0 - 92.0), 1e-12);  // z -> 91
+  EXPECT_NEAR(m.hysteresis_step_mm(z, 91.5, 60.0), 0.25 * (91.0 - 91.5), 1e-12);  // inside
+  EXPECT_NEAR(m.hysteresis_step_mm(z, 89.0, 60.0), 0.25 * (90.0 - 89.0), 1e-12);  // z -> 90
+  EXPECT_DOUBLE_EQ(m.hysteresis_step_mm(z, 89.0, 0.0), 0.0);  // vented: no contact force
+  auto expect_field = [&](PlantModel bad, const std::string& field) {
+    try {
+      bad.validate();
+      FAIL() << "expected ModelError for " << field;
+    } catch (const ModelError& e) {
+      EXPECT_EQ(e.field(), field);
+    }
+  };
+  PlantModel bad = m;
+  bad.hysteresis_weights = {0.5, 0.1};
+  expect_field(bad, "hysteresis.weights");
+  bad = m;
+  bad.hysteresis_play_mm = {0.0};
+  expect_field(bad, "hysteresis.play_mm[0]");
+  bad = m;
+  bad.hysteresis_weights = {-0.1};
+  expect_field(bad, "hysteresis.weights[0]");
+  bad = m;
+  bad.hysteresis_pressure_kpa = 0.0;
+  expect_field(bad, "hysteresis.pressure_kpa");
+  bad = m;
+  bad.hysteresis_play_mm.assign(9, 1.0);
+  bad.hysteresis_weights.assign(9, 0.1);
+  expect_field(bad, "hysteresis.play_mm");
 }
 
 // Version-1 files have one regulator lag: it is both the fill and the exhaust lag.
@@ -169,6 +219,62 @@ TEST(PlantModel, IdentifyRecoversAKnownModel) {
   EXPECT_LT(m.fit_simulation_rmse_mm, 0.1);
   for (double p : {20.0, 100.0, 200.0, 280.0})
     EXPECT_NEAR(m.static_length_mm(p, 1.9), truth.static_length_mm(p, 1.9), 0.15) << p;
+  // A plant without hysteresis: none is fitted.
+  EXPECT_TRUE(m.hysteresis_play_mm.empty()) << m.hysteresis_play_mm.size() << " plays";
+}
+
+// Data from a ModelPlant with a known hysteresis term (random pressure levels, like the step
+// protocol): identification finds a term with the true one's branch structure along a path of
+// level changes in both directions. Its plays lie on a grid, and the static map, fitted first,
+// takes part of the branch offset, so the shape is checked (correlation) and the size only
+// loosely (on this data the term comes out at about half the true one).
+TEST(PlantModel, IdentifyFindsAKnownHysteresis) {
+  PlantModel truth = PlantModel::nominal();
+  truth.dead_time_s = 0.08;
+  truth.pressure_lag_s = 0.25;
+  truth.exhaust_lag_s = 0.25;
+  truth.length_lag_s = 0.1;
+  truth.hysteresis_play_mm = {1.5};
+  truth.hysteresis_weights = {0.4};
+  truth.hysteresis_pressure_kpa = 60.0;
+  ModelPlant plant(truth);
+  Dataset data;
+  std::uint64_t state = 5;
+  int run = 0;
+  for (double load : {1.2, 2.6}) {
+    plant.set_load(load);
+    plant.reset(1);
+    double u = 0.0;
+    for (int k = 0; k < 2400; ++k) {  // 100 Hz, random levels every 1.5 s
+      if (k % 150 == 0) {
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        u = 300.0 * static_cast<double>(state >> 11) / 9007199254740992.0;
+      }
+      data.append(plant.step(u, 0.01), run, "random");
+    }
+    ++run;
+  }
+  const PlantModel m = identify_plant(data, "known-hysteresis");
+  ASSERT_FALSE(m.hysteresis_play_mm.empty());
+  double zt[PlantModel::kMaxHysteresisElements];
+  double zm[PlantModel::kMaxHysteresisElements];
+  std::fill(std::begin(zt), std::end(zt), 99.0);
+  std::fill(std::begin(zm), std::end(zm), 99.0);
+  double stm = 0.0;
+  double stt = 0.0;
+  double smm = 0.0;
+  for (double l : {95.0, 91.0, 87.0, 91.0, 95.0, 99.0, 93.0, 89.0, 93.0, 97.0, 90.0, 86.0, 92.0}) {
+    const double p = 20.0 + (99.0 - l) / 13.0 * 230.0;
+    const double ht = truth.hysteresis_step_mm(zt, l, p);
+    const double hm = m.hysteresis_step_mm(zm, l, p);
+    stm += ht * hm;
+    stt += ht * ht;
+    smm += hm * hm;
+  }
+  EXPECT_GT(stm / std::sqrt(stt * smm), 0.9);  // the same branches
+  const double size = std::sqrt(smm / stt);
+  EXPECT_GT(size, 0.3);
+  EXPECT_LT(size, 1.5);
 }
 
 // Data from a regulator that fills slower (or faster) than it exhausts, with or without a
@@ -277,6 +383,19 @@ TEST(PlantModel, SimulatedRigPresetMatchesAFreshIdentification) {
       EXPECT_NEAR(fresh.static_length_mm(p, load), preset.static_length_mm(p, load), 0.1)
           << p << " kPa, " << load << " N";
   EXPECT_NEAR(fresh.fit_simulation_rmse_mm, preset.fit_simulation_rmse_mm, 0.02);
+  // The hysteresis term: the same plays, and the same term along a path through both branches.
+  ASSERT_EQ(fresh.hysteresis_play_mm.size(), preset.hysteresis_play_mm.size());
+  EXPECT_NEAR(fresh.hysteresis_pressure_kpa, preset.hysteresis_pressure_kpa, 1.0);
+  double zf[PlantModel::kMaxHysteresisElements];
+  double zp[PlantModel::kMaxHysteresisElements];
+  std::fill(std::begin(zf), std::end(zf), 99.0);
+  std::fill(std::begin(zp), std::end(zp), 99.0);
+  for (int k = 0; k <= 80; ++k) {  // 99 -> 85 -> 99 mm, 20 -> 250 -> 20 kPa
+    const double x = k <= 40 ? k / 40.0 : (80 - k) / 40.0;
+    const double l = 99.0 - 14.0 * x;
+    const double p = 20.0 + 230.0 * x;
+    EXPECT_NEAR(fresh.hysteresis_step_mm(zf, l, p), preset.hysteresis_step_mm(zp, l, p), 0.02) << k;
+  }
 }
 
 TEST(PlantModel, IdentifyRejectsUnusableData) {

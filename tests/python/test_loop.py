@@ -179,6 +179,20 @@ def test_settings_are_validated():
     assert 87.9 < v.min() and v.max() < 96.1
 
 
+def test_plant_model_hysteresis_term_is_exposed_and_validated():
+    pm = pamctl.PlantModel.simulated_rig()
+    assert len(pm.hysteresis_play_mm) == len(pm.hysteresis_weights) > 0
+    assert pm.hysteresis_pressure_kpa > 0.0
+    pm.hysteresis_weights = pm.hysteresis_weights[:-1]
+    with pytest.raises(pamctl.ModelError, match="hysteresis.weights"):
+        pm.validate()
+    s = pamctl.IdentifySettings()
+    assert s.fit_hysteresis and 0.0 <= s.hysteresis_min_gain < 1.0
+    s.hysteresis_min_gain = 1.0
+    with pytest.raises(pamctl.ConfigError, match="hysteresis_min_gain"):
+        s.validate()
+
+
 def test_mpc_in_the_cpp_loop_on_a_python_plant():
     mpc = pamctl.MpcController(pamctl.PlantModel.simulated_rig(),
                                pamctl.MpcSettings.simulated_rig())

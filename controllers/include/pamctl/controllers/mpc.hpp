@@ -16,7 +16,9 @@
 /// with r_k the reference preview, d the output disturbance (estimated length minus the
 /// model's length, filtered: offset-free action), u_ss,k the steady-state pressure for r_k - d
 /// and u_{j<0} the commands already sent (dead-time compensation: the next m ticks of
-/// pressure are already decided).
+/// pressure are already decided). With the model's hysteresis term (plant_model.hpp), r_k is
+/// the reference minus the term h_k along the last good plan's pressures, and d leaves out the
+/// present term (docs/controllers.md).
 ///
 /// Ipopt usage (facts measured on 3.11.9): one IpoptApplication per controller, ReOptimizeTNLP
 /// each tick with the same structure; exact sparse Jacobian and Hessian (hand-written, checked
@@ -118,7 +120,8 @@ class MpcController final : public Controller {
   const MpcSettings& settings() const noexcept;
   /// The planned commands of the last successful solve (N values) [kPa].
   const std::vector<double>& plan_kpa() const noexcept;
-  /// The predicted lengths l_1..l_N of the last successful solve, disturbance included [mm].
+  /// The predicted lengths l_1..l_N of the last successful solve, disturbance and hysteresis
+  /// term included [mm].
   const std::vector<double>& predicted_length_mm() const noexcept;
   const MpcSolveInfo& last_solve() const noexcept;
   /// Forces the next solve to start cold (as the first one), for benchmarks.

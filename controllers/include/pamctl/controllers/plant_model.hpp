@@ -17,8 +17,13 @@
 ///                            / w))
 /// with f = clamp(F / load_ref_n, 0, 1), a_j, b_j >= 0 and sigma the logistic function, so
 /// l_ss is smooth and non-increasing in p at every load (more pressure, shorter muscle;
-/// Section 2.4, Figure 4). Hysteresis is not modelled: the MPC's output-disturbance estimate
-/// absorbs it.
+/// Section 2.4, Figure 4).
+///   hysteresis  (optional) the braid's friction as a Prandtl-Ishlinskii sum of play operators
+///               on the static length, growing with the contact pressure:
+///               h = p / (p + p_h) * sum_i w_i (z_i - l_ss),  z_i <- clamp(z_i, l_ss - r_i,
+///               l_ss + r_i),  added to the length (none when the lists are empty; what it
+///               leaves, and the rest of the model error, the MPC's output-disturbance
+///               estimate absorbs).
 
 #include <cstdint>
 #include <limits>
@@ -54,6 +59,13 @@ struct PlantModel {
   std::vector<double> low_load_mm;   ///< a_j [mm], >= 0 (weights at F = 0)
   std::vector<double> high_load_mm;  ///< b_j [mm], >= 0 (weights at F = load_ref_n)
 
+  /// Hysteresis play half-widths r_i [mm] (> 0; empty: no hysteresis), at most
+  /// kMaxHysteresisElements.
+  std::vector<double> hysteresis_play_mm;
+  std::vector<double> hysteresis_weights;  ///< w_i [-], >= 0, one per play
+  double hysteresis_pressure_kpa = 60.0;   ///< p_h: pressure of half the friction [kPa], > 0
+  static constexpr std::size_t kMaxHysteresisElements = 8;
+
   /// Fit quality recorded by identify() (informative; NaN when unknown).
   double fit_static_rmse_mm = kNotMeasured;      ///< l_ss residual on the data [mm]
   double fit_simulation_rmse_mm = kNotMeasured;  ///< free-run length error on the data [mm]
@@ -69,7 +81,7 @@ struct PlantModel {
   static PlantModel simulated_rig();
 
   /// Throws ModelError(file = `source`, field) unless the lags are > 0 and finite (blend width
-  /// > 0), the dead
+  /// > 0), the hysteresis lists have equal sizes (<= 8), plays > 0, weights >= 0, the dead
   /// time is in [0, 5] s, the creep fraction in [0, 0.9] with a creep time >= the length lag, the
   /// basis vectors have equal non-zero size, weights are >= 0 and finite, width > 0 and load_ref_n
   /// > 0.
@@ -80,6 +92,10 @@ struct PlantModel {
   /// equal lags, and for a hard fill/exhaust switch), its change clamped to
   /// pressure_rate_kpa_per_s * h (exact for small h). Real-time safe.
   double regulator_step_kpa(double pressure_kpa, double command_kpa, double h_s) const noexcept;
+  /// The hysteresis term: moves the play states `z_mm` (hysteresis_play_mm.size() of them)
+  /// to the static length `static_mm` and returns h [mm] at `pressure_kpa`; 0 without
+  /// hysteresis. Real-time safe.
+  double hysteresis_step_mm(double* z_mm, double static_mm, double pressure_kpa) const noexcept;
   /// l_ss(p, F) [mm]. Real-time safe.
   double static_length_mm(double pressure_kpa, double load_n) const noexcept;
   /// d l_ss / dp [mm/kPa] (<= 0). Real-time safe.
@@ -109,6 +125,10 @@ struct IdentifySettings {
   bool fit_creep = true;         ///< also fit creep_fraction and creep_time_s (else c = 0)
   int basis_size = 9;            ///< number of logistic basis functions
   double ridge = 1e-6;           ///< ridge on the basis weights (relative to the data scale)
+  /// Fit the hysteresis term to what the length model leaves (kept only if it lowers the
+  /// free-run length error's mean square by hysteresis_min_gain, relative).
+  bool fit_hysteresis = true;
+  double hysteresis_min_gain = 0.1;  ///< [0, 1)
   /// Fit separate fill and exhaust lags; they are kept only if they lower the one-step pressure
   /// error's mean square by at least `asymmetry_min_gain` (relative) over one shared lag.
   bool fit_asymmetric_lag = true;
@@ -137,7 +157,9 @@ struct IdentifySettings {
 /// exhaust lags (kept only if they fit clearly better); the length dynamics (lag,
 /// creep fraction and time) by a grid search whose every candidate fits the static map by
 /// non-negative least squares to the free-run (output-error) length driven by the measured
-/// pressure (the model length is linear in the static map's weights), keeping the best. Throws
+/// pressure (the model length is linear in the static map's weights), keeping the best; then,
+/// with fit_hysteresis, the hysteresis term's weights by NNLS over a grid of plays and pressure
+/// scales (docs/plant-format.md). Throws
 /// DataError naming `name` and the column if a column is missing or the data are too short or
 /// do not excite the pressure range.
 PlantModel identify_plant(const Dataset& data, const std::string& name,
@@ -169,6 +191,8 @@ class ModelPlant final : public Plant {
   double pressure_kpa_ = 0.0;
   double fast_mm_ = 0.0;
   double creep_mm_ = 0.0;
+  double hysteresis_mm_ = 0.0;
+  double play_mm_[PlantModel::kMaxHysteresisElements] = {};
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -363,8 +363,9 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   }
   // The hysteresis term over the horizon, along the last good plan's pressures shifted by a
   // tick (without one: held at its present value). It enters as a known offset on each
-  // predicted length, so the program aims the hysteresis-free model at r_k - h_k.
-  {
+  // predicted length, so the program aims the hysteresis-free model at r_k - h_k. A model
+  // without the term has h = 0 throughout: nothing to evaluate.
+  if (!model.hysteresis_play_mm.empty()) {
     double z[PlantModel::kMaxHysteresisElements];
     std::copy(std::begin(m.play_mm), std::end(m.play_mm), z);
     for (int k = 0; k < N; ++k) {

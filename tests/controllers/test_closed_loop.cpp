@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 
@@ -52,6 +53,25 @@ LoopSummary run_pid(const char* reference, double load_n, double duration_s,
   const LoopSummary s = loop->run(1, LoadProfile(load_n));
   if (keep) *keep = loop.get();
   return s;
+}
+
+// 30 s of the triangle at 1.7 N on the rig simulator with the truth in the loop, closed by
+// `controller`, run seed `seed`.
+LoopSummary triangle_run(Controller& controller, std::uint64_t seed) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
+  ClosedLoopSettings cs;
+  cs.duration_s = 30.0;
+  ClosedLoop loop(sim, truth, controller, *ref, cs);
+  return loop.run(seed, LoadProfile(1.7));
+}
+
+// `model` with its hysteresis term removed.
+PlantModel without_hysteresis(PlantModel model) {
+  model.hysteresis_play_mm.clear();
+  model.hysteresis_weights.clear();
+  return model;
 }
 
 TEST(ClosedLoop, PidTracksATriangleOnTheSimulator) {
@@ -209,19 +229,12 @@ TEST(ClosedLoop, PidStepsSettleWithSmallOvershoot) {
 // MPC and PID on the same run (truth estimator, same seed, load and reference): the MPC's
 // preview and creep-aware prediction track the triangle clearly better.
 TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
-  RigSimulator sim(SimulatorParams::paper(), 1);
-  TruthEstimator truth;
-  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
-  ClosedLoopSettings cs;
-  cs.duration_s = 30.0;
   PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
-  ClosedLoop pid_loop(sim, truth, pid, *ref, cs);
-  const LoopSummary sp = pid_loop.run(2, LoadProfile(1.7));
+  const LoopSummary sp = triangle_run(pid, 2);
   MpcSettings ms = MpcSettings::simulated_rig();
   ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
   MpcController mpc(PlantModel::simulated_rig(), ms);
-  ClosedLoop mpc_loop(sim, truth, mpc, *ref, cs);
-  const LoopSummary sm = mpc_loop.run(2, LoadProfile(1.7));
+  const LoopSummary sm = triangle_run(mpc, 2);
   EXPECT_LT(sp.tracking_rmse_mm, 0.5);
   EXPECT_LT(sm.tracking_rmse_mm, 0.8 * sp.tracking_rmse_mm)
       << "MPC " << sm.tracking_rmse_mm << " mm, PID " << sp.tracking_rmse_mm << " mm";
@@ -263,23 +276,13 @@ TEST(ClosedLoop, MpcReferenceRateLimitTamesStepsAndLeavesSlowReferencesAlone) {
 // triangle worse on the simulator (its braid friction holds the length at each reversal, which
 // the term predicts and the hysteresis-free model leaves to the disturbance estimate).
 TEST(ClosedLoop, MpcWithTheHysteresisTermTracksCloser) {
-  RigSimulator sim(SimulatorParams::paper(), 1);
-  TruthEstimator truth;
-  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
-  ClosedLoopSettings cs;
-  cs.duration_s = 30.0;
   MpcSettings ms = MpcSettings::simulated_rig();
   ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
-  PlantModel without = PlantModel::simulated_rig();
-  ASSERT_FALSE(without.hysteresis_play_mm.empty());
-  without.hysteresis_play_mm.clear();
-  without.hysteresis_weights.clear();
+  ASSERT_FALSE(PlantModel::simulated_rig().hysteresis_play_mm.empty());
   MpcController with_term(PlantModel::simulated_rig(), ms);
-  MpcController no_term(without, ms);
-  ClosedLoop a(sim, truth, with_term, *ref, cs);
-  const LoopSummary sa = a.run(1, LoadProfile(1.7));
-  ClosedLoop b(sim, truth, no_term, *ref, cs);
-  const LoopSummary sb = b.run(1, LoadProfile(1.7));
+  MpcController no_term(without_hysteresis(PlantModel::simulated_rig()), ms);
+  const LoopSummary sa = triangle_run(with_term, 1);
+  const LoopSummary sb = triangle_run(no_term, 1);
   EXPECT_LT(sa.tracking_rmse_mm, 0.85 * sb.tracking_rmse_mm)
       << "with " << sa.tracking_rmse_mm << " mm, without " << sb.tracking_rmse_mm << " mm";
   EXPECT_EQ(sa.fallback_ticks, 0u);
@@ -291,17 +294,11 @@ TEST(ClosedLoop, MpcWithTheHysteresisTermTracksCloser) {
 // then tracks. (Before, the safety wrapper reset it every tick once it vented, every solve
 // restarted cold, and the run vented to the end.)
 TEST(ClosedLoop, MpcWithABudgetBelowAColdSolveStillTakesOver) {
-  RigSimulator sim(SimulatorParams::paper(), 1);
-  TruthEstimator truth;
-  const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
-  ClosedLoopSettings cs;
-  cs.duration_s = 30.0;
   MpcSettings ms = MpcSettings::simulated_rig();
   ms.deadline_ms = 10000.0;
   ms.max_iter = 4;
   MpcController mpc(PlantModel::simulated_rig(), ms);
-  ClosedLoop loop(sim, truth, mpc, *ref, cs);
-  const LoopSummary s = loop.run(2, LoadProfile(1.7));
+  const LoopSummary s = triangle_run(mpc, 2);
   EXPECT_GT(s.fallback_ticks, 0u);  // the budget did bite
   EXPECT_LT(s.safety_ticks, s.ticks / 10) << s.safety_ticks << " of " << s.ticks;
   EXPECT_LT(s.tracking_rmse_mm, 0.5);
@@ -320,9 +317,7 @@ namespace {
 TEST(ClosedLoop, TwoDofPidStepsCleanlyOnAModelExactPlant) {
   // The PID's reference model has no hysteresis term, so the exact plant is the model without
   // it.
-  PlantModel exact = PlantModel::simulated_rig();
-  exact.hysteresis_play_mm.clear();
-  exact.hysteresis_weights.clear();
+  const PlantModel exact = without_hysteresis(PlantModel::simulated_rig());
   ModelPlant plant(exact);
   TruthEstimator truth;
   const std::unique_ptr<ReferenceSource> ref = make_reference("step");

@@ -361,22 +361,17 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     shaped = std::clamp(r, shaped - max_step, shaped + max_step);
     m.reference[static_cast<std::size_t>(k)] = shaped;
   }
-  // The hysteresis term over the horizon, along the last good plan's pressures shifted by a
-  // tick (without one: held at its present value). It enters as a known offset on each
-  // predicted length, so the program aims the hysteresis-free model at r_k - h_k. A model
-  // without the term has h = 0 throughout: nothing to evaluate.
+  // The hysteresis term over the horizon, along the last good plan's pressures where they now
+  // stand (a plan_age-old plan is read plan_age ticks further on; without one: held at its
+  // present value). It enters as a known offset on each predicted length, so the program aims
+  // the hysteresis-free model at r_k - h_k. A model without the term has h = 0 throughout:
+  // nothing to evaluate.
   if (!model.hysteresis_play_mm.empty()) {
-    double z[PlantModel::kMaxHysteresisElements];
-    std::copy(std::begin(m.play_mm), std::end(m.play_mm), z);
-    for (int k = 0; k < N; ++k) {
-      double h = m.hysteresis_now_mm;
-      if (m.have_plan_pressure) {
-        const double pk = m.plan_pressure_kpa[static_cast<std::size_t>(std::min(k + 1, N - 1))];
-        h = model.hysteresis_step_mm(z, model.static_length_mm(pk, load), pk);
-      }
-      m.hysteresis_mm[static_cast<std::size_t>(k)] = h;
-      m.reference[static_cast<std::size_t>(k)] -= h;
-    }
+    detail::hysteresis_over_horizon(model, m.play_mm, m.hysteresis_now_mm,
+                                    m.have_plan_pressure ? m.plan_pressure_kpa.data() : nullptr,
+                                    m.plan_age, load, N, m.hysteresis_mm.data());
+    for (int k = 0; k < N; ++k)
+      m.reference[static_cast<std::size_t>(k)] -= m.hysteresis_mm[static_cast<std::size_t>(k)];
   }
   detail::MpcTickData d;
   d.p0_kpa = in.pressure_kpa;

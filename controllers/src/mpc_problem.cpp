@@ -372,4 +372,19 @@ void MpcProblem::initial_guess(double* x) const noexcept {
   complete_from_u(x);
 }
 
+void hysteresis_over_horizon(const PlantModel& model, const double* play_mm, double h_now_mm,
+                             const double* plan_pressure_kpa, int plan_age, double load_n,
+                             int horizon, double* h_mm) noexcept {
+  double z[PlantModel::kMaxHysteresisElements];
+  std::copy(play_mm, play_mm + PlantModel::kMaxHysteresisElements, z);
+  for (int k = 0; k < horizon; ++k) {
+    double h = h_now_mm;
+    if (plan_pressure_kpa) {
+      const double pk = plan_pressure_kpa[std::min(k + 1 + std::max(plan_age, 0), horizon - 1)];
+      h = model.hysteresis_step_mm(z, model.static_length_mm(pk, load_n), pk);
+    }
+    h_mm[k] = h;
+  }
+}
+
 }  // namespace pamctl::detail

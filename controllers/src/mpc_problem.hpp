@@ -22,6 +22,15 @@ struct MpcTickData {
   double u_prev_kpa = 0.0;      ///< last command sent (u_{-1})
 };
 
+/// The model's hysteresis term over the horizon, h[k] for l_{k+1} (k = 0 .. N-1), from the
+/// play states `play_mm` now (copied, not changed) along the pressures of the last good plan:
+/// `plan_pressure_kpa[j]` is that plan's p_{j+1}, solved `plan_age + 1` ticks ago (0: the last
+/// tick), so l_{k+1} takes index k + 1 + plan_age, held at the plan's last pressure beyond its
+/// end. Without a plan (nullptr) the term is held at `h_now_mm`. Real-time safe.
+void hysteresis_over_horizon(const PlantModel& model, const double* play_mm, double h_now_mm,
+                             const double* plan_pressure_kpa, int plan_age, double load_n,
+                             int horizon, double* h_mm) noexcept;
+
 class MpcProblem {
  public:
   MpcProblem(const PlantModel& model, const MpcSettings& s);

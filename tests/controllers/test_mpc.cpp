@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <tuple>
@@ -17,6 +18,7 @@
 namespace pamctl {
 namespace {
 
+using detail::hysteresis_over_horizon;
 using detail::MpcProblem;
 using detail::MpcTickData;
 
@@ -164,6 +166,53 @@ TEST(MpcProblem, RegulatorRowsStepTheFillAndExhaustLags) {
     const double expected = u + (120.0 - u) * std::exp(-0.1 / tau);
     EXPECT_NEAR(x[static_cast<std::size_t>(p.ip(1))], expected, 1e-6 * std::abs(u - 120.0)) << u;
   }
+}
+
+// The hysteresis term over the horizon reads a stale plan where it now stands: after a failed
+// tick or two the plan solved then is as many ticks further on. Reference: the same plan, shifted
+// by hand and read as fresh; and, fresh, the play states stepped along p_{k+2} by hand.
+TEST(MpcHysteresisHorizon, AStalePlanIsReadWhereItNowStands) {
+  const PlantModel model = PlantModel::simulated_rig();
+  ASSERT_FALSE(model.hysteresis_play_mm.empty());
+  constexpr int kN = 12;
+  const double load = 2.1;
+  // Play states of a muscle that came down from 0 kPa to a 120 kPa static length.
+  double play[PlantModel::kMaxHysteresisElements];
+  std::fill(std::begin(play), std::end(play), model.static_length_mm(0.0, load));
+  const double h_now = model.hysteresis_step_mm(play, model.static_length_mm(120.0, load), 120.0);
+  // A plan that turns: filling for six steps, then venting.
+  std::vector<double> plan(kN);
+  for (int j = 0; j < kN; ++j) plan[j] = j < 6 ? 120.0 + 25.0 * j : 245.0 - 30.0 * (j - 5);
+  double fresh[kN], by_hand[kN];
+  const std::vector<double> play_before(std::begin(play), std::end(play));
+  hysteresis_over_horizon(model, play, h_now, plan.data(), 0, load, kN, fresh);
+  EXPECT_TRUE(std::equal(std::begin(play), std::end(play), std::begin(play_before)))
+      << "the controller's play states are left alone";
+  double z[PlantModel::kMaxHysteresisElements];
+  std::copy(std::begin(play), std::end(play), z);
+  for (int k = 0; k < kN; ++k) {
+    const double p = plan[std::min(k + 1, kN - 1)];
+    by_hand[k] = model.hysteresis_step_mm(z, model.static_length_mm(p, load), p);
+    EXPECT_DOUBLE_EQ(fresh[k], by_hand[k]) << k;
+  }
+  for (int age : {1, 3, kN + 2}) {
+    std::vector<double> shifted(kN);
+    for (int j = 0; j < kN; ++j) shifted[j] = plan[std::min(j + age, kN - 1)];
+    double stale[kN], reference[kN];
+    hysteresis_over_horizon(model, play, h_now, plan.data(), age, load, kN, stale);
+    hysteresis_over_horizon(model, play, h_now, shifted.data(), 0, load, kN, reference);
+    for (int k = 0; k < kN; ++k) EXPECT_DOUBLE_EQ(stale[k], reference[k]) << age << " " << k;
+  }
+  // The turn matters: a stale plan read as fresh gives another term.
+  double stale3[kN];
+  hysteresis_over_horizon(model, play, h_now, plan.data(), 3, load, kN, stale3);
+  double max_diff = 0.0;
+  for (int k = 0; k < kN; ++k) max_diff = std::max(max_diff, std::abs(stale3[k] - fresh[k]));
+  EXPECT_GT(max_diff, 0.05);
+  // Without a plan the term is held.
+  double held[kN];
+  hysteresis_over_horizon(model, play, h_now, nullptr, 2, load, kN, held);
+  for (double h : held) EXPECT_DOUBLE_EQ(h, h_now);
 }
 
 // A model whose static map is linear to 1e-7 over 0-300 kPa (a very wide logistic): the

@@ -422,6 +422,7 @@ void IdentifySettings::validate() const {
       hysteresis_min_gain >= 1.0)
     throw ConfigError("IdentifySettings.hysteresis_min_gain",
                       "got " + num(hysteresis_min_gain) + ", expected 0 <= value < 1");
+  if (regulator_from) regulator_from->validate();
 }
 
 namespace {
@@ -553,60 +554,11 @@ double pressure_residual_asymmetric(const std::vector<RunData>& runs, double ts,
       nullptr);
 }
 
-}  // namespace
-
-PlantModel identify_plant(const Dataset& data, const std::string& name,
-                          const IdentifySettings& settings) {
-  settings.validate();
-  for (const char* c : {col::kTime, col::kCommand, col::kPressure, col::kLoad, col::kLength})
-    if (!data.has_numeric(c))
-      throw DataError(name, 0, c, "identification needs column '" + std::string(c) + "'");
-  const auto& t = data.numeric(col::kTime);
-  const auto& u = data.numeric(col::kCommand);
-  const auto& p = data.numeric(col::kPressure);
-  const auto& f = data.numeric(col::kLoad);
-  const auto& l = data.numeric(col::kLength);
-  std::vector<RunData> runs;
-  std::vector<double> dts;
-  double p_max = 0.0;
-  double f_max = 0.0;
-  for (const RunRange& rr : data.runs()) {
-    RunData r;
-    for (std::size_t i = rr.begin; i < rr.end; ++i) {
-      const char* bad = !std::isfinite(t[i])   ? col::kTime
-                        : !std::isfinite(u[i]) ? col::kCommand
-                        : !std::isfinite(p[i]) ? col::kPressure
-                        : !std::isfinite(f[i]) ? col::kLoad
-                        : !std::isfinite(l[i]) ? col::kLength
-                                               : nullptr;
-      if (bad)
-        throw DataError(name, i + 1, bad, "identification needs a finite value in every row");
-      r.t.push_back(t[i]);
-      r.u.push_back(u[i]);
-      r.p.push_back(p[i]);
-      r.f.push_back(f[i]);
-      r.l.push_back(l[i]);
-      if (i > rr.begin) dts.push_back(t[i] - t[i - 1]);
-      p_max = std::max(p_max, p[i]);
-      f_max = std::max(f_max, f[i]);
-    }
-    if (r.t.size() >= 3) runs.push_back(std::move(r));
-  }
-  if (dts.size() < 50)
-    throw DataError(
-        name, 0, col::kTime,
-        "identification needs at least 50 rows, got " + std::to_string(dts.size() + runs.size()));
-  std::nth_element(dts.begin(), dts.begin() + static_cast<long>(dts.size() / 2), dts.end());
-  const double ts = dts[dts.size() / 2];
-  if (!(ts > 0.0)) throw DataError(name, 0, col::kTime, "time_s does not increase");
-  if (p_max < 50.0)
-    throw DataError(name, 0, col::kPressure,
-                    "the pressure never exceeds " + num(p_max) +
-                        " kPa; identification needs data spanning at least 0-50 kPa");
-
-  PlantModel m;
-  m.source = name;
-  // --- Regulator: grid over dead time (quarter periods) and lag, then golden-section refine.
+// The regulator (dead time by a grid of quarter periods and one lag, golden-section refined;
+// then the slew-rate limit and separate fill and exhaust lags, each kept only if clearly
+// better) by the one-step pressure error from command_kpa to pressure_kpa.
+void fit_regulator(const std::vector<RunData>& runs, double ts, const IdentifySettings& settings,
+                   PlantModel& m) {
   double best_sse = std::numeric_limits<double>::infinity();
   double best_d = 0.0;
   double best_tau = 0.1;
@@ -776,6 +728,91 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
     m.exhaust_lag_s = std::exp(le);
     m.pressure_rate_kpa_per_s = rate;
     m.fit_pressure_rmse_kpa = std::sqrt(sse);
+  }
+}
+
+}  // namespace
+
+PlantModel identify_plant(const Dataset& data, const std::string& name,
+                          const IdentifySettings& settings) {
+  settings.validate();
+  for (const char* c : {col::kTime, col::kPressure, col::kLoad, col::kLength})
+    if (!data.has_numeric(c))
+      throw DataError(name, 0, c, "identification needs column '" + std::string(c) + "'");
+  // The regulator is fitted from the commands to the measured pressure, unless it is given.
+  const bool fit_reg = !settings.regulator_from;
+  if (fit_reg && !data.has_numeric(col::kCommand))
+    throw DataError(name, 0, col::kCommand,
+                    "identification fits the regulator from column 'command_kpa' to "
+                    "'pressure_kpa', and the data have no 'command_kpa'; to identify the rest "
+                    "from the pressure alone, take the regulator from another plant model "
+                    "(pamctl identify --regulator-from PLANT.json; "
+                    "IdentifySettings::regulator_from)");
+  const auto& t = data.numeric(col::kTime);
+  static const std::vector<double> kNoCommands;
+  const auto& u = data.has_numeric(col::kCommand) ? data.numeric(col::kCommand) : kNoCommands;
+  bool have_commands = !u.empty();
+  const auto& p = data.numeric(col::kPressure);
+  const auto& f = data.numeric(col::kLoad);
+  const auto& l = data.numeric(col::kLength);
+  std::vector<RunData> runs;
+  std::vector<double> dts;
+  double p_max = 0.0;
+  double f_max = 0.0;
+  for (const RunRange& rr : data.runs()) {
+    RunData r;
+    for (std::size_t i = rr.begin; i < rr.end; ++i) {
+      const char* bad = !std::isfinite(t[i])              ? col::kTime
+                        : fit_reg && !std::isfinite(u[i]) ? col::kCommand
+                        : !std::isfinite(p[i])            ? col::kPressure
+                        : !std::isfinite(f[i])            ? col::kLoad
+                        : !std::isfinite(l[i])            ? col::kLength
+                                                          : nullptr;
+      if (bad)
+        throw DataError(name, i + 1, bad, "identification needs a finite value in every row");
+      r.t.push_back(t[i]);
+      if (have_commands) {
+        have_commands = std::isfinite(u[i]);
+        r.u.push_back(u[i]);
+      }
+      r.p.push_back(p[i]);
+      r.f.push_back(f[i]);
+      r.l.push_back(l[i]);
+      if (i > rr.begin) dts.push_back(t[i] - t[i - 1]);
+      p_max = std::max(p_max, p[i]);
+      f_max = std::max(f_max, f[i]);
+    }
+    if (r.t.size() >= 3) runs.push_back(std::move(r));
+  }
+  if (dts.size() < 50)
+    throw DataError(
+        name, 0, col::kTime,
+        "identification needs at least 50 rows, got " + std::to_string(dts.size() + runs.size()));
+  std::nth_element(dts.begin(), dts.begin() + static_cast<long>(dts.size() / 2), dts.end());
+  const double ts = dts[dts.size() / 2];
+  if (!(ts > 0.0)) throw DataError(name, 0, col::kTime, "time_s does not increase");
+  if (p_max < 50.0)
+    throw DataError(name, 0, col::kPressure,
+                    "the pressure never exceeds " + num(p_max) +
+                        " kPa; identification needs data spanning at least 0-50 kPa");
+
+  PlantModel m;
+  m.source = name;
+  if (settings.regulator_from) {
+    const PlantModel& g = *settings.regulator_from;
+    m.dead_time_s = g.dead_time_s;
+    m.pressure_lag_s = g.pressure_lag_s;
+    m.exhaust_lag_s = g.exhaust_lag_s;
+    m.lag_blend_kpa = g.lag_blend_kpa;
+    m.pressure_rate_kpa_per_s = g.pressure_rate_kpa_per_s;
+    // Its one-step error on these data, where they have every command (else not measured).
+    if (have_commands)
+      m.fit_pressure_rmse_kpa = std::sqrt(
+          pressure_residual_asymmetric(runs, ts, g.dead_time_s, g.pressure_lag_s, g.exhaust_lag_s,
+                                       g.lag_blend_kpa, g.pressure_rate_kpa_per_s));
+    m.source = name + " (regulator from " + (g.source.empty() ? "a given model" : g.source) + ")";
+  } else {
+    fit_regulator(runs, ts, settings, m);
   }
 
   // --- Static map and length dynamics (output error). For given lags and creep fraction the

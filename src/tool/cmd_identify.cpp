@@ -26,13 +26,16 @@ struct IdentifyArgs {
   double lag_blend_kpa = 2.0;
   double prediction_horizon_s = 4.0;
   double hold_band_kpa = 2.0;
+  std::string regulator_from;
 };
 
 void run_identify(const IdentifyArgs& a) {
   RigLogReadOptions ro;
-  ro.required = {col::kCommand, col::kPressure, col::kLoad, col::kLength};
-  const Dataset data = read_rig_log(a.data, ro);
+  // command_kpa is needed to fit the regulator; identify_plant says so if it is missing.
+  ro.required = {col::kPressure, col::kLoad, col::kLength};
   IdentifySettings s;
+  if (!a.regulator_from.empty()) s.regulator_from = load_plant_model(a.regulator_from);
+  const Dataset data = read_rig_log(a.data, ro);
   s.basis_size = a.basis;
   s.max_dead_time_s = a.max_dead_time_s;
   s.fit_creep = !a.no_creep;
@@ -46,10 +49,14 @@ void run_identify(const IdentifyArgs& a) {
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);
   std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
-  std::printf(
-      "  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s (one-step RMSE %.2f "
-      "kPa)\n",
-      m.dead_time_s, m.pressure_lag_s, m.exhaust_lag_s, m.fit_pressure_rmse_kpa);
+  std::printf("  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s ", m.dead_time_s,
+              m.pressure_lag_s, m.exhaust_lag_s);
+  if (std::isfinite(m.fit_pressure_rmse_kpa))
+    std::printf("(one-step RMSE %.2f kPa)", m.fit_pressure_rmse_kpa);
+  else
+    std::printf("(not checked: the log has no complete command_kpa)");
+  if (!a.regulator_from.empty()) std::printf(", from %s", a.regulator_from.c_str());
+  std::printf("\n");
   if (std::isfinite(m.pressure_rate_kpa_per_s))
     std::printf("              slew-rate limit %.0f kPa/s\n", m.pressure_rate_kpa_per_s);
   else
@@ -81,7 +88,8 @@ void setup_identify(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "identify", "Fit the MPC prediction model to a rig log; write a plant file (JSON)");
   cmd->add_option("--data", a->data,
-                  "Rig log with time_s, command_kpa, pressure_kpa, load_n, length_mm")
+                  "Rig log with time_s, command_kpa, pressure_kpa, load_n, length_mm (command_kpa "
+                  "not needed with --regulator-from)")
       ->required();
   cmd->add_option("--out", a->out, "Plant file to write (docs/plant-format.md)")->required();
   cmd->add_option("--basis", a->basis, "Number of logistic basis functions of the static map")
@@ -102,6 +110,10 @@ void setup_identify(CLI::App& app) {
                   "With --prediction-horizon-s: only windows with the pressure held within this "
                   "band [kPa] (0: all)")
       ->capture_default_str();
+  cmd->add_option("--regulator-from", a->regulator_from,
+                  "Take the regulator (dead time, lags, slew-rate limit) from this plant file "
+                  "instead of fitting it; the log then needs no command_kpa (e.g. a hand-turned "
+                  "regulator)");
   cmd->add_option("--lag-blend-kpa", a->lag_blend_kpa,
                   "Width of the smooth switch between the fill and exhaust lags [kPa]")
       ->capture_default_str();

@@ -388,6 +388,69 @@ TEST(PlantModel, SimulatedRigPresetMatchesAFreshIdentification) {
   }
 }
 
+// `data` without column `name`.
+Dataset without_column(const Dataset& data, const std::string& name) {
+  Dataset out;
+  for (const std::string& c : data.column_names()) {
+    if (c == name) continue;
+    if (data.has_text(c))
+      out.set_text(c, data.text(c));
+    else
+      out.set_numeric(c, data.numeric(c));
+  }
+  return out;
+}
+
+// A log without command_kpa (a hand-turned regulator, a recording of the pressure alone): the
+// regulator comes from a given model, and the rest is fitted exactly as from the full log, since
+// the length part works on the measured pressure only.
+TEST(PlantModel, IdentifyTakesTheRegulatorFromAGivenModel) {
+  const Dataset full = random_levels(known_dynamics(), 3, 1200);
+  const PlantModel fitted = identify_plant(full, "full.csv");
+  const Dataset bare = without_column(full, col::kCommand);
+  try {
+    (void)identify_plant(bare, "bare.csv");
+    FAIL() << "identified a regulator without commands";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.file(), "bare.csv");
+    EXPECT_EQ(e.column(), "command_kpa");
+    EXPECT_NE(std::string(e.what()).find("regulator_from"), std::string::npos) << e.what();
+  }
+  PlantModel given = PlantModel::simulated_rig();
+  given.dead_time_s = 0.15;
+  given.source = "given.json";
+  IdentifySettings s;
+  s.regulator_from = given;
+  const PlantModel m = identify_plant(bare, "bare.csv", s);
+  EXPECT_EQ(m.dead_time_s, 0.15);
+  EXPECT_EQ(m.pressure_lag_s, given.pressure_lag_s);
+  EXPECT_EQ(m.exhaust_lag_s, given.exhaust_lag_s);
+  EXPECT_EQ(m.lag_blend_kpa, given.lag_blend_kpa);
+  EXPECT_EQ(m.pressure_rate_kpa_per_s, given.pressure_rate_kpa_per_s);
+  EXPECT_FALSE(std::isfinite(m.fit_pressure_rmse_kpa)) << "no commands: not measured";
+  EXPECT_NE(m.source.find("given.json"), std::string::npos) << m.source;
+  EXPECT_EQ(m.length_lag_s, fitted.length_lag_s);
+  EXPECT_EQ(m.creep_fraction, fitted.creep_fraction);
+  EXPECT_EQ(m.creep_time_s, fitted.creep_time_s);
+  EXPECT_EQ(m.offset_mm, fitted.offset_mm);
+  EXPECT_EQ(m.low_load_mm, fitted.low_load_mm);
+  EXPECT_EQ(m.high_load_mm, fitted.high_load_mm);
+  EXPECT_EQ(m.hysteresis_weights, fitted.hysteresis_weights);
+  EXPECT_EQ(m.fit_simulation_rmse_mm, fitted.fit_simulation_rmse_mm);
+  // With the commands there, the given regulator's one-step error is measured on them: the
+  // fitted regulator's own figure for itself (these data are noise-free: about 0), and kPa for
+  // a wrong one.
+  s.regulator_from = fitted;
+  EXPECT_NEAR(identify_plant(full, "full.csv", s).fit_pressure_rmse_kpa,
+              fitted.fit_pressure_rmse_kpa, 1e-6);
+  s.regulator_from = given;
+  EXPECT_GT(identify_plant(full, "full.csv", s).fit_pressure_rmse_kpa, 0.5);
+  // An invalid given model is refused before any fitting.
+  given.pressure_lag_s = -0.1;
+  s.regulator_from = given;
+  EXPECT_THROW((void)identify_plant(bare, "bare.csv", s), ModelError);
+}
+
 TEST(PlantModel, IdentifyRejectsUnusableData) {
   Dataset data;
   for (int k = 0; k < 100; ++k) {

@@ -146,6 +146,21 @@ def test_identified_plant_model_feeds_the_pid():
     back.creep_fraction = 2.0
     with pytest.raises(pamctl.ModelError, match="creep_fraction"):
         back.validate()
+    # a log without commands (a hand-turned regulator): the regulator comes from a given model,
+    # the rest is fitted as before
+    columns = sim_data.to_dict()
+    del columns["command_kpa"]
+    bare = pamctl.Dataset(columns)
+    with pytest.raises(pamctl.DataError, match="command_kpa"):
+        pamctl.identify_plant(bare, "bare.csv")
+    given = pamctl.IdentifySettings()
+    given.regulator_from = model
+    assert given.regulator_from.dead_time_s == model.dead_time_s
+    no_cmd = pamctl.identify_plant(bare, "bare.csv", given)
+    assert no_cmd.dead_time_s == model.dead_time_s
+    assert no_cmd.creep_fraction == model.creep_fraction
+    assert no_cmd.static_length_mm(150.0, 1.7) == model.static_length_mm(150.0, 1.7)
+    assert math.isnan(no_cmd.fit_pressure_rmse_kpa)
     pid = pamctl.PidController(pamctl.PidGains.simulated_rig(), model)
     loop = pamctl.ClosedLoop(pamctl.RigSimulator(seed=3), pamctl.TruthEstimator(), pid,
                              pamctl.StepReference(),

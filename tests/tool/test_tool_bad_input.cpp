@@ -341,6 +341,47 @@ TEST_F(ToolBadInput, BadPlantFilesExitTwoNamingFileAndField) {
   EXPECT_EQ(r.code, 0) << r.err;
 }
 
+// A log without command_kpa (a hand-turned regulator, a recording of the pressure alone):
+// identify says it cannot fit the regulator and names the option that gives it one; with
+// --regulator-from it fits the rest and takes the regulator from that file, whose own errors
+// are refused like any plant file's.
+TEST_F(ToolBadInput, IdentifyWithoutCommandsNeedsAGivenRegulator) {
+  ASSERT_EQ(run("simulate --protocol manual --seed 1 --out " + p("manual.csv")).code, 0);
+  const Dataset full = read_rig_log(p("manual.csv"));
+  Dataset bare;
+  for (const std::string& c : full.column_names()) {
+    if (c == col::kCommand) continue;
+    if (full.has_text(c))
+      bare.set_text(c, full.text(c));
+    else
+      bare.set_numeric(c, full.numeric(c));
+  }
+  write_rig_log(p("bare.csv"), bare);
+  expect_refused("no command_kpa", "identify --data " + p("bare.csv") + " --out " + p("plant.json"),
+                 p("bare.csv"), {"column 'command_kpa'", "--regulator-from PLANT.json"},
+                 p("plant.json"));
+  PlantModel given = PlantModel::simulated_rig();
+  auto doc = nlohmann::ordered_json::parse(to_json(given));
+  doc["regulator"]["fill_lag_s"] = -0.3;
+  write_text(p("bad_plant.json"), doc.dump(2));
+  expect_refused("bad regulator file",
+                 "identify --data " + p("bare.csv") + " --regulator-from " + p("bad_plant.json") +
+                     " --out " + p("plant.json"),
+                 p("bad_plant.json"), {"regulator.fill_lag_s"}, p("plant.json"));
+  given.dead_time_s = 0.12;  // not the simulator's: the file's value is the one kept
+  save_plant_model(given, p("given.json"));
+  const ToolResult r = run("identify --data " + p("bare.csv") + " --regulator-from " +
+                           p("given.json") + " --out " + p("plant.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("from " + p("given.json")), std::string::npos) << r.out;
+  const PlantModel m = load_plant_model(p("plant.json"));
+  EXPECT_EQ(m.dead_time_s, 0.12);
+  EXPECT_EQ(m.pressure_lag_s, given.pressure_lag_s);
+  EXPECT_EQ(m.exhaust_lag_s, given.exhaust_lag_s);
+  EXPECT_FALSE(std::isfinite(m.fit_pressure_rmse_kpa)) << "no commands: not measured";
+  EXPECT_LT(m.fit_simulation_rmse_mm, 2.0);
+}
+
 // Options on the command line: exit 2 and the option or setting named.
 TEST_F(ToolBadInput, OutOfRangeOptionsExitTwoNamingTheSetting) {
   const std::string track = "track --estimator truth --reference step --out " + p("log.csv");

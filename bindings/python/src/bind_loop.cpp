@@ -188,6 +188,9 @@ void bind_loop(py::module_& m) {
       .def_readwrite("prediction_horizon_s", &IdentifySettings::prediction_horizon_s)
       .def_readwrite("hold_band_kpa", &IdentifySettings::hold_band_kpa)
       .def_readwrite("lag_blend_kpa", &IdentifySettings::lag_blend_kpa)
+      .def_readwrite("regulator_from", &IdentifySettings::regulator_from,
+                     "A PlantModel whose regulator is taken instead of fitted (None: fit it "
+                     "from command_kpa); the data then need no command_kpa.")
       .def("validate", &IdentifySettings::validate);
   m.def(
       "identify_plant",

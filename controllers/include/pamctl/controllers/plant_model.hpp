@@ -27,6 +27,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -146,8 +147,15 @@ struct IdentifySettings {
   /// this band of its start [kPa] (0: all windows).
   double hold_band_kpa = 2.0;
   double lag_blend_kpa = 2.0;  ///< PlantModel::lag_blend_kpa of the result [kPa], > 0
+  /// Take the regulator (dead time, fill and exhaust lags, their blend, slew-rate limit) from
+  /// this model instead of fitting it: for logs without command_kpa (a hand-turned regulator,
+  /// a recording of the pressure alone) or to keep a regulator identified on other data. The
+  /// rest is fitted from the measured pressure as always; fit_pressure_rmse_kpa is then this
+  /// regulator's one-step error on the data where they have every command (else not measured).
+  std::optional<PlantModel> regulator_from;
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
-  /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0.
+  /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0; ModelError if regulator_from
+  /// is given and invalid.
   void validate() const;
 };
 
@@ -159,9 +167,9 @@ struct IdentifySettings {
 /// non-negative least squares to the free-run (output-error) length driven by the measured
 /// pressure (the model length is linear in the static map's weights), keeping the best; then,
 /// with fit_hysteresis, the hysteresis term's weights by NNLS over a grid of plays and pressure
-/// scales (docs/plant-format.md). Throws
-/// DataError naming `name` and the column if a column is missing or the data are too short or
-/// do not excite the pressure range.
+/// scales (docs/plant-format.md). With settings.regulator_from the regulator is taken from that
+/// model and command_kpa is not needed. Throws DataError naming `name` and the column if a
+/// column is missing or the data are too short or do not excite the pressure range.
 PlantModel identify_plant(const Dataset& data, const std::string& name,
                           const IdentifySettings& settings = {});
 

@@ -52,6 +52,8 @@ void PidGains::validate() const {
   check(
       std::isfinite(feedforward_lead_s) && feedforward_lead_s >= 0.0 && feedforward_lead_s <= 10.0,
       "feedforward_lead_s", feedforward_lead_s, "0 ... 10 s");
+  check(creep_compensation >= 0.0 && creep_compensation <= 1.0, "creep_compensation",
+        creep_compensation, "a value in [0, 1]");
 }
 
 PidGains PidGains::simulated_rig() {
@@ -61,6 +63,9 @@ PidGains PidGains::simulated_rig() {
   // 0.08 s dead time plus its 0.2-0.3 s regulator lags) does the steps, the feedback the model
   // error. (A first-order hold in the reference model's length states, as in the MPC, gave
   // 0.58-0.61 instead of 0.60-0.66 mm step overshoot but 5-15 % more RMSE at every lead.)
+  // The feedforward inverts 85 % of the model's creep: in full, steps overshot by 0.55-0.58 mm
+  // (truth in the loop, 10 mm/s ramps) and settled within 3 s in 1 of 9; at 0.85, 0.25-0.32 mm
+  // and 6-8 of 9, for 8-15 % more triangle RMSE (0.18-0.20 -> 0.21-0.22 mm).
   PidGains g;
   g.kp_kpa_per_mm = 16.0;
   g.ki_kpa_per_mm_s = 50.0;
@@ -72,6 +77,7 @@ PidGains PidGains::simulated_rig() {
   g.gain_schedule = true;
   g.reference_model = true;
   g.feedforward_lead_s = 0.35;
+  g.creep_compensation = 0.85;
   return g;
 }
 
@@ -163,9 +169,11 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
         model_creep_mm_ = y;
       }
       r_fb = (1.0 - c) * model_fast_mm_ + c * model_creep_mm_;
-      // Static length that brings the length to the reference despite the creep still to come.
+      // Static length that brings the length to the reference despite (a share of) the creep
+      // still to come.
       const double r_ahead = reference_ahead(in, g.feedforward_lead_s, r, max_dr);
-      const double target = (r_ahead - c * model_creep_mm_) / (1.0 - c);
+      const double target =
+          r_ahead + g.creep_compensation * c * (r_ahead - model_creep_mm_) / (1.0 - c);
       p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
       // Advance the reference model over this tick under u_ff: zero-order hold with the dead
       // time split into m whole ticks and a fraction phi (as the MPC's regulator rows).

@@ -226,6 +226,31 @@ TEST(ClosedLoop, PidStepsSettleWithSmallOvershoot) {
   }
 }
 
+// The preset inverts 85 % of the model's creep (PidGains::creep_compensation): steps ramped at
+// 10 mm/s then stay within 0.5 mm of overshoot, where inverting the creep in full carries the
+// muscle past each contraction by more (and the braid friction holds it there).
+TEST(ClosedLoop, PidPresetRampedStepsOvershootLessThanFullCreepInversion) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  auto run = [&](double creep_compensation) {
+    const std::unique_ptr<ReferenceSource> ref = make_reference("step");
+    ClosedLoopSettings cs;
+    cs.duration_s = 30.0;
+    PidGains g = PidGains::simulated_rig();
+    g.reference_rate_mm_per_s = 10.0;
+    g.creep_compensation = creep_compensation;
+    PidController pid(g, PlantModel::simulated_rig());
+    ClosedLoop loop(sim, truth, pid, *ref, cs);
+    return loop.run(1, LoadProfile(1.7));
+  };
+  const LoopSummary preset = run(PidGains::simulated_rig().creep_compensation);
+  const LoopSummary full = run(1.0);
+  ASSERT_EQ(preset.steps.size(), 4u);
+  EXPECT_LT(preset.max_overshoot_mm, 0.5);
+  EXPECT_LT(preset.max_overshoot_mm, full.max_overshoot_mm - 0.1)
+      << "preset " << preset.max_overshoot_mm << " mm, full " << full.max_overshoot_mm << " mm";
+}
+
 // MPC and PID on the same run (truth estimator, same seed, load and reference): the MPC's
 // preview and creep-aware prediction track the triangle clearly better.
 TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {

@@ -49,6 +49,14 @@ TEST(PidGains, ValidateNamesTheField) {
   g = PidGains{};
   g.max_kpa = g.min_kpa;
   EXPECT_THROW(g.validate(), ConfigError);
+  g = PidGains{};
+  g.creep_compensation = 1.5;
+  try {
+    g.validate();
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "PidGains.creep_compensation");
+  }
   EXPECT_NO_THROW(PidGains::simulated_rig().validate());
   // Feedforward without a model is a configuration error, not a silent zero.
   EXPECT_THROW(PidController(PidGains{}), ConfigError);
@@ -165,6 +173,40 @@ TEST(Pid, FeedforwardInvertsTheStaticMapAtTheLoad) {
   const double u = pid.update(in).command_kpa;
   EXPECT_NEAR(m.static_length_mm(u, 2.5), 90.0, 1e-6);
   EXPECT_DOUBLE_EQ(pid.feedforward_kpa(), u);
+}
+
+// Two-degree-of-freedom feedforward on the first tick, where the model's creep state is the
+// measured length y: u_ff = l_ss^-1(r + a c (r - y) / (1 - c)), by hand, for a share a of the
+// creep inverted (0: the static map alone, 1: in full).
+TEST(Pid, TwoDofFeedforwardInvertsTheChosenShareOfTheCreep) {
+  const PlantModel m = PlantModel::simulated_rig();
+  const double c = m.creep_fraction;
+  ASSERT_GT(c, 0.1);
+  const double r = 88.0, y = 95.0, load = 1.7;
+  for (double a : {0.0, 0.85, 1.0}) {
+    PidGains g = PidGains::simulated_rig();
+    g.creep_compensation = a;
+    PidController pid(g, m);
+    pid.reset(40.0);
+    ControlInput in = input(r, y);  // no preview: the feedforward reads the reference now
+    in.pressure_kpa = 40.0;
+    in.load_n = load;
+    (void)pid.update(in);
+    const double expected = m.inverse_static_kpa(r + a * c * (r - y) / (1.0 - c), load);
+    EXPECT_NEAR(pid.feedforward_kpa(), expected, 1e-9) << "a = " << a;
+  }
+  // More of the creep inverted: more pressure for a contraction.
+  PidGains lo = PidGains::simulated_rig(), hi = lo;
+  lo.creep_compensation = 0.5;
+  hi.creep_compensation = 1.0;
+  PidController a(lo, m), b(hi, m);
+  a.reset(40.0);
+  b.reset(40.0);
+  ControlInput in = input(r, y);
+  in.load_n = load;
+  (void)a.update(in);
+  (void)b.update(in);
+  EXPECT_GT(b.feedforward_kpa(), a.feedforward_kpa() + 5.0);
 }
 
 TEST(Pid, NonFiniteInputHoldsAndReports) {

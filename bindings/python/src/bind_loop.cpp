@@ -97,6 +97,7 @@ void bind_loop(py::module_& m) {
       .def_readwrite("schedule_max_scale", &PidGains::schedule_max_scale)
       .def_readwrite("nominal_load_n", &PidGains::nominal_load_n)
       .def_readwrite("reference_rate_mm_per_s", &PidGains::reference_rate_mm_per_s)
+      .def_readwrite("creep_compensation", &PidGains::creep_compensation)
       .def_readwrite("reference_model", &PidGains::reference_model)
       .def_readwrite("feedforward_lead_s", &PidGains::feedforward_lead_s)
       .def("validate", &PidGains::validate)

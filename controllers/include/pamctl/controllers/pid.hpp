@@ -19,8 +19,10 @@
 /// Two-degree-of-freedom mode (reference_model = true, needs the feedforward): the
 /// feedforward is computed from the reference `feedforward_lead_s` ahead (from the preview,
 /// compensating the regulator's dead time and lag) and inverts the model's creep as well,
-/// u_ff = l_ss^-1((r - c x_c) / (1 - c)) with x_c the creep state of a copy of the model driven
-/// by u_ff (its dead time exact for loop periods >= 1 ms); that model's length r_m is where the
+/// u_ff = l_ss^-1(r + a c (r - x_c) / (1 - c)) with x_c the creep state of a copy of the model
+/// driven by u_ff (its dead time exact for loop periods >= 1 ms) and a = creep_compensation
+/// (1: the creep inverted in full, l_ss^-1((r - c x_c) / (1 - c)); 0: the static map alone,
+/// the creep tail then comes in slowly from the start side); that model's length r_m is where the
 /// muscle should be if the model were exact, and P, I and D act on y - r_m instead of y - r. The
 /// feedback then corrects only what the model gets wrong (hysteresis, load error), so the integral
 /// does not wind up during a step and a step settles without the overshoot a PID on y - r needs to
@@ -86,11 +88,17 @@ struct PidGains {
   /// How far ahead the feedforward looks in the reference preview [s], [0, 10] (0: the current
   /// reference; without a preview the current reference is used).
   double feedforward_lead_s = 0.0;
+  /// Two-degree-of-freedom mode: the share a of the model's creep that the feedforward inverts,
+  /// [0, 1] (see the file comment). Full inversion reaches a new length fastest, but when the
+  /// model's creep is too large or too slow it carries the muscle past the reference, and an
+  /// overshoot is sticky: the braid friction holds the length while the pressure swings back.
+  /// Below 1 the last part of the approach comes by creep from the start side instead.
+  double creep_compensation = 1.0;
 
   /// Throws ConfigError naming the field and its allowed range: gains >= 0 and finite,
   /// derivative_filter_s >= 0, weights in [0, 1], min_kpa < max_kpa, slew_kpa_per_s > 0,
   /// integral_min_kpa <= 0 <= integral_max_kpa, tracking_time_s > 0, nominal_load_n >= 0,
-  /// schedule_slope_mm_per_kpa > 0, schedule_max_scale >= 1.
+  /// schedule_slope_mm_per_kpa > 0, schedule_max_scale >= 1, creep_compensation in [0, 1].
   void validate() const;
 
   /// Gains tuned on the rig simulator (SimulatorParams::paper()) at 10 Hz with feedforward

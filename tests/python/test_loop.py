@@ -180,6 +180,12 @@ def test_settings_are_validated():
     g.feedforward_lead_s = -1.0
     with pytest.raises(pamctl.ConfigError, match="feedforward_lead_s"):
         g.validate()
+    g = pamctl.PidGains.simulated_rig()
+    assert 0.0 < g.creep_compensation < 1.0  # the preset inverts part of the model's creep
+    assert pamctl.PidGains().creep_compensation == 1.0
+    g.creep_compensation = 1.5
+    with pytest.raises(pamctl.ConfigError, match="creep_compensation"):
+        g.validate()
     g = pamctl.PidGains()
     g.max_kpa = -5.0
     with pytest.raises(pamctl.ConfigError):

@@ -99,39 +99,54 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
     const double size = m.to_mm - m.from_mm;
     const double dir = size >= 0.0 ? 1.0 : -1.0;
     const double band = std::max(settle_fraction * std::abs(size), settle_floor_mm);
-    double last_outside = m.time_s;
-    bool any = false;
-    bool settled_at_end = false;
-    std::size_t j = i;
-    for (; j < log.size() && log[j].time_s < t1; ++j) {
-      const double y = log[j].length_mm;
-      if (!std::isfinite(y)) continue;
-      any = true;
-      m.overshoot_mm = std::max(m.overshoot_mm, dir * (y - m.to_mm));
-      if (std::abs(y - m.to_mm) > band) {
-        last_outside = log[j].time_s;
-        settled_at_end = false;
-      } else {
-        settled_at_end = true;
+    // Overshoot beyond the new level and settling into the band, of one length column; NaN
+    // for both where the column has no finite value in the step.
+    auto measure = [&](double TickRecord::*length, double& overshoot, double& settling) {
+      double last_outside = m.time_s;
+      bool any = false;
+      bool settled_at_end = false;
+      double over = 0.0;
+      for (std::size_t j = i; j < log.size() && log[j].time_s < t1; ++j) {
+        const double y = log[j].*length;
+        if (!std::isfinite(y)) continue;
+        any = true;
+        over = std::max(over, dir * (y - m.to_mm));
+        if (std::abs(y - m.to_mm) > band) {
+          last_outside = log[j].time_s;
+          settled_at_end = false;
+        } else {
+          settled_at_end = true;
+        }
       }
-    }
-    if (any && settled_at_end) {
-      // Settled from the first tick after the last one outside the band.
-      m.settling_s = last_outside == m.time_s && std::abs(log[i].length_mm - m.to_mm) <= band
-                         ? 0.0
-                         : last_outside - m.time_s + dt;
-    }
+      overshoot = any ? over : kNotMeasured;
+      settling = kNotMeasured;
+      if (any && settled_at_end) {
+        // Settled from the first tick after the last one outside the band.
+        const double y0 = log[i].*length;
+        settling = last_outside == m.time_s && std::abs(y0 - m.to_mm) <= band
+                       ? 0.0
+                       : last_outside - m.time_s + dt;
+      }
+    };
+    measure(&TickRecord::length_mm, m.overshoot_mm, m.settling_s);
+    if (std::isnan(m.overshoot_mm)) m.overshoot_mm = 0.0;  // no true length: nothing measured
+    measure(&TickRecord::length_est_mm, m.estimate_overshoot_mm, m.estimate_settling_s);
     s.steps.push_back(m);
   }
   if (!s.steps.empty()) {
     s.max_overshoot_mm = 0.0;
     s.max_settling_s = 0.0;
+    s.max_estimate_overshoot_mm = 0.0;
+    s.max_estimate_settling_s = 0.0;
+    // NaN (never settled, or not measured) in any step makes the maximum NaN.
+    auto worst = [](double& acc, double v) {
+      acc = std::isnan(v) || std::isnan(acc) ? kNotMeasured : std::max(acc, v);
+    };
     for (const StepMetrics& m : s.steps) {
       s.max_overshoot_mm = std::max(s.max_overshoot_mm, m.overshoot_mm);
-      if (std::isnan(m.settling_s) || std::isnan(s.max_settling_s))
-        s.max_settling_s = kNotMeasured;
-      else
-        s.max_settling_s = std::max(s.max_settling_s, m.settling_s);
+      worst(s.max_settling_s, m.settling_s);
+      worst(s.max_estimate_overshoot_mm, m.estimate_overshoot_mm);
+      worst(s.max_estimate_settling_s, m.estimate_settling_s);
     }
   }
   return s;

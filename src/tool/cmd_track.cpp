@@ -220,9 +220,14 @@ void run_track(const TrackArgs& a) {
               s.solve_ms_p99, s.solve_ms_max);
   if (s.fallback_ticks || s.safety_ticks)
     std::printf("  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks, s.safety_ticks);
-  if (!s.steps.empty())
+  if (!s.steps.empty()) {
     std::printf("  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
                 s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
+    std::printf(
+        "  estimate steps   max overshoot %.3f mm, max 2%% settling %.2f s (what the "
+        "controller sees)\n",
+        s.max_estimate_overshoot_mm, s.max_estimate_settling_s);
+  }
   std::printf("  log              %s\n", a.out.c_str());
   if (stopped) std::printf("  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
   finish();

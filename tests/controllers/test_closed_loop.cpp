@@ -167,6 +167,21 @@ TEST(ClosedLoop, SummaryMetricsOnAHandMadeLog) {
   // 2 % band of a 5 mm step = 0.1 mm: the last tick outside is k = 19 (95.2), settled from 2.0 s.
   EXPECT_NEAR(s.steps[0].settling_s, 1.0, 1e-9);
   EXPECT_NEAR(s.max_error_mm, 4.0, 1e-12);  // k = 10: 91 vs 95
+  // The estimate reads 0.5 mm long: it peaks at 96.5 (1.5 mm over) and never enters the band.
+  EXPECT_NEAR(s.steps[0].estimate_overshoot_mm, 1.5, 1e-9);
+  EXPECT_TRUE(std::isnan(s.steps[0].estimate_settling_s));
+  EXPECT_TRUE(std::isnan(s.max_estimate_settling_s));
+  // An estimate 0.05 mm long (inside the 0.1 mm band from k = 20 on) settles with the truth.
+  for (TickRecord& r : log) r.length_est_mm = r.length_mm + 0.05;
+  const LoopSummary close = summarize(log, {1.0});
+  EXPECT_NEAR(close.steps[0].estimate_overshoot_mm, 1.05, 1e-9);
+  EXPECT_NEAR(close.steps[0].estimate_settling_s, 1.0, 1e-9);
+  EXPECT_NEAR(close.max_estimate_settling_s, 1.0, 1e-9);
+  // A log without the true length (a rig without the laser): the estimate's metrics remain.
+  for (TickRecord& r : log) r.length_mm = kNotMeasured;
+  const LoopSummary blind = summarize(log, {1.0});
+  EXPECT_TRUE(std::isnan(blind.steps[0].settling_s));
+  EXPECT_NEAR(blind.steps[0].estimate_settling_s, 1.0, 1e-9);
 }
 
 TEST(ClosedLoop, LostEstimateHoldsThenVentsThenRecovers) {

@@ -343,14 +343,16 @@ void bind_loop(py::module_& m) {
       .def_readonly("safety_ticks", &LoopSummary::safety_ticks)
       .def_readonly("max_overshoot_mm", &LoopSummary::max_overshoot_mm)
       .def_readonly("max_settling_s", &LoopSummary::max_settling_s)
+      .def_readonly("max_estimate_overshoot_mm", &LoopSummary::max_estimate_overshoot_mm)
+      .def_readonly("max_estimate_settling_s", &LoopSummary::max_estimate_settling_s)
       .def_property_readonly(
           "steps",
           [](const LoopSummary& s) -> py::object {
             // a new object: an accessor into the temporary dict would dangle
             return summary_dict(s)["steps"];
           },
-          "One dict per reference jump: time_s, from_mm, to_mm, "
-          "overshoot_mm, settling_s.")
+          "One dict per reference jump: time_s, from_mm, to_mm, overshoot_mm, settling_s, "
+          "estimate_overshoot_mm, estimate_settling_s.")
       .def("to_dict", &summary_dict)
       .def("__repr__", [](const LoopSummary& s) {
         return "LoopSummary(" + std::string(py::str(summary_dict(s))) + ")";

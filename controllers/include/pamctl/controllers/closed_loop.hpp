@@ -70,6 +70,11 @@ struct StepMetrics {
   /// Time after the jump from which the true length stays within the settling band around
   /// `to_mm` until the next step (minus the guard) [s]; NaN if it never settles.
   double settling_s = kNotMeasured;
+  /// The same two for the estimated length, what the controller sees: with an estimator in
+  /// the loop they separate the controller's settling from the estimate's own error (a 2 %
+  /// band of a 5 mm step is 0.1 mm, about an LSTM estimate's error).
+  double estimate_overshoot_mm = kNotMeasured;
+  double estimate_settling_s = kNotMeasured;
 };
 
 /// Summary of a run.
@@ -82,11 +87,13 @@ struct LoopSummary {
   double solve_ms_median = 0.0;
   double solve_ms_p99 = 0.0;
   double solve_ms_max = 0.0;
-  std::size_t fallback_ticks = 0;          ///< ticks with kSolverFailed / kDeadlineMissed
-  std::size_t safety_ticks = 0;            ///< ticks with kHolding / kVented
-  std::vector<StepMetrics> steps;          ///< one per reference jump
-  double max_overshoot_mm = kNotMeasured;  ///< max over steps
-  double max_settling_s = kNotMeasured;    ///< max over steps (NaN if one never settled)
+  std::size_t fallback_ticks = 0;                   ///< ticks with kSolverFailed / kDeadlineMissed
+  std::size_t safety_ticks = 0;                     ///< ticks with kHolding / kVented
+  std::vector<StepMetrics> steps;                   ///< one per reference jump
+  double max_overshoot_mm = kNotMeasured;           ///< max over steps
+  double max_settling_s = kNotMeasured;             ///< max over steps (NaN if one never settled)
+  double max_estimate_overshoot_mm = kNotMeasured;  ///< as max_overshoot_mm, of the estimate
+  double max_estimate_settling_s = kNotMeasured;    ///< as max_settling_s, of the estimate
 
   /// Calls `f(name, value)` for every scalar field, in declaration order, with the names that
   /// `pamctl track --format json` and Python's LoopSummary.to_dict() use; counts are passed as
@@ -106,6 +113,8 @@ struct LoopSummary {
     f("safety_ticks", safety_ticks);
     f("max_overshoot_mm", max_overshoot_mm);
     f("max_settling_s", max_settling_s);
+    f("max_estimate_overshoot_mm", max_estimate_overshoot_mm);
+    f("max_estimate_settling_s", max_estimate_settling_s);
   }
 };
 
@@ -117,6 +126,8 @@ void for_each_field(const StepMetrics& m, F&& f) {
   f("to_mm", m.to_mm);
   f("overshoot_mm", m.overshoot_mm);
   f("settling_s", m.settling_s);
+  f("estimate_overshoot_mm", m.estimate_overshoot_mm);
+  f("estimate_settling_s", m.estimate_settling_s);
 }
 
 /// Computes the summary of a logged run (also usable on logs from elsewhere).

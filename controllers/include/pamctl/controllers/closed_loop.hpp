@@ -72,7 +72,8 @@ struct StepMetrics {
   double settling_s = kNotMeasured;
   /// The same two for the estimated length, what the controller sees: with an estimator in
   /// the loop they separate the controller's settling from the estimate's own error (a 2 %
-  /// band of a 5 mm step is 0.1 mm, about an LSTM estimate's error).
+  /// band of a 5 mm step is 0.1 mm, about an LSTM estimate's error). NaN where the step has no
+  /// finite estimate.
   double estimate_overshoot_mm = kNotMeasured;
   double estimate_settling_s = kNotMeasured;
 };

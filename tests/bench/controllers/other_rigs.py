@@ -1,0 +1,115 @@
+#!/usr/bin/python3
+"""PID and MPC on simulated rigs other than the paper's (issue 4: build for the general case).
+
+    cmake --build --preset default --target pamctl_python
+    /usr/bin/python3 tests/bench/controllers/other_rigs.py [--rigs paper slow sticky fast]
+                     [--creep-compensation A]
+
+Each rig is SimulatorParams.paper() with some fields changed (see RIGS). It is identified from
+its own training set at 100 Hz (pamctl.identify_plant, as `pamctl identify`), and then closed
+on the truth with the PID preset (feedforward from that model) and the MPC preset (that model),
+60 s per run, triangle, smooth random and steps (ramped at 10 mm/s), 1.2 and 2.6 N, seed 1.
+It prints the identified regulator and length dynamics, and per run the tracking RMSE, the
+step overshoot, the steps settled within 3 s and the MPC's fallback ticks. About 3 minutes on
+two cores.
+"""
+import argparse
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.join(HERE, "..", "..", "..")
+sys.path.insert(0, os.path.join(ROOT, "build", "default", "bindings", "python"))
+import pamctl  # noqa: E402
+
+
+def _slow(reg, mus):
+    reg.dead_time_s = 0.15
+    reg.fill_time_constant_s = 0.5
+    reg.exhaust_time_constant_s = 0.35
+    mus.creep_fraction = 0.15
+    mus.creep_time_constant_s = 8.0
+
+
+def _sticky(reg, mus):
+    mus.friction_play_mm = [1.5, 3.5, 6.0]
+    mus.max_contraction_mm = 20.0
+    mus.saturation_kpa = 110.0
+
+
+def _fast(reg, mus):
+    reg.dead_time_s = 0.03
+    reg.fill_time_constant_s = 0.12
+    reg.exhaust_time_constant_s = 0.10
+    mus.creep_fraction = 0.45
+    mus.creep_time_constant_s = 2.0
+    mus.friction_play_mm = [0.5, 1.0, 2.0]
+
+
+RIGS = {"paper": lambda reg, mus: None, "slow": _slow, "sticky": _sticky, "fast": _fast}
+
+
+def rig_params(name):
+    p = pamctl.SimulatorParams.paper()
+    # The nested structs come back by value: change the copies and assign them back.
+    reg, mus = p.regulator, p.muscle
+    RIGS[name](reg, mus)
+    p.regulator, p.muscle = reg, mus
+    p.validate()
+    return p
+
+
+def run(params, model, controller, reference, load, creep_compensation):
+    if controller == "pid":
+        g = pamctl.PidGains.simulated_rig()
+        if creep_compensation is not None:
+            g.creep_compensation = creep_compensation
+        if reference == "step":
+            g.reference_rate_mm_per_s = 10.0
+        ctl = pamctl.PidController(g, model)
+    else:
+        s = pamctl.MpcSettings.simulated_rig()
+        s.deadline_ms = 1000.0  # control quality, not the machine's load
+        if reference == "step":
+            s.reference_rate_mm_per_s = 10.0
+        ctl = pamctl.MpcController(model, s)
+    loop = pamctl.ClosedLoop(pamctl.RigSimulator(params, 1), pamctl.TruthEstimator(), ctl,
+                             pamctl.make_reference(reference, pamctl.ReferenceSettings()),
+                             pamctl.ClosedLoopSettings())
+    summary = loop.run(seed=1, load=load)
+    cell = "%.3f" % summary.tracking_rmse_mm
+    if reference == "step":
+        settled = sum(1 for st in summary.steps
+                      if st["settling_s"] is not None and st["settling_s"] <= 3.0)
+        cell += " ov %.2f set %d/%d" % (summary.max_overshoot_mm, settled, len(summary.steps))
+    if summary.fallback_ticks:
+        cell += " fallbacks %d" % summary.fallback_ticks
+    return cell
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rigs", nargs="+", default=list(RIGS), choices=list(RIGS))
+    ap.add_argument("--creep-compensation", type=float, default=None,
+                    help="PidGains.creep_compensation (default: the preset's)")
+    a = ap.parse_args()
+    for name in a.rigs:
+        params = rig_params(name)
+        opts = pamctl.SimulateOptions(seed=1)
+        opts.params = params
+        opts.rate_hz = 100.0
+        model = pamctl.identify_plant(pamctl.simulate_set("train", opts), name)
+        print("%s: dead time %.3f s, lags %.3f / %.3f s, creep %.2f with %.1f s, "
+              "hysteresis plays %d, static map RMSE %.2f mm" %
+              (name, model.dead_time_s, model.pressure_lag_s, model.exhaust_lag_s,
+               model.creep_fraction, model.creep_time_s, len(model.hysteresis_play_mm),
+               model.fit_static_rmse_mm), flush=True)
+        for reference in ("triangle", "smooth-random", "step"):
+            for load in (1.2, 2.6):
+                cells = [c + " " + run(params, model, c, reference, load, a.creep_compensation)
+                         for c in ("pid", "mpc")]
+                print("  %-13s %.1f N: %s" % (reference, load, " | ".join(cells)), flush=True)
+
+
+if __name__ == "__main__":
+    main()

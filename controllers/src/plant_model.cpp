@@ -751,7 +751,9 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   const auto& t = data.numeric(col::kTime);
   static const std::vector<double> kNoCommands;
   const auto& u = data.has_numeric(col::kCommand) ? data.numeric(col::kCommand) : kNoCommands;
-  bool have_commands = !u.empty();
+  // Every row has a command (always so when the regulator is fitted: checked below).
+  const bool have_commands =
+      !u.empty() && std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
   const auto& p = data.numeric(col::kPressure);
   const auto& f = data.numeric(col::kLoad);
   const auto& l = data.numeric(col::kLength);
@@ -771,10 +773,7 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
       if (bad)
         throw DataError(name, i + 1, bad, "identification needs a finite value in every row");
       r.t.push_back(t[i]);
-      if (have_commands) {
-        have_commands = std::isfinite(u[i]);
-        r.u.push_back(u[i]);
-      }
+      if (have_commands) r.u.push_back(u[i]);
       r.p.push_back(p[i]);
       r.f.push_back(f[i]);
       r.l.push_back(l[i]);

@@ -23,38 +23,29 @@ sys.path.insert(0, os.path.join(ROOT, "build", "default", "bindings", "python"))
 import pamctl  # noqa: E402
 
 
-def _slow(reg, mus):
-    reg.dead_time_s = 0.15
-    reg.fill_time_constant_s = 0.5
-    reg.exhaust_time_constant_s = 0.35
-    mus.creep_fraction = 0.15
-    mus.creep_time_constant_s = 8.0
-
-
-def _sticky(reg, mus):
-    mus.friction_play_mm = [1.5, 3.5, 6.0]
-    mus.max_contraction_mm = 20.0
-    mus.saturation_kpa = 110.0
-
-
-def _fast(reg, mus):
-    reg.dead_time_s = 0.03
-    reg.fill_time_constant_s = 0.12
-    reg.exhaust_time_constant_s = 0.10
-    mus.creep_fraction = 0.45
-    mus.creep_time_constant_s = 2.0
-    mus.friction_play_mm = [0.5, 1.0, 2.0]
-
-
-RIGS = {"paper": lambda reg, mus: None, "slow": _slow, "sticky": _sticky, "fast": _fast}
+# Each rig: the fields of SimulatorParams.paper().regulator and .muscle it changes.
+RIGS = {
+    "paper": {},
+    "slow": {"regulator": {"dead_time_s": 0.15, "fill_time_constant_s": 0.5,
+                           "exhaust_time_constant_s": 0.35},
+             "muscle": {"creep_fraction": 0.15, "creep_time_constant_s": 8.0}},
+    "sticky": {"muscle": {"friction_play_mm": [1.5, 3.5, 6.0], "max_contraction_mm": 20.0,
+                          "saturation_kpa": 110.0}},
+    "fast": {"regulator": {"dead_time_s": 0.03, "fill_time_constant_s": 0.12,
+                           "exhaust_time_constant_s": 0.10},
+             "muscle": {"creep_fraction": 0.45, "creep_time_constant_s": 2.0,
+                        "friction_play_mm": [0.5, 1.0, 2.0]}},
+}
 
 
 def rig_params(name):
     p = pamctl.SimulatorParams.paper()
-    # The nested structs come back by value: change the copies and assign them back.
-    reg, mus = p.regulator, p.muscle
-    RIGS[name](reg, mus)
-    p.regulator, p.muscle = reg, mus
+    for part, fields in RIGS[name].items():
+        # The nested structs come back by value: change the copy and assign it back.
+        sub = getattr(p, part)
+        for field, value in fields.items():
+            setattr(sub, field, value)
+        setattr(p, part, sub)
     p.validate()
     return p
 

@@ -69,7 +69,7 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
       }
     }
     if (r.saturated) s.saturation_s += dt;
-    solve.push_back(r.solve_ms);
+    if (r.solve_ms > 0.0) solve.push_back(r.solve_ms);  // ticks that solved (multi-rate MPC)
     s.solve_ms_max = std::max(s.solve_ms_max, r.solve_ms);
     if (r.status == Status::kSolverFailed || r.status == Status::kDeadlineMissed)
       ++s.fallback_ticks;

@@ -274,6 +274,11 @@ struct MpcController::Impl {
   std::vector<double> hysteresis_mm;
   std::vector<double> plan_pressure_kpa;  // p_1..p_N of the last good plan
   bool have_plan_pressure = false;
+  // Multi-rate: time since the last solve (infinity: solve at the next call) and what the
+  // calls between solves hand back (the command held over the grid step, the solve's status).
+  double since_solve_s = std::numeric_limits<double>::infinity();
+  double held_command_kpa = 0.0;
+  Status held_status = Status::kOk;
   MpcSolveInfo info;
 };
 
@@ -307,6 +312,9 @@ void MpcController::reset(double initial_command_kpa) noexcept {
   m.shaped_reference_mm = kNotMeasured;
   m.have_plan_pressure = false;
   m.hysteresis_now_mm = 0.0;
+  m.since_solve_s = std::numeric_limits<double>::infinity();
+  m.held_command_kpa = u;
+  m.held_status = Status::kOk;
 }
 
 ControlOutput MpcController::update(const ControlInput& in) noexcept {
@@ -314,16 +322,33 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   const auto t0 = Clock::now();
   ControlOutput out;
   const MpcSettings& s = m.settings;
+  // Multi-rate: a loop faster than the prediction grid calls every in.dt_s; the program is
+  // solved once per grid step dt_s (at the call nearest to it) and its first move held in
+  // between, which is the zero-order hold the model predicts with.
+  const double loop_dt = std::isfinite(in.dt_s) && in.dt_s > 0.0 ? in.dt_s : s.dt_s;
+  m.since_solve_s += loop_dt;
   if (!std::isfinite(in.length_est_mm) || !std::isfinite(in.reference_mm) ||
       !std::isfinite(in.pressure_kpa)) {
     out.command_kpa = m.past[0];
     out.status = Status::kInvalidInput;
     return out;
   }
+  if (m.since_solve_s < s.dt_s - 0.5 * loop_dt) {
+    out.command_kpa = m.held_command_kpa;
+    out.status = m.held_status;
+    return out;  // solve_ms 0: nothing was solved
+  }
+  // The model's states advance by the time actually elapsed (a grid step, or more after a
+  // lost sample or a reset).
+  const double elapsed_s = std::isfinite(m.since_solve_s) ? m.since_solve_s : s.dt_s;
+  m.since_solve_s = 0.0;
+  // The preview comes at the loop's period: r_{k+1}, (k + 1) grid steps ahead, is entry
+  // (k + 1) stride - 1.
+  const long stride = std::lround(std::clamp(s.dt_s / loop_dt, 1.0, 1e6));
   const double load = std::isfinite(in.load_n) ? in.load_n : s.nominal_load_n;
   const PlantModel& model = m.problem.model();
-  const detail::HoldWeights hl = detail::first_order_hold(model.length_lag_s, s.dt_s);
-  const detail::HoldWeights hc = detail::first_order_hold(model.creep_time_s, s.dt_s);
+  const detail::HoldWeights hl = detail::first_order_hold(model.length_lag_s, elapsed_s);
+  const detail::HoldWeights hc = detail::first_order_hold(model.creep_time_s, elapsed_s);
   const double cf = model.creep_fraction;
   // Offset-free action: the model's length states run on the measured pressure; the
   // disturbance is what the estimate says beyond them (hysteresis, model error), low-pass
@@ -347,14 +372,16 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   }
   m.prev_lss_mm = lss;
   const int N = s.horizon;
-  // The reference over the horizon, slope-limited from the last tick's shaped value (a no-op
+  // The reference over the horizon, slope-limited from the last solve's shaped value (a no-op
   // with the default infinite rate).
   const double max_step = s.reference_rate_mm_per_s * s.dt_s;
+  const double first_step = s.reference_rate_mm_per_s * elapsed_s;
   double shaped = std::isfinite(m.shaped_reference_mm) ? m.shaped_reference_mm : in.reference_mm;
-  shaped = std::clamp(in.reference_mm, shaped - max_step, shaped + max_step);
+  shaped = std::clamp(in.reference_mm, shaped - first_step, shaped + first_step);
   m.shaped_reference_mm = shaped;
   for (int k = 0; k < N; ++k) {
-    double r = (in.preview_mm && static_cast<std::size_t>(k) < in.preview_size) ? in.preview_mm[k]
+    const auto at = static_cast<std::size_t>((k + 1) * stride - 1);
+    double r = (in.preview_mm && at < in.preview_size)  ? in.preview_mm[at]
                : (in.preview_mm && in.preview_size > 0) ? in.preview_mm[in.preview_size - 1]
                                                         : in.reference_mm;
     if (!std::isfinite(r)) r = shaped;
@@ -446,6 +473,8 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
       u = m.plan[static_cast<std::size_t>(m.plan_age)];
     } else {
       out.command_kpa = kNotMeasured;
+      m.held_command_kpa = kNotMeasured;
+      m.held_status = out.status;
       return out;
     }
   }
@@ -453,6 +482,8 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   for (std::size_t j = m.past.size() - 1; j > 0; --j) m.past[j] = m.past[j - 1];
   m.past[0] = u;
   out.command_kpa = u;
+  m.held_command_kpa = u;
+  m.held_status = out.status;
   return out;
 }
 

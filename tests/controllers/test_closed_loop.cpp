@@ -154,14 +154,15 @@ TEST(ClosedLoop, SummaryMetricsOnAHandMadeLog) {
     r.length_mm =
         k < 10 ? 89.0 : (k < 15 ? 90.0 + (k - 9) : (k < 20 ? 95.0 + 0.2 * (20 - k) : 95.0));
     r.length_est_mm = r.length_mm + 0.5;
-    r.solve_ms = k;
+    r.solve_ms = k % 2 == 0 ? k + 1 : 0.0;  // odd ticks held, as by a multi-rate MPC
     r.saturated = k < 4;
     log.push_back(r);
   }
   const LoopSummary s = summarize(log, {1.0});
   EXPECT_NEAR(s.estimation_rmse_mm, 0.5, 1e-12);
   EXPECT_NEAR(s.saturation_s, 0.4, 1e-12);
-  EXPECT_NEAR(s.solve_ms_median, 19.5, 1e-12);
+  EXPECT_NEAR(s.solve_ms_median, 20.0, 1e-12);  // over the ticks that solved: 1, 3, ..., 39
+  EXPECT_NEAR(s.solve_ms_max, 39.0, 1e-12);
   ASSERT_EQ(s.steps.size(), 1u);
   EXPECT_NEAR(s.steps[0].overshoot_mm, 1.0, 1e-9);  // k = 15: 95 + 0.2 * 5 = 96
   // 2 % band of a 5 mm step = 0.1 mm: the last tick outside is k = 19 (95.2), settled from 2.0 s.
@@ -279,6 +280,36 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
   EXPECT_LT(sm.tracking_rmse_mm, 0.8 * sp.tracking_rmse_mm)
       << "MPC " << sm.tracking_rmse_mm << " mm, PID " << sp.tracking_rmse_mm << " mm";
   EXPECT_EQ(sm.fallback_ticks, 0u);
+}
+
+// A 100 Hz loop (estimator, safety layer, log at 100 Hz) around the MPC on its 0.1 s grid,
+// one solve per grid step and the preview at the loop's period over the whole 2 s horizon,
+// tracks the triangle as the 10 Hz loop does. (The same N = 20 on a 0.01 s grid sees only
+// 0.2 s ahead, less than the regulator's dead time and lags: 0.31 mm against 0.09 mm at
+// 1.9 N, `pamctl track --rate-hz 100 --mpc-dt-s 0.01`.)
+TEST(ClosedLoop, MpcOnItsGridInAFasterLoopTracksAsAtTheGridRate) {
+  const auto run = [](double rate_hz) {
+    RigSimulator sim(SimulatorParams::paper(), 1);
+    TruthEstimator truth;
+    const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
+    MpcSettings ms = MpcSettings::simulated_rig();
+    ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
+    MpcController mpc(PlantModel::simulated_rig(), ms);
+    ClosedLoopSettings cs;
+    cs.duration_s = 30.0;
+    cs.rate_hz = rate_hz;
+    cs.preview_ticks = static_cast<std::size_t>(std::lround(ms.horizon * ms.dt_s * rate_hz));
+    ClosedLoop loop(sim, truth, mpc, *ref, cs);
+    return loop.run(2, LoadProfile(1.7));
+  };
+  const LoopSummary slow = run(10.0);
+  const LoopSummary fast = run(100.0);
+  EXPECT_EQ(fast.ticks, 3000u);
+  EXPECT_EQ(fast.fallback_ticks, 0u);
+  EXPECT_LT(slow.tracking_rmse_mm, 0.2);
+  EXPECT_LT(fast.tracking_rmse_mm, 1.25 * slow.tracking_rmse_mm)
+      << "100 Hz " << fast.tracking_rmse_mm << " mm, 10 Hz " << slow.tracking_rmse_mm << " mm";
+  EXPECT_GT(fast.solve_ms_median, 0.0);  // over the ticks that solved, not the held ones
 }
 
 // The MPC's reference rate limit: venting or filling flat out into a step drives the length

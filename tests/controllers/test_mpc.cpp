@@ -448,5 +448,66 @@ TEST(MpcController, WarmBarrierLevelDoesNotChangeTheCommands) {
   EXPECT_LT(iterations_a, iterations_b);  // what the lower level is for
 }
 
+// Multi-rate: a loop ten times faster than the grid. The program is solved on every tenth call
+// only, its move held on the calls between (solve_ms 0, same status), and the preview, handed
+// over at the loop's period, is read at the grid: the commands are those of the same MPC
+// called once per grid step with the preview at the grid, on the same (crude, first-order)
+// plant simulated at the fast period.
+TEST(MpcController, AFasterLoopSolvesOncePerGridStepAndHoldsTheMove) {
+  MpcSettings s = MpcSettings::simulated_rig();
+  s.deadline_ms = 10000.0;  // deterministic on a loaded machine
+  const PlantModel plant = PlantModel::simulated_rig();
+  MpcController grid(plant, s);
+  MpcController fast(plant, s);
+  const auto reference = [](double t) { return t < 4.0 ? 96.0 - 1.5 * t : 90.0; };
+  constexpr int kStride = 10;
+  const double dt = s.dt_s / kStride;
+  struct Rig {
+    double p = 40.0, l = 0.0, u = 40.0;
+  } a, b;
+  a.l = b.l = plant.static_length_mm(40.0, 1.9);
+  grid.reset(40.0);
+  fast.reset(40.0);
+  const auto input = [&](const Rig& r, double t, double step, std::vector<double>& preview) {
+    for (std::size_t i = 0; i < preview.size(); ++i)
+      preview[i] = reference(t + static_cast<double>(i + 1) * step);
+    ControlInput in;
+    in.time_s = t;
+    in.dt_s = step;
+    in.reference_mm = reference(t);
+    in.length_est_mm = r.l;
+    in.pressure_kpa = r.p;
+    in.load_n = 1.9;
+    in.preview_mm = preview.data();
+    in.preview_size = preview.size();
+    return in;
+  };
+  std::vector<double> coarse(static_cast<std::size_t>(s.horizon));
+  std::vector<double> fine(static_cast<std::size_t>(s.horizon * kStride));
+  const auto plant_step = [&](Rig& r) {  // one fast period at the held command
+    r.p += 0.08 * (r.u - r.p);
+    r.l += 0.15 * (plant.static_length_mm(r.p, 1.9) - r.l);
+  };
+  for (int k = 0; k < 60 * kStride; ++k) {
+    const double t = k * dt;
+    const ControlOutput ub = fast.update(input(b, t, dt, fine));
+    ASSERT_TRUE(ub.status == Status::kOk || ub.status == Status::kSaturated) << k;
+    if (k % kStride == 0) {
+      const ControlOutput ua = grid.update(input(a, t, s.dt_s, coarse));
+      ASSERT_TRUE(ua.status == Status::kOk || ua.status == Status::kSaturated) << k;
+      EXPECT_GT(ub.solve_ms, 0.0) << k;
+      EXPECT_NEAR(ub.command_kpa, ua.command_kpa, 0.01) << "grid step " << k / kStride;
+      a.u = ua.command_kpa;
+    } else {
+      EXPECT_EQ(ub.solve_ms, 0.0) << k;
+      EXPECT_EQ(ub.command_kpa, b.u) << k;  // held, bit for bit
+    }
+    b.u = ub.command_kpa;
+    plant_step(a);
+    plant_step(b);
+  }
+  EXPECT_NEAR(b.l, 90.0, 0.3);  // and it does track
+}
+
 }  // namespace
 }  // namespace pamctl

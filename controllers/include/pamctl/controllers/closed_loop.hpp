@@ -85,6 +85,8 @@ struct LoopSummary {
   double estimation_rmse_mm = kNotMeasured;  ///< RMS of estimate - true length (eq. 3)
   double max_error_mm = kNotMeasured;        ///< max |true length - reference|
   double saturation_s = 0.0;                 ///< time with the command at 0 or 300 kPa [s]
+  /// Solve times over the ticks that solved (solve_ms > 0: every MPC tick, or one per grid
+  /// step of a multi-rate MPC); 0 for a PID [ms].
   double solve_ms_median = 0.0;
   double solve_ms_p99 = 0.0;
   double solve_ms_max = 0.0;

@@ -49,8 +49,11 @@ namespace pamctl {
 
 /// MPC settings. Weights are in the units of the cost terms (1/mm^2, 1/kPa^2).
 struct MpcSettings {
-  int horizon = 20;                ///< N: prediction and control horizon [ticks]
-  double dt_s = 0.1;               ///< controller period [s]
+  int horizon = 20;  ///< N: prediction and control horizon [ticks]
+  /// Prediction grid step and solve period [s]. A loop may call update() faster, at a whole
+  /// fraction of it (a 100 Hz loop with the 0.1 s grid): the program is then solved once per
+  /// grid step and its first move held in between (multi-rate; docs/controllers.md).
+  double dt_s = 0.1;
   double weight_tracking = 1.0;    ///< q [1/mm^2]
   double weight_du = 2e-4;         ///< w_du [1/kPa^2]
   double weight_u = 1e-5;          ///< w_u [1/kPa^2], towards the steady-state pressure
@@ -109,9 +112,12 @@ class MpcController final : public Controller {
   MpcController& operator=(const MpcController&) = delete;
 
   /// One tick: updates the disturbance estimate, solves (warm), returns the first move.
-  /// `in.dt_s` should equal settings().dt_s (the model is discretised at construction).
-  /// Statuses: kOk, kSaturated (at a hard bound), kDeadlineMissed / kSolverFailed (the
-  /// shifted previous plan was used; NaN command once the plan is exhausted), kInvalidInput.
+  /// `in.dt_s` is the loop period: settings().dt_s or a whole fraction of it. Calls between
+  /// two grid steps return the held move with the last solve's status and solve_ms 0; the
+  /// preview is read at the grid (entry (k + 1) dt_s / in.dt_s - 1 for r_{k+1}), so it should
+  /// hold horizon * dt_s / in.dt_s entries. Statuses: kOk, kSaturated (at a hard bound),
+  /// kDeadlineMissed / kSolverFailed (the shifted previous plan was used; NaN command once
+  /// the plan is exhausted), kInvalidInput.
   ControlOutput update(const ControlInput& in) noexcept override;
   /// Bumpless: past commands set to `initial_command_kpa`, next solve is cold.
   void reset(double initial_command_kpa = 0.0) noexcept override;

@@ -139,6 +139,7 @@ void setup_node(CLI::App& app) {
   static double command_kpa = 0.0;
   static double preroll_s = 0.0;
   static int horizon = 20;
+  static double mpc_dt_s = std::nan("");
   static double deadline_ms = std::nan("");
   static std::uint64_t reference_seed = 1;
   auto* control =
@@ -151,7 +152,11 @@ void setup_node(CLI::App& app) {
       ->add_option("--controller", controller_spec,
                    "pid, mpc, or constant (open loop at --command-kpa)")
       ->required();
-  control->add_option("--horizon", horizon, "MPC horizon [ticks]")->capture_default_str();
+  control->add_option("--horizon", horizon, "MPC horizon [grid steps]")->capture_default_str();
+  control->add_option("--mpc-dt-s", mpc_dt_s,
+                      "MPC prediction grid step [s], a whole multiple of the period; a faster "
+                      "node holds each solved move over the step (default: the multiple "
+                      "nearest 0.1 s)");
   control->add_option("--deadline-ms", deadline_ms,
                       "MPC wall-clock budget per solve [ms] (default: the preset's, at most "
                       "half the period)");
@@ -205,6 +210,7 @@ void setup_node(CLI::App& app) {
                                                ? std::make_unique<TruthEstimator>()
                                                : load_estimator(estimator_spec);
     std::unique_ptr<Controller> controller;
+    std::size_t preview_ticks = 0;  // the MPC's
     if (controller_spec == "constant") {
       if (!(command_kpa >= 0.0 && command_kpa <= 300.0))
         throw UsageError("--command-kpa is " + std::to_string(command_kpa) + ", expected [0, 300]");
@@ -217,7 +223,10 @@ void setup_node(CLI::App& app) {
       } else {
         MpcSettings ms = MpcSettings::simulated_rig();
         ms.horizon = horizon;
-        ms.dt_s = 1.0 / ctl_common.rate_hz;
+        ms.dt_s = mpc_grid_step_s("--mpc-dt-s", ctl_common.rate_hz, mpc_dt_s);
+        // the preview comes at the period and covers the whole horizon
+        preview_ticks = static_cast<std::size_t>(horizon) *
+                        static_cast<std::size_t>(std::lround(ms.dt_s * ctl_common.rate_hz));
         // a solve must leave the node time to publish within the period
         ms.deadline_ms = !std::isnan(deadline_ms)
                              ? deadline_ms
@@ -240,7 +249,7 @@ void setup_node(CLI::App& app) {
     settings.initial_reference_mm = reference_mm;
     settings.preroll_s = preroll_s;
     settings.log_path = log_path;
-    if (controller_spec == "mpc") settings.preview_ticks = static_cast<std::size_t>(horizon);
+    if (controller_spec == "mpc") settings.preview_ticks = preview_ticks;
     settings.validate();
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});

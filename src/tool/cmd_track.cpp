@@ -2,6 +2,7 @@
 // reference, write the per-tick log and print the summary. SIGINT / SIGTERM stop the loop
 // after the current tick: the partial log is written (atomically) and the summary so far
 // printed, then the process exits 128 + signal (130 / 143), as `pamctl train` does.
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -47,6 +48,7 @@ struct TrackArgs {
   double deadline_ms = std::nan("");                                // not given: the preset's
   double reference_rate = std::numeric_limits<double>::infinity();  // not given: no limit
   int horizon = 20;
+  double mpc_dt_s = std::nan("");  // not given: mpc_grid_step_s's default
   bool no_range_check = false;
   double frozen_after_s = SensorCheckSettings{}.frozen_after_s;
   double frozen_resolution = SensorCheckSettings{}.frozen_resolution;
@@ -101,6 +103,26 @@ std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
 
 double json_number(double v) { return std::isfinite(v) ? v : std::nan(""); }
 
+}  // namespace
+
+double mpc_grid_step_s(const char* option, double rate_hz, double requested_s) {
+  const double period = 1.0 / rate_hz;
+  if (std::isnan(requested_s))
+    return period * static_cast<double>(std::max(1L, std::lround(0.1 / period)));
+  const double ratio = requested_s / period;
+  if (!(std::isfinite(requested_s) && requested_s <= 10.0 && ratio >= 1.0 - 1e-6 &&
+        std::abs(ratio - std::round(ratio)) <= 1e-6 * ratio)) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg,
+                  "%s: expected a whole multiple of the loop period %g s, at most 10 s; got %g",
+                  option, period, requested_s);
+    throw UsageError(msg);
+  }
+  return period * std::round(ratio);
+}
+
+namespace {
+
 void run_track(const TrackArgs& a) {
   if (a.controller != "pid" && a.controller != "mpc")
     throw UsageError("--controller: expected pid or mpc, got '" + a.controller + "'");
@@ -134,6 +156,7 @@ void run_track(const TrackArgs& a) {
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
 
   std::unique_ptr<Controller> controller;
+  double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
   if (a.controller == "pid") {
     PidGains gains = PidGains::simulated_rig();
     gains.reference_rate_mm_per_s = a.reference_rate;  // validated by the controller
@@ -141,11 +164,13 @@ void run_track(const TrackArgs& a) {
   } else {
     MpcSettings ms = MpcSettings::simulated_rig();
     ms.horizon = a.horizon;
-    ms.dt_s = 1.0 / a.rate_hz;
+    ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", a.rate_hz, a.mpc_dt_s);
     if (!std::isnan(a.deadline_ms)) ms.deadline_ms = a.deadline_ms;  // validate() checks it
     ms.reference_rate_mm_per_s = a.reference_rate;
     controller = std::make_unique<MpcController>(model, ms);
-    settings.preview_ticks = static_cast<std::size_t>(a.horizon);
+    // the preview comes at the loop period and covers the whole horizon
+    settings.preview_ticks = static_cast<std::size_t>(a.horizon) *
+                             static_cast<std::size_t>(std::lround(ms.dt_s * a.rate_hz));
   }
 
   RigSimulator sim(SimulatorParams::paper(), a.seed);
@@ -186,6 +211,7 @@ void run_track(const TrackArgs& a) {
     j["reference"] = std::string(reference->kind());
     j["load_n"] = a.load_n;
     j["rate_hz"] = a.rate_hz;
+    if (std::isfinite(mpc_dt_s)) j["mpc_dt_s"] = mpc_dt_s;
     j["duration_s"] = a.duration_s;
     j["seed"] = a.seed;
     const auto put = [](nlohmann::json& o, const char* name, auto v) {
@@ -216,8 +242,11 @@ void run_track(const TrackArgs& a) {
   std::printf("  estimation RMSE  %.3f mm\n", s.estimation_rmse_mm);
   std::printf("  max error        %.3f mm\n", s.max_error_mm);
   std::printf("  saturation       %.1f s\n", s.saturation_s);
-  std::printf("  solve time       median %.3f ms, p99 %.3f ms, max %.3f ms\n", s.solve_ms_median,
+  std::printf("  solve time       median %.3f ms, p99 %.3f ms, max %.3f ms", s.solve_ms_median,
               s.solve_ms_p99, s.solve_ms_max);
+  if (std::isfinite(mpc_dt_s) && mpc_dt_s * a.rate_hz > 1.5)
+    std::printf(" (one solve per %g s grid step)", mpc_dt_s);
+  std::printf("\n");
   if (s.fallback_ticks || s.safety_ticks)
     std::printf("  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks, s.safety_ticks);
   if (!s.steps.empty()) {
@@ -253,7 +282,11 @@ void setup_track(CLI::App& app) {
   cmd->add_option("--plant", a->plant,
                   "Prediction model (pamctl identify); default: the built-in model identified "
                   "on the simulator");
-  cmd->add_option("--horizon", a->horizon, "MPC horizon [ticks]")->capture_default_str();
+  cmd->add_option("--horizon", a->horizon, "MPC horizon [grid steps]")->capture_default_str();
+  cmd->add_option("--mpc-dt-s", a->mpc_dt_s,
+                  "MPC prediction grid step [s], a whole multiple of the loop period; a faster "
+                  "loop holds each solved move over the step (default: the multiple nearest "
+                  "0.1 s)");
   cmd->add_option("--deadline-ms", a->deadline_ms,
                   "MPC wall-clock deadline per solve [ms] (default: the preset's)");
   cmd->add_option("--reference-rate-mm-s", a->reference_rate,

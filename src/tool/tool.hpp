@@ -67,6 +67,13 @@ class Progress {
 void warn_rows_out_of_range(const char* command, const std::string& model_path,
                             const Estimator& model, const Dataset& data);
 
+/// The MPC's prediction grid step for a loop at `rate_hz` (option `option`, e.g.
+/// "--mpc-dt-s"): `requested_s` when given (not NaN), else the whole multiple of the loop
+/// period nearest to 0.1 s (the grid the MPC preset is tuned on; the loop period itself below
+/// 10 Hz). Throws UsageError naming the option unless the step is a whole multiple of the loop
+/// period (to 1e-6) and at most 10 s. MpcSettings::dt_s.
+double mpc_grid_step_s(const char* option, double rate_hz, double requested_s);
+
 /// Graceful stop on SIGINT / SIGTERM for one long-running command (`train`, `track`, the
 /// nodes). While an instance lives, the first of the given signals only raises a flag that the
 /// command polls to finish its current step and write its output; it also puts every watched

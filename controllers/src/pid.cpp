@@ -63,9 +63,11 @@ PidGains PidGains::simulated_rig() {
   // 0.08 s dead time plus its 0.2-0.3 s regulator lags) does the steps, the feedback the model
   // error. (A first-order hold in the reference model's length states, as in the MPC, gave
   // 0.58-0.61 instead of 0.60-0.66 mm step overshoot but 5-15 % more RMSE at every lead.)
-  // The feedforward inverts 85 % of the model's creep: in full, steps overshot by 0.55-0.58 mm
-  // (truth in the loop, 10 mm/s ramps) and settled within 3 s in 1 of 9; at 0.85, 0.25-0.32 mm
-  // and 6-8 of 9, for 8-15 % more triangle RMSE (0.18-0.20 -> 0.21-0.22 mm).
+  // The feedforward inverts 75 % of the model's creep: in full, steps overshot by 0.55-0.58 mm
+  // (truth in the loop, 10 mm/s ramps) and settled within 3 s in 1 of 9; at 0.75, 0.07-0.14 mm
+  // and 6-7 of 9, for about 50 % more triangle RMSE (0.18-0.20 -> 0.28 mm). 0.85 (0.25-0.31 mm
+  // with the truth) left 0.49-0.58 mm with the demo's LSTM estimate in the loop; 0.75 leaves
+  // 0.28-0.38 mm (docs/controllers.md).
   PidGains g;
   g.kp_kpa_per_mm = 16.0;
   g.ki_kpa_per_mm_s = 50.0;
@@ -77,7 +79,7 @@ PidGains PidGains::simulated_rig() {
   g.gain_schedule = true;
   g.reference_model = true;
   g.feedforward_lead_s = 0.35;
-  g.creep_compensation = 0.85;
+  g.creep_compensation = 0.75;
   return g;
 }
 

@@ -93,6 +93,28 @@ void ModelInfo::validate(const std::string& file) const {
   if (!std::isfinite(p.range_margin) || p.range_margin < 0.0)
     throw ModelError(file, "input_range.margin",
                      "expected a finite number >= 0, found " + std::to_string(p.range_margin));
+  if (!std::isnan(sample_period_s) && !(sample_period_s > 0.0 && sample_period_s <= 3600.0))
+    throw ModelError(file, "sample_period_s",
+                     "expected a period > 0 and <= 3600 s (or no field), found " +
+                         std::to_string(sample_period_s));
+}
+
+void SampleDecimator::reset() noexcept {
+  last_s_ = std::numeric_limits<double>::quiet_NaN();
+  prev_s_ = std::numeric_limits<double>::quiet_NaN();
+  spacing_s_ = 0.0;
+}
+
+void SampleDecimator::observe(double time_s) noexcept {
+  if (!std::isfinite(time_s)) return;
+  spacing_s_ = std::isfinite(prev_s_) && time_s > prev_s_ ? time_s - prev_s_ : 0.0;
+  if (std::isfinite(prev_s_) && time_s < prev_s_) last_s_ = std::nan("");  // a new run
+  prev_s_ = time_s;
+}
+
+bool SampleDecimator::due(double time_s) const noexcept {
+  if (!std::isfinite(period_s_) || !std::isfinite(time_s) || !std::isfinite(last_s_)) return true;
+  return time_s - last_s_ + 0.5 * spacing_s_ >= period_s_;
 }
 
 void SensorCheckSettings::validate() const {
@@ -173,6 +195,7 @@ ModelEstimator::ModelEstimator(ModelInfo info)
     if (sample_fields_.back() == nullptr) maps_sample_ = false;
   }
   set_sensor_checks(SensorCheckSettings{});
+  decimator_ = SampleDecimator(info_.sample_period_s);
 }
 
 void ModelEstimator::set_sensor_checks(const SensorCheckSettings& settings) {
@@ -238,6 +261,7 @@ Estimate ModelEstimator::update_at(const double* inputs, std::size_t n, double* 
   const std::size_t n_out = last_.size();
   const std::size_t n_in = info_.inputs.size();
   Status status = Status::kInvalidInput;
+  decimator_.observe(time_s);
   bool finite = inputs != nullptr && n == n_in;
   for (std::size_t i = 0; finite && i < n_in; ++i) finite = std::isfinite(inputs[i]);
   if (finite) {
@@ -265,13 +289,17 @@ Estimate ModelEstimator::update_at(const double* inputs, std::size_t n, double* 
       status = Status::kOutOfRange;
     } else if (frozen) {
       status = Status::kSensorFrozen;
+    } else if (!decimator_.due(time_s)) {
+      status = last_status_;  // between two samples at the model's rate: the estimate holds
     } else if (pipeline_.push(inputs)) {
+      decimator_.entered(time_s);
       infer(pipeline_.window(), out_norm_.data());
       const Preprocessing& p = info_.preprocessing;
       for (std::size_t t_out = 0; t_out < n_out; ++t_out)
         last_[t_out] =
             static_cast<double>(out_norm_[t_out]) * p.target_std[t_out] + p.target_mean[t_out];
       status = pipeline_.samples() < pipeline_.warm_up() ? Status::kWarmingUp : Status::kOk;
+      last_status_ = status;
     }
   }
   if (outputs != nullptr) std::copy(last_.begin(), last_.end(), outputs);
@@ -280,6 +308,8 @@ Estimate ModelEstimator::update_at(const double* inputs, std::size_t n, double* 
 
 void ModelEstimator::reset() noexcept {
   pipeline_.reset();
+  decimator_.reset();
+  last_status_ = Status::kWarmingUp;
   std::fill(frozen_since_s_.begin(), frozen_since_s_.end(), std::nan(""));
   frozen_started_ = false;
   clock_s_ = 0.0;
@@ -334,8 +364,14 @@ std::vector<std::vector<double>> ModelEstimator::predict_targets(const Dataset& 
   std::vector<std::size_t> chunk_rows;
   std::vector<double> x(n_in);
   InputPipeline pipeline(info_);
+  // A log faster than the model's rate is decimated as a stream is (SampleDecimator); a log
+  // without time_s is taken row by row.
+  const std::vector<double>* time =
+      data.has_numeric(col::kTime) ? &data.numeric(col::kTime) : nullptr;
+  SampleDecimator decimator(info_.sample_period_s);
   for (const RunRange& run : data.runs()) {
     pipeline.reset();
+    decimator.reset();
     std::vector<double> held(p.target_mean);
     std::size_t r = run.begin;
     while (r < run.end) {
@@ -344,14 +380,20 @@ std::vector<std::vector<double>> ModelEstimator::predict_targets(const Dataset& 
       std::size_t r_end = r;
       for (; r_end < run.end && chunk_rows.size() < kChunk; ++r_end) {
         for (std::size_t i = 0; i < n_in; ++i) x[i] = (*columns[i])[r_end];
-        if (pipeline.push(x.data())) {
+        const double t = time != nullptr ? (*time)[r_end] : kNotMeasured;
+        decimator.observe(t);
+        bool finite = true;
+        for (std::size_t i = 0; i < n_in; ++i) finite = finite && std::isfinite(x[i]);
+        if (finite && decimator.due(t) && pipeline.push(x.data())) {
+          decimator.entered(t);
           chunk_rows.push_back(r_end);
           windows.insert(windows.end(), pipeline.window(), pipeline.window() + window_size);
         }
       }
       out.assign(chunk_rows.size() * n_out, 0.0f);
       if (!chunk_rows.empty()) infer_batch(windows.data(), chunk_rows.size(), out.data(), threads);
-      // Rows whose inputs were not finite hold the last valid estimate, as update() does.
+      // Rows whose inputs were not finite, and rows between two at the model's rate, hold the
+      // last valid estimate, as update() does.
       // Out-of-range rows are not held here: offline, on recordings from another rig or other
       // loads, the user asks what the model says (the tools warn with rows_out_of_range());
       // holding is the real-time safety policy of update().

@@ -126,6 +126,7 @@ Json info_to_json(const ModelInfo& info) {
   // Optional (absent in files written before it existed, and in imports without it).
   if (!p.input_min.empty())
     doc["input_range"] = {{"margin", p.range_margin}, {"min", p.input_min}, {"max", p.input_max}};
+  if (std::isfinite(info.sample_period_s)) doc["sample_period_s"] = info.sample_period_s;
   doc["training"] = training;
   return doc;
 }
@@ -169,6 +170,9 @@ ModelInfo info_from_json(const Json& doc, const Reader& r) {
     info.preprocessing.range_margin =
         range.find("margin") != range.end() ? r.number_at(range, "margin", "input_range") : 0.0;
   }
+  // Optional: NaN (unknown) without it; validate() checks a given value.
+  if (doc.find("sample_period_s") != doc.end())
+    info.sample_period_s = r.number_at(doc, "sample_period_s", "");
   const auto it = doc.find("training");
   if (it != doc.end() && it->is_object())
     for (const auto& [k, v] : it->items())

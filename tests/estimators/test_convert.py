@@ -139,6 +139,25 @@ class Writing(unittest.TestCase):
         self.assertEqual(back["version"], 1)
         self.assertEqual(back["targets"][1], {"name": "force_n", "unit": "N"})
 
+    def test_command_line_records_the_sample_period_and_refuses_a_bad_one(self):
+        import contextlib
+        import io
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "m.json")
+            src = os.path.join(DATA, "torch_lstm.npz")
+            args = ["torch", src, "--lookback", "6", "--targets", ",".join(T2), "--out", out]
+            with contextlib.redirect_stderr(io.StringIO()):
+                self.assertEqual(convert._main(args + ["--sample-period-s", "0.01"]), 0)
+            with open(out) as f:
+                self.assertEqual(json.load(f)["sample_period_s"], 0.01)
+            os.unlink(out)
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err):
+                self.assertEqual(convert._main(args + ["--sample-period-s", "-1"]), 2)
+            self.assertIn("--sample-period-s", err.getvalue())
+            self.assertFalse(os.path.exists(out), "nothing written for a refused period")
+
 
 if __name__ == "__main__":
     unittest.main()

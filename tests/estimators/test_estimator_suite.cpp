@@ -266,6 +266,10 @@ TEST_P(EstimatorSuite, BrokenModelFilesNameTheField) {
        [&] { return mutate([](auto& j) { j["preprocessing"]["input_std"][0] = 0.0; }); },
        "preprocessing.input_std[0]"},
       {"missing weights", [&] { return mutate([](auto& j) { j.erase("weights"); }); }, "weights"},
+      {"negative sample period",
+       [&] { return mutate([](auto& j) { j["sample_period_s"] = -0.1; }); }, "sample_period_s"},
+      {"sample period as text",
+       [&] { return mutate([](auto& j) { j["sample_period_s"] = "0.1"; }); }, "sample_period_s"},
       {"wrong shape",
        [&] {
          return mutate([](auto& j) {

@@ -487,6 +487,8 @@ def _main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--inputs", default="pressure_kpa,fiber")
     p.add_argument("--targets", default="length_mm")
     p.add_argument("--normalisation", help="JSON {input_mean, input_std, target_mean, target_std}")
+    p.add_argument("--sample-period-s", type=float,
+                   help="sample period of the training data [s]; a faster stream is decimated to it")
     a = p.parse_args(argv)
     norm = {}
     if a.normalisation:
@@ -507,6 +509,11 @@ def _main(argv: Optional[Sequence[str]] = None) -> int:
                     config = json.load(f)
                 n = len(z.files)
                 doc = keras_to_model([z[f"arr_{i}"] for i in range(n)], config, **common)
+        if a.sample_period_s is not None:
+            if not (math.isfinite(a.sample_period_s) and 0.0 < a.sample_period_s <= 3600.0):
+                raise ConversionError(f"--sample-period-s: expected a period > 0 and <= 3600 s, "
+                                      f"got {a.sample_period_s}")
+            doc["sample_period_s"] = a.sample_period_s
         save(doc, a.out)
     except (ConversionError, OSError, KeyError) as e:
         print(f"convert: {e}", file=sys.stderr)

@@ -6,6 +6,7 @@
 /// one normalised window to normalised targets.
 
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -67,6 +68,11 @@ struct ModelInfo {
   std::vector<Signal> targets;  ///< in the order the estimator produces them
   Preprocessing preprocessing;  ///< sizes must match inputs and targets
   std::size_t lookback = 1;     ///< rows per window (1 for a static model)
+  /// Sample period of the training data [s] (the median time_s step within its runs): the
+  /// clock the lookback window and the moving average are counted in. NaN when unknown (data
+  /// without time_s, files written before it existed, imports without it). A stream or a log
+  /// with time_s that comes faster is decimated to it (SampleDecimator).
+  double sample_period_s = std::numeric_limits<double>::quiet_NaN();
   /// Free-form provenance written to and read from the file's "training" object
   /// (e.g. {"epochs", "120"}); not used for inference.
   std::vector<std::pair<std::string, std::string>> training;
@@ -144,6 +150,33 @@ class InputPipeline {
   std::size_t samples_ = 0;
 };
 
+/// Which samples of a stream enter a model's pipeline, so that a model trained at one rate
+/// sees its own rate from a faster one (a 10 Hz model in a 100 Hz loop still looks 3 s back
+/// over its 30 rows). Every sample enters without a period or without a finite time; else a
+/// sample enters once the time since the last one that entered, plus half the spacing of the
+/// last two samples, reaches the period (the sample nearest each period; at the training rate,
+/// every sample). A time that goes back (a new run) starts over. Streaming and offline
+/// prediction apply the same rule, so they stay equal. Real-time safe.
+class SampleDecimator {
+ public:
+  explicit SampleDecimator(double period_s = std::numeric_limits<double>::quiet_NaN()) noexcept
+      : period_s_(period_s) {}
+  /// Forgets the samples seen (a new run).
+  void reset() noexcept;
+  /// Sees the time of the next sample (every sample, valid or not, in order).
+  void observe(double time_s) noexcept;
+  /// Whether a sample at `time_s` (the one just observed) is due to enter.
+  bool due(double time_s) const noexcept;
+  /// Records that the sample at `time_s` entered.
+  void entered(double time_s) noexcept { last_s_ = time_s; }
+
+ private:
+  double period_s_;
+  double last_s_ = std::numeric_limits<double>::quiet_NaN();  // last sample that entered
+  double prev_s_ = std::numeric_limits<double>::quiet_NaN();  // sample before the current
+  double spacing_s_ = 0.0;                                    // current minus previous
+};
+
 /// Base of the trained estimators. Streaming: update() checks the sample, pushes it through the
 /// InputPipeline and runs the model on the window; the status is kWarmingUp until the window
 /// holds real samples only. A rejected sample does not enter the window and returns the last
@@ -208,6 +241,8 @@ class ModelEstimator : public Estimator {
   // Frozen check: per input, whether it is watched, the value its current constant stretch
   // started with and when; the check's clock (sample time or counted fallback periods).
   SensorCheckSettings checks_;
+  SampleDecimator decimator_;
+  Status last_status_ = Status::kWarmingUp;  // of the last sample that entered the pipeline
   bool range_on_ = false;
   std::vector<char> frozen_watch_;
   std::vector<double> frozen_value_;

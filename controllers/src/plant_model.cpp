@@ -290,6 +290,8 @@ std::string to_json(const PlantModel& m) {
   put("static_rmse_mm", m.fit_static_rmse_mm);
   put("simulation_rmse_mm", m.fit_simulation_rmse_mm);
   put("pressure_rmse_kpa", m.fit_pressure_rmse_kpa);
+  if (m.fit_rows_interpolated > 0) fit["rows_interpolated"] = m.fit_rows_interpolated;
+  if (m.fit_rows_skipped > 0) fit["rows_skipped"] = m.fit_rows_skipped;
   if (!m.source.empty()) fit["source"] = m.source;
   j["fit"] = fit;
   return j.dump(2) + "\n";
@@ -384,6 +386,11 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
     opt("static_rmse_mm", m.fit_static_rmse_mm);
     opt("simulation_rmse_mm", m.fit_simulation_rmse_mm);
     opt("pressure_rmse_kpa", m.fit_pressure_rmse_kpa);
+    auto count = [&](const char* k, std::size_t& dst) {
+      if (fit.contains(k) && fit[k].is_number_unsigned()) dst = fit[k].get<std::size_t>();
+    };
+    count("rows_interpolated", m.fit_rows_interpolated);
+    count("rows_skipped", m.fit_rows_skipped);
   }
   m.validate();
   return m;
@@ -422,6 +429,9 @@ void IdentifySettings::validate() const {
       hysteresis_min_gain >= 1.0)
     throw ConfigError("IdentifySettings.hysteresis_min_gain",
                       "got " + num(hysteresis_min_gain) + ", expected 0 <= value < 1");
+  if (!(max_gap_s >= 0.0 && max_gap_s <= 10.0))
+    throw ConfigError("IdentifySettings.max_gap_s",
+                      "got " + num(max_gap_s) + ", expected 0 ... 10 s");
   if (regulator_from) regulator_from->validate();
 }
 
@@ -751,9 +761,11 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   const auto& t = data.numeric(col::kTime);
   static const std::vector<double> kNoCommands;
   const auto& u = data.has_numeric(col::kCommand) ? data.numeric(col::kCommand) : kNoCommands;
-  // Every row has a command (always so when the regulator is fitted: checked below).
+  // Every row kept has a command: when the regulator is fitted, rows without one are left
+  // out below; with a given regulator the commands are only used (to check it) if complete.
   const bool have_commands =
-      !u.empty() && std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); });
+      fit_reg ||
+      (!u.empty() && std::all_of(u.begin(), u.end(), [](double v) { return std::isfinite(v); }));
   const auto& p = data.numeric(col::kPressure);
   const auto& f = data.numeric(col::kLoad);
   const auto& l = data.numeric(col::kLength);
@@ -761,27 +773,74 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   std::vector<double> dts;
   double p_max = 0.0;
   double f_max = 0.0;
+  std::size_t skipped = 0;
+  std::size_t interpolated = 0;
+  long first_missing = -1;
+  const char* first_column = "";
+  // The first value a row misses (nullptr: complete); a missing time cannot be bridged.
+  const auto missing = [&](std::size_t i) -> const char* {
+    return !std::isfinite(t[i])              ? col::kTime
+           : fit_reg && !std::isfinite(u[i]) ? col::kCommand
+           : !std::isfinite(p[i])            ? col::kPressure
+           : !std::isfinite(f[i])            ? col::kLoad
+           : !std::isfinite(l[i])            ? col::kLength
+                                             : nullptr;
+  };
   for (const RunRange& rr : data.runs()) {
     RunData r;
-    for (std::size_t i = rr.begin; i < rr.end; ++i) {
-      const char* bad = !std::isfinite(t[i])              ? col::kTime
-                        : fit_reg && !std::isfinite(u[i]) ? col::kCommand
-                        : !std::isfinite(p[i])            ? col::kPressure
-                        : !std::isfinite(f[i])            ? col::kLoad
-                        : !std::isfinite(l[i])            ? col::kLength
-                                                          : nullptr;
-      if (bad)
-        throw DataError(name, i + 1, bad, "identification needs a finite value in every row");
-      r.t.push_back(t[i]);
-      if (have_commands) r.u.push_back(u[i]);
-      r.p.push_back(p[i]);
-      r.f.push_back(f[i]);
-      r.l.push_back(l[i]);
-      if (i > rr.begin) dts.push_back(t[i] - t[i - 1]);
-      p_max = std::max(p_max, p[i]);
-      f_max = std::max(f_max, f[i]);
+    // A gap too long to bridge ends the piece of the run before it.
+    const auto close_piece = [&] {
+      if (r.t.size() >= 3) runs.push_back(std::move(r));
+      r = RunData{};
+    };
+    const auto keep = [&](double ti, double ui, double pi, double fi, double li) {
+      if (!r.t.empty()) dts.push_back(ti - r.t.back());
+      r.t.push_back(ti);
+      if (have_commands) r.u.push_back(ui);
+      r.p.push_back(pi);
+      r.f.push_back(fi);
+      r.l.push_back(li);
+      p_max = std::max(p_max, pi);
+      f_max = std::max(f_max, fi);
+    };
+    for (std::size_t i = rr.begin; i < rr.end;) {
+      if (missing(i) == nullptr) {
+        keep(t[i], have_commands ? u[i] : 0.0, p[i], f[i], l[i]);
+        ++i;
+        continue;
+      }
+      // A gap [i, j): rows missing something, up to the next complete row j of the run.
+      std::size_t j = i;
+      bool timed = true;
+      while (j < rr.end && missing(j) != nullptr) {
+        timed = timed && std::isfinite(t[j]);
+        ++j;
+      }
+      if (first_missing < 0) {
+        first_missing = static_cast<long>(i);
+        first_column = missing(i);
+      }
+      const bool bridge =
+          timed && !r.t.empty() && j < rr.end && t[j] - r.t.back() <= settings.max_gap_s;
+      if (!bridge) {
+        skipped += j - i;
+        close_piece();
+        i = j;
+        continue;
+      }
+      // Linear in time between the last kept row and row j, for each value the row misses.
+      const double t0 = r.t.back(), t1 = t[j];
+      const auto fill = [&](double v, double v0, double v1, double ti) {
+        return std::isfinite(v) ? v : v0 + (v1 - v0) * (ti - t0) / (t1 - t0);
+      };
+      for (std::size_t k = i; k < j; ++k)
+        keep(t[k], have_commands ? fill(u[k], r.u.back(), u[j], t[k]) : 0.0,
+             fill(p[k], r.p.back(), p[j], t[k]), fill(f[k], r.f.back(), f[j], t[k]),
+             fill(l[k], r.l.back(), l[j], t[k]));
+      interpolated += j - i;
+      i = j;
     }
-    if (r.t.size() >= 3) runs.push_back(std::move(r));
+    close_piece();
   }
   if (dts.size() < 50)
     throw DataError(
@@ -797,6 +856,10 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
 
   PlantModel m;
   m.source = name;
+  m.fit_rows_interpolated = interpolated;
+  m.fit_rows_skipped = skipped;
+  m.fit_first_missing_row = first_missing;
+  m.fit_first_missing_column = first_column;
   if (settings.regulator_from) {
     const PlantModel& g = *settings.regulator_from;
     m.dead_time_s = g.dead_time_s;

@@ -26,13 +26,17 @@ struct IdentifyArgs {
   double lag_blend_kpa = 2.0;
   double prediction_horizon_s = 4.0;
   double hold_band_kpa = 2.0;
+  double max_gap_s = IdentifySettings{}.max_gap_s;
   std::string regulator_from;
 };
 
 void run_identify(const IdentifyArgs& a) {
   RigLogReadOptions ro;
-  // command_kpa is needed to fit the regulator; identify_plant says so if it is missing.
-  ro.required = {col::kPressure, col::kLoad, col::kLength};
+  // The columns must be there (identify_plant names a missing one), but a value may be empty
+  // (a dropout): identify_plant leaves such rows out and splits the run there. Text that is
+  // not a number is still refused by the reader, naming line and column. command_kpa is
+  // needed to fit the regulator; identify_plant says so if it is missing.
+  ro.required = {};
   IdentifySettings s;
   if (!a.regulator_from.empty()) s.regulator_from = load_plant_model(a.regulator_from);
   const Dataset data = read_rig_log(a.data, ro);
@@ -45,10 +49,19 @@ void run_identify(const IdentifyArgs& a) {
   s.fit_hysteresis = !a.no_hysteresis;
   s.prediction_horizon_s = a.prediction_horizon_s;
   s.hold_band_kpa = a.hold_band_kpa;
+  s.max_gap_s = a.max_gap_s;
   s.validate();
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);
   std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
+  if (m.fit_rows_interpolated + m.fit_rows_skipped > 0)
+    std::fprintf(stderr,
+                 "identify: warning: %s: %zu row(s) miss a value the fit needs (the first: data "
+                 "row %ld, column %s): %zu bridged by interpolation, %zu left out with their "
+                 "runs split there (gaps over --max-gap-s %g s)\n",
+                 a.data.c_str(), m.fit_rows_interpolated + m.fit_rows_skipped,
+                 m.fit_first_missing_row + 1, m.fit_first_missing_column.c_str(),
+                 m.fit_rows_interpolated, m.fit_rows_skipped, a.max_gap_s);
   std::printf("  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s ", m.dead_time_s,
               m.pressure_lag_s, m.exhaust_lag_s);
   if (std::isfinite(m.fit_pressure_rmse_kpa))
@@ -109,6 +122,10 @@ void setup_identify(CLI::App& app) {
   cmd->add_option("--hold-band-kpa", a->hold_band_kpa,
                   "With --prediction-horizon-s: only windows with the pressure held within this "
                   "band [kPa] (0: all)")
+      ->capture_default_str();
+  cmd->add_option("--max-gap-s", a->max_gap_s,
+                  "Rows with an empty needed value are interpolated when the good rows around "
+                  "them are at most this far apart [s]; a longer gap splits its run (0: always)")
       ->capture_default_str();
   cmd->add_option("--regulator-from", a->regulator_from,
                   "Take the regulator (dead time, lags, slew-rate limit) from this plant file "

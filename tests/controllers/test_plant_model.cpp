@@ -451,6 +451,63 @@ TEST(PlantModel, IdentifyTakesTheRegulatorFromAGivenModel) {
   EXPECT_THROW((void)identify_plant(bare, "bare.csv", s), ModelError);
 }
 
+// A recording with dropouts (empty fields: NaN) in the pressure, the length and the command:
+// short ones are bridged by interpolation, so the simulation runs through them and the known
+// dynamics come out as from the complete log; a long one is left out and splits its run (the
+// piece after it starts anew). Counts and the first missing value are recorded, the counts kept
+// in the file.
+TEST(PlantModel, IdentifyBridgesShortDropoutsAndSplitsAtLongOnes) {
+  const PlantModel truth = known_dynamics();
+  Dataset data = random_levels(truth, 3, 1200);  // 100 Hz
+  const std::size_t n = data.rows();
+  std::size_t holes = 0, missing = 0;
+  for (std::size_t i = 97; i + 3 < n; i += 211) {  // 1-3 rows (10-30 ms) every 2 s
+    const char* column = holes % 3 == 0   ? col::kPressure
+                         : holes % 3 == 1 ? col::kLength
+                                          : col::kCommand;
+    for (std::size_t k = 0; k <= holes % 3; ++k, ++missing) data.numeric(column)[i + k] = NAN;
+    ++holes;
+  }
+  ASSERT_GT(holes, 10u);
+  const PlantModel m = identify_plant(data, "gappy.csv");
+  EXPECT_EQ(m.fit_rows_interpolated, missing);
+  EXPECT_EQ(m.fit_rows_skipped, 0u);
+  EXPECT_EQ(m.fit_first_missing_row, 97);
+  EXPECT_EQ(m.fit_first_missing_column, col::kPressure);
+  EXPECT_NEAR(m.dead_time_s, 0.08, 0.0051);
+  EXPECT_NEAR(m.pressure_lag_s, 0.25, 0.01);
+  EXPECT_NEAR(m.length_lag_s, 0.1, 0.03);
+  EXPECT_LT(m.fit_simulation_rmse_mm, 0.1);
+  for (double p : {20.0, 100.0, 200.0, 280.0})
+    EXPECT_NEAR(m.static_length_mm(p, 1.9), truth.static_length_mm(p, 1.9), 0.15) << p;
+  const PlantModel back = parse_plant_model(to_json(m), "gappy.json");
+  EXPECT_EQ(back.fit_rows_interpolated, missing);
+
+  // With bridging off, the same rows split their runs: counted as left out.
+  IdentifySettings no_bridge;
+  no_bridge.max_gap_s = 0.0;
+  EXPECT_EQ(identify_plant(data, "gappy.csv", no_bridge).fit_rows_skipped, missing);
+  // A 0.6 s dropout of the length, beyond the default 0.25 s: left out, the run split.
+  Dataset long_gap = random_levels(truth, 3, 1200);
+  for (std::size_t k = 1500; k < 1560; ++k) long_gap.numeric(col::kLength)[k] = NAN;
+  const PlantModel split = identify_plant(long_gap, "long.csv");
+  EXPECT_EQ(split.fit_rows_skipped, 60u);
+  EXPECT_EQ(split.fit_rows_interpolated, 0u);
+  EXPECT_EQ(parse_plant_model(to_json(split), "long.json").fit_rows_skipped, 60u);
+  EXPECT_NEAR(split.dead_time_s, 0.08, 0.0051);
+  EXPECT_NEAR(split.pressure_lag_s, 0.25, 0.01);
+  for (double p : {20.0, 100.0, 200.0, 280.0})
+    EXPECT_NEAR(split.static_length_mm(p, 1.9), truth.static_length_mm(p, 1.9), 0.3) << p;
+  // Only commands missing, with the regulator given: they are not needed, nothing is missing.
+  Dataset no_u = random_levels(truth, 3, 1200);
+  no_u.numeric(col::kCommand)[500] = NAN;
+  IdentifySettings given;
+  given.regulator_from = truth;
+  const PlantModel gm = identify_plant(no_u, "u.csv", given);
+  EXPECT_EQ(gm.fit_rows_interpolated + gm.fit_rows_skipped, 0u);
+  EXPECT_EQ(identify_plant(no_u, "u.csv").fit_rows_interpolated, 1u);
+}
+
 TEST(PlantModel, IdentifyRejectsUnusableData) {
   Dataset data;
   for (int k = 0; k < 100; ++k) {

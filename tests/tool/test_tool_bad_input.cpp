@@ -382,6 +382,26 @@ TEST_F(ToolBadInput, IdentifyWithoutCommandsNeedsAGivenRegulator) {
   EXPECT_LT(m.fit_simulation_rmse_mm, 2.0);
 }
 
+// A recording with dropouts (empty fields in pressure_kpa and length_mm) is identified, not
+// refused: short gaps are bridged, a long one splits its run, and the tool says how many rows
+// and where the first one is.
+TEST_F(ToolBadInput, IdentifyBridgesEmptyFieldsAndSaysSo) {
+  ASSERT_EQ(run("simulate --protocol manual --seed 1 --out " + p("manual.csv")).code, 0);
+  Dataset log = read_rig_log(p("manual.csv"));
+  log.numeric(col::kPressure)[40] = std::nan("");  // one row at 10 Hz: bridged
+  for (std::size_t k = 600; k < 610; ++k) log.numeric(col::kLength)[k] = std::nan("");  // 1 s
+  write_rig_log(p("gappy.csv"), log);
+  const ToolResult r = run("identify --data " + p("gappy.csv") + " --out " + p("plant.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const std::string part :
+       {"11 row(s) miss a value", "data row 41, column pressure_kpa", "1 bridged", "10 left out"})
+    EXPECT_NE(r.err.find(part), std::string::npos) << part << " in " << r.err;
+  const PlantModel m = load_plant_model(p("plant.json"));
+  EXPECT_EQ(m.fit_rows_interpolated, 1u);
+  EXPECT_EQ(m.fit_rows_skipped, 10u);
+  EXPECT_LT(m.fit_simulation_rmse_mm, 2.0);
+}
+
 // Options on the command line: exit 2 and the option or setting named.
 TEST_F(ToolBadInput, OutOfRangeOptionsExitTwoNamingTheSetting) {
   const std::string track = "track --estimator truth --reference step --out " + p("log.csv");

@@ -135,6 +135,10 @@ void bind_loop(py::module_& m) {
       .def_readwrite("fit_static_rmse_mm", &PlantModel::fit_static_rmse_mm)
       .def_readwrite("fit_simulation_rmse_mm", &PlantModel::fit_simulation_rmse_mm)
       .def_readwrite("fit_pressure_rmse_kpa", &PlantModel::fit_pressure_rmse_kpa)
+      .def_readwrite("fit_rows_interpolated", &PlantModel::fit_rows_interpolated,
+                     "Rows missing a needed value that identify bridged by interpolation.")
+      .def_readwrite("fit_rows_skipped", &PlantModel::fit_rows_skipped,
+                     "Rows missing a needed value that identify left out (runs split there).")
       .def_readwrite("source", &PlantModel::source)
       .def_static("nominal", &PlantModel::nominal)
       .def_static("simulated_rig", &PlantModel::simulated_rig)
@@ -188,6 +192,8 @@ void bind_loop(py::module_& m) {
       .def_readwrite("fit_rate_limit", &IdentifySettings::fit_rate_limit)
       .def_readwrite("prediction_horizon_s", &IdentifySettings::prediction_horizon_s)
       .def_readwrite("hold_band_kpa", &IdentifySettings::hold_band_kpa)
+      .def_readwrite("max_gap_s", &IdentifySettings::max_gap_s,
+                     "Longest gap of rows missing a value that is bridged by interpolation [s].")
       .def_readwrite("lag_blend_kpa", &IdentifySettings::lag_blend_kpa)
       .def_readwrite("regulator_from", &IdentifySettings::regulator_from,
                      "A PlantModel whose regulator is taken instead of fitted (None: fit it "

@@ -71,7 +71,15 @@ struct PlantModel {
   double fit_static_rmse_mm = kNotMeasured;      ///< l_ss residual on the data [mm]
   double fit_simulation_rmse_mm = kNotMeasured;  ///< free-run length error on the data [mm]
   double fit_pressure_rmse_kpa = kNotMeasured;   ///< one-step regulator error [kPa]
-  std::string source;                            ///< the data file it came from
+  /// Rows of the data missing a value identify() needs (sensor dropouts: non-finite values):
+  /// those bridged by interpolation (IdentifySettings::max_gap_s) and those left out, their
+  /// run split there; and the first such row (0-based data row and column; -1 and empty:
+  /// none). The counts are kept in the plant file's "fit" object.
+  std::size_t fit_rows_interpolated = 0;
+  std::size_t fit_rows_skipped = 0;
+  long fit_first_missing_row = -1;
+  std::string fit_first_missing_column;
+  std::string source;  ///< the data file it came from
 
   /// A smooth, hand-made model of a McKibben muscle like the paper's (100 mm at rest, about
   /// 83 mm at 300 kPa, Section 2.4): for tests and as a fallback before identification.
@@ -153,6 +161,11 @@ struct IdentifySettings {
   /// rest is fitted from the measured pressure as always; fit_pressure_rmse_kpa is then this
   /// regulator's one-step error on the data where they have every command (else not measured).
   std::optional<PlantModel> regulator_from;
+  /// Rows missing a value the fit needs (a sensor dropout: an empty field) are bridged by
+  /// linear interpolation in time when the good rows around them are at most this far apart
+  /// [s], so the simulation runs through short dropouts; a longer gap splits its run. [0, 10];
+  /// 0: every such row splits.
+  double max_gap_s = 0.25;
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
   /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0; ModelError if regulator_from
   /// is given and invalid.
@@ -168,8 +181,13 @@ struct IdentifySettings {
 /// pressure (the model length is linear in the static map's weights), keeping the best; then,
 /// with fit_hysteresis, the hysteresis term's weights by NNLS over a grid of plays and pressure
 /// scales (docs/plant-format.md). With settings.regulator_from the regulator is taken from that
-/// model and command_kpa is not needed. Throws DataError naming `name` and the column if a
-/// column is missing or the data are too short or do not excite the pressure range.
+/// model and command_kpa is not needed. A row missing a value the fit needs (non-finite
+/// pressure_kpa, load_n, length_mm, or command_kpa when the regulator is fitted: a dropout)
+/// is interpolated from the good rows around it when they are at most
+/// settings.max_gap_s apart; otherwise it is left out and splits its run there (nothing is
+/// simulated across it; pieces under 3 rows are dropped). A non-finite time_s always splits.
+/// Throws DataError naming `name` and the column if a column is missing or the data left are
+/// too short or do not excite the pressure range.
 PlantModel identify_plant(const Dataset& data, const std::string& name,
                           const IdentifySettings& settings = {});
 

@@ -77,6 +77,9 @@ class Dataset {
   void set_numeric(const std::string& name, std::vector<double> values);
   /// Adds or replaces a text column (same size rule as set_numeric).
   void set_text(const std::string& name, std::vector<std::string> values);
+  /// Removes column `name` (the others keep their order); false if there was none. Removing
+  /// the last column leaves an empty dataset (0 rows).
+  bool remove(std::string_view name);
 
   /// Appends one row from a Sample, with a run id and pattern label; creates the standard
   /// columns (time_s, pressure_kpa, fiber, load_n, length_mm, command_kpa, pattern, run) on the

@@ -1,5 +1,6 @@
 #include <pamctl/dataset.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include <pamctl/error.hpp>
@@ -93,6 +94,15 @@ void Dataset::set_text(const std::string& name, std::vector<std::string> values)
     return;
   }
   cols_.push_back(Column{name, true, {}, std::move(values)});
+}
+
+bool Dataset::remove(std::string_view name) {
+  const auto it =
+      std::find_if(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == name; });
+  if (it == cols_.end()) return false;
+  cols_.erase(it);
+  if (cols_.empty()) rows_ = 0;
+  return true;
 }
 
 void Dataset::append(const Sample& s, std::int64_t run, const std::string& pattern) {

@@ -388,26 +388,14 @@ TEST(PlantModel, SimulatedRigPresetMatchesAFreshIdentification) {
   }
 }
 
-// `data` without column `name`.
-Dataset without_column(const Dataset& data, const std::string& name) {
-  Dataset out;
-  for (const std::string& c : data.column_names()) {
-    if (c == name) continue;
-    if (data.has_text(c))
-      out.set_text(c, data.text(c));
-    else
-      out.set_numeric(c, data.numeric(c));
-  }
-  return out;
-}
-
 // A log without command_kpa (a hand-turned regulator, a recording of the pressure alone): the
 // regulator comes from a given model, and the rest is fitted exactly as from the full log, since
 // the length part works on the measured pressure only.
 TEST(PlantModel, IdentifyTakesTheRegulatorFromAGivenModel) {
   const Dataset full = random_levels(known_dynamics(), 3, 1200);
   const PlantModel fitted = identify_plant(full, "full.csv");
-  const Dataset bare = without_column(full, col::kCommand);
+  Dataset bare = full;
+  bare.remove(col::kCommand);
   try {
     (void)identify_plant(bare, "bare.csv");
     FAIL() << "identified a regulator without commands";

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <pamctl/dataset.hpp>
 #include <pamctl/error.hpp>
@@ -55,6 +57,20 @@ TEST(Dataset, ColumnSizeMismatchIsRefused) {
   EXPECT_THROW(d.set_numeric("x", std::vector<double>(3, 0.0)), DataError);
   d.set_numeric("x", std::vector<double>(10, 1.0));
   EXPECT_TRUE(d.has_numeric("x"));
+}
+
+TEST(Dataset, RemoveDropsOneColumnAndKeepsTheOthersInOrder) {
+  Dataset d = two_runs();
+  std::vector<std::string> names = d.column_names();
+  ASSERT_TRUE(d.remove("pressure_kpa"));
+  names.erase(std::find(names.begin(), names.end(), "pressure_kpa"));
+  EXPECT_EQ(d.column_names(), names);
+  EXPECT_EQ(d.rows(), 10u);
+  EXPECT_FALSE(d.has("pressure_kpa"));
+  EXPECT_FALSE(d.remove("pressure_kpa"));
+  EXPECT_EQ(d.runs().size(), two_runs().runs().size());
+  for (const std::string& n : names) ASSERT_TRUE(d.remove(n));
+  EXPECT_EQ(d.rows(), 0u);
 }
 
 TEST(Dataset, SliceAndAppendRoundTrip) {

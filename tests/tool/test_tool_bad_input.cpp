@@ -347,15 +347,8 @@ TEST_F(ToolBadInput, BadPlantFilesExitTwoNamingFileAndField) {
 // are refused like any plant file's.
 TEST_F(ToolBadInput, IdentifyWithoutCommandsNeedsAGivenRegulator) {
   ASSERT_EQ(run("simulate --protocol manual --seed 1 --out " + p("manual.csv")).code, 0);
-  const Dataset full = read_rig_log(p("manual.csv"));
-  Dataset bare;
-  for (const std::string& c : full.column_names()) {
-    if (c == col::kCommand) continue;
-    if (full.has_text(c))
-      bare.set_text(c, full.text(c));
-    else
-      bare.set_numeric(c, full.numeric(c));
-  }
+  Dataset bare = read_rig_log(p("manual.csv"));
+  ASSERT_TRUE(bare.remove(col::kCommand));
   write_rig_log(p("bare.csv"), bare);
   expect_refused("no command_kpa", "identify --data " + p("bare.csv") + " --out " + p("plant.json"),
                  p("bare.csv"), {"column 'command_kpa'", "--regulator-from PLANT.json"},

@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
   pamctl::RandomReference reference(rs, /*smooth=*/true);
   pamctl::ClosedLoopSettings settings;
   settings.duration_s = duration_s;
-  settings.preview_ticks = 20;  // the MPC sees the reference 2 s ahead
+  // The loop hands the MPC the reference over its whole horizon (2 s ahead): it asks the
+  // controller (Controller::preview_ticks), at any loop rate.
   pamctl::ClosedLoop loop(rig, *estimator, mpc, reference, settings);
   const pamctl::LoopSummary s = loop.run(/*seed=*/2, pamctl::LoadProfile(2.1));
 

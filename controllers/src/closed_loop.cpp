@@ -161,7 +161,8 @@ ClosedLoop::ClosedLoop(Plant& plant, Estimator& estimator, Controller& controlle
       safe_(controller, settings.safety),
       dt_s_(1.0 / settings.rate_hz) {
   settings_.validate();
-  preview_.assign(settings_.preview_ticks, 0.0);
+  // At least what the controller reads (an MPC's whole horizon at this period).
+  preview_.assign(std::max(settings_.preview_ticks, controller.preview_ticks(dt_s_)), 0.0);
   const auto ticks = static_cast<std::size_t>(std::ceil(settings_.duration_s * settings_.rate_hz));
   log_.reserve(ticks + 1);
   step_times_s_.reserve(ticks + 1);

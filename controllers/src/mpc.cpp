@@ -290,6 +290,12 @@ MpcController::MpcController(const PlantModel& model, const MpcSettings& setting
 MpcController::~MpcController() = default;
 
 const MpcSettings& MpcController::settings() const noexcept { return impl_->settings; }
+std::size_t MpcController::preview_ticks(double loop_dt_s) const noexcept {
+  const MpcSettings& s = impl_->settings;
+  const double ratio = std::isfinite(loop_dt_s) && loop_dt_s > 0.0 ? s.dt_s / loop_dt_s : 1.0;
+  return static_cast<std::size_t>(s.horizon) *
+         static_cast<std::size_t>(std::lround(std::clamp(ratio, 1.0, 1e4)));
+}
 const std::vector<double>& MpcController::plan_kpa() const noexcept { return impl_->plan; }
 const std::vector<double>& MpcController::predicted_length_mm() const noexcept {
   return impl_->predicted;

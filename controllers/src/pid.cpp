@@ -142,6 +142,13 @@ double reference_ahead(const ControlInput& in, double lead_s, double r_now_mm,
 
 }  // namespace
 
+std::size_t PidController::preview_ticks(double loop_dt_s) const noexcept {
+  if (!(gains_.feedforward_lead_s > 0.0) || !(loop_dt_s > 0.0)) return 0;
+  return static_cast<std::size_t>(
+             std::floor(std::min(gains_.feedforward_lead_s / loop_dt_s, 1e6))) +
+         2;
+}
+
 ControlOutput PidController::update(const ControlInput& in) noexcept {
   ControlOutput out;
   const double y = in.length_est_mm;

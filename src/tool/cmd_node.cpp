@@ -210,7 +210,6 @@ void setup_node(CLI::App& app) {
                                                ? std::make_unique<TruthEstimator>()
                                                : load_estimator(estimator_spec);
     std::unique_ptr<Controller> controller;
-    std::size_t preview_ticks = 0;  // the MPC's
     if (controller_spec == "constant") {
       if (!(command_kpa >= 0.0 && command_kpa <= 300.0))
         throw UsageError("--command-kpa is " + std::to_string(command_kpa) + ", expected [0, 300]");
@@ -224,9 +223,6 @@ void setup_node(CLI::App& app) {
         MpcSettings ms = MpcSettings::simulated_rig();
         ms.horizon = horizon;
         ms.dt_s = mpc_grid_step_s("--mpc-dt-s", ctl_common.rate_hz, mpc_dt_s);
-        // the preview comes at the period and covers the whole horizon
-        preview_ticks = static_cast<std::size_t>(horizon) *
-                        static_cast<std::size_t>(std::lround(ms.dt_s * ctl_common.rate_hz));
         // a solve must leave the node time to publish within the period
         ms.deadline_ms = !std::isnan(deadline_ms)
                              ? deadline_ms
@@ -249,7 +245,6 @@ void setup_node(CLI::App& app) {
     settings.initial_reference_mm = reference_mm;
     settings.preroll_s = preroll_s;
     settings.log_path = log_path;
-    if (controller_spec == "mpc") settings.preview_ticks = preview_ticks;
     settings.validate();
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});

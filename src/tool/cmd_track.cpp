@@ -175,10 +175,7 @@ void run_track(const TrackArgs& a) {
     ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", a.rate_hz, a.mpc_dt_s);
     if (!std::isnan(a.deadline_ms)) ms.deadline_ms = a.deadline_ms;  // validate() checks it
     ms.reference_rate_mm_per_s = a.reference_rate;
-    controller = std::make_unique<MpcController>(model, ms);
-    // the preview comes at the loop period and covers the whole horizon
-    settings.preview_ticks = static_cast<std::size_t>(a.horizon) *
-                             static_cast<std::size_t>(std::lround(ms.dt_s * a.rate_hz));
+    controller = std::make_unique<MpcController>(model, ms);  // sizes the loop's preview
   }
 
   RigSimulator sim(SimulatorParams::paper(), a.seed);

@@ -283,7 +283,10 @@ ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller&
       settings_((settings.validate(), std::move(settings))),
       safe_(controller, settings_.safety),
       reference_src_(reference),
-      preview_(settings_.preview_ticks, kNotMeasured),
+      // at least what the controller reads (an MPC's whole horizon at the period)
+      preview_(std::max(settings_.preview_ticks,
+                        controller.preview_ticks(transport.options().period_s())),
+               kNotMeasured),
       deadline_ns_(to_ns(transport.options().deadline_s())),
       reference_mm_(settings_.initial_reference_mm) {
   sensor_sub_ = transport.subscription<SensorSample>();

@@ -283,7 +283,8 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
 }
 
 // A 100 Hz loop (estimator, safety layer, log at 100 Hz) around the MPC on its 0.1 s grid,
-// one solve per grid step and the preview at the loop's period over the whole 2 s horizon,
+// one solve per grid step and the preview at the loop's period over the whole 2 s horizon (200
+// ticks: the loop asks the controller, whatever ClosedLoopSettings::preview_ticks says),
 // tracks the triangle as the 10 Hz loop does. (The same N = 20 on a 0.01 s grid sees only
 // 0.2 s ahead, less than the regulator's dead time and lags: 0.31 mm against 0.09 mm at
 // 1.9 N, `pamctl track --rate-hz 100 --mpc-dt-s 0.01`.)
@@ -298,18 +299,43 @@ TEST(ClosedLoop, MpcOnItsGridInAFasterLoopTracksAsAtTheGridRate) {
     ClosedLoopSettings cs;
     cs.duration_s = 30.0;
     cs.rate_hz = rate_hz;
-    cs.preview_ticks = static_cast<std::size_t>(std::lround(ms.horizon * ms.dt_s * rate_hz));
     ClosedLoop loop(sim, truth, mpc, *ref, cs);
     return loop.run(2, LoadProfile(1.7));
   };
   const LoopSummary slow = run(10.0);
   const LoopSummary fast = run(100.0);
   EXPECT_EQ(fast.ticks, 3000u);
+  EXPECT_EQ(MpcController(PlantModel::simulated_rig()).preview_ticks(0.01), 200u);
+  // The PID preset looks 0.35 s ahead: 36 entries at 100 Hz, more than the default 20.
+  EXPECT_EQ(
+      PidController(PidGains::simulated_rig(), PlantModel::simulated_rig()).preview_ticks(0.01),
+      37u);
   EXPECT_EQ(fast.fallback_ticks, 0u);
   EXPECT_LT(slow.tracking_rmse_mm, 0.2);
   EXPECT_LT(fast.tracking_rmse_mm, 1.25 * slow.tracking_rmse_mm)
       << "100 Hz " << fast.tracking_rmse_mm << " mm, 10 Hz " << slow.tracking_rmse_mm << " mm";
   EXPECT_GT(fast.solve_ms_median, 0.0);  // over the ticks that solved, not the held ones
+}
+
+// The PID preset at 100 Hz: its feedforward looks 0.35 s ahead, 36 ticks, and the loop hands
+// it that much preview (the default 20 would hold the reference after 0.2 s and lag every
+// reversal); it tracks the triangle at least as well as at 10 Hz.
+TEST(ClosedLoop, PidPresetInAFasterLoopSeesItsWholeLookAhead) {
+  const auto run = [](double rate_hz) {
+    RigSimulator sim(SimulatorParams::paper(), 1);
+    TruthEstimator truth;
+    const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
+    PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+    ClosedLoopSettings cs;
+    cs.duration_s = 30.0;
+    cs.rate_hz = rate_hz;
+    ClosedLoop loop(sim, truth, pid, *ref, cs);
+    return loop.run(2, LoadProfile(1.7));
+  };
+  const LoopSummary slow = run(10.0);
+  const LoopSummary fast = run(100.0);
+  EXPECT_LT(fast.tracking_rmse_mm, 1.05 * slow.tracking_rmse_mm)
+      << "100 Hz " << fast.tracking_rmse_mm << " mm, 10 Hz " << slow.tracking_rmse_mm << " mm";
 }
 
 // The MPC's reference rate limit: venting or filling flat out into a step drives the length

@@ -80,7 +80,10 @@ void bind_controllers(py::module_& m) {
       .def("update", &Controller::update, py::arg("input"), "One tick.")
       .def("reset", &Controller::reset, py::arg("initial_command_kpa") = 0.0,
            "Forgets history; the next command starts from `initial_command_kpa` [kPa].")
-      .def("kind", [](const Controller& c) { return std::string(c.kind()); });
+      .def("kind", [](const Controller& c) { return std::string(c.kind()); })
+      .def("preview_ticks", &Controller::preview_ticks, py::arg("loop_dt_s"),
+           "Reference preview entries the controller reads at this loop period (an MPC: its "
+           "whole horizon); ClosedLoop hands over at least this many.");
 }
 
 }  // namespace pamctl::python

@@ -103,8 +103,10 @@ struct ControlNodeSettings {
   /// With a ReferenceSource: time after the first sample during which the reference is held
   /// at its value at 0 (ClosedLoop's closed-loop pre-roll); loop time is negative then [s].
   double preroll_s = 0.0;
-  std::size_t preview_ticks = 20;  ///< reference preview handed to the controller, <= 10000
-  std::string log_path;            ///< CSV log of every sample (empty: none), flushed every 0.2 s
+  /// Reference preview handed to the controller, <= 10000; at least
+  /// Controller::preview_ticks() at the period whatever is set here.
+  std::size_t preview_ticks = 20;
+  std::string log_path;  ///< CSV log of every sample (empty: none), flushed every 0.2 s
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
 };

@@ -30,10 +30,12 @@ struct ClosedLoopSettings {
   /// false: the pre-roll holds `preroll_command_kpa` open loop.
   bool preroll_closed_loop = true;
   double preroll_command_kpa = 0.0;  ///< open-loop pre-roll command, and the first command
-  std::size_t preview_ticks = 20;    ///< reference preview handed to the controller
-  SafetySettings safety;             ///< hold / vent / clamp / rate limit
-  double settle_fraction = 0.02;     ///< settling band as a fraction of the step size (2 %)
-  double settle_floor_mm = 0.0;      ///< smallest settling band half-width [mm]
+  /// Reference preview handed to the controller [ticks]; at least Controller::preview_ticks()
+  /// (an MPC's whole horizon at the loop's period) whatever is set here.
+  std::size_t preview_ticks = 20;
+  SafetySettings safety;          ///< hold / vent / clamp / rate limit
+  double settle_fraction = 0.02;  ///< settling band as a fraction of the step size (2 %)
+  double settle_floor_mm = 0.0;   ///< smallest settling band half-width [mm]
   /// Each step's overshoot and settling are measured up to this long before the next step
   /// [s], [0, 60]: a controller with a reference preview (MPC, the PID's feedforward lead)
   /// starts the next step early, and that move is not part of the current step's response.

@@ -48,6 +48,13 @@ class Controller {
   virtual void reset(double initial_command_kpa = 0.0) noexcept = 0;
   /// "pid", "mpc", ...
   virtual std::string_view kind() const noexcept = 0;
+  /// Reference preview entries (ControlInput::preview_mm) the controller reads when called
+  /// every `loop_dt_s`; 0: it reads none. Loops (ClosedLoop, the control node) hand over at
+  /// least this many.
+  virtual std::size_t preview_ticks(double loop_dt_s) const noexcept {
+    (void)loop_dt_s;
+    return 0;
+  }
 };
 
 }  // namespace pamctl

@@ -122,6 +122,8 @@ class MpcController final : public Controller {
   /// Bumpless: past commands set to `initial_command_kpa`, next solve is cold.
   void reset(double initial_command_kpa = 0.0) noexcept override;
   std::string_view kind() const noexcept override { return "mpc"; }
+  /// horizon x dt_s / loop_dt_s: the whole horizon at the loop's period.
+  std::size_t preview_ticks(double loop_dt_s) const noexcept override;
 
   const MpcSettings& settings() const noexcept;
   /// The planned commands of the last successful solve (N values) [kPa].

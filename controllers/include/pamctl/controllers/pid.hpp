@@ -114,6 +114,9 @@ class PidController final : public Controller {
   ControlOutput update(const ControlInput& in) noexcept override;
   void reset(double initial_command_kpa = 0.0) noexcept override;
   std::string_view kind() const noexcept override { return "pid"; }
+  /// The feedforward's look-ahead at this period, floor(feedforward_lead_s / loop_dt_s) + 2
+  /// entries (0 without a lead).
+  std::size_t preview_ticks(double loop_dt_s) const noexcept override;
 
   const PidGains& gains() const noexcept { return gains_; }
   /// Replaces the gains (throws ConfigError if invalid); the state is kept (bumpless).

@@ -155,7 +155,7 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
   const bool lstm = kind == EstimatorKind::kLstm;
   const std::size_t lookback = lstm ? s.lookback : 1;
   ModelInfo info = make_info(lstm ? "lstm" : "mlp", s.inputs, s.targets, s.filter_window, lookback);
-  info.sample_period_s = sample_period_s(data);
+  info.sample_period_s = data.sample_period_s();
   // Normalisation fitted on the filtered training inputs and the raw targets.
   const Eigen::MatrixXd x = filtered_inputs(data, s.inputs, s.filter_window);
   const Eigen::MatrixXd y = columns(data, s.targets);

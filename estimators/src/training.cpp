@@ -134,7 +134,7 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
     ModelInfo info =
         detail::make_info("linear", settings.inputs, settings.targets, settings.filter_window, 1);
     detail::fit_input_range(train_data, settings.inputs, settings.range_margin, info.preprocessing);
-    info.sample_period_s = detail::sample_period_s(train_data);
+    info.sample_period_s = train_data.sample_period_s();
     info.training = {{"rows", std::to_string(train_data.rows())},
                      {"runs", std::to_string(train_data.runs().size())},
                      {"method", "least squares (column-pivoting QR), one fit per target"}};

@@ -101,21 +101,6 @@ void fit_input_range(const Dataset& data, const std::vector<std::string>& names,
   p.range_margin = margin;
 }
 
-double sample_period_s(const Dataset& data) {
-  if (!data.has_numeric(col::kTime)) return std::nan("");
-  const std::vector<double>& t = data.numeric(col::kTime);
-  std::vector<double> steps;
-  for (const RunRange& run : data.runs())
-    for (std::size_t r = run.begin + 1; r < run.end; ++r) {
-      const double d = t[r] - t[r - 1];
-      if (std::isfinite(d) && d > 0.0) steps.push_back(d);
-    }
-  if (steps.empty()) return std::nan("");
-  const auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
-  std::nth_element(steps.begin(), mid, steps.end());
-  return *mid;
-}
-
 ModelInfo make_info(const std::string& kind, const std::vector<std::string>& inputs,
                     const std::vector<std::string>& targets, std::size_t filter_window,
                     std::size_t lookback) {

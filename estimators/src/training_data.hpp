@@ -31,11 +31,6 @@ void fit_normalisation(const Eigen::MatrixXd& m, std::vector<double>& mean,
 void fit_input_range(const Dataset& data, const std::vector<std::string>& names, double margin,
                      Preprocessing& p);
 
-/// The median time_s step within the runs of `data` (steps > 0 only) [s]: the sample period a
-/// model trained on it expects (ModelInfo::sample_period_s). NaN without a time_s column or
-/// without two timed rows in a run.
-double sample_period_s(const Dataset& data);
-
 /// A ModelInfo with names, units, filter window and lookback set (normalisation empty).
 ModelInfo make_info(const std::string& kind, const std::vector<std::string>& inputs,
                     const std::vector<std::string>& targets, std::size_t filter_window,

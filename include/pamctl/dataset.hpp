@@ -99,6 +99,9 @@ class Dataset {
   /// The listed numeric columns as a rows x cols matrix, for all rows or for one run.
   Eigen::MatrixXd matrix(const std::vector<std::string>& names) const;
   Eigen::MatrixXd matrix(const std::vector<std::string>& names, const RunRange& run) const;
+  /// The median time_s step within the runs (steps > 0 only) [s]: the sample period. NaN
+  /// without a time_s column or without two timed rows in a run.
+  double sample_period_s() const;
   /// A new dataset with the rows [begin, end).
   Dataset slice(std::size_t begin, std::size_t end) const;
 

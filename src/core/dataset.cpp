@@ -96,6 +96,21 @@ void Dataset::set_text(const std::string& name, std::vector<std::string> values)
   cols_.push_back(Column{name, true, {}, std::move(values)});
 }
 
+double Dataset::sample_period_s() const {
+  if (!has_numeric(col::kTime)) return std::nan("");
+  const std::vector<double>& t = numeric(col::kTime);
+  std::vector<double> steps;
+  for (const RunRange& run : runs())
+    for (std::size_t r = run.begin + 1; r < run.end; ++r) {
+      const double d = t[r] - t[r - 1];
+      if (std::isfinite(d) && d > 0.0) steps.push_back(d);
+    }
+  if (steps.empty()) return std::nan("");
+  const auto mid = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+  std::nth_element(steps.begin(), mid, steps.end());
+  return *mid;
+}
+
 bool Dataset::remove(std::string_view name) {
   const auto it =
       std::find_if(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == name; });

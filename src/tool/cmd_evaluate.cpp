@@ -30,6 +30,18 @@ void warn_rows_out_of_range(const char* command, const std::string& model_path,
                  command, model_path.c_str(), out, data.rows());
 }
 
+void warn_slower_than_trained(const char* command, const std::string& model_path,
+                              const Estimator& model, double data_period_s, const char* what) {
+  const auto* trained = dynamic_cast<const ModelEstimator*>(&model);
+  if (trained == nullptr) return;
+  const double period = trained->info().sample_period_s;
+  if (std::isfinite(period) && std::isfinite(data_period_s) && data_period_s > 1.5 * period)
+    std::fprintf(stderr,
+                 "%s: warning: %s was trained on samples every %g s and %s gives one every %g "
+                 "s: its lookback and filter span %g times the time they were trained on\n",
+                 command, model_path.c_str(), period, what, data_period_s, data_period_s / period);
+}
+
 namespace {
 
 struct EvaluateArgs {
@@ -196,6 +208,8 @@ void run_evaluate(const EvaluateArgs& a) {
     // Data unlike the training data (another rig, other loads) is scored on extrapolated
     // estimates where it leaves the model's plausible range: say so rather than hide it.
     warn_rows_out_of_range("evaluate", a.models[m], *models[m], data);
+    warn_slower_than_trained("evaluate", a.models[m], *models[m], data.sample_period_s(),
+                             "the data");
     std::size_t scored = 0;
     for (const auto& t : evs.back().targets) scored += t.rows;
     if (scored == 0) {

@@ -209,6 +209,8 @@ void setup_node(CLI::App& app) {
     std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
                                                ? std::make_unique<TruthEstimator>()
                                                : load_estimator(estimator_spec);
+    warn_slower_than_trained("node control", estimator_spec, *estimator, 1.0 / ctl_common.rate_hz,
+                             "the node");
     std::unique_ptr<Controller> controller;
     if (controller_spec == "constant") {
       if (!(command_kpa >= 0.0 && command_kpa <= 300.0))

@@ -42,6 +42,7 @@ void run_predict(const PredictArgs& a) {
   Dataset data = read_for_model(a.data, *model, a.model, model->input_names());
   const auto targets = model->target_names();
   warn_rows_out_of_range("predict", a.model, *model, data);  // same wording as evaluate
+  warn_slower_than_trained("predict", a.model, *model, data.sample_period_s(), "the data");
   auto estimates = model->predict_targets(data);
   for (std::size_t t = 0; t < targets.size(); ++t)
     data.set_numeric(estimate_column_name(targets[t]), std::move(estimates[t]));

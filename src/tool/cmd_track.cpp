@@ -148,13 +148,7 @@ void run_track(const TrackArgs& a) {
     if (!a.frozen_inputs.empty()) checks.frozen_inputs = a.frozen_inputs;
     model->set_sensor_checks(checks);  // ConfigError names the field
     // A faster loop is decimated to the model's rate; a slower one cannot be.
-    const double period = model->info().sample_period_s;
-    if (std::isfinite(period) && 1.0 / a.rate_hz > 1.5 * period)
-      std::fprintf(stderr,
-                   "track: warning: %s was trained on samples every %g s and the loop gives one "
-                   "every %g s: its lookback and filter span %g times the time they were trained "
-                   "on\n",
-                   a.estimator.c_str(), period, 1.0 / a.rate_hz, 1.0 / (a.rate_hz * period));
+    warn_slower_than_trained("track", a.estimator, *model, 1.0 / a.rate_hz, "the loop");
   } else if (a.checks_given) {
     throw UsageError(
         "--no-range-check, --frozen-*: the sensor checks belong to a trained model; '" +

@@ -67,6 +67,13 @@ class Progress {
 void warn_rows_out_of_range(const char* command, const std::string& model_path,
                             const Estimator& model, const Dataset& data);
 
+/// A trained model fed slower than it was trained (decimation handles faster data): when
+/// `model` records a sample period and `data_period_s` is more than 1.5 times it, prints one
+/// line on stderr: "<command>: warning: <model_path> was trained on samples every P s and
+/// <what> gives one every D s: ...". Silent otherwise.
+void warn_slower_than_trained(const char* command, const std::string& model_path,
+                              const Estimator& model, double data_period_s, const char* what);
+
 /// The MPC's prediction grid step for a loop at `rate_hz` (option `option`, e.g.
 /// "--mpc-dt-s"): `requested_s` when given (not NaN), else the whole multiple of the loop
 /// period nearest to 0.1 s (the grid the MPC preset is tuned on; the loop period itself below

@@ -71,6 +71,31 @@ TEST_F(ToolEstimators, TrainPredictEvaluateLinear) {
   EXPECT_NE(r.out.find("1.9 N"), std::string::npos) << r.out;
 }
 
+// The model records the 10 Hz of its training data; data at 5 Hz (every second row) cannot be
+// decimated to it, and predict and evaluate say so (still exit 0); data at 10 Hz do not warn.
+TEST_F(ToolEstimators, DataSlowerThanTheTrainingDataIsWarnedAbout) {
+  ASSERT_EQ(run("train --model linear --data " + p("train.csv") + " --out " + p("lin.json")).code,
+            0);
+  const auto doc = nlohmann::json::parse(slurp(p("lin.json")));
+  EXPECT_NEAR(doc["sample_period_s"].get<double>(), 0.1, 1e-12);
+  const Dataset test = read_rig_log(p("test.csv"));
+  Dataset slow;
+  for (std::size_t r = 0; r < test.rows(); r += 2) slow.append(test.slice(r, r + 1));
+  write_rig_log(p("slow.csv"), slow);
+  for (const std::string& cmd : {"evaluate --model " + p("lin.json") + " --data " + p("slow.csv"),
+                                 "predict --model " + p("lin.json") + " --data " + p("slow.csv") +
+                                     " --out " + p("pred.csv")}) {
+    const Result r = run(cmd);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("trained on samples every 0.1 s and the data gives one every 0.2 s"),
+              std::string::npos)
+        << cmd << ": " << r.err;
+  }
+  const Result same = run("evaluate --model " + p("lin.json") + " --data " + p("test.csv"));
+  ASSERT_EQ(same.code, 0) << same.err;
+  EXPECT_EQ(same.err.find("warning"), std::string::npos) << same.err;
+}
+
 TEST_F(ToolEstimators, DataLackingAModelInputIsRefusedWithExitCode2) {
   ASSERT_EQ(run("train --model linear --data " + p("train.csv") + " --out " + p("lin.json")).code,
             0);

@@ -56,13 +56,14 @@ LoopSummary run_pid(const char* reference, double load_n, double duration_s,
 }
 
 // 30 s of the triangle at 1.7 N on the rig simulator with the truth in the loop, closed by
-// `controller`, run seed `seed`.
-LoopSummary triangle_run(Controller& controller, std::uint64_t seed) {
+// `controller`, run seed `seed`, loop at `rate_hz`.
+LoopSummary triangle_run(Controller& controller, std::uint64_t seed, double rate_hz = 10.0) {
   RigSimulator sim(SimulatorParams::paper(), 1);
   TruthEstimator truth;
   const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
   ClosedLoopSettings cs;
   cs.duration_s = 30.0;
+  cs.rate_hz = rate_hz;
   ClosedLoop loop(sim, truth, controller, *ref, cs);
   return loop.run(seed, LoadProfile(1.7));
 }
@@ -289,21 +290,11 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
 // 0.2 s ahead, less than the regulator's dead time and lags: 0.31 mm against 0.09 mm at
 // 1.9 N, `pamctl track --rate-hz 100 --mpc-dt-s 0.01`.)
 TEST(ClosedLoop, MpcOnItsGridInAFasterLoopTracksAsAtTheGridRate) {
-  const auto run = [](double rate_hz) {
-    RigSimulator sim(SimulatorParams::paper(), 1);
-    TruthEstimator truth;
-    const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
-    MpcSettings ms = MpcSettings::simulated_rig();
-    ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
-    MpcController mpc(PlantModel::simulated_rig(), ms);
-    ClosedLoopSettings cs;
-    cs.duration_s = 30.0;
-    cs.rate_hz = rate_hz;
-    ClosedLoop loop(sim, truth, mpc, *ref, cs);
-    return loop.run(2, LoadProfile(1.7));
-  };
-  const LoopSummary slow = run(10.0);
-  const LoopSummary fast = run(100.0);
+  MpcSettings ms = MpcSettings::simulated_rig();
+  ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
+  MpcController mpc(PlantModel::simulated_rig(), ms);
+  const LoopSummary slow = triangle_run(mpc, 2);
+  const LoopSummary fast = triangle_run(mpc, 2, 100.0);
   EXPECT_EQ(fast.ticks, 3000u);
   EXPECT_EQ(MpcController(PlantModel::simulated_rig()).preview_ticks(0.01), 200u);
   // The PID preset looks 0.35 s ahead: 36 entries at 100 Hz, more than the default 20.
@@ -321,19 +312,9 @@ TEST(ClosedLoop, MpcOnItsGridInAFasterLoopTracksAsAtTheGridRate) {
 // it that much preview (the default 20 would hold the reference after 0.2 s and lag every
 // reversal); it tracks the triangle at least as well as at 10 Hz.
 TEST(ClosedLoop, PidPresetInAFasterLoopSeesItsWholeLookAhead) {
-  const auto run = [](double rate_hz) {
-    RigSimulator sim(SimulatorParams::paper(), 1);
-    TruthEstimator truth;
-    const std::unique_ptr<ReferenceSource> ref = make_reference("triangle");
-    PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
-    ClosedLoopSettings cs;
-    cs.duration_s = 30.0;
-    cs.rate_hz = rate_hz;
-    ClosedLoop loop(sim, truth, pid, *ref, cs);
-    return loop.run(2, LoadProfile(1.7));
-  };
-  const LoopSummary slow = run(10.0);
-  const LoopSummary fast = run(100.0);
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  const LoopSummary slow = triangle_run(pid, 2);
+  const LoopSummary fast = triangle_run(pid, 2, 100.0);
   EXPECT_LT(fast.tracking_rmse_mm, 1.05 * slow.tracking_rmse_mm)
       << "100 Hz " << fast.tracking_rmse_mm << " mm, 10 Hz " << slow.tracking_rmse_mm << " mm";
 }

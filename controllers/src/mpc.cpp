@@ -33,6 +33,12 @@ void check(bool ok, const char* field, double v, const char* range) {
                       "got " + std::to_string(v) + ", expected " + range);
 }
 
+// Loop ticks per grid step: dt_s over the loop period (a bad loop period counts as dt_s).
+long grid_stride(const MpcSettings& s, double loop_dt_s) noexcept {
+  const double ratio = std::isfinite(loop_dt_s) && loop_dt_s > 0.0 ? s.dt_s / loop_dt_s : 1.0;
+  return std::lround(std::clamp(ratio, 1.0, 1e4));
+}
+
 // Shifts a per-tick block one step forward in time, repeating the last entry.
 void shift_block(double* v, int n) noexcept {
   for (int k = 0; k + 1 < n; ++k) v[k] = v[k + 1];
@@ -292,9 +298,7 @@ MpcController::~MpcController() = default;
 const MpcSettings& MpcController::settings() const noexcept { return impl_->settings; }
 std::size_t MpcController::preview_ticks(double loop_dt_s) const noexcept {
   const MpcSettings& s = impl_->settings;
-  const double ratio = std::isfinite(loop_dt_s) && loop_dt_s > 0.0 ? s.dt_s / loop_dt_s : 1.0;
-  return static_cast<std::size_t>(s.horizon) *
-         static_cast<std::size_t>(std::lround(std::clamp(ratio, 1.0, 1e4)));
+  return static_cast<std::size_t>(s.horizon) * static_cast<std::size_t>(grid_stride(s, loop_dt_s));
 }
 const std::vector<double>& MpcController::plan_kpa() const noexcept { return impl_->plan; }
 const std::vector<double>& MpcController::predicted_length_mm() const noexcept {
@@ -350,7 +354,7 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
   m.since_solve_s = 0.0;
   // The preview comes at the loop's period: r_{k+1}, (k + 1) grid steps ahead, is entry
   // (k + 1) stride - 1.
-  const long stride = std::lround(std::clamp(s.dt_s / loop_dt, 1.0, 1e6));
+  const long stride = grid_stride(s, loop_dt);
   const double load = std::isfinite(in.load_n) ? in.load_n : s.nominal_load_n;
   const PlantModel& model = m.problem.model();
   const detail::HoldWeights hl = detail::first_order_hold(model.length_lag_s, elapsed_s);

@@ -828,15 +828,17 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
         i = j;
         continue;
       }
-      // Linear in time between the last kept row and row j, for each value the row misses.
+      // Linear in time between the last kept row before the gap and row j, for each value a
+      // row misses (the anchors are taken before the gap's rows are kept).
       const double t0 = r.t.back(), t1 = t[j];
+      const double u0 = have_commands ? r.u.back() : 0.0, p0 = r.p.back(), f0 = r.f.back(),
+                   l0 = r.l.back();
       const auto fill = [&](double v, double v0, double v1, double ti) {
         return std::isfinite(v) ? v : v0 + (v1 - v0) * (ti - t0) / (t1 - t0);
       };
       for (std::size_t k = i; k < j; ++k)
-        keep(t[k], have_commands ? fill(u[k], r.u.back(), u[j], t[k]) : 0.0,
-             fill(p[k], r.p.back(), p[j], t[k]), fill(f[k], r.f.back(), f[j], t[k]),
-             fill(l[k], r.l.back(), l[j], t[k]));
+        keep(t[k], have_commands ? fill(u[k], u0, u[j], t[k]) : 0.0, fill(p[k], p0, p[j], t[k]),
+             fill(f[k], f0, f[j], t[k]), fill(l[k], l0, l[j], t[k]));
       interpolated += j - i;
       i = j;
     }

@@ -468,6 +468,28 @@ TEST(PlantModel, IdentifyBridgesShortDropoutsAndSplitsAtLongOnes) {
   EXPECT_LT(m.fit_simulation_rmse_mm, 0.1);
   for (double p : {20.0, 100.0, 200.0, 280.0})
     EXPECT_NEAR(m.static_length_mm(p, 1.9), truth.static_length_mm(p, 1.9), 0.15) << p;
+  // The bridged rows are the straight line in time between the rows around each gap: the
+  // same data interpolated by hand give the same model.
+  Dataset hand = data;
+  for (const char* c : {col::kPressure, col::kLength, col::kCommand}) {
+    std::vector<double>& v = hand.numeric(c);
+    const std::vector<double>& t = hand.numeric(col::kTime);
+    for (std::size_t i = 1; i < n; ++i) {
+      if (std::isfinite(v[i])) continue;
+      std::size_t j = i;
+      while (!std::isfinite(v[j])) ++j;
+      const double t0 = t[i - 1], v0 = v[i - 1];
+      for (std::size_t k = i; k < j; ++k) v[k] = v0 + (v[j] - v0) * (t[k] - t0) / (t[j] - t0);
+      i = j;
+    }
+  }
+  const PlantModel by_hand = identify_plant(hand, "hand.csv");
+  EXPECT_EQ(by_hand.fit_rows_interpolated, 0u);
+  EXPECT_EQ(m.pressure_lag_s, by_hand.pressure_lag_s);
+  EXPECT_EQ(m.length_lag_s, by_hand.length_lag_s);
+  EXPECT_EQ(m.offset_mm, by_hand.offset_mm);
+  EXPECT_EQ(m.low_load_mm, by_hand.low_load_mm);
+  EXPECT_EQ(m.fit_simulation_rmse_mm, by_hand.fit_simulation_rmse_mm);
   const PlantModel back = parse_plant_model(to_json(m), "gappy.json");
   EXPECT_EQ(back.fit_rows_interpolated, missing);
 

@@ -382,9 +382,8 @@ std::vector<std::vector<double>> ModelEstimator::predict_targets(const Dataset& 
         for (std::size_t i = 0; i < n_in; ++i) x[i] = (*columns[i])[r_end];
         const double t = time != nullptr ? (*time)[r_end] : kNotMeasured;
         decimator.observe(t);
-        bool finite = true;
-        for (std::size_t i = 0; i < n_in; ++i) finite = finite && std::isfinite(x[i]);
-        if (finite && decimator.due(t) && pipeline.push(x.data())) {
+        // push() refuses a non-finite row, which then leaves the decimator waiting as well.
+        if (decimator.due(t) && pipeline.push(x.data())) {
           decimator.entered(t);
           chunk_rows.push_back(r_end);
           windows.insert(windows.end(), pipeline.window(), pipeline.window() + window_size);

@@ -112,10 +112,9 @@ double Dataset::sample_period_s() const {
 }
 
 bool Dataset::remove(std::string_view name) {
-  const auto it =
-      std::find_if(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == name; });
-  if (it == cols_.end()) return false;
-  cols_.erase(it);
+  const Column* c = find(name);
+  if (c == nullptr) return false;
+  cols_.erase(cols_.begin() + (c - cols_.data()));
   if (cols_.empty()) rows_ = 0;
   return true;
 }

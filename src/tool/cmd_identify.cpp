@@ -33,8 +33,8 @@ struct IdentifyArgs {
 void run_identify(const IdentifyArgs& a) {
   RigLogReadOptions ro;
   // The columns must be there (identify_plant names a missing one), but a value may be empty
-  // (a dropout): identify_plant leaves such rows out and splits the run there. Text that is
-  // not a number is still refused by the reader, naming line and column. command_kpa is
+  // (a dropout): identify_plant bridges short gaps and splits the run at long ones. Text that
+  // is not a number is still refused by the reader, naming line and column. command_kpa is
   // needed to fit the regulator; identify_plant says so if it is missing.
   ro.required = {};
   IdentifySettings s;

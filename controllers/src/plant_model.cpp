@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
-#include <pamctl/rig_log.hpp>
+#include <pamctl/file_io.hpp>
 
 #include "regulator_stage.hpp"
 
@@ -298,7 +298,7 @@ std::string to_json(const PlantModel& m) {
 }
 
 void save_plant_model(const PlantModel& model, const std::string& path) {
-  write_file_atomically(path, to_json(model));
+  write_output(path, to_json(model));
 }
 
 PlantModel parse_plant_model(const std::string& text, const std::string& name) {

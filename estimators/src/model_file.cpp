@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <pamctl/error.hpp>
-#include <pamctl/rig_log.hpp>
+#include <pamctl/file_io.hpp>
 #include <utility>
 
 namespace pamctl::model_file {
@@ -242,7 +242,7 @@ void write_model(const std::string& path, const Json& header,
     text += "]}";
   }
   text += tensors.empty() ? "]\n}\n" : "\n  ]\n}\n";
-  write_file_atomically(path, text);
+  write_output(path, text);
 }
 
 }  // namespace pamctl::model_file

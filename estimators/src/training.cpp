@@ -5,6 +5,7 @@
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
+#include <pamctl/file_io.hpp>
 #include <pamctl/rig_log.hpp>
 
 #include "neural_loader.hpp"
@@ -122,7 +123,7 @@ std::string TrainingLog::row(const EpochProgress& e) {
 
 void TrainingLog::append(const EpochProgress& e) { text_ += row(e); }
 
-void TrainingLog::write(const std::string& path) const { write_file_atomically(path, text_); }
+void TrainingLog::write(const std::string& path) const { write_output(path, text_); }
 
 std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Dataset& train_data,
                                                 const TrainSettings& settings,

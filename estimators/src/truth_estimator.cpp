@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/estimator.hpp>
-#include <pamctl/rig_log.hpp>
+#include <pamctl/file_io.hpp>
 
 namespace pamctl {
 
@@ -38,7 +38,7 @@ std::vector<double> TruthEstimator::predict(const Dataset& data) const {
 
 void TruthEstimator::save(const std::string& path) const {
   const nlohmann::ordered_json j = {{"format", "pamctl-model"}, {"version", 1}, {"kind", "truth"}};
-  write_file_atomically(path, j.dump(2) + "\n");
+  write_output(path, j.dump(2) + "\n");
 }
 
 }  // namespace pamctl

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <pamctl/dataset.hpp>
+#include <pamctl/file_io.hpp>  // write_output(), used by write_rig_log()
 
 namespace pamctl {
 
@@ -63,18 +64,10 @@ Dataset parse_rig_log(const std::string& text, const std::string& name,
 /// increasing within a run, an infinite standard value, a non-integer or split `run`.
 std::string format_rig_log(const Dataset& data, const std::string& name = {});
 
-/// Writes format_rig_log(data, path) through write_file_atomically(): a DataError is thrown
-/// before the disk is touched, and an IoError leaves any existing file untouched and no partial
-/// or temporary file behind.
+/// Writes format_rig_log(data, path) through write_output() (pamctl/file_io.hpp: a file is
+/// replaced atomically, a symlink followed, a device or FIFO written in place, `-` is standard
+/// output): a DataError is thrown before the disk is touched, and an IoError leaves any
+/// existing file untouched and no partial or temporary file behind.
 void write_rig_log(const std::string& path, const Dataset& data);
-
-/// Writes `contents` to `path` atomically: a temporary file beside `path` is written, flushed
-/// to disk (fsync) and renamed over `path`. An existing file keeps its permission bits. Throws
-/// IoError naming the path and the system's reason (unwritable or missing folder, `path` is a
-/// folder, full disk, file size limit); then any existing file is untouched and no temporary
-/// file is left. SIGINT, SIGTERM, SIGHUP and SIGQUIT are held back on the calling thread until
-/// the file is in place (or the write failed), so stopping the program never leaves a partial
-/// or temporary file. Shared by every writer of the project.
-void write_file_atomically(const std::string& path, const std::string& contents);
 
 }  // namespace pamctl

@@ -1,13 +1,10 @@
 #include <pamctl/rig_log.hpp>
 
 #include <fcntl.h>
-#include <pthread.h>
-#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -19,6 +16,7 @@
 #include <unordered_set>
 
 #include <pamctl/error.hpp>
+#include <pamctl/file_io.hpp>
 
 // The rig-log contract is written down in docs/rig-log.md; keep the two in step.
 
@@ -658,95 +656,6 @@ Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) 
 
 namespace {
 
-// Holds back SIGINT, SIGTERM, SIGHUP and SIGQUIT on the calling thread while alive. A user who
-// stops pamctl during write_file_atomically() then gets the default action (or the program's
-// handler) only once the new file is in place or the temporary file is removed, instead of a
-// stray `<path>.tmp.*` file. Other threads keep their own masks: a multithreaded program that
-// wants the same guarantee blocks these signals in its worker threads (as std::thread inherits
-// the mask of its creator, blocking them in main before starting threads is enough).
-class StopSignalsDeferred {
- public:
-  StopSignalsDeferred() noexcept {
-    sigset_t stop;
-    sigemptyset(&stop);
-    for (const int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) sigaddset(&stop, s);
-    active_ = ::pthread_sigmask(SIG_BLOCK, &stop, &old_) == 0;
-  }
-  ~StopSignalsDeferred() {
-    if (active_) ::pthread_sigmask(SIG_SETMASK, &old_, nullptr);
-  }
-  StopSignalsDeferred(const StopSignalsDeferred&) = delete;
-  StopSignalsDeferred& operator=(const StopSignalsDeferred&) = delete;
-
- private:
-  sigset_t old_{};
-  bool active_ = false;
-};
-
-}  // namespace
-
-void write_file_atomically(const std::string& path, const std::string& contents) {
-  // Declared first, so that it is destroyed last: after the temporary file is renamed or removed.
-  const StopSignalsDeferred defer_stop_signals;
-  auto fail = [&](const std::string& what, int err) {
-    throw IoError("cannot write '" + path + "': " + what + ": " + std::strerror(err));
-  };
-  if (path.empty()) throw IoError("cannot write '': the path is empty");
-  struct stat old {};
-  const bool exists = ::stat(path.c_str(), &old) == 0;
-  if (exists && S_ISDIR(old.st_mode)) fail("the path is a folder", EISDIR);
-
-  // The temporary file sits beside the target so that rename() is atomic (same file system).
-  static std::atomic<unsigned> counter{0};
-  std::string tmp;
-  int fd = -1;
-  for (int attempt = 0; fd < 0; ++attempt) {
-    tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && (errno != EEXIST || attempt > 100))
-      fail("cannot create a temporary file in its folder", errno);
-  }
-  auto abandon = [&](const std::string& what, int err) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    fail(what, err);
-  };
-  if (exists && S_ISREG(old.st_mode) && ::fchmod(fd, old.st_mode & 07777) != 0)
-    abandon("cannot keep the permissions of the existing file", errno);
-  const char* p = contents.data();
-  std::size_t left = contents.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      abandon("writing failed (nothing was changed)", errno);
-    }
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) abandon("flushing to disk failed (nothing was changed)", errno);
-  if (::close(fd) != 0) {
-    const int e = errno;
-    ::unlink(tmp.c_str());
-    fail("closing failed (nothing was changed)", e);
-  }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    ::unlink(tmp.c_str());
-    fail("renaming the temporary file into place failed (nothing was changed)", e);
-  }
-  // Make the rename itself durable; the data is already safe, so a failure here is not fatal.
-  const std::size_t slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash + 1);
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    (void)::fsync(dfd);
-    ::close(dfd);
-  }
-}
-
-namespace {
-
 bool needs_quotes(std::string_view s) noexcept {
   if (s.empty()) return false;
   if (is_space(s.front()) || is_space(s.back()) || s.front() == '#') return true;
@@ -875,7 +784,7 @@ std::string format_rig_log(const Dataset& data, const std::string& name) {
 }
 
 void write_rig_log(const std::string& path, const Dataset& data) {
-  write_file_atomically(path, format_rig_log(data, path));
+  write_output(path, format_rig_log(data, path));
 }
 
 }  // namespace pamctl

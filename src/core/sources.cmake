@@ -4,4 +4,5 @@ list(APPEND PAMCTL_CORE_SOURCES
   ${CMAKE_CURRENT_LIST_DIR}/dataset.cpp
   ${CMAKE_CURRENT_LIST_DIR}/plant.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rig_log.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/file_io.cpp
 )

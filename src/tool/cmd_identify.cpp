@@ -31,6 +31,9 @@ struct IdentifyArgs {
 };
 
 void run_identify(const IdentifyArgs& a) {
+  check_outputs({{"--out", a.out}}, {{"--data", a.data}, {"--regulator-from", a.regulator_from}});
+  // With the plant file on standard output, the summary goes to stderr.
+  std::FILE* const summary = a.out == "-" ? stderr : stdout;
   RigLogReadOptions ro;
   // The columns must be there (identify_plant names a missing one), but a value may be empty
   // (a dropout): identify_plant bridges short gaps and splits the run at long ones. Text that
@@ -53,7 +56,7 @@ void run_identify(const IdentifyArgs& a) {
   s.validate();
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);
-  std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
+  std::fprintf(summary, "identify: %zu rows from %s\n", data.rows(), a.data.c_str());
   if (m.fit_rows_interpolated + m.fit_rows_skipped > 0)
     std::fprintf(stderr,
                  "identify: warning: %s: %zu row(s) miss a value the fit needs (the first: data "
@@ -62,38 +65,39 @@ void run_identify(const IdentifyArgs& a) {
                  a.data.c_str(), m.fit_rows_interpolated + m.fit_rows_skipped,
                  m.fit_first_missing_row + 1, m.fit_first_missing_column.c_str(),
                  m.fit_rows_interpolated, m.fit_rows_skipped, a.max_gap_s);
-  std::printf("  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s ", m.dead_time_s,
-              m.pressure_lag_s, m.exhaust_lag_s);
+  std::fprintf(summary, "  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s ",
+               m.dead_time_s, m.pressure_lag_s, m.exhaust_lag_s);
   if (std::isfinite(m.fit_pressure_rmse_kpa))
-    std::printf("(one-step RMSE %.2f kPa)", m.fit_pressure_rmse_kpa);
+    std::fprintf(summary, "(one-step RMSE %.2f kPa)", m.fit_pressure_rmse_kpa);
   else
-    std::printf("(not checked: the log has no complete command_kpa)");
-  if (!a.regulator_from.empty()) std::printf(", from %s", a.regulator_from.c_str());
-  std::printf("\n");
+    std::fprintf(summary, "(not checked: the log has no complete command_kpa)");
+  if (!a.regulator_from.empty()) std::fprintf(summary, ", from %s", a.regulator_from.c_str());
+  std::fprintf(summary, "\n");
   if (std::isfinite(m.pressure_rate_kpa_per_s))
-    std::printf("              slew-rate limit %.0f kPa/s\n", m.pressure_rate_kpa_per_s);
+    std::fprintf(summary, "              slew-rate limit %.0f kPa/s\n", m.pressure_rate_kpa_per_s);
   else
-    std::printf("              no slew-rate limit\n");
-  std::printf(
-      "  length      lag %.3f s, creep %.2f with %.2f s; static map RMSE %.3f mm, "
-      "free-run RMSE %.3f mm\n",
-      m.length_lag_s, m.creep_fraction, m.creep_time_s, m.fit_static_rmse_mm,
-      m.fit_simulation_rmse_mm);
-  std::printf("  static map  %.2f mm at 0 kPa/0 N, %.2f mm at 300 kPa/%.1f N\n",
-              m.static_length_mm(0.0, 0.0), m.static_length_mm(300.0, m.load_ref_n), m.load_ref_n);
+    std::fprintf(summary, "              no slew-rate limit\n");
+  std::fprintf(summary,
+               "  length      lag %.3f s, creep %.2f with %.2f s; static map RMSE %.3f mm, "
+               "free-run RMSE %.3f mm\n",
+               m.length_lag_s, m.creep_fraction, m.creep_time_s, m.fit_static_rmse_mm,
+               m.fit_simulation_rmse_mm);
+  std::fprintf(summary, "  static map  %.2f mm at 0 kPa/0 N, %.2f mm at 300 kPa/%.1f N\n",
+               m.static_length_mm(0.0, 0.0), m.static_length_mm(300.0, m.load_ref_n), m.load_ref_n);
   if (m.hysteresis_play_mm.empty()) {
-    std::printf("  hysteresis  none (%s)\n", a.no_hysteresis ? "--no-hysteresis" : "no clear gain");
+    std::fprintf(summary, "  hysteresis  none (%s)\n",
+                 a.no_hysteresis ? "--no-hysteresis" : "no clear gain");
   } else {
     double offset = 0.0;  // the term's largest size, both branches apart, at high pressure
     for (std::size_t i = 0; i < m.hysteresis_play_mm.size(); ++i)
       offset += m.hysteresis_weights[i] * m.hysteresis_play_mm[i];
-    std::printf(
-        "  hysteresis  %zu plays %.2f-%.2f mm, half the friction at %.0f kPa, up to "
-        "+-%.2f mm\n",
-        m.hysteresis_play_mm.size(), m.hysteresis_play_mm.front(), m.hysteresis_play_mm.back(),
-        m.hysteresis_pressure_kpa, offset);
+    std::fprintf(summary,
+                 "  hysteresis  %zu plays %.2f-%.2f mm, half the friction at %.0f kPa, up to "
+                 "+-%.2f mm\n",
+                 m.hysteresis_play_mm.size(), m.hysteresis_play_mm.front(),
+                 m.hysteresis_play_mm.back(), m.hysteresis_pressure_kpa, offset);
   }
-  std::printf("  wrote       %s\n", a.out.c_str());
+  std::fprintf(summary, "  wrote       %s\n", a.out.c_str());
 }
 
 void setup_identify(CLI::App& app) {
@@ -104,7 +108,10 @@ void setup_identify(CLI::App& app) {
                   "Rig log with time_s, command_kpa, pressure_kpa, load_n, length_mm (command_kpa "
                   "not needed with --regulator-from)")
       ->required();
-  cmd->add_option("--out", a->out, "Plant file to write (docs/plant-format.md)")->required();
+  cmd->add_option("--out", a->out,
+                  "Plant file to write (docs/plant-format.md; '-': standard output, the summary "
+                  "then goes to stderr)")
+      ->required();
   cmd->add_option("--basis", a->basis, "Number of logistic basis functions of the static map")
       ->capture_default_str();
   cmd->add_option("--max-dead-time-s", a->max_dead_time_s, "Dead-time search range [s]")

@@ -4,6 +4,7 @@
 #include <csignal>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "tool.hpp"
 
@@ -175,7 +176,10 @@ void setup_node(CLI::App& app) {
                       "PLANT.json from `pamctl identify` for the PID's feedforward and gain "
                       "schedule (default: the simulated rig's)");
   control->add_option("--command-kpa", command_kpa, "pressure of --controller constant [kPa]");
-  control->add_option("--log", log_path, "CSV log of every sample, flushed every 0.2 s");
+  control->add_option("--log", log_path,
+                      "CSV log of every sample: it grows in LOG.partial.csv (flushed every 0.2 s) "
+                      "and takes its name when the node stops, so an earlier LOG survives a "
+                      "killed node; '-': standard output (state lines then go to stderr)");
 
 #ifndef PAMCTL_HAVE_FASTDDS
   auto unavailable = [] {
@@ -204,6 +208,11 @@ void setup_node(CLI::App& app) {
   });
   control->callback([] {
     check_duration(ctl_common.duration_s);
+    {
+      std::vector<NamedPath> inputs = {{"--plant", plant_path}, reference_input(reference_spec)};
+      if (estimator_spec != "truth") inputs.push_back({"--estimator", estimator_spec});
+      check_outputs({{"--log", log_path}}, inputs);
+    }
     const auto topts = transport_options(ctl_common);
     const auto dopts = dds_options(ctl_common, "control");
     std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
@@ -254,7 +263,8 @@ void setup_node(CLI::App& app) {
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
       transport::ControlNode node(*bus, *estimator, *controller, settings, reference.get());
-      node.run(stop_signals.flag(), stdout, ctl_common.duration_s);
+      // With the log on standard output, the node's state lines go to stderr.
+      node.run(stop_signals.flag(), log_path == "-" ? stderr : stdout, ctl_common.duration_s);
     }
     bus.reset();
   });

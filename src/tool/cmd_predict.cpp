@@ -38,6 +38,7 @@ Dataset read_for_model(const std::string& path, const Estimator& model,
 }
 
 void run_predict(const PredictArgs& a) {
+  check_outputs({{"--out", a.out}}, {{"--model", a.model}, {"--data", a.data}});
   const auto model = load_estimator(a.model);
   Dataset data = read_for_model(a.data, *model, a.model, model->input_names());
   const auto targets = model->target_names();
@@ -56,7 +57,8 @@ void setup_predict(CLI::App& app) {
   CLI::App* c = app.add_subcommand("predict", "Add the estimates of a model to a rig log");
   c->add_option("--model", a->model, "model file (JSON)")->required()->check(CLI::ExistingFile);
   c->add_option("--data", a->data, "rig log to estimate")->required()->check(CLI::ExistingFile);
-  c->add_option("--out", a->out, "rig log to write, with a <target>_est column per target")
+  c->add_option("--out", a->out,
+                "rig log to write, with a <target>_est column per target ('-': standard output)")
       ->required();
   c->footer(
       "Rows whose inputs leave the model's plausible range (input_range) are extrapolated\n"

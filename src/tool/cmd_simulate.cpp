@@ -20,6 +20,7 @@ struct SimulateArgs {
 };
 
 void run_simulate(const SimulateArgs& args) {
+  check_outputs({{"--out", args.out}}, {});  // before any work: a bad --out wastes none
   const ProtocolSet set = protocol_set_from_string(args.protocol);
   SimulateOptions options;
   options.seed = args.seed;
@@ -46,7 +47,7 @@ void setup_simulate(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--rate-hz", args->rate_hz, "Output sample rate [Hz], (0, 1000]")
       ->capture_default_str();
-  cmd->add_option("--out", args->out, "Output rig-log CSV file")->required();
+  cmd->add_option("--out", args->out, "Output rig-log CSV file ('-': standard output)")->required();
   cmd->callback([args] { run_simulate(*args); });
 }
 

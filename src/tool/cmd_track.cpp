@@ -123,7 +123,19 @@ double mpc_grid_step_s(const char* option, double rate_hz, double requested_s) {
 
 namespace {
 
+// The files `track` reads: a model, a plant file, a reference CSV (not the built-in names).
+std::vector<NamedPath> track_inputs(const TrackArgs& a) {
+  std::vector<NamedPath> in;
+  if (a.estimator != "truth") in.push_back({"--estimator", a.estimator});
+  in.push_back({"--plant", a.plant});
+  in.push_back(reference_input(a.reference));
+  return in;
+}
+
 void run_track(const TrackArgs& a) {
+  check_outputs({{"--out", a.out}}, track_inputs(a));  // before any work
+  // With the log on standard output, the summary goes to stderr.
+  std::FILE* const summary_out = a.out == "-" ? stderr : stdout;
   if (a.controller != "pid" && a.controller != "mpc")
     throw UsageError("--controller: expected pid or mpc, got '" + a.controller + "'");
   if (a.format != "text" && a.format != "json")
@@ -189,7 +201,9 @@ void run_track(const TrackArgs& a) {
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
   if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
-  write_rig_log(a.out, log);
+  // Stopped: an earlier log at --out stays; the partial one goes beside it.
+  const std::string log_path = stopped ? interrupted_output(a.out) : a.out;
+  write_rig_log(log_path, log);
   // From here a signal only makes the exit status say the run was stopped.
   const auto finish = [&] {
     std::fflush(stdout);
@@ -198,6 +212,9 @@ void run_track(const TrackArgs& a) {
       std::fprintf(stderr,
                    "track: stopped by %s after %zu of %zu ticks; log and summary cover them\n",
                    stop_signals.signal_name(), s.ticks, ticks);
+      if (log_path != a.out)
+        std::fprintf(stderr, "track: interrupted: %s keeps the earlier log; this run's is in %s\n",
+                     a.out.c_str(), log_path.c_str());
       std::fflush(stderr);
       std::exit(stop_signals.exit_code());  // the shell's status for a process ended by it
     }
@@ -227,37 +244,40 @@ void run_track(const TrackArgs& a) {
       steps.push_back(step);
     }
     j["steps"] = steps;
-    j["log"] = a.out;
+    j["log"] = log_path;
     j["interrupted"] = stopped;
-    std::cout << j.dump(2) << "\n";
-    std::cout.flush();
+    std::fprintf(summary_out, "%s\n", j.dump(2).c_str());
     finish();
     return;
   }
-  std::printf("track: %s controller, %s estimator, %s reference, load %.2f N, %.0f s at %g Hz\n",
-              a.controller.c_str(), std::string(estimator->kind()).c_str(),
-              std::string(reference->kind()).c_str(), a.load_n, a.duration_s, a.rate_hz);
-  std::printf("  tracking RMSE    %.3f mm (true length vs reference)\n", s.tracking_rmse_mm);
-  std::printf("  estimation RMSE  %.3f mm\n", s.estimation_rmse_mm);
-  std::printf("  max error        %.3f mm\n", s.max_error_mm);
-  std::printf("  saturation       %.1f s\n", s.saturation_s);
-  std::printf("  solve time       median %.3f ms, p99 %.3f ms, max %.3f ms", s.solve_ms_median,
-              s.solve_ms_p99, s.solve_ms_max);
+  std::fprintf(summary_out,
+               "track: %s controller, %s estimator, %s reference, load %.2f N, %.0f s at %g Hz\n",
+               a.controller.c_str(), std::string(estimator->kind()).c_str(),
+               std::string(reference->kind()).c_str(), a.load_n, a.duration_s, a.rate_hz);
+  std::fprintf(summary_out, "  tracking RMSE    %.3f mm (true length vs reference)\n",
+               s.tracking_rmse_mm);
+  std::fprintf(summary_out, "  estimation RMSE  %.3f mm\n", s.estimation_rmse_mm);
+  std::fprintf(summary_out, "  max error        %.3f mm\n", s.max_error_mm);
+  std::fprintf(summary_out, "  saturation       %.1f s\n", s.saturation_s);
+  std::fprintf(summary_out, "  solve time       median %.3f ms, p99 %.3f ms, max %.3f ms",
+               s.solve_ms_median, s.solve_ms_p99, s.solve_ms_max);
   if (std::isfinite(mpc_dt_s) && mpc_dt_s * a.rate_hz > 1.5)
-    std::printf(" (one solve per %g s grid step)", mpc_dt_s);
-  std::printf("\n");
+    std::fprintf(summary_out, " (one solve per %g s grid step)", mpc_dt_s);
+  std::fprintf(summary_out, "\n");
   if (s.fallback_ticks || s.safety_ticks)
-    std::printf("  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks, s.safety_ticks);
+    std::fprintf(summary_out, "  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks,
+                 s.safety_ticks);
   if (!s.steps.empty()) {
-    std::printf("  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
-                s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
-    std::printf(
-        "  estimate steps   max overshoot %.3f mm, max 2%% settling %.2f s (what the "
-        "controller sees)\n",
-        s.max_estimate_overshoot_mm, s.max_estimate_settling_s);
+    std::fprintf(summary_out,
+                 "  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
+                 s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
+    std::fprintf(summary_out,
+                 "  estimate steps   max overshoot %.3f mm, max 2%% settling %.2f s (what the "
+                 "controller sees)\n",
+                 s.max_estimate_overshoot_mm, s.max_estimate_settling_s);
   }
-  std::printf("  log              %s\n", a.out.c_str());
-  if (stopped) std::printf("  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
+  std::fprintf(summary_out, "  log              %s\n", log_path.c_str());
+  if (stopped) std::fprintf(summary_out, "  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
   finish();
 }
 
@@ -306,7 +326,9 @@ void setup_track(CLI::App& app) {
   g->add_option("--frozen-inputs", a->frozen_inputs,
                 "Inputs the frozen check watches (default: fiber; pressure reads 0 kPa at rest)")
       ->delimiter(',');
-  cmd->add_option("--out", a->out, "Per-tick log (CSV)")->required();
+  cmd->add_option("--out", a->out,
+                  "Per-tick log (CSV; '-': standard output, the summary then goes to stderr)")
+      ->required();
   cmd->footer(
       "Log: the loop's columns (time_s, reference_mm, length_mm, length_est_mm, command_kpa,\n"
       "pressure_kpa, fiber, load_n, solve_ms, status) plus estimate_status, the estimator's own\n"
@@ -315,7 +337,9 @@ void setup_track(CLI::App& app) {
       "vents (docs/controllers.md).\n"
       "SIGINT / SIGTERM: the loop stops after the current tick, the partial log is written\n"
       "(metadata interrupted=SIGINT|SIGTERM) and the summary so far printed (json:\n"
-      "\"interrupted\": true); exit 130 / 143. A second signal ends the process at once.");
+      "\"interrupted\": true); exit 130 / 143. An existing --out is kept: the partial log then\n"
+      "goes beside it, LOG.interrupted.csv (stderr says where). A second signal ends the\n"
+      "process at once.");
   cmd->callback([a, cmd] {
     a->checks_given = cmd->count("--no-range-check") + cmd->count("--frozen-after-s") +
                           cmd->count("--frozen-resolution") + cmd->count("--frozen-inputs") >

@@ -50,6 +50,11 @@ std::string format_num(double v, const char* fmt) {
 }
 
 void run_train(const TrainArgs& a) {
+  {
+    std::vector<NamedPath> inputs;
+    for (const auto& d : a.data) inputs.push_back({"--data", d});
+    check_outputs({{"--out", a.out}, {"--log", a.log}}, inputs);  // before any epoch runs
+  }
   const EstimatorKind kind = parse_estimator_kind(a.model);
   TrainSettings s;
   if (a.preset == "paper")
@@ -94,11 +99,14 @@ void run_train(const TrainArgs& a) {
   // far; a second Ctrl-C ends the process at once. Linear fits are not interruptible.
   std::optional<StopSignals> stop_signals;
   const std::string unit = unit_from_name(s.targets.front());
-  // The log is rewritten atomically after every epoch: whenever the process stops (Ctrl-C,
-  // kill), the file on disk is a complete CSV of the epochs done. Linear fits have no epochs:
-  // their log is the header only.
+  // A log file grows in partial_path(--log), rewritten atomically after every epoch: whenever
+  // the process stops (Ctrl-C, kill), that file is a complete CSV of the epochs done, and an
+  // earlier log at --log is untouched until the run ends. A stream (`-`, a device, a FIFO)
+  // gets the whole log once at the end. Linear fits have no epochs: their log is the header.
   TrainingLog log(s.targets.front());
-  if (!a.log.empty()) log.write(a.log);
+  const bool log_to_file = !a.log.empty() && resolve_output(a.log).kind != OutputKind::kStream;
+  const std::string growing_log = log_to_file ? partial_path(a.log) : std::string();
+  if (log_to_file) log.write(growing_log);
   if (kind != EstimatorKind::kLinear) {
     progress = std::make_unique<Progress>("train " + a.model, static_cast<std::size_t>(s.epochs));
     s.on_epoch = [&](const EpochProgress& e) {
@@ -106,12 +114,10 @@ void run_train(const TrainArgs& a) {
                           format_num(e.val_rmse, "%.3f") + (unit.empty() ? "" : " " + unit) +
                           "  lr " + format_num(e.lr, "%.2g") + (e.best ? "  *" : "");
       progress->update(static_cast<std::size_t>(e.epoch), extra);
-      if (!a.log.empty()) {
-        log.append(e);
-        log.write(a.log);
-      }
+      if (!a.log.empty()) log.append(e);
+      if (log_to_file) log.write(growing_log);
     };
-    stop_signals.emplace(std::initializer_list<int>{SIGINT});
+    stop_signals.emplace(std::initializer_list<int>{SIGINT, SIGTERM});
     s.stop = &stop_signals->flag();
   }
   TrainSummary summary;
@@ -121,9 +127,16 @@ void run_train(const TrainArgs& a) {
   // An interrupted or early-stopped run ends the bar where it stopped, not at the planned end.
   if (progress && summary.epochs_run == s.epochs) progress->finish();
   progress.reset();
-  model->save(a.out);
+  // Interrupted: an earlier model (or log) at the output stays; the best weights so far go
+  // beside it (interrupted_output()).
+  const std::string out = summary.interrupted ? interrupted_output(a.out) : a.out;
+  model->save(out);
+  if (log_to_file)
+    finish_growing_output(growing_log, summary.interrupted ? interrupted_output(a.log) : a.log);
+  else if (!a.log.empty())
+    log.write(a.log);
   std::ostringstream msg;
-  msg << "train: wrote " << a.out << " (" << a.model;
+  msg << "train: wrote " << out << " (" << a.model;
   if (kind != EstimatorKind::kLinear) {
     msg << ", " << summary.epochs_run << " epochs, best epoch " << summary.best_epoch
         << ", validation RMSE " << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
@@ -132,6 +145,11 @@ void run_train(const TrainArgs& a) {
   }
   msg << ", " << format_num(summary.elapsed_s, "%.1f") << " s)";
   std::fprintf(stderr, "%s\n", msg.str().c_str());
+  if (out != a.out)
+    std::fprintf(stderr,
+                 "train: interrupted: %s keeps the earlier model; the best weights so far are in "
+                 "%s\n",
+                 a.out.c_str(), out.c_str());
   // Interrupted: the files are complete, but the training did not run to its end; scripts see
   // the shell's usual status for SIGINT (128 + 2).
   if (summary.interrupted) {
@@ -149,7 +167,7 @@ void setup_train(CLI::App& app) {
   c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")
       ->required()
       ->check(CLI::ExistingFile);
-  c->add_option("--out", a->out, "model file to write (JSON)")->required();
+  c->add_option("--out", a->out, "model file to write (JSON; '-': standard output)")->required();
   c->add_option("--preset", a->preset, "paper (Table 1, default) or fast");
   c->add_option("--epochs", a->epochs, "training epochs");
   c->add_option("--batch", a->batch, "minibatch size");
@@ -166,11 +184,14 @@ void setup_train(CLI::App& app) {
       ->delimiter(',');
   c->add_option("--target", a->targets, "target columns (default length_mm)")->delimiter(',');
   c->add_option("--log", a->log,
-                "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best), "
-                "complete after every epoch");
+                "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best); "
+                "while training it is L.partial.csv, complete after every epoch");
   c->footer(
-      "Ctrl-C (SIGINT) stops mlp / lstm training after the current batch: the model (best\n"
-      "weights so far) and the log are written, exit 130. A second Ctrl-C ends it at once.");
+      "Ctrl-C (SIGINT) or SIGTERM stops mlp / lstm training after the current batch: the\n"
+      "model (best weights so far) and the log are written, exit 130 / 143. An existing --out\n"
+      "(or --log) is kept: the interrupted model then goes beside it, M.interrupted.json (stderr\n"
+      "says where). A second signal ends it at once. The log grows in L.partial.csv and takes\n"
+      "its name when training ends.");
   c->callback([a] { run_train(*a); });
 }
 

@@ -115,6 +115,16 @@ void StopSignals::restore() noexcept {
   for (int i = 0; i < count_; ++i) sigaction(signals_[i], &previous_[i], nullptr);
 }
 
+std::string interrupted_output(const std::string& path) {
+  return holds_result(path) ? interrupted_path(path) : path;
+}
+
+NamedPath reference_input(const std::string& spec) {
+  for (const char* builtin : {"step", "triangle", "sine", "random", "smooth-random"})
+    if (spec == builtin) return {"--reference", ""};
+  return {"--reference", spec};
+}
+
 bool register_command(const char* name, SetupFn setup) {
   registry().emplace_back(name, setup);
   return true;

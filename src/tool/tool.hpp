@@ -16,6 +16,7 @@
 
 #include <CLI/CLI.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/file_io.hpp>
 
 namespace pamctl {
 class Dataset;
@@ -80,6 +81,17 @@ void warn_slower_than_trained(const char* command, const std::string& model_path
 /// 10 Hz). Throws UsageError naming the option unless the step is a whole multiple of the loop
 /// period (to 1e-6) and at most 10 s. MpcSettings::dt_s.
 double mpc_grid_step_s(const char* option, double rate_hz, double requested_s);
+
+/// Where a command stopped by a signal writes its result for the output `path`: `path` itself
+/// when it holds no earlier result (a new file, `-`, a device or FIFO), else beside it at
+/// interrupted_path(path) ("model.json" -> "model.interrupted.json"), so that a good result of
+/// an earlier run is never replaced by an interrupted one (docs/errors.md, "Data safety").
+std::string interrupted_output(const std::string& path);
+
+/// The input file a `--reference` value names, for check_outputs(): {"--reference", spec} for
+/// a CSV file, an empty path for the built-in references (step, triangle, sine, random,
+/// smooth-random).
+NamedPath reference_input(const std::string& spec);
 
 /// Graceful stop on SIGINT / SIGTERM for one long-running command (`train`, `track`, the
 /// nodes). While an instance lives, the first of the given signals only raises a flag that the

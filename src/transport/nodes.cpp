@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <pamctl/error.hpp>
+#include <pamctl/file_io.hpp>
 
 #include "message_queue.hpp"
 
@@ -180,10 +181,20 @@ class ControlNode::Log {
   }
 
  public:
+  // A file log grows in partial_path(path) and is renamed over `path` when the node stops, so
+  // an earlier log at `path` survives a node that is killed or fails; `-`, a device or a FIFO
+  // is written in place as the rows come (file_io.hpp).
   explicit Log(const std::string& path) : path_(path), rows_(1 << 16) {
-    file_ = std::fopen(path.c_str(), "w");
+    const OutputTarget target = resolve_output(path);  // IoError names the path and the reason
+    if (target.kind == OutputKind::kStream) {
+      file_ = path == "-" ? stdout : std::fopen(target.resolved.c_str(), "w");
+    } else {
+      partial_ = partial_path(path);
+      file_ = std::fopen(partial_.c_str(), "w");
+    }
     if (!file_)
-      throw IoError("cannot open the control log '" + path + "': " + std::strerror(errno));
+      throw IoError("cannot open the control log '" + (partial_.empty() ? path : partial_) +
+                    "': " + std::strerror(errno));
     std::fprintf(file_,
                  "# source=pamctl node control\n"
                  "time_s,seq,reference_mm,length_mm,length_est_mm,command_kpa,pressure_kpa,fiber,"
@@ -209,8 +220,17 @@ class ControlNode::Log {
     }
     cv_.notify_all();
     if (writer_.joinable()) writer_.join();
-    std::fclose(file_);
+    if (file_ == stdout)
+      std::fflush(file_);
+    else
+      std::fclose(file_);
     file_ = nullptr;
+    if (partial_.empty()) return;
+    try {
+      finish_growing_output(partial_, path_);
+    } catch (const std::exception& e) {  // not the real-time path: the node is stopping
+      std::fprintf(stderr, "control: warning: %s\n", e.what());
+    }
   }
 
  private:
@@ -248,6 +268,7 @@ class ControlNode::Log {
   }
 
   std::string path_;
+  std::string partial_;  // empty for a stream
   std::FILE* file_ = nullptr;
   std::mutex mutex_;
   std::condition_variable cv_;

@@ -22,3 +22,12 @@ endif()
 pamctl_add_test(test_track_checks SOURCES test_track_checks.cpp
                 LIBS pamctl_estimators pamctl_core nlohmann_json::nlohmann_json)
 add_dependencies(test_track_checks pamctl_tool)
+
+# Data safety: outputs that are inputs, special files, symlinks, hard links, `-`, missing folders
+# and signals during every long command (docs/errors.md, "Data safety").
+pamctl_add_test(test_data_safety SOURCES test_data_safety.cpp
+                LIBS pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_data_safety pamctl_tool)
+if(TARGET pamctl_transport_fastdds)
+  target_compile_definitions(test_data_safety PRIVATE PAMCTL_TEST_FASTDDS=1)
+endif()

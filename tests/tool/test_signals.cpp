@@ -52,7 +52,13 @@ TEST_F(Signals, TrackStoppedAtAnyMomentWritesThePartialLogAndTheSummary) {
   int partial = 0;
   for (int k = 0; k < 10; ++k) {
     const std::string where = "moment " + std::to_string(k);
-    write_text(out, old_text);
+    // Every other run finds an earlier log at --out: it is kept, and the partial log goes
+    // beside it (docs/errors.md, "Data safety"); else the partial log is --out itself.
+    const bool earlier = k % 4 < 2;
+    const std::string written = earlier ? p("log.interrupted.csv") : out;
+    fs::remove(out);
+    fs::remove(p("log.interrupted.csv"));
+    if (earlier) write_text(out, old_text);
     const int sig = k % 2 == 0 ? SIGINT : SIGTERM;
     ChildProcess run(cmd);
     std::this_thread::sleep_for(std::chrono::milliseconds(k * k * 25));  // 0 ... 2 s
@@ -61,16 +67,24 @@ TEST_F(Signals, TrackStoppedAtAnyMomentWritesThePartialLogAndTheSummary) {
     ASSERT_TRUE(code.has_value()) << where;
     const std::string output = all_output(run);
     EXPECT_EQ(*code, 128 + sig) << where << ": " << output;
-    EXPECT_EQ(entries(), std::vector<std::string>{"log.csv"}) << where;
-    const std::string now = slurp(out);
-    if (now == old_text) {
+    if (earlier) {
+      EXPECT_EQ(slurp(out), old_text) << where << ": the earlier log was replaced";
+    }
+    if (!fs::exists(written)) {
       // Ended before the handler was in place: nothing was written.
       EXPECT_EQ(output.find("track: stopped by"), std::string::npos) << where;
+      EXPECT_EQ(entries(),
+                earlier ? std::vector<std::string>{"log.csv"} : std::vector<std::string>{})
+          << where;
       continue;
     }
+    EXPECT_EQ(entries(), earlier ? (std::vector<std::string>{"log.csv", "log.interrupted.csv"})
+                                 : std::vector<std::string>{"log.csv"})
+        << where;
+    const std::string now = slurp(written);
     ++partial;
     ASSERT_EQ(now.back(), '\n') << where << ": the last row is cut";
-    const Dataset log = read_rig_log(out, RigLogReadOptions{{"time_s"}});
+    const Dataset log = read_rig_log(written, RigLogReadOptions{{"time_s"}});
     EXPECT_EQ(log.meta("interrupted"), sig == SIGINT ? "SIGINT" : "SIGTERM") << where;
     EXPECT_EQ(static_cast<long>(log.rows()), stopped_after_ticks(output))
         << where << ": " << output;

@@ -469,8 +469,10 @@ TEST_F(ToolBadInput, OutputErrorsKeepTheExistingFile) {
   const std::string track =
       "track --controller pid --estimator truth --reference step --load-n 1.7 --duration-s 60 "
       "--out ";
+  // Found before the run (docs/errors.md, "Data safety").
   expect_refused("missing folder", track + p("no/such/log.csv"),
-                 "cannot write '" + p("no/such/log.csv") + "'", {"No such file or directory"});
+                 "--out: cannot write '" + p("no/such/log.csv") + "'",
+                 {"the folder '" + p("no/such") + "' does not exist"});
   write_text(p("log.csv"), "previous contents\n");
   const ToolResult full = run(track + p("log.csv"), "trap '' XFSZ; ulimit -f 16; ");
   EXPECT_EQ(full.code, 2) << full.err;

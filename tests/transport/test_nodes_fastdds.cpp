@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include <pamctl/file_io.hpp>
 #include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
 
@@ -173,15 +174,17 @@ TEST(NodesOverFastDds, ControlLogIsFlushedWhileRunningAndCompleteAfterSigint) {
   ChildProcess control(control_cmd(kDomainLog, log));
   ASSERT_TRUE(control.wait_line("control: control_running", 15s)) << control.output();
   std::this_thread::sleep_for(1500ms);
-  auto count_rows = [&] {
-    std::ifstream in(log);
+  // While the node runs its log grows beside its path (pamctl::partial_path), and takes the
+  // path when the node stops.
+  auto count_rows = [&](const std::string& path) {
+    std::ifstream in(path);
     std::string line;
     int rows = 0;
     while (std::getline(in, line))
       if (!line.empty() && line[0] != '#' && line.rfind("time_s", 0) != 0) ++rows;
     return rows;
   };
-  const int rows_running = count_rows();
+  const int rows_running = count_rows(pamctl::partial_path(log));
   EXPECT_GE(rows_running, 8) << "less than 1 s of rows on disk after 1.5 s of control";
   // Interrupt just after a sample, well inside the 0.2 s flush interval: its row is only on
   // disk if stopping drains the log.
@@ -192,7 +195,8 @@ TEST(NodesOverFastDds, ControlLogIsFlushedWhileRunningAndCompleteAfterSigint) {
   const auto summary = control.wait_line("control: summary: samples=", 1s);
   ASSERT_TRUE(summary) << control.output();
   const int samples = std::stoi(summary->text.substr(summary->text.find("samples=") + 8));
-  EXPECT_EQ(count_rows(), samples) << "every sample handled is in the log";
+  EXPECT_EQ(count_rows(log), samples) << "every sample handled is in the log";
+  EXPECT_FALSE(std::ifstream(pamctl::partial_path(log)).good()) << "the partial log was left";
   rig.signal(SIGINT);
   EXPECT_EQ(rig.wait_exit(10s), 0);
   std::remove(log.c_str());

@@ -20,6 +20,7 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/file_io.hpp>
 #include <pamctl/simulator.hpp>
 
 #include "child_process.hpp"
@@ -99,7 +100,7 @@ void compare_tracking(const std::string& kind, int domain) {
   std::vector<LogRow> rows;
   while (std::chrono::steady_clock::now() < end) {
     std::this_thread::sleep_for(500ms);
-    rows = read_log(log);
+    rows = read_log(pamctl::partial_path(log));  // the log grows there while the node runs
     if (!rows.empty() && rows.back().time_s >= kDurationS) break;
   }
   control.signal(SIGINT);

@@ -41,10 +41,15 @@ import math
 import os
 import re
 import sys
-import tempfile
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
+
+try:
+    from .output import check_outputs, write_output
+except ImportError:  # run as a script: python3 convert.py ...
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from pamctl.output import check_outputs, write_output
 
 FORMAT_NAME = "pamctl-model"
 FORMAT_VERSION = 1
@@ -463,17 +468,9 @@ def dumps(doc: Mapping[str, Any]) -> str:
 
 
 def save(doc: Mapping[str, Any], path: str) -> None:
-    """Writes the model file atomically (temporary file beside `path`, then rename)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".pamctl-model-", dir=folder)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(dumps(doc))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Writes the model file by pamctl's data-safety rules (pamctl.output.write_output: a file
+    is replaced atomically, a symlink followed, `-` is standard output)."""
+    write_output(path, dumps(doc))
 
 
 def _main(argv: Optional[Sequence[str]] = None) -> int:
@@ -490,6 +487,12 @@ def _main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--sample-period-s", type=float,
                    help="sample period of the training data [s]; a faster stream is decimated to it")
     a = p.parse_args(argv)
+    try:  # before any work, as every pamctl command
+        check_outputs([("--out", a.out)], [("weights", a.weights), ("--config", a.config),
+                                           ("--normalisation", a.normalisation)])
+    except OSError as e:
+        print(f"convert: {e}", file=sys.stderr)
+        return 2
     norm = {}
     if a.normalisation:
         with open(a.normalisation) as f:

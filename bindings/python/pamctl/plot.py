@@ -26,13 +26,15 @@ Command line (writes one PNG; ``NAME=path`` names a curve, a bare path is named 
 
 import argparse
 import csv
+import io
 import os
 import sys
-import tempfile
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
+
+from .output import check_outputs, write_output
 
 __all__ = [
     "Table", "read_table", "runs", "estimation", "hysteresis", "fiber", "tracking", "training",
@@ -195,18 +197,12 @@ def rmse(estimate, actual):
 
 
 def save(fig, output, dpi=130):
-    """Writes `fig` as a PNG atomically (temporary file in the same folder, then rename)."""
+    """Writes `fig` as a PNG by pamctl's data-safety rules (pamctl.output.write_output: a file
+    is replaced atomically, a symlink followed, a device or FIFO written in place)."""
     output = os.fspath(output)
-    folder = os.path.dirname(os.path.abspath(output))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".png", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format="png", dpi=dpi)
-        os.replace(tmp, output)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    write_output(output, buf.getvalue())
     return output
 
 
@@ -521,6 +517,10 @@ def main(argv=None):
     a = parser.parse_args(argv)
 
     try:
+        # Before any work, as every pamctl command: the figure never replaces an input.
+        check_outputs([("--output", a.output)],
+                      [("file", f.split("=", 1)[-1]) for f in a.files] +
+                      [("file", f) for f in a.files])
         if a.kind in ("hysteresis", "fiber"):
             if len(a.files) != 1:
                 parser.error("%s takes one rig log" % a.kind)

@@ -30,11 +30,11 @@ import json
 import os
 import re
 import sys
-import tempfile
 
 import numpy as np
 
 from . import plot
+from .output import write_output
 
 # The paper's numbers [mm], for side-by-side reading (Tables 2 and 3, Section 3.2).
 PAPER_TABLE2 = {"lstm": (0.43, 0.41, 0.83), "mlp": (0.82, 1.04, 0.93),
@@ -360,10 +360,7 @@ def write_report(out_dir, dpi=110, seen_set="train", new_set="test", manual_set=
                ", ".join("`%s`" % m for m in r.missing) + ".\n")
 
     report = os.path.join(out_dir, "report.md")
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-report-", suffix=".md", dir=out_dir)
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write("\n".join(r.md).rstrip() + "\n")
-    os.replace(tmp, report)
+    write_output(report, "\n".join(r.md).rstrip() + "\n")
     return report, r.figures, r.missing
 
 

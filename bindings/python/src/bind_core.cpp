@@ -222,7 +222,9 @@ void bind_core(py::module_& m) {
            "Appends all rows of `other` (same columns, same kinds).")
       .def(
           "write", [](const Dataset& d, const std::string& path) { write_rig_log(path, d); },
-          py::arg("path"), "Writes the dataset as a rig log, atomically (IoError).")
+          py::arg("path"),
+          "Writes the dataset as a rig log through write_output() (atomically for a file; "
+          "IoError).")
       .def_static(
           "read",
           [](const std::string& path, const py::object& required, const py::object& max_line) {
@@ -260,9 +262,31 @@ void bind_core(py::module_& m) {
         "The dataset as rig-log text (what write_rig_log writes); DataError for data the "
         "format cannot hold.");
   m.def("write_rig_log", &write_rig_log, py::arg("path"), py::arg("data"),
-        "Writes a dataset as a rig log atomically: on failure (IoError) nothing is changed.");
+        "Writes a dataset as a rig log through write_output(): on failure (IoError) nothing is "
+        "changed.");
+  m.def("write_output", &write_output, py::arg("path"), py::arg("contents"),
+        "Writes `contents` to `path` by pamctl's data-safety rules (docs/errors.md): a file is "
+        "replaced atomically (temporary file + rename), a symlink is followed and its target "
+        "replaced, a device, FIFO or socket is written in place, '-' is standard output; a "
+        "folder, block device, dangling symlink or hard-linked file is refused (IoError).");
+  m.def(
+      "check_outputs",
+      [](const std::vector<std::pair<std::string, std::string>>& outputs,
+         const std::vector<std::pair<std::string, std::string>>& inputs) {
+        const auto named = [](const std::vector<std::pair<std::string, std::string>>& v) {
+          std::vector<NamedPath> out;
+          for (const auto& [option, path] : v) out.push_back({option, path});
+          return out;
+        };
+        check_outputs(named(outputs), named(inputs));
+      },
+      py::arg("outputs"), py::arg("inputs"),
+      "Checks a program's outputs before it does any work, as every pamctl command does: "
+      "`outputs` and `inputs` are lists of (option, path); IoError when an output cannot be "
+      "written safely, is one of the inputs (same file by path, symlink or hard link) or "
+      "repeats another output. Empty paths are skipped.");
   m.def("write_file_atomically", &write_file_atomically, py::arg("path"), py::arg("contents"),
-        "Writes `contents` to `path` through a temporary file and a rename (IoError).");
+        "The former name of write_output() (same behaviour).");
 }
 
 }  // namespace pamctl::python

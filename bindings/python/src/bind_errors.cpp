@@ -1,6 +1,6 @@
 // pamctl::Error and its subclasses as Python exceptions: pamctl.Error (an Exception) with
-// DataError, ModelError, ConfigError and IoError under it, carrying the C++ message and the
-// structured fields (file, line, column, field) as attributes.
+// DataError, ModelError, ConfigError and IoError (also an OSError) under it, carrying the C++
+// message and the structured fields (file, line, column, field) as attributes.
 #include <pamctl/error.hpp>
 
 #include "common.hpp"
@@ -43,8 +43,14 @@ void bind_errors(py::module_& m) {
                                "field.");
   config_error_type =
       make_type(m, "ConfigError", error_type, "An invalid setting. Attribute: field.");
-  io_error_type = make_type(m, "IoError", error_type,
-                            "An output file could not be written; nothing in place changed.");
+  // Also an OSError, so that `except OSError` around file writing catches it as it catches
+  // Python's own write errors.
+  PyObject* io_bases = PyTuple_Pack(2, error_type, PyExc_OSError);
+  if (!io_bases) throw py::error_already_set();
+  io_error_type = make_type(m, "IoError", io_bases,
+                            "An output file could not be written; nothing in place changed. "
+                            "A pamctl.Error and an OSError.");
+  Py_DECREF(io_bases);
 
   py::register_exception_translator([](std::exception_ptr p) {
     try {

@@ -205,9 +205,7 @@ void bind_training(py::module_& m) {
                              "arrays with one entry per epoch (empty for linear).")
       .def(
           "write_log",
-          [](const TrainReport& r, const std::string& path) {
-            write_file_atomically(path, history_csv(r));
-          },
+          [](const TrainReport& r, const std::string& path) { write_output(path, history_csv(r)); },
           py::arg("path"),
           "Writes the history as CSV (epoch, train_loss, val_loss, val_rmse_<unit>, lr, "
           "elapsed_s, best), the training log `python3 -m pamctl.plot training` reads.");
@@ -325,7 +323,7 @@ void bind_training(py::module_& m) {
           model = train_estimator(k, data, s, &rep->summary);
         }
         PendingError::rethrow_if_any();
-        if (!log.is_none()) write_file_atomically(log.cast<std::string>(), history_csv(*rep));
+        if (!log.is_none()) write_output(log.cast<std::string>(), history_csv(*rep));
         return py::make_tuple(std::shared_ptr<ModelEstimator>(std::move(model)), std::move(report));
       },
       py::arg("kind"), py::arg("data"), py::arg("settings") = py::none(), py::kw_only(),

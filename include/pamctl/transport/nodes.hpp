@@ -106,7 +106,10 @@ struct ControlNodeSettings {
   /// Reference preview handed to the controller, <= 10000; at least
   /// Controller::preview_ticks() at the period whatever is set here.
   std::size_t preview_ticks = 20;
-  std::string log_path;  ///< CSV log of every sample (empty: none), flushed every 0.2 s
+  /// CSV log of every sample (empty: none). A file grows in partial_path(log_path) (flushed
+  /// every 0.2 s) and is renamed over `log_path` when the node stops, so an earlier log there
+  /// is replaced only by a complete one; `-`, a device or a FIFO is written as the rows come.
+  std::string log_path;
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
 };

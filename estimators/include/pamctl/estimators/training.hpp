@@ -119,7 +119,7 @@ class TrainingLog {
   void append(const EpochProgress& epoch);
   /// The whole CSV so far (header first).
   const std::string& text() const noexcept { return text_; }
-  /// Writes the CSV so far to `path` atomically (pamctl::write_file_atomically), so that the
+  /// Writes the CSV so far to `path` atomically (pamctl::write_output), so that the
   /// file on disk is always complete, also when the process is stopped between two calls.
   /// Throws IoError if it cannot be written.
   void write(const std::string& path) const;

@@ -58,8 +58,9 @@ struct NamedPath {
 /// Checks the outputs of one command before it does any work: each one resolves
 /// (resolve_output()); none is the same file as one of `inputs` (same resolved path, or same
 /// device and inode: through a symlink or a hard link) or as another output. Inputs that do not
-/// exist are ignored here (their reader names them). Empty paths in either list are skipped
-/// (an option not given). Throws IoError, e.g. "--out 'runs.csv' is the same file as the input
+/// exist are ignored here (their reader names them), and so are empty input paths (an option
+/// not given); an empty output path is refused (list only the outputs that were given). Throws
+/// IoError, e.g. "--out 'runs.csv' is the same file as the input
 /// --data 'runs.csv': pamctl never writes over its inputs; choose another --out".
 void check_outputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs);
 

@@ -295,7 +295,7 @@ OutputTarget resolve_output(const std::string& path) {
 void check_outputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
   std::vector<std::pair<const NamedPath*, Identity>> seen;
   for (const NamedPath& out : outputs) {
-    if (out.path.empty()) continue;
+    if (out.path.empty()) throw IoError(out.option + ": the path is empty; expected a file name");
     const Identity oid = out.path == "-" ? Identity{} : identify(out.path);
     for (const NamedPath& in : inputs) {
       if (in.path.empty() || in.path == "-") continue;

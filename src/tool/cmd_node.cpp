@@ -211,7 +211,7 @@ void setup_node(CLI::App& app) {
     {
       std::vector<NamedPath> inputs = {{"--plant", plant_path}, reference_input(reference_spec)};
       if (estimator_spec != "truth") inputs.push_back({"--estimator", estimator_spec});
-      check_outputs({{"--log", log_path}}, inputs);
+      if (!log_path.empty()) check_outputs({{"--log", log_path}}, inputs);
     }
     const auto topts = transport_options(ctl_common);
     const auto dopts = dds_options(ctl_common, "control");

@@ -53,7 +53,9 @@ void run_train(const TrainArgs& a) {
   {
     std::vector<NamedPath> inputs;
     for (const auto& d : a.data) inputs.push_back({"--data", d});
-    check_outputs({{"--out", a.out}, {"--log", a.log}}, inputs);  // before any epoch runs
+    std::vector<NamedPath> outputs = {{"--out", a.out}};
+    if (!a.log.empty()) outputs.push_back({"--log", a.log});
+    check_outputs(outputs, inputs);  // before any epoch runs
   }
   const EstimatorKind kind = parse_estimator_kind(a.model);
   TrainSettings s;

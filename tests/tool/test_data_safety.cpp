@@ -300,6 +300,12 @@ TEST_F(DataSafety, AMissingFolderIsFoundBeforeAnyWork) {
                  {"--log", "does not exist"});
 }
 
+TEST_F(DataSafety, AnEmptyOutputPathIsRefusedBeforeAnyWork) {
+  expect_refused("simulate --protocol manual --out ''", {"--out", "the path is empty"});
+  expect_refused("train --model linear --data " + p("data.csv") + " --out ''",
+                 {"--out", "the path is empty"});
+}
+
 TEST_F(DataSafety, AnUnwritableFolderIsFoundBeforeAnyWork) {
   if (::geteuid() == 0) GTEST_SKIP() << "root writes into any folder";
   fs::create_directory(p("ro"));

@@ -488,8 +488,8 @@ def _main(argv: Optional[Sequence[str]] = None) -> int:
                    help="sample period of the training data [s]; a faster stream is decimated to it")
     a = p.parse_args(argv)
     try:  # before any work, as every pamctl command
-        check_outputs([("--out", a.out)], [("weights", a.weights), ("--config", a.config),
-                                           ("--normalisation", a.normalisation)])
+        check_outputs([("--out", a.out)], [("weights", a.weights), ("--config", a.config or ""),
+                                           ("--normalisation", a.normalisation or "")])
     except OSError as e:
         print(f"convert: {e}", file=sys.stderr)
         return 2

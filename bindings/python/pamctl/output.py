@@ -146,7 +146,7 @@ def _check_outputs_py(outputs, inputs):
     seen = []
     for option, path in outputs:
         if not path:
-            continue
+            raise OSError("%s: the path is empty; expected a file name" % option)
         try:
             _resolve(path)
         except OSError as e:
@@ -168,8 +168,9 @@ def _check_outputs_py(outputs, inputs):
 
 def check_outputs(outputs, inputs):
     """Checks outputs before any work: lists of (option, path). Raises OSError (the core's
-    IoError is one) when an output cannot be written safely, is one of the inputs (same file by
-    path, symlink or hard link) or repeats another output."""
+    IoError is one) when an output cannot be written safely (an empty path too: list only the
+    outputs given), is one of the inputs (same file by path, symlink or hard link) or repeats
+    another output. Empty or None input paths are skipped (options not given)."""
     outputs = [(o, os.fspath(p) if p is not None else "") for o, p in outputs]
     inputs = [(o, os.fspath(p) if p is not None else "") for o, p in inputs]
     if _core_check_outputs is None:

@@ -284,7 +284,7 @@ void bind_core(py::module_& m) {
       "Checks a program's outputs before it does any work, as every pamctl command does: "
       "`outputs` and `inputs` are lists of (option, path); IoError when an output cannot be "
       "written safely, is one of the inputs (same file by path, symlink or hard link) or "
-      "repeats another output. Empty paths are skipped.");
+      "repeats another output. Empty input paths are skipped (options not given).");
   m.def("write_file_atomically", &write_file_atomically, py::arg("path"), py::arg("contents"),
         "The former name of write_output() (same behaviour).");
 }

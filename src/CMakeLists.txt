@@ -3,6 +3,7 @@
 set(PAMCTL_CORE_SOURCES)
 include(core/sources.cmake)
 include(sim/sources.cmake)
+include(board/sources.cmake)
 pamctl_add_library(pamctl_core core SOURCES ${PAMCTL_CORE_SOURCES})
 target_include_directories(pamctl_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

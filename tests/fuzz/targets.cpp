@@ -7,6 +7,7 @@
 #include <cstring>
 #include <optional>
 
+#include <pamctl/board/protocol.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/training.hpp>
@@ -160,6 +161,55 @@ void plant_file(const std::string& bytes) {
   (void)m.inverse_static_kpa(90.0, 1.5);
 }
 
+// The sensor-board wire protocol (docs/board-protocol.md): bytes from a serial line, fed in
+// the chunks the first byte picks. Every frame the decoder accepts must be a frame the encoders
+// write byte for byte, found as such in the input between two delimiters: no corrupted frame
+// is ever acted on; and every byte is accounted for.
+void board_frames(const std::string& bytes) {
+  if (bytes.empty()) return;
+  const std::size_t chunk = 1 + static_cast<unsigned char>(bytes[0]) % 64;
+  const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data()) + 1;
+  const std::size_t n = bytes.size() - 1;
+  const std::string input(reinterpret_cast<const char*>(data), n);
+  board::FrameDecoder d;
+  board::Frame out[64];
+  std::size_t accepted = 0;
+  for (std::size_t at = 0; at < n; at += chunk) {
+    const std::size_t k = d.feed(data + at, std::min(chunk, n - at), out, 64);
+    for (std::size_t i = 0; i < k; ++i) {
+      const board::Frame& f = out[i];
+      std::uint8_t again[board::kMaxFrameBytes];
+      std::size_t len = 0;
+      switch (f.kind) {
+        case board::Frame::Kind::kSample:
+          len = board::encode_sample(f.seq, f.sample, again);
+          break;
+        case board::Frame::Kind::kHello:
+          len = board::encode_hello(f.seq, f.hello, again);
+          break;
+        case board::Frame::Kind::kConfig:
+          len = board::encode_config(f.seq, f.config, again);
+          break;
+        case board::Frame::Kind::kSetpoint:
+          len = board::encode_setpoint(f.seq, f.setpoint_counts, again);
+          break;
+      }
+      if (len == 0) finding("board: an accepted frame does not encode");
+      // The frame as it was on the line: after a delimiter (or at the start) up to its own.
+      const std::string body(reinterpret_cast<const char*>(again), len);
+      bool whole = false;
+      for (std::size_t pos = input.find(body); pos != std::string::npos && !whole;
+           pos = input.find(body, pos + 1))
+        whole = pos == 0 || input[pos - 1] == '\0';
+      if (!whole) finding("board: an accepted frame is not a whole frame of the input");
+    }
+    accepted += k;
+  }
+  const board::LinkStats& st = d.stats();
+  if (st.bytes != n) finding("board: bytes fed are not all counted");
+  if (st.frames != accepted + d.overflow()) finding("board: accepted frames miscounted");
+}
+
 }  // namespace
 
 const std::vector<FuzzTarget>& targets() {
@@ -172,6 +222,7 @@ const std::vector<FuzzTarget>& targets() {
       {"rig_log", rig_log},
       {"model_file", model_file},
       {"plant_file", plant_file},
+      {"board_frames", board_frames},
   };
   return all;
 }

@@ -1,0 +1,201 @@
+/* The wire format between the PC and the rig's sensor board (docs/board-protocol.md, a stable
+ * contract). Plain C99, header-only and allocation-free, so that the same code frames and
+ * checks the bytes in the board's firmware (avr-gcc, examples/firmware/) and on the PC
+ * (pamctl::board, <pamctl/board/protocol.hpp>): one definition of the format, two users.
+ *
+ * A frame on the wire is a COBS-encoded packet followed by one 0x00 delimiter. The packet is
+ *
+ *   version (1 byte) | type (1) | sequence (2, little-endian) | payload (0..PAMCTL_WIRE_MAX_PAYLOAD)
+ *   | CRC-16/CCITT-FALSE over all the bytes before it (2, little-endian)
+ *
+ * Every multi-byte field is little-endian. Nothing here allocates, prints or fails silently:
+ * each function returns a length (0 on a bad input) or a status code. */
+#ifndef PAMCTL_BOARD_WIRE_H
+#define PAMCTL_BOARD_WIRE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* The protocol version this header speaks; a frame of another version is dropped (counted). */
+#define PAMCTL_WIRE_VERSION 1u
+
+/* Frame types. Board -> PC: HELLO, SAMPLE. PC -> board: CONFIG, SETPOINT. */
+#define PAMCTL_WIRE_HELLO 0x01u    /* firmware version, channels, rate, watchdog */
+#define PAMCTL_WIRE_SAMPLE 0x10u   /* board time, status flags, raw ADC counts */
+#define PAMCTL_WIRE_CONFIG 0x02u   /* requested rate and watchdog; the board answers HELLO */
+#define PAMCTL_WIRE_SETPOINT 0x20u /* regulator setpoint in DAC/PWM counts */
+
+/* Sensor channels, in the order a SAMPLE carries them (HELLO lists the ones a board has). */
+#define PAMCTL_WIRE_CH_PRESSURE 1u
+#define PAMCTL_WIRE_CH_FIBER 2u
+#define PAMCTL_WIRE_CH_LOAD 3u
+#define PAMCTL_WIRE_CH_LASER 4u
+#define PAMCTL_WIRE_MAX_CHANNELS 8u
+
+/* SAMPLE status flags. */
+#define PAMCTL_WIRE_FLAG_VENTED 0x01u      /* the board's watchdog vented: no valid setpoint */
+#define PAMCTL_WIRE_FLAG_ADC_OVERRUN 0x02u /* a sampling period was missed before this sample */
+#define PAMCTL_WIRE_FLAG_RX_ERRORS 0x04u   /* the board dropped a bad frame since the last sample */
+#define PAMCTL_WIRE_FLAG_FRESH_BOOT 0x08u  /* first sample after a reset */
+
+#define PAMCTL_WIRE_HEADER 4u /* version, type, sequence */
+#define PAMCTL_WIRE_CRC 2u
+#define PAMCTL_WIRE_MAX_PAYLOAD 32u
+#define PAMCTL_WIRE_MAX_PACKET (PAMCTL_WIRE_HEADER + PAMCTL_WIRE_MAX_PAYLOAD + PAMCTL_WIRE_CRC)
+/* COBS adds at most one byte per 254 and the code byte; plus the 0x00 delimiter. */
+#define PAMCTL_WIRE_MAX_FRAME (PAMCTL_WIRE_MAX_PACKET + PAMCTL_WIRE_MAX_PACKET / 254u + 2u)
+
+/* Payload sizes by type. */
+#define PAMCTL_WIRE_SAMPLE_FIXED 6u /* board_time_us (4), flags (1), channel count (1) */
+#define PAMCTL_WIRE_SETPOINT_SIZE 2u
+#define PAMCTL_WIRE_CONFIG_SIZE 4u /* rate_hz (2), watchdog_ms (2) */
+#define PAMCTL_WIRE_HELLO_FIXED 12u
+/* HELLO: fw major, minor, patch (3), rate_hz (2), watchdog_ms (2), adc_bits (1),
+ * setpoint_max (2), reserved (1), channel count (1), then one channel id per channel. */
+
+/* CRC-16/CCITT-FALSE: polynomial 0x1021, initial value 0xFFFF, no reflection, no final XOR
+ * (check value of the ASCII bytes "123456789": 0x29B1). */
+static inline uint16_t pamctl_wire_crc16(const uint8_t* data, size_t n) {
+  uint16_t crc = 0xFFFFu;
+  for (size_t i = 0; i < n; ++i) {
+    crc ^= (uint16_t)((uint16_t)data[i] << 8);
+    for (int b = 0; b < 8; ++b)
+      crc = (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ 0x1021u) : (uint16_t)(crc << 1);
+  }
+  return crc;
+}
+
+/* COBS-encodes `n` bytes of `in` into `out` (room for n + n/254 + 1 bytes), without the 0x00
+ * delimiter. Returns the encoded length. */
+static inline size_t pamctl_wire_cobs_encode(const uint8_t* in, size_t n, uint8_t* out) {
+  size_t code_at = 0, w = 1;
+  uint8_t code = 1;
+  for (size_t i = 0; i < n; ++i) {
+    if (in[i] == 0) {
+      out[code_at] = code;
+      code_at = w++;
+      code = 1;
+      continue;
+    }
+    out[w++] = in[i];
+    if (++code == 0xFF) {
+      out[code_at] = code;
+      code_at = w++;
+      code = 1;
+    }
+  }
+  out[code_at] = code;
+  return w;
+}
+
+/* Decodes `n` COBS bytes (no delimiter, none of them 0x00) into `out` (room for `cap` bytes).
+ * Returns the decoded length, or 0 for a malformed input (a 0x00 byte, a code running past the
+ * end, or more than `cap` bytes). */
+static inline size_t pamctl_wire_cobs_decode(const uint8_t* in, size_t n, uint8_t* out,
+                                             size_t cap) {
+  size_t r = 0, w = 0;
+  while (r < n) {
+    const uint8_t code = in[r++];
+    if (code == 0 || r + (size_t)(code - 1) > n) return 0;
+    for (uint8_t k = 1; k < code; ++k) {
+      if (in[r] == 0 || w >= cap) return 0;
+      out[w++] = in[r++];
+    }
+    if (code != 0xFF && r < n) {
+      if (w >= cap) return 0;
+      out[w++] = 0;
+    }
+  }
+  return w;
+}
+
+static inline void pamctl_wire_put16(uint8_t* p, uint16_t v) {
+  p[0] = (uint8_t)(v & 0xFFu);
+  p[1] = (uint8_t)(v >> 8);
+}
+static inline uint16_t pamctl_wire_get16(const uint8_t* p) {
+  return (uint16_t)(p[0] | ((uint16_t)p[1] << 8));
+}
+static inline void pamctl_wire_put32(uint8_t* p, uint32_t v) {
+  pamctl_wire_put16(p, (uint16_t)(v & 0xFFFFu));
+  pamctl_wire_put16(p + 2, (uint16_t)(v >> 16));
+}
+static inline uint32_t pamctl_wire_get32(const uint8_t* p) {
+  return (uint32_t)pamctl_wire_get16(p) | ((uint32_t)pamctl_wire_get16(p + 2) << 16);
+}
+
+/* Builds one frame: header, `payload` (`n` bytes, at most PAMCTL_WIRE_MAX_PAYLOAD), CRC, COBS,
+ * delimiter, into `frame` (room for PAMCTL_WIRE_MAX_FRAME bytes). Returns the frame length
+ * including the delimiter, or 0 when the payload is too long. */
+static inline size_t pamctl_wire_frame(uint8_t type, uint16_t seq, const uint8_t* payload,
+                                       size_t n, uint8_t* frame) {
+  uint8_t packet[PAMCTL_WIRE_MAX_PACKET];
+  if (n > PAMCTL_WIRE_MAX_PAYLOAD) return 0;
+  packet[0] = (uint8_t)PAMCTL_WIRE_VERSION;
+  packet[1] = type;
+  pamctl_wire_put16(packet + 2, seq);
+  for (size_t i = 0; i < n; ++i) packet[PAMCTL_WIRE_HEADER + i] = payload[i];
+  const size_t body = PAMCTL_WIRE_HEADER + n;
+  pamctl_wire_put16(packet + body, pamctl_wire_crc16(packet, body));
+  const size_t len = pamctl_wire_cobs_encode(packet, body + PAMCTL_WIRE_CRC, frame);
+  frame[len] = 0;
+  return len + 1;
+}
+
+/* Status of pamctl_wire_unpack(). */
+#define PAMCTL_WIRE_OK 0
+#define PAMCTL_WIRE_BAD_COBS 1    /* not valid COBS, or longer than a packet can be */
+#define PAMCTL_WIRE_TOO_SHORT 2   /* fewer bytes than header and CRC */
+#define PAMCTL_WIRE_BAD_CRC 3     /* the CRC does not match */
+#define PAMCTL_WIRE_BAD_VERSION 4 /* another protocol version */
+#define PAMCTL_WIRE_BAD_LENGTH 5  /* a payload length its type does not have */
+#define PAMCTL_WIRE_BAD_TYPE 6    /* an unknown frame type */
+
+/* The payload length a frame of `type` must have, given its first bytes (`payload`, `n`);
+ * -1 when the type is unknown. SAMPLE and HELLO carry their channel count. */
+static inline int pamctl_wire_expected_payload(uint8_t type, const uint8_t* payload, size_t n) {
+  switch (type) {
+    case PAMCTL_WIRE_SETPOINT:
+      return (int)PAMCTL_WIRE_SETPOINT_SIZE;
+    case PAMCTL_WIRE_CONFIG:
+      return (int)PAMCTL_WIRE_CONFIG_SIZE;
+    case PAMCTL_WIRE_SAMPLE: {
+      if (n < PAMCTL_WIRE_SAMPLE_FIXED) return (int)PAMCTL_WIRE_SAMPLE_FIXED;
+      const uint8_t channels = payload[5];
+      if (channels > PAMCTL_WIRE_MAX_CHANNELS) return -2;
+      return (int)(PAMCTL_WIRE_SAMPLE_FIXED + 2u * channels);
+    }
+    case PAMCTL_WIRE_HELLO: {
+      if (n < PAMCTL_WIRE_HELLO_FIXED) return (int)PAMCTL_WIRE_HELLO_FIXED;
+      const uint8_t channels = payload[11];
+      if (channels > PAMCTL_WIRE_MAX_CHANNELS) return -2;
+      return (int)(PAMCTL_WIRE_HELLO_FIXED + channels);
+    }
+    default:
+      return -1;
+  }
+}
+
+/* Checks and unpacks one COBS frame body (the bytes between two delimiters). On
+ * PAMCTL_WIRE_OK, `packet` (room for PAMCTL_WIRE_MAX_PACKET bytes) holds the decoded packet
+ * and *type, *seq, *payload_len are set; the payload starts at packet + PAMCTL_WIRE_HEADER. */
+static inline int pamctl_wire_unpack(const uint8_t* cobs, size_t n, uint8_t* packet,
+                                     uint8_t* type, uint16_t* seq, size_t* payload_len) {
+  const size_t len = pamctl_wire_cobs_decode(cobs, n, packet, PAMCTL_WIRE_MAX_PACKET);
+  if (len == 0) return PAMCTL_WIRE_BAD_COBS;
+  if (len < PAMCTL_WIRE_HEADER + PAMCTL_WIRE_CRC) return PAMCTL_WIRE_TOO_SHORT;
+  const size_t body = len - PAMCTL_WIRE_CRC;
+  if (pamctl_wire_get16(packet + body) != pamctl_wire_crc16(packet, body))
+    return PAMCTL_WIRE_BAD_CRC;
+  if (packet[0] != PAMCTL_WIRE_VERSION) return PAMCTL_WIRE_BAD_VERSION;
+  const size_t plen = body - PAMCTL_WIRE_HEADER;
+  const int expected = pamctl_wire_expected_payload(packet[1], packet + PAMCTL_WIRE_HEADER, plen);
+  if (expected == -1) return PAMCTL_WIRE_BAD_TYPE;
+  if (expected < 0 || (size_t)expected != plen) return PAMCTL_WIRE_BAD_LENGTH;
+  *type = packet[1];
+  *seq = pamctl_wire_get16(packet + 2);
+  *payload_len = plen;
+  return PAMCTL_WIRE_OK;
+}
+
+#endif /* PAMCTL_BOARD_WIRE_H */

@@ -1,0 +1,19 @@
+/* wire.h compiled as C99 (as the firmware compiles it), for test_protocol.cpp to compare with
+ * the C++ encoders: a SAMPLE frame built here, the way the firmware builds it. */
+#include <pamctl/board/wire.h>
+
+size_t pamctl_test_c_sample_frame(uint16_t seq, uint32_t time_us, uint8_t flags,
+                                  const uint16_t* counts, uint8_t channels, uint8_t* frame);
+
+size_t pamctl_test_c_sample_frame(uint16_t seq, uint32_t time_us, uint8_t flags,
+                                  const uint16_t* counts, uint8_t channels, uint8_t* frame) {
+  uint8_t payload[PAMCTL_WIRE_SAMPLE_FIXED + 2u * PAMCTL_WIRE_MAX_CHANNELS];
+  uint8_t c;
+  if (channels > PAMCTL_WIRE_MAX_CHANNELS) return 0;
+  pamctl_wire_put32(payload, time_us);
+  payload[4] = flags;
+  payload[5] = channels;
+  for (c = 0; c < channels; ++c) pamctl_wire_put16(payload + PAMCTL_WIRE_SAMPLE_FIXED + 2u * c, counts[c]);
+  return pamctl_wire_frame(PAMCTL_WIRE_SAMPLE, seq, payload,
+                           PAMCTL_WIRE_SAMPLE_FIXED + 2u * channels, frame);
+}

@@ -12,6 +12,7 @@ PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-dev python3-numpy python3-matplotlib python3-pytest python3-pybind11 pybind11-dev
+  gcc-avr avr-libc simavr libsimavr-dev libelf-dev
 )
 
 missing=()

@@ -7,3 +7,22 @@ set_target_properties(pamctl_wire_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED
                                                C_EXTENSIONS OFF)
 target_compile_options(pamctl_wire_c PRIVATE -Wall -Wextra -Wpedantic -Werror)
 pamctl_add_test(test_board_protocol SOURCES test_protocol.cpp LIBS pamctl_core pamctl_wire_c)
+
+# The firmware (examples/firmware) in the AVR simulator: needs the firmware built (gcc-avr)
+# and simavr (Debian: simavr libsimavr-dev libelf-dev).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(SIMAVR QUIET IMPORTED_TARGET simavr)
+endif()
+if(NOT TARGET pamctl_firmware)
+  message(STATUS "pamctl: firmware-in-simavr tests skipped (the firmware is not built)")
+elseif(NOT SIMAVR_FOUND)
+  message(STATUS "pamctl: firmware-in-simavr tests skipped (no simavr; Debian: simavr "
+                 "libsimavr-dev libelf-dev)")
+else()
+  pamctl_add_test(test_firmware_sim SOURCES test_firmware_sim.cpp board_sim.cpp
+                  LIBS pamctl_core PkgConfig::SIMAVR)
+  add_dependencies(test_firmware_sim pamctl_firmware)
+  target_compile_definitions(test_firmware_sim PRIVATE
+    PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+endif()

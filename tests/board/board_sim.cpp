@@ -1,0 +1,103 @@
+#include "board_sim.hpp"
+
+#include <avr_adc.h>
+#include <avr_uart.h>
+#include <sim_avr.h>
+#include <sim_elf.h>
+#include <sim_io.h>
+#include <sim_irq.h>
+
+#include <cstring>
+#include <stdexcept>
+
+namespace pamctl::test {
+namespace {
+
+constexpr std::uint32_t kClockHz = 16000000;
+constexpr std::uint16_t kOcr1aL = 0x88;  // OCR1A in the ATmega328P's data space
+constexpr std::uint16_t kOcr1aH = 0x89;
+
+avr_irq_t* uart_irq(avr_t* avr, int which) {
+  return avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), which);
+}
+
+}  // namespace
+
+BoardSim::BoardSim(const std::string& elf) {
+  elf_firmware_t fw;
+  std::memset(&fw, 0, sizeof fw);
+  if (elf_read_firmware(elf.c_str(), &fw) != 0)
+    throw std::runtime_error("simavr cannot read the firmware '" + elf + "'");
+  avr_ = avr_make_mcu_by_name("atmega328p");
+  if (avr_ == nullptr) throw std::runtime_error("simavr has no atmega328p");
+  avr_init(avr_);
+  avr_load_firmware(avr_, &fw);
+  avr_->frequency = kClockHz;
+  avr_->vcc = avr_->avcc = avr_->aref = 5000;
+  // No console echo and no sleeping in the UART model: the tests own the line.
+  std::uint32_t flags = 0;
+  avr_ioctl(avr_, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+  flags &= ~(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
+  avr_ioctl(avr_, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+  avr_irq_register_notify(uart_irq(avr_, UART_IRQ_OUTPUT), &BoardSim::on_output, this);
+  avr_irq_register_notify(uart_irq(avr_, UART_IRQ_OUT_XON), &BoardSim::on_xon, this);
+  avr_irq_register_notify(uart_irq(avr_, UART_IRQ_OUT_XOFF), &BoardSim::on_xoff, this);
+  for (int c = 0; c < 6; ++c) set_adc_mv(c, 0);
+}
+
+BoardSim::~BoardSim() {
+  if (avr_ != nullptr) avr_terminate(avr_);
+}
+
+void BoardSim::set_adc_mv(int channel, std::uint32_t mv) {
+  avr_raise_irq(avr_io_getirq(avr_, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + channel), mv);
+}
+
+void BoardSim::send(const std::uint8_t* bytes, std::size_t n) {
+  input_.insert(input_.end(), bytes, bytes + n);
+}
+
+void BoardSim::feed_input() {
+  while (xon_ && !input_.empty()) {
+    const std::uint8_t b = input_.front();
+    input_.pop_front();
+    avr_raise_irq(uart_irq(avr_, UART_IRQ_INPUT), b);
+  }
+}
+
+void BoardSim::run_for(double seconds) {
+  const auto end = avr_->cycle + static_cast<avr_cycle_count_t>(seconds * kClockHz);
+  while (avr_->cycle < end) {
+    feed_input();
+    const int state = avr_run(avr_);
+    if (state == cpu_Done || state == cpu_Crashed)
+      throw std::runtime_error("the firmware stopped in the simulator (state " +
+                               std::to_string(state) + ")");
+  }
+}
+
+std::vector<std::uint8_t> BoardSim::take_output() {
+  std::vector<std::uint8_t> out;
+  out.swap(output_);
+  return out;
+}
+
+std::uint16_t BoardSim::pwm_counts() const {
+  return static_cast<std::uint16_t>(avr_->data[kOcr1aL] | (avr_->data[kOcr1aH] << 8));
+}
+
+double BoardSim::time_s() const { return static_cast<double>(avr_->cycle) / kClockHz; }
+
+void BoardSim::on_output(avr_irq_t*, std::uint32_t value, void* self) {
+  static_cast<BoardSim*>(self)->output_.push_back(static_cast<std::uint8_t>(value));
+}
+
+void BoardSim::on_xon(avr_irq_t*, std::uint32_t, void* self) {
+  static_cast<BoardSim*>(self)->xon_ = true;
+}
+
+void BoardSim::on_xoff(avr_irq_t*, std::uint32_t, void* self) {
+  static_cast<BoardSim*>(self)->xon_ = false;
+}
+
+}  // namespace pamctl::test

@@ -8,6 +8,6 @@ pamctl_add_library(pamctl_core core SOURCES ${PAMCTL_CORE_SOURCES})
 target_include_directories(pamctl_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(pamctl_core PUBLIC Eigen3::Eigen)
+target_link_libraries(pamctl_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(pamctl_core PUBLIC cxx_std_17)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

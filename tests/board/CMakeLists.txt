@@ -25,4 +25,10 @@ else()
   add_dependencies(test_firmware_sim pamctl_firmware)
   target_compile_definitions(test_firmware_sim PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+  # The PC side (BoardPlant) on a pty, the firmware behind it in real time.
+  pamctl_add_test(test_serial_bridge SOURCES test_serial_bridge.cpp board_sim.cpp
+                  LIBS pamctl_core PkgConfig::SIMAVR)
+  add_dependencies(test_serial_bridge pamctl_firmware)
+  target_compile_definitions(test_serial_bridge PRIVATE
+    PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
 endif()

@@ -7,6 +7,13 @@
 #include <sim_io.h>
 #include <sim_irq.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <stdlib.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstring>
 #include <stdexcept>
 
@@ -98,6 +105,58 @@ void BoardSim::on_xon(avr_irq_t*, std::uint32_t, void* self) {
 
 void BoardSim::on_xoff(avr_irq_t*, std::uint32_t, void* self) {
   static_cast<BoardSim*>(self)->xon_ = false;
+}
+
+PtyBoard::PtyBoard(const std::string& elf, Physics physics)
+    : sim_(elf), physics_(std::move(physics)) {
+  master_ = ::posix_openpt(O_RDWR | O_NOCTTY);
+  if (master_ < 0 || ::grantpt(master_) != 0 || ::unlockpt(master_) != 0)
+    throw std::runtime_error("cannot make a pseudo-terminal");
+  device_ = ::ptsname(master_);
+  termios t{};
+  ::tcgetattr(master_, &t);
+  ::cfmakeraw(&t);
+  ::tcsetattr(master_, TCSANOW, &t);
+  ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
+  thread_ = std::thread([this] { loop(); });
+}
+
+PtyBoard::~PtyBoard() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+  if (master_ >= 0) ::close(master_);
+}
+
+void PtyBoard::with_board(const std::function<void(BoardSim&)>& f) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  f(sim_);
+}
+
+void PtyBoard::loop() {
+  using Clock = std::chrono::steady_clock;
+  constexpr double kStepS = 0.001;
+  const auto start = Clock::now();
+  double simulated = 0.0;
+  std::uint8_t buf[512];
+  while (!stop_) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      // PC -> board
+      for (;;) {
+        const ssize_t n = ::read(master_, buf, sizeof buf);
+        if (n <= 0) break;
+        if (!unplugged_) sim_.send(buf, static_cast<std::size_t>(n));
+      }
+      physics_(sim_, kStepS);
+      sim_.run_for(kStepS);
+      // board -> PC (a full pty buffer drops bytes, as a real line would)
+      const auto out = sim_.take_output();
+      if (!unplugged_ && !out.empty()) (void)!::write(master_, out.data(), out.size());
+    }
+    simulated += kStepS;
+    std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(simulated)));
+  }
 }
 
 }  // namespace pamctl::test

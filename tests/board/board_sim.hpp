@@ -5,10 +5,14 @@
 /// millivolts and its regulator output is read back as the PWM compare value (OCR1A). Time is
 /// simulated: run_for() advances the MCU by that many seconds of its 16 MHz clock.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 struct avr_t;
@@ -49,6 +53,38 @@ class BoardSim {
   std::deque<std::uint8_t> input_;
   std::vector<std::uint8_t> output_;
   bool xon_ = true;
+};
+
+/// The firmware behind a pseudo-terminal, in real time: a thread runs the simulated board paced
+/// to the wall clock and copies bytes between its UART and the pty, so that a program opens
+/// device() as it would open /dev/ttyACM0. `physics` is called every simulated millisecond
+/// with the board (read the PWM, set the ADC pins): the rig the board is wired to.
+class PtyBoard {
+ public:
+  using Physics = std::function<void(BoardSim& board, double dt_s)>;
+  PtyBoard(const std::string& elf, Physics physics);
+  ~PtyBoard();
+  PtyBoard(const PtyBoard&) = delete;
+  PtyBoard& operator=(const PtyBoard&) = delete;
+
+  /// The pty's slave device, e.g. "/dev/pts/3".
+  const std::string& device() const { return device_; }
+  /// Runs `f` on the board with the simulation held (e.g. to read the PWM).
+  void with_board(const std::function<void(BoardSim&)>& f);
+  /// Pulls the cable: the board stops hearing and being heard (true) or is back (false).
+  void set_unplugged(bool unplugged) { unplugged_ = unplugged; }
+
+ private:
+  void loop();
+
+  BoardSim sim_;
+  Physics physics_;
+  int master_ = -1;
+  std::string device_;
+  std::mutex mutex_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> unplugged_{false};
+  std::thread thread_;
 };
 
 }  // namespace pamctl::test

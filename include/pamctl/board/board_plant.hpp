@@ -1,0 +1,100 @@
+#pragma once
+/// @file
+/// A real rig as a pamctl::Plant: the sensor board on a serial line (docs/board-protocol.md).
+/// BoardPlant sends each pressure command as a SETPOINT and returns the board's next SAMPLE
+/// converted to physical units by a rig config (docs/board-protocol.md, "Rig config"), so the
+/// rig node, the closed loop and every tool that drives a Plant drive the hardware the same
+/// way they drive the simulator.
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <pamctl/board/protocol.hpp>
+#include <pamctl/plant.hpp>
+
+namespace pamctl::board {
+
+/// counts -> physical value: `scale * counts + offset`.
+struct ChannelMap {
+  std::uint8_t channel = 0;  ///< PAMCTL_WIRE_CH_*; 0 = not on this rig
+  double scale = 1.0;
+  double offset = 0.0;
+  double operator()(std::uint16_t counts) const noexcept { return scale * counts + offset; }
+};
+
+/// How the board's counts map to the rig's units, and how the rig runs.
+struct RigConfig {
+  double rate_hz = 100.0;           ///< sampling and command rate asked of the board
+  std::uint16_t watchdog_ms = 250;  ///< the board vents after this long without a setpoint
+  int baud = 500000;                ///< serial line speed
+  ChannelMap pressure_kpa{PAMCTL_WIRE_CH_PRESSURE, 125.0 * 5.0 / 1024.0, -62.5};
+  ChannelMap fiber{PAMCTL_WIRE_CH_FIBER, 5.0 / 1024.0, 0.0};  ///< photo-IC [V]
+  ChannelMap load_n{PAMCTL_WIRE_CH_LOAD, 5.0 / 1024.0, 0.0};  ///< load cell [N]
+  ChannelMap length_mm{0, 1.0, 0.0};                          ///< laser, if wired
+  double regulator_kpa_per_count = 500.0 / 1023.0;  ///< E/P regulator: kPa per setpoint count
+  double max_kpa = 300.0;                           ///< commands are clamped to [0, max_kpa]
+  /// Throws ConfigError naming the field ("RigConfig.rate_hz", ...) and the allowed range.
+  void validate() const;
+};
+
+/// Reads a rig config file (JSON, docs/board-protocol.md); ModelError naming the file and the
+/// field for anything wrong, e.g. "rig.json: field 'channels.pressure_kpa.scale': expected a
+/// finite number, found \"x\"".
+RigConfig load_rig_config(const std::string& path);
+
+/// What a BoardPlant saw of its board.
+struct BoardStatus {
+  Hello hello;                  ///< the last HELLO
+  std::uint64_t samples = 0;    ///< samples taken
+  std::uint64_t timeouts = 0;   ///< steps that got no sample in time (sensors returned NaN)
+  std::uint64_t resets = 0;     ///< HELLOs after the first: the board restarted
+  std::uint8_t last_flags = 0;  ///< flags of the last sample (PAMCTL_WIRE_FLAG_*)
+  LinkStats link;               ///< frames accepted and dropped on the line
+};
+
+/// The rig behind a serial sensor board. The constructor opens the line, sends a CONFIG with
+/// the config's rate and watchdog and waits for the board's HELLO (IoError naming the device
+/// when it cannot be opened or no HELLO comes within 3 s; ConfigError when the board lacks a
+/// channel the config maps). step() is real-time safe: it never throws, allocates or prints.
+class BoardPlant final : public Plant {
+ public:
+  BoardPlant(const std::string& device, const RigConfig& config);
+  ~BoardPlant() override;
+  BoardPlant(const BoardPlant&) = delete;
+  BoardPlant& operator=(const BoardPlant&) = delete;
+
+  /// Vents (setpoint 0) and restarts the plant clock; the seed is unused (a real rig).
+  void reset(std::uint64_t seed) override;
+  /// Sends `command_kpa` (clamped to [0, max_kpa]) as a SETPOINT, then waits for the board's
+  /// samples covering `dt_s` (at most 2 dt_s + 50 ms) and returns the last one in physical
+  /// units. No sample in time: the sensor fields are NaN (counted in status().timeouts).
+  Sample step(double command_kpa, double dt_s) noexcept override;
+  /// The load is what the rig's load cell measures; these record nothing on a real rig.
+  void set_load(double) override {}
+  void set_load_profile(const LoadProfile&) override {}
+  double time_s() const noexcept override { return time_s_; }
+
+  const BoardStatus& status() const noexcept { return status_; }
+  const RigConfig& config() const noexcept { return config_; }
+
+ private:
+  struct Line;
+  bool read_frames(int timeout_ms) noexcept;  // true when at least one sample arrived
+  void send_setpoint(std::uint16_t counts) noexcept;
+  bool send_config() noexcept;  // false when the line cannot be written
+
+  RigConfig config_;
+  std::unique_ptr<Line> line_;
+  FrameDecoder decoder_;
+  BoardStatus status_;
+  SampleFrame last_{};
+  bool have_sample_ = false;
+  bool expect_hello_ = false;  // a CONFIG was sent: its HELLO is no reset
+  bool reconfigure_ = false;   // the board restarted: send the CONFIG again
+  std::uint16_t seq_ = 0;
+  double time_s_ = 0.0;
+};
+
+}  // namespace pamctl::board

@@ -1,0 +1,326 @@
+#include <pamctl/board/board_plant.hpp>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <pamctl/error.hpp>
+
+namespace pamctl::board {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const char* channel_name(std::uint8_t id) {
+  switch (id) {
+    case PAMCTL_WIRE_CH_PRESSURE:
+      return "pressure";
+    case PAMCTL_WIRE_CH_FIBER:
+      return "fiber";
+    case PAMCTL_WIRE_CH_LOAD:
+      return "load";
+    case PAMCTL_WIRE_CH_LASER:
+      return "laser";
+    default:
+      return "unknown";
+  }
+}
+
+speed_t baud_constant(int baud) {
+  switch (baud) {
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 500000:
+      return B500000;
+    case 921600:
+      return B921600;
+    case 1000000:
+      return B1000000;
+    case 2000000:
+      return B2000000;
+    default:
+      return 0;
+  }
+}
+
+void check_map(const ChannelMap& m, const char* field) {
+  if (!(std::isfinite(m.scale) && m.scale != 0.0 && std::isfinite(m.offset)))
+    throw ConfigError(std::string("RigConfig.") + field,
+                      "expected a finite, non-zero scale and a finite offset");
+  if (m.channel > PAMCTL_WIRE_MAX_CHANNELS)
+    throw ConfigError(std::string("RigConfig.") + field + ".channel",
+                      "is " + std::to_string(m.channel) + ", expected 0 (not wired) ... 8");
+}
+
+}  // namespace
+
+void RigConfig::validate() const {
+  if (!(rate_hz >= 1.0 && rate_hz <= 1000.0))
+    throw ConfigError("RigConfig.rate_hz",
+                      "is " + std::to_string(rate_hz) + ", expected 1 ... 1000");
+  if (watchdog_ms < 1) throw ConfigError("RigConfig.watchdog_ms", "is 0, expected at least 1 ms");
+  if (baud_constant(baud) == 0)
+    throw ConfigError("RigConfig.baud",
+                      "is " + std::to_string(baud) +
+                          ", expected one of 9600 19200 38400 57600 115200 230400 460800 500000 "
+                          "921600 1000000 2000000");
+  check_map(pressure_kpa, "pressure_kpa");
+  check_map(fiber, "fiber");
+  check_map(load_n, "load_n");
+  check_map(length_mm, "length_mm");
+  if (pressure_kpa.channel == 0 || fiber.channel == 0)
+    throw ConfigError("RigConfig.pressure_kpa/fiber",
+                      "the estimators need both: expected channels");
+  if (!(std::isfinite(regulator_kpa_per_count) && regulator_kpa_per_count > 0.0))
+    throw ConfigError("RigConfig.regulator_kpa_per_count", "expected a finite number > 0");
+  if (!(max_kpa > 0.0 && max_kpa <= 300.0))
+    throw ConfigError("RigConfig.max_kpa", "is " + std::to_string(max_kpa) + ", expected (0, 300]");
+}
+
+RigConfig load_rig_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ModelError(path, "", "cannot open the rig config for reading");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ModelError(path, "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || j.value("format", "") != "pamctl-rig")
+    throw ModelError(path, "format", "expected \"pamctl-rig\" (a rig config file)");
+  RigConfig c;
+  const auto number = [&](const nlohmann::json& o, const char* key, const std::string& field,
+                          double& out) {
+    if (!o.contains(key)) return;
+    if (!o[key].is_number())
+      throw ModelError(path, field, "expected a number, found " + o[key].dump());
+    out = o[key].get<double>();
+  };
+  double v = c.rate_hz;
+  number(j, "rate_hz", "rate_hz", v);
+  c.rate_hz = v;
+  v = c.watchdog_ms;
+  number(j, "watchdog_ms", "watchdog_ms", v);
+  if (!(v >= 1 && v <= 60000)) throw ModelError(path, "watchdog_ms", "expected 1 ... 60000 ms");
+  c.watchdog_ms = static_cast<std::uint16_t>(v);
+  v = c.baud;
+  number(j, "baud", "baud", v);
+  c.baud = static_cast<int>(v);
+  if (j.contains("channels")) {
+    const auto& ch = j["channels"];
+    if (!ch.is_object()) throw ModelError(path, "channels", "expected an object");
+    for (auto it = ch.begin(); it != ch.end(); ++it) {
+      ChannelMap* m = it.key() == "pressure_kpa" ? &c.pressure_kpa
+                      : it.key() == "fiber"      ? &c.fiber
+                      : it.key() == "load_n"     ? &c.load_n
+                      : it.key() == "length_mm"  ? &c.length_mm
+                                                 : nullptr;
+      const std::string field = "channels." + it.key();
+      if (m == nullptr)
+        throw ModelError(path, field,
+                         "unknown column; expected pressure_kpa, fiber, load_n or length_mm");
+      if (!it->is_object()) throw ModelError(path, field, "expected an object");
+      double id = m->channel;
+      number(*it, "channel", field + ".channel", id);
+      m->channel = static_cast<std::uint8_t>(id);
+      number(*it, "scale", field + ".scale", m->scale);
+      number(*it, "offset", field + ".offset", m->offset);
+    }
+  }
+  if (j.contains("regulator")) {
+    number(j["regulator"], "kpa_per_count", "regulator.kpa_per_count", c.regulator_kpa_per_count);
+    number(j["regulator"], "max_kpa", "regulator.max_kpa", c.max_kpa);
+  }
+  try {
+    c.validate();
+  } catch (const ConfigError& e) {
+    throw ModelError(path, e.field(), e.what());
+  }
+  return c;
+}
+
+// The serial line: a tty (or pty) in raw mode.
+struct BoardPlant::Line {
+  int fd = -1;
+  std::string device;
+  ~Line() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+BoardPlant::BoardPlant(const std::string& device, const RigConfig& config)
+    : config_((config.validate(), config)), line_(std::make_unique<Line>()) {
+  line_->device = device;
+  line_->fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (line_->fd < 0)
+    throw IoError("cannot open the board's serial line '" + device + "': " + std::strerror(errno));
+  termios t{};
+  if (::tcgetattr(line_->fd, &t) == 0) {
+    ::cfmakeraw(&t);
+    ::cfsetispeed(&t, baud_constant(config_.baud));
+    ::cfsetospeed(&t, baud_constant(config_.baud));
+    t.c_cflag |= CLOCAL | CREAD;
+    (void)::tcsetattr(line_->fd, TCSANOW, &t);
+  }
+  // Handshake: CONFIG, until the board answers with a HELLO (it may be booting).
+  const auto give_up = Clock::now() + std::chrono::seconds(3);
+  bool hello = false;
+  while (!hello && Clock::now() < give_up) {
+    if (!send_config())
+      throw IoError("cannot write to the board's serial line '" + device +
+                    "': " + std::strerror(errno));
+    const auto resend = Clock::now() + std::chrono::milliseconds(500);
+    while (!hello && Clock::now() < resend) {
+      (void)read_frames(50);
+      // The answer to the CONFIG, not the HELLO a booting board sends by itself: it states the
+      // watchdog asked for and a rate the board could take (a board may round it).
+      const Hello& h = status_.hello;
+      hello = h.channel_count > 0 && h.watchdog_ms == config_.watchdog_ms &&
+              std::abs(h.rate_hz - config_.rate_hz) <= 0.25 * config_.rate_hz;
+    }
+  }
+  if (!hello)
+    throw IoError("no HELLO from a board on '" + device +
+                  "' within 3 s (is the firmware flashed, the baud rate " +
+                  std::to_string(config_.baud) + "?)");
+  status_.resets = 0;
+  for (const auto* m :
+       {&config_.pressure_kpa, &config_.fiber, &config_.load_n, &config_.length_mm}) {
+    if (m->channel == 0) continue;
+    const std::uint8_t* begin = status_.hello.channels.data();
+    const std::uint8_t* end = begin + status_.hello.channel_count;
+    if (std::find(begin, end, m->channel) == end)
+      throw ConfigError("RigConfig.channels", std::string("channel ") + std::to_string(m->channel) +
+                                                  " (" + channel_name(m->channel) +
+                                                  ") is not on the board on '" + device + "'");
+  }
+}
+
+BoardPlant::~BoardPlant() {
+  if (line_ && line_->fd >= 0) send_setpoint(0);  // vent before letting go
+}
+
+bool BoardPlant::send_config() noexcept {
+  Config cfg;
+  cfg.rate_hz = static_cast<std::uint16_t>(std::lround(config_.rate_hz));
+  cfg.watchdog_ms = config_.watchdog_ms;
+  std::uint8_t f[kMaxFrameBytes];
+  const std::size_t n = encode_config(seq_++, cfg, f);
+  expect_hello_ = true;
+  return ::write(line_->fd, f, n) >= 0 || errno == EAGAIN;
+}
+
+void BoardPlant::send_setpoint(std::uint16_t counts) noexcept {
+  std::uint8_t f[kMaxFrameBytes];
+  const std::size_t n = encode_setpoint(seq_++, counts, f);
+  (void)!::write(line_->fd, f, n);  // a full or gone line: the board's watchdog vents
+}
+
+bool BoardPlant::read_frames(int timeout_ms) noexcept {
+  bool sample = false;
+  pollfd p{line_->fd, POLLIN, 0};
+  if (::poll(&p, 1, timeout_ms) <= 0) return false;
+  std::uint8_t buf[512];
+  Frame frames[32];
+  for (;;) {
+    const ssize_t n = ::read(line_->fd, buf, sizeof buf);
+    if (n <= 0) break;
+    const std::size_t k = decoder_.feed(buf, static_cast<std::size_t>(n), frames, 32);
+    for (std::size_t i = 0; i < k; ++i) {
+      if (frames[i].kind == Frame::Kind::kHello) {
+        // A HELLO we did not ask for: the board restarted at its defaults; configure it again.
+        if (status_.hello.channel_count > 0 && !expect_hello_) {
+          ++status_.resets;
+          reconfigure_ = true;
+        }
+        expect_hello_ = false;
+        status_.hello = frames[i].hello;
+      } else if (frames[i].kind == Frame::Kind::kSample) {
+        if (have_sample_)
+          time_s_ += 1e-6 * static_cast<std::uint32_t>(frames[i].sample.board_time_us -
+                                                       last_.board_time_us);
+        last_ = frames[i].sample;
+        have_sample_ = true;
+        sample = true;
+        ++status_.samples;
+      }
+    }
+  }
+  status_.link = decoder_.stats();
+  return sample;
+}
+
+void BoardPlant::reset(std::uint64_t) {
+  send_setpoint(0);
+  time_s_ = 0.0;
+  have_sample_ = false;
+}
+
+Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
+  const double cmd =
+      std::isfinite(command_kpa) ? std::clamp(command_kpa, 0.0, config_.max_kpa) : 0.0;
+  const double full = status_.hello.setpoint_max;
+  const double counts = std::clamp(std::round(cmd / config_.regulator_kpa_per_count), 0.0, full);
+  if (reconfigure_) {
+    send_config();
+    reconfigure_ = false;
+  }
+  send_setpoint(static_cast<std::uint16_t>(counts));
+  // The newest sample: what is there now, else wait for the next one.
+  const std::uint64_t before = status_.samples;
+  (void)read_frames(0);
+  if (status_.samples == before) {
+    const int wait_ms = static_cast<int>(std::ceil(1000.0 * (2.0 * std::max(dt_s, 0.0)) + 50.0));
+    const auto give_up = Clock::now() + std::chrono::milliseconds(wait_ms);
+    while (status_.samples == before && Clock::now() < give_up) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(give_up - Clock::now());
+      (void)read_frames(static_cast<int>(std::max<long>(1, left.count())));
+    }
+  }
+  Sample s;
+  s.command_kpa = counts * config_.regulator_kpa_per_count;
+  s.time_s = time_s_;
+  if (status_.samples == before) {  // silence: the board is gone or stuck
+    ++status_.timeouts;
+    return s;
+  }
+  status_.last_flags = last_.flags;
+  const auto value = [&](const ChannelMap& m) {
+    if (m.channel == 0) return kNotMeasured;
+    for (std::size_t c = 0; c < status_.hello.channel_count && c < last_.channel_count; ++c)
+      if (status_.hello.channels[c] == m.channel) return m(last_.counts[c]);
+    return kNotMeasured;
+  };
+  s.pressure_kpa = value(config_.pressure_kpa);
+  s.fiber = value(config_.fiber);
+  s.load_n = value(config_.load_n);
+  s.length_mm = value(config_.length_mm);
+  return s;
+}
+
+}  // namespace pamctl::board

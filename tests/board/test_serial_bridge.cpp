@@ -1,0 +1,151 @@
+// The serial bridge end to end: BoardPlant (the PC side, a pamctl::Plant) opens a pty as it
+// would open /dev/ttyACM0; behind it the reference firmware runs in simavr in real time, its
+// ADC pins fed by the rig simulator through the sensors' transfer curves and its PWM read back
+// as the regulator command (docs/board-protocol.md, "Rig config").
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include <pamctl/board/board_plant.hpp>
+#include <pamctl/error.hpp>
+#include <pamctl/simulator.hpp>
+
+#include "board_sim.hpp"
+
+namespace pamctl::test {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::uint32_t mv(double volts) {
+  return static_cast<std::uint32_t>(std::lround(std::clamp(volts, 0.0, 5.0) * 1000.0));
+}
+
+// The rig wired to the board: the E/P regulator takes the PWM (0-5 V for 0-500 kPa, an ideal
+// RC filter), the pressure sensor gives 0.5-4.5 V for 0-500 kPa, the photo-IC its volts, the
+// load cell 1 V per N: the defaults of RigConfig.
+class WiredRig {
+ public:
+  WiredRig() : rig_(SimulatorParams::paper(), 3) { rig_.set_load(1.5); }
+  void operator()(BoardSim& b, double dt_s) {
+    const double command = std::min(b.pwm_counts() * 500.0 / 1023.0, 300.0);
+    const Sample s = rig_.step(command, dt_s);
+    b.set_adc_mv(0, mv(0.5 + 4.0 * s.pressure_kpa / 500.0));
+    b.set_adc_mv(1, mv(s.fiber));
+    b.set_adc_mv(2, mv(s.load_n));
+    std::lock_guard<std::mutex> lock(mutex_);
+    truth_ = s;
+  }
+  Sample truth() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return truth_;
+  }
+
+ private:
+  RigSimulator rig_;
+  std::mutex mutex_;
+  Sample truth_;
+};
+
+class SerialBridge : public ::testing::Test {
+ protected:
+  WiredRig rig;
+  PtyBoard board{PAMCTL_FIRMWARE_ELF, [this](BoardSim& b, double dt) { rig(b, dt); }};
+};
+
+TEST_F(SerialBridge, HandshakeConfiguresTheBoard) {
+  board::RigConfig c;
+  c.rate_hz = 50;
+  c.watchdog_ms = 300;
+  board::BoardPlant plant(board.device(), c);
+  EXPECT_EQ(plant.status().hello.rate_hz, 50);
+  EXPECT_EQ(plant.status().hello.watchdog_ms, 300);
+  EXPECT_EQ(plant.status().hello.channel_count, 3);
+  EXPECT_EQ(plant.status().resets, 0u);
+}
+
+TEST_F(SerialBridge, CommandsReachTheRegulatorAndTheSensorsComeBackInTheirUnits) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  Sample s;
+  for (int k = 0; k < 200; ++k) s = plant.step(150.0, 0.01);  // 2 s at 100 Hz
+  std::uint16_t pwm = 0;
+  board.with_board([&](BoardSim& b) { pwm = b.pwm_counts(); });
+  EXPECT_EQ(pwm, std::lround(150.0 / (500.0 / 1023.0)));
+  const Sample truth = rig.truth();
+  // One count of the 10-bit ADC: 0.61 kPa, 4.9 mV, 4.9 mN; the truth moves between samples.
+  EXPECT_NEAR(s.pressure_kpa, truth.pressure_kpa, 2.0);
+  EXPECT_NEAR(s.pressure_kpa, 150.0, 8.0);
+  EXPECT_NEAR(s.fiber, truth.fiber, 0.02);
+  EXPECT_NEAR(s.load_n, 1.5, 0.05);
+  EXPECT_NEAR(s.command_kpa, 150.0, 0.5);
+  EXPECT_GT(s.time_s, 1.8);
+  EXPECT_EQ(plant.status().timeouts, 0u);
+  EXPECT_EQ(plant.status().link.dropped(), 0u);
+  EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED);
+}
+
+TEST_F(SerialBridge, ThePcGoingSilentIsVentedByTheBoard) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  for (int k = 0; k < 50; ++k) (void)plant.step(200.0, 0.01);
+  std::this_thread::sleep_for(500ms);  // no setpoint for twice the watchdog
+  std::uint16_t pwm = 1;
+  board.with_board([&](BoardSim& b) { pwm = b.pwm_counts(); });
+  EXPECT_EQ(pwm, 0) << "the board did not vent";
+}
+
+TEST_F(SerialBridge, APulledCableGivesNaNsAndTheBoardComesBack) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  for (int k = 0; k < 20; ++k) (void)plant.step(100.0, 0.01);
+  board.set_unplugged(true);
+  const Sample lost = plant.step(100.0, 0.01);
+  EXPECT_TRUE(std::isnan(lost.pressure_kpa));
+  EXPECT_TRUE(std::isnan(lost.fiber));
+  EXPECT_GE(plant.status().timeouts, 1u);
+  std::this_thread::sleep_for(400ms);  // meanwhile the board vents by itself
+  board.set_unplugged(false);
+  Sample back;
+  for (int k = 0; k < 30; ++k) back = plant.step(100.0, 0.01);
+  EXPECT_TRUE(std::isfinite(back.pressure_kpa));
+  EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED) << "commands resumed";
+}
+
+TEST(RigConfigFile, LoadsAndNamesTheBadField) {
+  const std::string path = ::testing::TempDir() + "pamctl_rig_config.json";
+  std::ofstream(path) << R"({"format": "pamctl-rig", "rate_hz": 200, "watchdog_ms": 100,
+    "channels": {"pressure_kpa": {"channel": 1, "scale": 0.5, "offset": -10},
+                 "length_mm": {"channel": 4, "scale": 0.1, "offset": 50}},
+    "regulator": {"kpa_per_count": 0.25, "max_kpa": 250}})";
+  const board::RigConfig c = board::load_rig_config(path);
+  EXPECT_EQ(c.rate_hz, 200);
+  EXPECT_EQ(c.watchdog_ms, 100);
+  EXPECT_EQ(c.pressure_kpa(100), 40.0);
+  EXPECT_EQ(c.length_mm.channel, PAMCTL_WIRE_CH_LASER);
+  EXPECT_EQ(c.regulator_kpa_per_count, 0.25);
+  EXPECT_EQ(c.max_kpa, 250);
+  std::ofstream(path) << R"({"format": "pamctl-rig", "channels": {"fibre": {"channel": 2}}})";
+  try {
+    (void)board::load_rig_config(path);
+    ADD_FAILURE() << "a typo was accepted";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.field(), "channels.fibre");
+    EXPECT_NE(std::string(e.what()).find("expected pressure_kpa, fiber"), std::string::npos);
+  }
+  std::ofstream(path) << R"({"format": "pamctl-rig", "regulator": {"max_kpa": 900}})";
+  EXPECT_THROW((void)board::load_rig_config(path), ModelError);
+}
+
+TEST(BoardPlantErrors, AMissingDeviceOrASilentLineIsAnIoErrorNamingIt) {
+  try {
+    board::BoardPlant plant("/nonexistent/ttyACM9", board::RigConfig{});
+    ADD_FAILURE();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/ttyACM9"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace pamctl::test

@@ -159,13 +159,13 @@ ClosedLoop::ClosedLoop(Plant& plant, Estimator& estimator, Controller& controlle
       reference_(reference),
       settings_(settings),
       safe_(controller, settings.safety),
-      dt_s_(1.0 / settings.rate_hz) {
+      dt_s_(1.0 / settings.rate_hz),
+      run_ticks_(static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz))) {
   settings_.validate();
   // At least what the controller reads (an MPC's whole horizon at this period).
   preview_.assign(std::max(settings_.preview_ticks, controller.preview_ticks(dt_s_)), 0.0);
-  const auto ticks = static_cast<std::size_t>(std::ceil(settings_.duration_s * settings_.rate_hz));
-  log_.reserve(ticks + 1);
-  step_times_s_.reserve(ticks + 1);
+  log_.reserve(run_ticks_ + 1);
+  step_times_s_.reserve(run_ticks_ + 1);
 }
 
 void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
@@ -185,7 +185,7 @@ void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
     const double t = -static_cast<double>(pre - k) * dt_s_;
     double u = settings_.preroll_command_kpa;
     if (settings_.preroll_closed_loop) {
-      u = control(t, r0, false).command_kpa;
+      u = control(t, r0, 0).command_kpa;
     } else {
       (void)estimator_.update(last_sample_);
     }
@@ -195,7 +195,8 @@ void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
   tick_index_ = 0;
 }
 
-ControlOutput ClosedLoop::control(double t, double reference_mm, bool use_preview) noexcept {
+ControlOutput ClosedLoop::control(double t, double reference_mm,
+                                  std::size_t preview_in_run) noexcept {
   last_estimate_ = estimator_.update(last_sample_);
   ControlInput in;
   in.time_s = t;
@@ -205,10 +206,10 @@ ControlOutput ClosedLoop::control(double t, double reference_mm, bool use_previe
   in.pressure_kpa = last_sample_.pressure_kpa;
   in.load_n = last_sample_.load_n;
   in.estimate_status = last_estimate_.status;
-  if (use_preview)
-    reference_.preview(t, dt_s_, preview_.size(), preview_.data());
-  else
-    std::fill(preview_.begin(), preview_.end(), reference_mm);
+  const std::size_t n = std::min(preview_in_run, preview_.size());
+  reference_.preview(t, dt_s_, n, preview_.data());
+  std::fill(preview_.begin() + static_cast<std::ptrdiff_t>(n), preview_.end(),
+            n > 0 ? preview_[n - 1] : reference_mm);
   in.preview_mm = preview_.data();
   in.preview_size = preview_.size();
   return safe_.update(in);
@@ -220,7 +221,11 @@ const TickRecord& ClosedLoop::tick() noexcept {
   if (!log_.empty() && reference_.jumps_between(t - dt_s_, t) &&
       step_times_s_.size() < step_times_s_.capacity())
     step_times_s_.push_back(t);
-  const ControlOutput out = control(t, reference_mm, true);
+  // The preview ends with the run: a jump of the reference after the last tick is never
+  // reached, so the controller must not start moving towards it (it would vent in the last
+  // 0.35 s before a step up in length that the run never sees).
+  const std::size_t in_run = tick_index_ + 1 < run_ticks_ ? run_ticks_ - 1 - tick_index_ : 0;
+  const ControlOutput out = control(t, reference_mm, in_run);
   TickRecord rec;
   rec.time_s = t;
   rec.reference_mm = reference_mm;
@@ -248,8 +253,7 @@ const TickRecord& ClosedLoop::tick() noexcept {
 
 LoopSummary ClosedLoop::run(std::uint64_t seed, const LoadProfile& load) {
   reset(seed, load);
-  const auto ticks = static_cast<std::size_t>(std::ceil(settings_.duration_s * settings_.rate_hz));
-  for (std::size_t k = 0; k < ticks; ++k) (void)tick();
+  for (std::size_t k = 0; k < run_ticks_; ++k) (void)tick();
   return summary();
 }
 

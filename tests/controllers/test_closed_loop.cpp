@@ -283,6 +283,36 @@ TEST(ClosedLoop, MpcTracksBetterThanPidOnTheSameRun) {
   EXPECT_EQ(sm.fallback_ticks, 0u);
 }
 
+// The step reference jumps at 6, 12, ..., 30 s, so a 30 s run ends just before a jump. The
+// preview holds the last value of the run past its end: neither controller moves towards the
+// jump it never reaches (both used to vent in the last 0.3 s, the PID's feedforward and the
+// MPC's plan heading for the next, longer level).
+TEST(ClosedLoop, AJumpAfterTheEndOfTheRunIsNotPreviewed) {
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  MpcSettings ms = MpcSettings::simulated_rig();
+  ms.deadline_ms = 10000.0;  // deterministic on a loaded machine
+  MpcController mpc(PlantModel::simulated_rig(), ms);
+  for (Controller* controller : {static_cast<Controller*>(&pid), static_cast<Controller*>(&mpc)}) {
+    RigSimulator sim(SimulatorParams::paper(), 1);
+    TruthEstimator truth;
+    const std::unique_ptr<ReferenceSource> ref = make_reference("step");
+    ASSERT_TRUE(ref->jumps_between(29.95, 30.05));
+    ClosedLoopSettings cs;
+    cs.duration_s = 30.0;
+    ClosedLoop loop(sim, truth, *controller, *ref, cs);
+    (void)loop.run(1, LoadProfile(1.7));
+    const auto& log = loop.log();
+    ASSERT_EQ(log.size(), 300u);
+    const std::size_t first = log.size() - 6;  // 29.4 s: the last 0.5 s follows it
+    for (std::size_t k = first + 1; k < log.size(); ++k) {
+      EXPECT_NE(log[k].status, Status::kVented) << controller->kind() << " at " << log[k].time_s;
+      EXPECT_GT(log[k].command_kpa, log[first].command_kpa - 2.0)
+          << controller->kind() << " at " << log[k].time_s << " s: " << log[k].command_kpa
+          << " kPa after " << log[first].command_kpa << " kPa at " << log[first].time_s << " s";
+    }
+  }
+}
+
 // A 100 Hz loop (estimator, safety layer, log at 100 Hz) around the MPC on its 0.1 s grid,
 // one solve per grid step and the preview at the loop's period over the whole 2 s horizon (200
 // ticks: the loop asks the controller, whatever ClosedLoopSettings::preview_ticks says),

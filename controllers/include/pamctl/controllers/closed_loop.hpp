@@ -170,7 +170,9 @@ class ClosedLoop {
   double dt_s() const noexcept { return dt_s_; }
 
  private:
-  ControlOutput control(double t, double reference_mm, bool use_preview) noexcept;
+  /// `preview_in_run` entries of the preview come from the reference; the rest (times past the
+  /// run's last tick) repeat the last of them, or `reference_mm` when there is none.
+  ControlOutput control(double t, double reference_mm, std::size_t preview_in_run) noexcept;
 
   Plant& plant_;
   Estimator& estimator_;
@@ -181,6 +183,7 @@ class ClosedLoop {
   Sample last_sample_;
   double loop_time_s_ = 0.0;
   std::size_t tick_index_ = 0;
+  std::size_t run_ticks_;  // ticks of duration_s: the last one is the run's end
   std::vector<double> preview_;
   std::vector<TickRecord> log_;
   std::vector<double> step_times_s_;

@@ -181,7 +181,13 @@ void run_track(const TrackArgs& a) {
   // process at once.
   StopSignals stop_signals({SIGINT, SIGTERM});
   loop.reset(a.seed, LoadProfile(a.load_n));
-  for (std::size_t k = 0; k < ticks && !stop_signals.stop_requested(); ++k) (void)loop.tick();
+  // Progress on stderr as train and simulate show it; a short run ends before the first line.
+  Progress progress("track", ticks);
+  for (std::size_t k = 0; k < ticks && !stop_signals.stop_requested(); ++k) {
+    (void)loop.tick();
+    if (k + 1 < ticks) progress.update(k + 1);
+  }
+  progress.finish_if_shown();
   const bool stopped = stop_signals.stop_requested();
   const LoopSummary s = loop.summary();
   Dataset log = loop.log_dataset();

@@ -155,6 +155,7 @@ void Progress::update(std::size_t done, std::string_view extra) {
     std::fprintf(stderr, "\r\033[K%s", line.c_str());
   else
     std::fprintf(stderr, "%s\n", line.c_str());
+  shown_ = true;
   std::fflush(stderr);
 }
 
@@ -164,6 +165,10 @@ void Progress::finish(std::string_view extra) {
   update(total_, extra);
   if (tty_) std::fputs("\n", stderr);
   finished_ = true;
+}
+
+void Progress::finish_if_shown(std::string_view extra) {
+  if (shown_) finish(extra);
 }
 
 }  // namespace pamctl::tool

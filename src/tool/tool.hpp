@@ -48,6 +48,9 @@ class Progress {
   void update(std::size_t done, std::string_view extra = {});
   /// Ends the bar with a final line.
   void finish(std::string_view extra = {});
+  /// finish() if a line or bar has been shown, else nothing: work that ended before the first
+  /// line (a short run on a non-terminal) stays quiet.
+  void finish_if_shown(std::string_view extra = {});
 
  private:
   std::string what_;
@@ -55,6 +58,7 @@ class Progress {
   double interval_s_;
   bool tty_;
   bool finished_ = false;
+  bool shown_ = false;
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_;
 };

@@ -126,8 +126,33 @@ def test_tracking_figure(tmp_path):
     want = np.sqrt(np.mean((0.2 * np.sin(np.arange(300) * 0.1)) ** 2))
     assert ("tracking RMSE %.2f mm" % want) in top_pid.get_title(loc="left")
     assert fig.axes[2].get_ylabel() == "pressure [kPa]"
-    labels = [t.get_text() for t in top_pid.get_legend().get_texts()]
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend()
+              for t in ax.get_legend().get_texts()]
     assert "load 1.2 N" in labels and "load 2.1 N" in labels
+    assert "reference" in labels and "command" in labels
+
+
+@pytest.mark.parametrize("n", [1, 2, 4])
+def test_tracking_legends_cover_no_curve_and_the_size_is_sane(n):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    logs = {"c%d" % i: synthetic.loop_log(offset_mm=0.1 * (i + 1)) for i in range(n)}
+    # A reference at the top of the panel and one at the bottom: no inside corner is free.
+    logs["c0"]["reference_mm"] = np.where(logs["c0"]["time_s"] < 15.0, 99.0, 85.0)
+    fig = plot.tracking(logs)
+    width, height = fig.get_size_inches()
+    assert 6.0 <= width <= 18.0 and 4.0 <= height <= 8.0
+    FigureCanvasAgg(fig).draw()
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert len(legends) == 2
+    for legend in legends:
+        box = legend.get_window_extent()
+        for ax in fig.axes:  # the whole plotting area of every panel, hence every curve
+            assert not box.overlaps(ax.get_window_extent()), (legend, ax)
+            for line in ax.lines:
+                assert not box.overlaps(line.get_window_extent()), (legend, line)
+        # and it is on the figure, not cut off
+        assert fig.bbox.contains(box.x0, box.y0) and fig.bbox.contains(box.x1, box.y1)
 
 
 def test_training_figure_marks_the_best_epoch(tmp_path):

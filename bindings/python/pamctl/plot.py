@@ -397,7 +397,8 @@ def tracking(logs, title=None, output=None, dpi=130):
     if not tables:
         raise ValueError("tracking: no loop log given")
     n = len(tables)
-    fig = Figure(figsize=(6.2 * n + 0.8, 6.6), constrained_layout=True)
+    # Columns share 15 in (a screen's or a page's width); the legends take 2 in at the right.
+    fig = Figure(figsize=(min(6.2 * n, 15.0) + 2.0, 6.6), constrained_layout=True)
     axes = fig.subplots(2, n, sharex="col", sharey="row", squeeze=False,
                         gridspec_kw={"height_ratios": [3, 2]})
     all_loads = []
@@ -427,14 +428,17 @@ def tracking(logs, title=None, output=None, dpi=130):
         if j == 0:
             top.set_ylabel("length [mm]")
             bottom.set_ylabel("pressure [kPa]")
-        handles, _ = top.get_legend_handles_labels()
-        if j == 0:  # the load colours once, beside the curves (long panel titles leave no room)
-            handles += [Patch(facecolor=c, edgecolor="#999999", label="load %.1f N" % load)
-                        for load, c in colors.items()]
-        top.legend(handles=handles, loc="lower left", fontsize=8, framealpha=0.85,
-                   ncol=2 if len(handles) > 4 else 1)
-        bottom.legend(loc="upper left", fontsize=8, framealpha=0.85)
         bottom.set_xlim(ts[0], ts[-1])
+    # One legend per row, outside the axes at the right of the last column, so that it never
+    # covers a curve (inside, every corner is crossed by some reference or load); the load
+    # colours join the length legend.
+    top, bottom = axes[0, -1], axes[1, -1]
+    handles, _ = top.get_legend_handles_labels()
+    handles += [Patch(facecolor=c, edgecolor="#999999", label="load %.1f N" % load)
+                for load, c in colors.items()]
+    top.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+               fontsize=8)
+    bottom.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
     fig.suptitle(title or "Closed-loop length tracking on the estimate", x=0.01, ha="left",
                  fontsize=12)
     return _finish(fig, output, dpi)

@@ -205,7 +205,8 @@ void bind_loop(py::module_& m) {
         py::gil_scoped_release release;
         return identify_plant(data, name, settings);
       },
-      py::arg("data"), py::arg("name") = "<data>", py::arg("settings") = IdentifySettings{},
+      py::arg("data"), py::arg("name") = "<data>",
+      py::arg_v("settings", IdentifySettings{}, "IdentifySettings()"),
       "Fits a PlantModel to rig data (command_kpa, pressure_kpa, length_mm, load_n); GIL "
       "released.");
 
@@ -218,8 +219,22 @@ void bind_loop(py::module_& m) {
   py::class_<PidController, Controller, std::shared_ptr<PidController>>(
       m, "PidController",
       "PID on the length error with anti-windup, optional feedforward from a PlantModel.")
-      .def(py::init<const PidGains&, std::optional<PlantModel>>(),
-           py::arg("gains") = PidGains::simulated_rig(), py::arg("model") = py::none())
+      .def(py::init([](const PidGains& gains, std::optional<PlantModel> model) {
+             // The C++ message names the C++ types; say what to pass from Python.
+             if ((gains.feedforward || gains.gain_schedule) && !model)
+               throw ConfigError(
+                   gains.feedforward ? "PidGains.feedforward" : "PidGains.gain_schedule",
+                   "the feedforward and the gain schedule (both on in "
+                   "PidGains.simulated_rig()) need a plant model: pass "
+                   "model=pamctl.PlantModel.simulated_rig() (the simulator's), "
+                   "identify_plant(data) or load_plant_model(path), or set "
+                   "gains.feedforward = gains.gain_schedule = False");
+             return std::make_shared<PidController>(gains, std::move(model));
+           }),
+           py::arg_v("gains", PidGains::simulated_rig(), "PidGains.simulated_rig()"),
+           py::arg("model") = py::none(),
+           "gains.feedforward and gains.gain_schedule (on in the preset) need a model (ConfigError "
+           "otherwise).")
       .def_property("gains", &PidController::gains, &PidController::set_gains)
       .def("integral_kpa", &PidController::integral_kpa)
       .def("feedforward_kpa", &PidController::feedforward_kpa)
@@ -271,15 +286,19 @@ void bind_loop(py::module_& m) {
           py::arg("t0_s"), py::arg("dt_s"), py::arg("n"),
           "The reference at t0_s + k dt_s, k = 0..n-1 [mm].");
   py::class_<StepReference, ReferenceSource, std::shared_ptr<StepReference>>(m, "StepReference")
-      .def(py::init<const ReferenceSettings&>(), py::arg("settings") = ReferenceSettings{});
+      .def(py::init<const ReferenceSettings&>(),
+           py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"));
   py::class_<TriangleReference, ReferenceSource, std::shared_ptr<TriangleReference>>(
       m, "TriangleReference")
-      .def(py::init<const ReferenceSettings&>(), py::arg("settings") = ReferenceSettings{});
+      .def(py::init<const ReferenceSettings&>(),
+           py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"));
   py::class_<SineReference, ReferenceSource, std::shared_ptr<SineReference>>(m, "SineReference")
-      .def(py::init<const ReferenceSettings&>(), py::arg("settings") = ReferenceSettings{});
+      .def(py::init<const ReferenceSettings&>(),
+           py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"));
   py::class_<RandomReference, ReferenceSource, std::shared_ptr<RandomReference>>(m,
                                                                                  "RandomReference")
-      .def(py::init<const ReferenceSettings&, bool>(), py::arg("settings") = ReferenceSettings{},
+      .def(py::init<const ReferenceSettings&, bool>(),
+           py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"),
            py::arg("smooth") = false);
   py::class_<CsvReference, ReferenceSource, std::shared_ptr<CsvReference>>(m, "CsvReference")
       .def(py::init<const std::string&>(), py::arg("path"))
@@ -291,7 +310,7 @@ void bind_loop(py::module_& m) {
       [](const std::string& spec, const ReferenceSettings& settings) {
         return std::shared_ptr<ReferenceSource>(make_reference(spec, settings));
       },
-      py::arg("spec"), py::arg("settings") = ReferenceSettings{},
+      py::arg("spec"), py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"),
       "A reference from its command-line spec (as `pamctl track --reference`).");
 
   // ---------------------------------------------------------------- the loop
@@ -371,8 +390,9 @@ void bind_loop(py::module_& m) {
       .def(py::init<Plant&, Estimator&, Controller&, const ReferenceSource&,
                     const ClosedLoopSettings&>(),
            py::arg("plant"), py::arg("estimator"), py::arg("controller"), py::arg("reference"),
-           py::arg("settings") = ClosedLoopSettings{}, py::keep_alive<1, 2>(),
-           py::keep_alive<1, 3>(), py::keep_alive<1, 4>(), py::keep_alive<1, 5>())
+           py::arg_v("settings", ClosedLoopSettings{}, "ClosedLoopSettings()"),
+           py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 4>(),
+           py::keep_alive<1, 5>())
       .def(
           "reset",
           [](ClosedLoop& loop, std::uint64_t seed, const py::object& load) {

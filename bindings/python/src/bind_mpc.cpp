@@ -44,7 +44,7 @@ void bind_mpc(py::module_& m) {
   py::class_<MpcController, Controller, std::shared_ptr<MpcController>>(
       m, "MpcController", "Model predictive control on the length estimate (Ipopt).")
       .def(py::init<const PlantModel&, const MpcSettings&>(), py::arg("model"),
-           py::arg("settings") = MpcSettings::simulated_rig())
+           py::arg_v("settings", MpcSettings::simulated_rig(), "MpcSettings.simulated_rig()"))
       .def_property_readonly("settings", &MpcController::settings)
       .def(
           "plan_kpa",

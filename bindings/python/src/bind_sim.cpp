@@ -180,8 +180,8 @@ void bind_sim(py::module_& m) {
       "returns the sensors (pressure_kpa, fiber [V], load_n, length_mm = laser truth). "
       "Deterministic for a given params and seed.")
       .def(py::init<const SimulatorParams&, std::uint64_t>(),
-           py::arg("params") = SimulatorParams::paper(), py::arg("seed") = 1,
-           "Validates `params` (ConfigError) and resets with `seed`.")
+           py::arg_v("params", SimulatorParams::paper(), "SimulatorParams.paper()"),
+           py::arg("seed") = 1, "Validates `params` (ConfigError) and resets with `seed`.")
       .def_property_readonly("params", &RigSimulator::params)
       .def("hold_length", &RigSimulator::hold_length, py::arg("length_mm"),
            "Clamps both ends at `length_mm` [mm] (Fig. 6 experiment); None releases.")
@@ -250,7 +250,8 @@ void bind_sim(py::module_& m) {
              return o;
            }),
            py::arg("seed") = 1, py::arg("rate_hz") = 10.0,
-           py::arg("params") = SimulatorParams::paper(), py::arg("rest_s") = 10.0)
+           py::arg_v("params", SimulatorParams::paper(), "SimulatorParams.paper()"),
+           py::arg("rest_s") = 10.0)
       .def_readwrite("seed", &SimulateOptions::seed, "Fixes noise and random/manual patterns.")
       .def_readwrite("rate_hz", &SimulateOptions::rate_hz, "Output sample rate [Hz].")
       .def_readwrite("params", &SimulateOptions::params)

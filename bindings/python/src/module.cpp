@@ -62,6 +62,47 @@ void PendingError::clear() noexcept {
   }
 }
 
+namespace {
+
+// The read-write fields of a bound struct (def_readwrite: a property with a setter), in the
+// order they were bound.
+std::vector<std::string> fields_of(const py::handle& type) {
+  const py::object property = py::module_::import("builtins").attr("property");
+  std::vector<std::string> fields;
+  for (const auto& item : type.attr("__dict__").attr("items")()) {
+    const auto kv = item.cast<py::tuple>();
+    if (py::isinstance(kv[1], property) && !kv[1].attr("fset").is_none())
+      fields.push_back(kv[0].cast<std::string>());
+  }
+  return fields;
+}
+
+// `Name(field=value, ...)` over every read-write field; nested structs show their own repr.
+std::string fields_repr(const py::object& self) {
+  const py::handle type = py::type::handle_of(self);
+  std::string s = type.attr("__name__").cast<std::string>() + "(";
+  const char* sep = "";
+  for (const std::string& f : fields_of(type)) {
+    s += sep + f + "=" + py::repr(self.attr(f.c_str())).cast<std::string>();
+    sep = ", ";
+  }
+  return s + ")";
+}
+
+}  // namespace
+
+// Every settings struct (a class with read-write fields and no __repr__ of its own) gets
+// fields_repr: one helper instead of a hand-written repr per struct, so none can miss a field.
+void add_field_reprs(py::module_& m) {
+  for (const auto& item : m.attr("__dict__").attr("values")()) {
+    if (!py::isinstance<py::type>(item)) continue;
+    const py::handle type = item;
+    if (type.attr("__dict__").contains("__repr__") || fields_of(type).empty()) continue;
+    type.attr("__repr__") =
+        py::cpp_function(&fields_repr, py::name("__repr__"), py::is_method(type));
+  }
+}
+
 }  // namespace pamctl::python
 
 namespace pamctl::python {
@@ -82,4 +123,5 @@ PYBIND11_MODULE(_pamctl, m) {
   bind_controllers(m);
   bind_loop(m);
   bind_mpc(m);
+  add_field_reprs(m);
 }

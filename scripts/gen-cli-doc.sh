@@ -1,9 +1,37 @@
 #!/usr/bin/env bash
 # Regenerates docs/cli.md from the tool's own --help texts (run after changing an option).
-#   scripts/gen-cli-doc.sh [path/to/pamctl]
+#   scripts/gen-cli-doc.sh [path/to/pamctl [output.md]]
+# Every subcommand the tool lists gets a section (the workflow's order first, then the others
+# alphabetically), and so does every subcommand of those (`node rig`, `node control`).
+# tests/docs/test_docs_run.py fails when docs/cli.md differs from what this writes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tool="${1:-build/default/bin/pamctl}"
+out="${2:-docs/cli.md}"
+order="simulate train predict evaluate identify track"
+
+subcommands() {  # the names under "Subcommands:" of `pamctl [words] --help`
+  "$tool" "$@" --help | awk '/^Subcommands:/ {s = 1; next} s && /^  [a-z]/ {print $1} s && /^$/ {s = 0}'
+}
+
+section() {
+  echo
+  echo "## pamctl $*"
+  echo
+  echo '```text'
+  "$tool" "$@" --help
+  echo '```'
+}
+
+all=$(subcommands)
+commands=""
+for c in $order; do
+  if grep -qx "$c" <<<"$all"; then commands+="$c "; fi
+done
+for c in $all; do
+  case " $order " in *" $c "*) ;; *) commands+="$c " ;; esac
+done
+
 {
   echo "# The \`pamctl\` command-line reference"
   echo
@@ -11,16 +39,12 @@ tool="${1:-build/default/bin/pamctl}"
   echo "input or usage (one line on stderr), 1 internal error; 128 + signal (130 SIGINT, 143 SIGTERM)"
   echo "when \`train\` or \`track\` is stopped by a signal (what was done so far is kept, see below)."
   echo
-  echo '```'
+  echo '```text'
   "$tool" --help
   echo '```'
-  for cmd in simulate train predict evaluate identify track node; do
-    echo
-    echo "## pamctl $cmd"
-    echo
-    echo '```'
-    "$tool" "$cmd" --help
-    echo '```'
+  for cmd in $commands; do
+    section "$cmd"
+    for sub in $(subcommands "$cmd"); do section "$cmd" "$sub"; done
   done
-} > docs/cli.md
-echo "wrote docs/cli.md"
+} > "$out"
+echo "wrote $out"

@@ -19,8 +19,15 @@ except ImportError as _e:  # the compiled core is not built or not on this machi
     _import_error = _e
 
 
+_PURE_PYTHON = ("plot", "report", "convert")  # submodules that need no compiled core
+
+
 def __getattr__(name):
-    # Only reached for names the compiled core would have provided.
+    # Only reached for names the compiled core would have provided, and for a submodule not
+    # imported yet: `from pamctl import plot` asks for the attribute first and imports the
+    # submodule only on AttributeError.
+    if name in _PURE_PYTHON:
+        raise AttributeError("module 'pamctl' has no attribute %r" % name)
     if _import_error is not None and not name.startswith("__"):
         raise ImportError(
             "pamctl.%s needs the compiled module pamctl._pamctl, which could not be imported "

@@ -343,13 +343,15 @@ def test_the_examples_of_a_doc_run_in_order(doc, tmp_path, cpp_programs, bin_dir
             continue
         if b.skip is not None:
             skipped.append("%s: %s" % (b.where, b.skip))
+            with capsys.disabled():
+                print("\n  %-40s   skipped  %s" % (b.where, b.skip))
             continue
         start = time.monotonic()
         error = run_block(b, scratch, env, cpp_programs, script_dir)
         with capsys.disabled():
             print("\n  %-40s %6.1f s  %s" % (b.where, time.monotonic() - start,
                                             "ok" if error is None else error.split("\n")[0]))
-        if error and error.startswith("skip: "):
+        if error and error.startswith("skip: "):  # printed above
             skipped.append("%s: %s" % (b.where, error[6:]))
             continue
         ran += 1

@@ -25,10 +25,10 @@ The README's first block, its two setup commands (install packages, build, run t
 the suite), is the one exception, by position: it stays as it is, a fence without a language,
 and is never run (test_readme_opens_with_the_two_setup_commands_which_are_not_run checks it).
 
-An HTML comment on the line before a fence (not shown by a Markdown viewer) changes that:
+HTML comments on the lines just before a fence (not shown by a Markdown viewer) change that:
 
-- ``<!-- docs-run: skip REASON -->``: not run (the README's setup commands, measurements that
-  take tens of minutes, builds of another preset); the reason is required.
+- ``<!-- docs-run: skip REASON -->``: not run (measurements that take tens of minutes, builds
+  of another preset, real-time runs); the reason is required and printed.
 - ``<!-- docs-run: needs MODULE -->``: skipped when the Python module MODULE cannot be imported
   (an optional tool such as python3-torch that pamctl does not depend on).
 - ``<!-- docs-run: replace "OLD" "NEW" REASON -->`` (one or more lines): run with OLD replaced
@@ -43,7 +43,6 @@ PAMCTL_DOCS_KEEP_GOING=1 to run a doc's later blocks after a failure (all failur
 import glob
 import os
 import re
-import shlex
 import signal
 import subprocess
 import sys

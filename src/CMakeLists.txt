@@ -8,5 +8,7 @@ target_include_directories(pamctl_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pamctl_core PUBLIC Eigen3::Eigen)
+# JSON of the provenance object (model and plant files); private: no public header needs it.
+target_link_libraries(pamctl_core PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(pamctl_core PUBLIC cxx_std_17)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -128,6 +128,10 @@ Json info_to_json(const ModelInfo& info) {
     doc["input_range"] = {{"margin", p.range_margin}, {"min", p.input_min}, {"max", p.input_max}};
   if (std::isfinite(info.sample_period_s)) doc["sample_period_s"] = info.sample_period_s;
   doc["training"] = training;
+  // Optional (absent in files written before it existed, by library users who set none, and in
+  // imports).
+  if (!info.provenance.empty())
+    doc["provenance"] = Json::parse(provenance_to_json(info.provenance));
   return doc;
 }
 
@@ -177,6 +181,8 @@ ModelInfo info_from_json(const Json& doc, const Reader& r) {
   if (it != doc.end() && it->is_object())
     for (const auto& [k, v] : it->items())
       info.training.emplace_back(k, v.is_string() ? v.get<std::string>() : v.dump());
+  if (doc.find("provenance") != doc.end())
+    info.provenance = provenance_from_json(doc.at("provenance").dump(), r.file());
   info.validate(r.file());
   return info;
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/provenance.hpp>
 
 namespace pamctl {
 
@@ -76,6 +77,10 @@ struct ModelInfo {
   /// Free-form provenance written to and read from the file's "training" object
   /// (e.g. {"epochs", "120"}); not used for inference.
   std::vector<std::pair<std::string, std::string>> training;
+  /// Where the file came from (pamctl version, command line, input files): the file's
+  /// optional "provenance" object. Empty (not written) unless set, e.g. by `pamctl train`
+  /// through ModelEstimator::set_provenance().
+  Provenance provenance;
 
   /// Throws ModelError(file, field, ...) if sizes disagree or a value is non-finite or
   /// non-positive where it must be positive, or input_min > input_max.
@@ -215,6 +220,9 @@ class ModelEstimator : public Estimator {
   std::size_t rows_out_of_range(const Dataset& data) const;
   /// The plausibility checks in use.
   const SensorCheckSettings& sensor_checks() const noexcept { return checks_; }
+  /// Replaces the provenance save() writes (the file's "provenance" object; an empty one is
+  /// left out). Not real-time safe.
+  void set_provenance(Provenance provenance) { info_.provenance = std::move(provenance); }
 
  protected:
   /// Takes a valid `info` (throws ModelError otherwise) and allocates all streaming state.

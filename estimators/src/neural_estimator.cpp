@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/neural_estimator.hpp>
 #include <utility>
@@ -29,6 +31,36 @@ std::string detail_of(const Error& e, const std::string& field) {
   const std::string prefix = "<model>: field '" + field + "': ";
   if (s.compare(0, prefix.size(), prefix) == 0) return s.substr(prefix.size());
   return s;
+}
+
+// The ModelInfo fine-tuning starts from: the init model's names, filter, lookback and
+// normalisation (the network learnt in those units), its input range widened to also hold the
+// new data, its sample period (the data must match it).
+ModelInfo start_from(const NeuralEstimator& init, const Dataset& data, const TrainSettings& s) {
+  ModelInfo info = init.info();
+  info.training.clear();
+  info.provenance = Provenance{};
+  const double period = data.sample_period_s();
+  if (std::isfinite(info.sample_period_s) && std::isfinite(period) &&
+      std::abs(period / info.sample_period_s - 1.0) > 0.05) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg,
+                  "the data comes every %g s, the init model was trained on samples every %g s "
+                  "(its lookback and filter count samples at that rate): resample the data",
+                  period, info.sample_period_s);
+    throw DataError("", 0, col::kTime, msg);
+  }
+  if (!std::isfinite(info.sample_period_s)) info.sample_period_s = period;
+  Preprocessing& p = info.preprocessing;
+  if (!p.input_min.empty()) {
+    Preprocessing fresh;
+    detail::fit_input_range(data, s.inputs, s.range_margin, fresh);
+    for (std::size_t i = 0; i < fresh.input_min.size() && i < p.input_min.size(); ++i) {
+      p.input_min[i] = std::min(p.input_min[i], fresh.input_min[i]);
+      p.input_max[i] = std::max(p.input_max[i], fresh.input_max[i]);
+    }
+  }
+  return info;
 }
 
 }  // namespace
@@ -154,14 +186,23 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
                                              const TrainSettings& s, TrainSummary* summary) {
   const bool lstm = kind == EstimatorKind::kLstm;
   const std::size_t lookback = lstm ? s.lookback : 1;
-  ModelInfo info = make_info(lstm ? "lstm" : "mlp", s.inputs, s.targets, s.filter_window, lookback);
-  info.sample_period_s = data.sample_period_s();
-  // Normalisation fitted on the filtered training inputs and the raw targets.
-  const Eigen::MatrixXd x = filtered_inputs(data, s.inputs, s.filter_window);
+  const auto* init = dynamic_cast<const NeuralEstimator*>(s.init.get());
+  if (s.init && (init == nullptr || s.init->info().kind != to_string(kind)))
+    throw ConfigError("TrainSettings.init", "the init model is a " + s.init->info().kind +
+                                                " model; fine-tuning keeps the kind, asked for " +
+                                                to_string(kind));
   const Eigen::MatrixXd y = columns(data, s.targets);
-  fit_normalisation(x, info.preprocessing.input_mean, info.preprocessing.input_std);
-  fit_normalisation(y, info.preprocessing.target_mean, info.preprocessing.target_std);
-  fit_input_range(data, s.inputs, s.range_margin, info.preprocessing);
+  ModelInfo info = init != nullptr ? start_from(*init, data, s)
+                                   : make_info(lstm ? "lstm" : "mlp", s.inputs, s.targets,
+                                               s.filter_window, lookback);
+  if (init == nullptr) {
+    info.sample_period_s = data.sample_period_s();
+    // Normalisation fitted on the filtered training inputs and the raw targets.
+    const Eigen::MatrixXd x = filtered_inputs(data, s.inputs, s.filter_window);
+    fit_normalisation(x, info.preprocessing.input_mean, info.preprocessing.input_std);
+    fit_normalisation(y, info.preprocessing.target_mean, info.preprocessing.target_std);
+    fit_input_range(data, s.inputs, s.range_margin, info.preprocessing);
+  }
   info.validate();
 
   // Windows through the same pipeline the estimator streams with: training sees exactly
@@ -197,7 +238,7 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
   spec.lookback = static_cast<int>(lookback);
   spec.batchnorm = s.batchnorm;
   spec.prelu = s.prelu;
-  nn::Network net(spec, s.seed);
+  nn::Network net = init != nullptr ? init->network() : nn::Network(spec, s.seed);
 
   nn::TrainOptions o;
   o.epochs = s.epochs;
@@ -212,6 +253,7 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
   o.seed = s.seed;
   o.threads = s.threads;
   o.stop = s.stop;
+  o.keep_initial = init != nullptr;
   const double scale0 = info.preprocessing.target_std[0];
   if (s.on_epoch) {
     o.on_epoch = [&](const nn::EpochReport& e) {
@@ -228,7 +270,15 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
     };
   }
   const nn::TrainResult res = nn::train(net, windows.data(), targets.data(), count, o);
+  const std::string unit = unit_from_name(s.targets.front());
+  const std::string rmse_key = unit.empty() ? "val_rmse" : "val_rmse_" + unit;
+  const auto rmse_text = [&](double loss) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", std::sqrt(loss) * scale0);
+    return std::string(buf);
+  };
   info.training = {
+      {"rows", std::to_string(data.rows())},
       {"windows", std::to_string(count)},
       {"runs", std::to_string(data.runs().size())},
       {"epochs_run", std::to_string(res.history.size())},
@@ -242,6 +292,13 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
       {"seed", std::to_string(s.seed)},
       {"interrupted", res.interrupted ? "true" : "false"},
   };
+  if (std::isfinite(res.best_val_loss))
+    info.training.emplace_back("best_" + rmse_key, rmse_text(res.best_val_loss));
+  if (init != nullptr) {
+    info.training.emplace_back("start", "init model (fine-tuned)");
+    if (std::isfinite(res.initial_val_loss))
+      info.training.emplace_back("init_" + rmse_key, rmse_text(res.initial_val_loss));
+  }
   if (summary != nullptr) {
     *summary = TrainSummary{};
     summary->windows = count;
@@ -251,6 +308,7 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
     summary->best_val_rmse = std::sqrt(res.best_val_loss) * scale0;
     summary->stopped_early = res.stopped_early;
     summary->interrupted = res.interrupted;
+    if (init != nullptr) summary->init_val_rmse = std::sqrt(res.initial_val_loss) * scale0;
   }
   return std::make_unique<NeuralEstimator>(std::move(info), std::move(net));
 }

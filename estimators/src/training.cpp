@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <pamctl/error.hpp>
+#include <pamctl/estimators/evaluation.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
+#include <pamctl/estimators/neural_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
 
@@ -30,6 +32,52 @@ void check_names(const std::vector<std::string>& names, const char* field) {
     for (std::size_t j = 0; j < i; ++j)
       check(names[i] != names[j], field, "column '" + names[i] + "' is listed twice");
   }
+}
+
+std::string show_list(const std::vector<int>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + std::to_string(v[i]);
+  return out + "]";
+}
+
+std::string show_names(const std::vector<std::string>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? "," : "") + v[i];
+  return out;
+}
+
+std::vector<std::string> names_of(const std::vector<Signal>& signals) {
+  std::vector<std::string> out;
+  for (const auto& s : signals) out.push_back(s.name);
+  return out;
+}
+
+// What fine-tuning keeps from `init` must be what the settings ask for.
+void check_init(const TrainSettings& s) {
+  const ModelEstimator& m = *s.init;
+  const ModelInfo& info = m.info();
+  const auto* neural = dynamic_cast<const NeuralEstimator*>(&m);
+  check(neural != nullptr, "init",
+        "a " + info.kind +
+            " model has no weights to start from (least squares fits in one step): refit it "
+            "without init");
+  auto keep = [](bool ok, const char* field, const std::string& model, const std::string& asked) {
+    check(ok, field,
+          "the init model has " + model + "; fine-tuning keeps it, the settings ask for " + asked);
+  };
+  const auto inputs = names_of(info.inputs), targets = names_of(info.targets);
+  keep(s.inputs == inputs, "inputs", show_names(inputs), show_names(s.inputs));
+  keep(s.targets == targets, "targets", show_names(targets), show_names(s.targets));
+  keep(s.filter_window == info.preprocessing.filter_window, "filter_window",
+       std::to_string(info.preprocessing.filter_window), std::to_string(s.filter_window));
+  const nn::NetworkSpec& spec = neural->network().spec();
+  if (spec.arch == nn::Arch::kLstm)
+    keep(s.lookback == info.lookback, "lookback", std::to_string(info.lookback),
+         std::to_string(s.lookback));
+  keep(s.hidden == spec.hidden, "hidden", show_list(spec.hidden), show_list(s.hidden));
+  keep(s.batchnorm == spec.batchnorm, "batchnorm", spec.batchnorm ? "true" : "false",
+       s.batchnorm ? "true" : "false");
+  keep(s.prelu == spec.prelu, "prelu", spec.prelu ? "true" : "false", s.prelu ? "true" : "false");
 }
 
 }  // namespace
@@ -85,8 +133,10 @@ void TrainSettings::validate() const {
   for (int h : hidden)
     check(h >= 1 && h <= 4096, "hidden",
           "expected 1..4096 units per layer, found " + std::to_string(h));
-  check(epochs >= 1 && epochs <= 1000000, "epochs",
-        "expected 1..1000000, found " + std::to_string(epochs));
+  // Fine-tuning may run 0 epochs: the init model, scored on the new data.
+  const int min_epochs = init ? 0 : 1;
+  check(epochs >= min_epochs && epochs <= 1000000, "epochs",
+        "expected " + std::to_string(min_epochs) + "..1000000, found " + std::to_string(epochs));
   check(batch >= 2 && batch <= 1000000, "batch",
         "expected 2..1000000, found " + std::to_string(batch));
   check(lr > 0.0 && lr <= 1.0, "lr", "expected a value in (0, 1], found " + show(lr));
@@ -103,6 +153,34 @@ void TrainSettings::validate() const {
         "expected 1..64, found " + std::to_string(threads));
   check(patience == 0 || val_split > 0.0, "patience",
         "early stopping needs a validation split (val_split > 0)");
+  if (init) check_init(*this);
+}
+
+void TrainSettings::take_architecture_from(const ModelEstimator& model) {
+  const ModelInfo& info = model.info();
+  inputs = names_of(info.inputs);
+  targets = names_of(info.targets);
+  filter_window = info.preprocessing.filter_window;
+  if (const auto* neural = dynamic_cast<const NeuralEstimator*>(&model)) {
+    const nn::NetworkSpec& spec = neural->network().spec();
+    if (spec.arch == nn::Arch::kLstm) lookback = info.lookback;
+    hidden = spec.hidden;
+    batchnorm = spec.batchnorm;
+    prelu = spec.prelu;
+  }
+}
+
+std::size_t trainable_parameters(EstimatorKind kind, const TrainSettings& s) {
+  if (kind == EstimatorKind::kLinear) return (s.inputs.size() + 1) * s.targets.size();
+  nn::NetworkSpec spec;
+  spec.arch = kind == EstimatorKind::kLstm ? nn::Arch::kLstm : nn::Arch::kMlp;
+  spec.inputs = static_cast<int>(s.inputs.size());
+  spec.outputs = static_cast<int>(s.targets.size());
+  spec.hidden = s.hidden;
+  spec.lookback = kind == EstimatorKind::kLstm ? static_cast<int>(s.lookback) : 1;
+  spec.batchnorm = s.batchnorm;
+  spec.prelu = s.prelu;
+  return nn::Network(spec, 0).parameter_count();
 }
 
 TrainingLog::TrainingLog(const std::string& target) : text_(header(target)) {}
@@ -131,6 +209,9 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
   const auto start = std::chrono::steady_clock::now();
   std::unique_ptr<ModelEstimator> model;
   if (kind == EstimatorKind::kLinear) {
+    check(!settings.init, "init",
+          "a linear model has no weights to start from (least squares fits in one step): refit "
+          "it without init");
     ModelInfo info =
         detail::make_info("linear", settings.inputs, settings.targets, settings.filter_window, 1);
     detail::fit_input_range(train_data, settings.inputs, settings.range_margin, info.preprocessing);
@@ -138,7 +219,19 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
     info.training = {{"rows", std::to_string(train_data.rows())},
                      {"runs", std::to_string(train_data.runs().size())},
                      {"method", "least squares (column-pivoting QR), one fit per target"}};
-    model = LinearEstimator::fit(train_data, std::move(info));
+    auto fitted = LinearEstimator::fit(train_data, std::move(info));
+    // The fit's RMSE on its own rows (first target): the figure a linear model has in place
+    // of a validation RMSE (there is no split).
+    ModelInfo with_rmse = fitted->info();
+    const std::string& target = settings.targets.front();
+    const std::string unit = unit_from_name(target);
+    const double fit_rmse =
+        rmse(fitted->predict_targets(train_data).front(), train_data.numeric(target));
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", fit_rmse);
+    with_rmse.training.emplace_back(unit.empty() ? "fit_rmse" : "fit_rmse_" + unit, buf);
+    model = std::make_unique<LinearEstimator>(std::move(with_rmse), fitted->coefficients(),
+                                              fitted->intercept());
     if (summary != nullptr) *summary = TrainSummary{};
   } else {
     model = detail::train_neural(kind, train_data, settings, summary);
@@ -156,8 +249,10 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
 namespace pamctl {
 
 Dataset read_rig_logs(const std::vector<std::string>& paths,
-                      const std::vector<std::string>& columns) {
+                      const std::vector<std::string>& columns,
+                      std::vector<std::size_t>* rows_per_file) {
   if (paths.empty()) throw DataError("no data file given");
+  if (rows_per_file != nullptr) rows_per_file->clear();
   Dataset out;
   std::vector<std::string> numeric = {col::kTime};
   for (const auto& c : columns)
@@ -169,6 +264,7 @@ Dataset read_rig_logs(const std::vector<std::string>& paths,
     RigLogReadOptions options;
     options.required = columns;
     parts.push_back(read_rig_log(path, options));
+    if (rows_per_file != nullptr) rows_per_file->push_back(parts.back().rows());
     all_have_load = all_have_load && parts.back().has_numeric(col::kLoad);
     all_have_pattern = all_have_pattern && parts.back().has_text(col::kPattern);
   }

@@ -1,6 +1,6 @@
 pamctl_add_test(test_estimators
   SOURCES test_estimator_suite.cpp test_linear.cpp test_neural.cpp test_sensor_checks.cpp
-          test_sample_rate.cpp
+          test_sample_rate.cpp test_fine_tune.cpp
           alloc_counter.cpp
   LIBS pamctl_estimators nlohmann_json::nlohmann_json)
 pamctl_add_test(test_tool_estimators

@@ -29,8 +29,10 @@ std::string num(double v) {
 }  // namespace
 
 void TrainOptions::validate() const {
-  if (epochs < 1 || epochs > 1000000)
-    throw ConfigError("TrainOptions.epochs", std::to_string(epochs) + " not in [1, 1000000]");
+  const int min_epochs = keep_initial ? 0 : 1;
+  if (epochs < min_epochs || epochs > 1000000)
+    throw ConfigError("TrainOptions.epochs", std::to_string(epochs) + " not in [" +
+                                                 std::to_string(min_epochs) + ", 1000000]");
   if (batch < 2 || batch > 1000000)
     throw ConfigError("TrainOptions.batch",
                       std::to_string(batch) + " not in [2, 1000000] (BatchNorm needs 2)");
@@ -230,8 +232,25 @@ TrainResult train(Network& network, const float* windows, const float* targets, 
   AlignedVector<float> grad(m.layout.param_size, 0.0f);
   AlignedVector<float> best_params = m.params, best_buffers = m.buffers;
 
+  // MSE of the network as it is now on the validation windows (BN in inference mode).
+  const auto validation_loss = [&] {
+    network.infer_batch(val_windows.data(), n_val, val_pred.data(), opt.threads);
+    double s = 0.0;
+    for (std::size_t i = 0; i < val_pred.size(); ++i) {
+      const double d = static_cast<double>(val_pred[i]) - val_targets[i];
+      s += d * d;
+    }
+    return s / static_cast<double>(val_pred.size());
+  };
+
   TrainResult result;
   result.best_val_loss = std::numeric_limits<double>::infinity();
+  if (n_val > 0) result.initial_val_loss = validation_loss();
+  if (opt.keep_initial) {
+    result.best_epoch = 0;  // the start is the one to beat
+    if (n_val > 0 && std::isfinite(result.initial_val_loss))
+      result.best_val_loss = result.initial_val_loss;
+  }
   double lr = opt.lr;
   int since_best = 0, since_cut = 0;
   bool diverged = false;
@@ -273,13 +292,7 @@ TrainResult train(Network& network, const float* windows, const float* targets, 
     double criterion = rep.train_loss;
     rep.val_loss = std::numeric_limits<double>::quiet_NaN();
     if (n_val > 0) {
-      network.infer_batch(val_windows.data(), n_val, val_pred.data(), opt.threads);
-      double s = 0.0;
-      for (std::size_t i = 0; i < val_pred.size(); ++i) {
-        const double d = static_cast<double>(val_pred[i]) - val_targets[i];
-        s += d * d;
-      }
-      rep.val_loss = s / static_cast<double>(val_pred.size());
+      rep.val_loss = validation_loss();
       criterion = rep.val_loss;
     }
     if (!std::isfinite(criterion)) {
@@ -315,10 +328,11 @@ TrainResult train(Network& network, const float* windows, const float* targets, 
     }
   }
   // The best epoch's weights; the initial ones if no epoch completed (interrupted or diverged
-  // during the first).
+  // during the first) or, with keep_initial, none beat them.
   m.params = std::move(best_params);
   m.buffers = std::move(best_buffers);
   if (result.best_epoch < 0) result.best_val_loss = std::numeric_limits<double>::quiet_NaN();
+  if (result.best_epoch == 0) result.best_val_loss = result.initial_val_loss;
   m.refresh();
   return result;
 }

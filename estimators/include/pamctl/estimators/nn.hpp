@@ -34,6 +34,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -141,7 +142,7 @@ struct EpochReport {
 
 /// Training settings. Plain struct; validate() before use.
 struct TrainOptions {
-  int epochs = 1000;  ///< passes over the training windows, >= 1
+  int epochs = 1000;  ///< passes over the training windows, >= 1 (>= 0 with keep_initial)
   int batch = 256;    ///< windows per Adam step, >= 2 (BatchNorm needs two)
   double lr = 1e-4;   ///< Adam learning rate (initial), > 0
   double beta1 = 0.9, beta2 = 0.999, eps = 1e-8;  ///< Adam constants (PyTorch's formula)
@@ -162,6 +163,11 @@ struct TrainOptions {
   /// Polled after every batch: when it becomes true, training stops and the best weights so far
   /// are kept (Ctrl-C handling).
   const std::atomic<bool>* stop = nullptr;
+  /// Fine-tuning: the weights `net` starts with count as epoch 0 of the best-weight keeping, so
+  /// training never returns weights worse on validation than those it started from (an epoch
+  /// replaces them only with a lower validation loss); epochs may be 0 (the start is returned
+  /// unchanged, with its validation loss). Off: the best completed epoch is kept.
+  bool keep_initial = false;
 
   /// Throws pamctl::ConfigError naming the field ("TrainOptions.lr", ...) and allowed range.
   void validate() const;
@@ -172,10 +178,13 @@ struct TrainOptions {
 /// What train() did.
 struct TrainResult {
   std::vector<EpochReport> history;  ///< one entry per completed epoch
-  int best_epoch = -1;               ///< 1-based epoch whose weights `net` holds; -1 if none
-  double best_val_loss = 0.0;        ///< its val loss (train loss without validation)
-  bool stopped_early = false;        ///< patience ran out
-  bool interrupted = false;          ///< `stop` was raised
+  /// 1-based epoch whose weights `net` holds; 0: the initial weights (keep_initial); -1 if none
+  int best_epoch = -1;
+  /// Validation loss of the weights before the first epoch (NaN without validation).
+  double initial_val_loss = std::numeric_limits<double>::quiet_NaN();
+  double best_val_loss = 0.0;  ///< its val loss (train loss without validation)
+  bool stopped_early = false;  ///< patience ran out
+  bool interrupted = false;    ///< `stop` was raised
 };
 
 /// Trains `net` with Adam on an MSE loss. `windows`: count x lookback x inputs (row-major,

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -59,7 +60,7 @@ struct TrainSettings {
   std::vector<int> hidden = {150, 150, 150};
   bool batchnorm = true;   ///< BatchNorm after the last hidden layer (Fig. 7)
   bool prelu = true;       ///< PReLU after the BatchNorm (Fig. 7)
-  int epochs = 1000;       ///< Table 1: 1000; >= 1
+  int epochs = 1000;       ///< Table 1: 1000; >= 1 (>= 0 with init)
   int batch = 256;         ///< Table 1: 256; >= 1
   double lr = 1e-4;        ///< Adam learning rate (Table 1), (0, 1]
   double beta1 = 0.9;      ///< Adam, [0, 1)
@@ -79,6 +80,22 @@ struct TrainSettings {
   /// When set and it becomes true, training stops after the current batch and the best
   /// weights so far are kept.
   std::atomic<bool>* stop = nullptr;
+  /// Fine-tuning (`pamctl train --init`): start from this trained MLP or LSTM instead of from
+  /// random weights, e.g. to add closed-loop calibration runs without starting over. The kind
+  /// and inputs, targets, filter_window, lookback (LSTM), hidden, batchnorm and prelu must be
+  /// the model's (take_architecture_from() copies them; validate() names a mismatch). The
+  /// model's normalisation is kept, so the network sees its inputs in the units it learnt; its
+  /// plausible input range is widened to also hold the new data (a model without a range stays
+  /// without), and the data must come at the model's sample period (within 5%). Adam starts
+  /// afresh (model files hold no optimiser state) and the start counts as epoch 0: the result
+  /// is never worse on the validation windows than the model it started from, and epochs may
+  /// be 0 (the model unchanged, with its validation RMSE on the data). Linear models are
+  /// refused: a least-squares fit has no starting point, refit it instead. Null: random start.
+  std::shared_ptr<const ModelEstimator> init;
+
+  /// Copies what fine-tuning keeps from `model` (inputs, targets, filter_window, and for an
+  /// MLP or LSTM lookback, hidden, batchnorm, prelu) into these settings.
+  void take_architecture_from(const ModelEstimator& model);
 
   /// Table 1 of the paper: 3 x 150 units, 1000 epochs, batch 256, lr 1e-4, split 0.9,
   /// lookback 30, Adam, MSE.
@@ -101,7 +118,15 @@ struct TrainSummary {
   bool stopped_early = false;  ///< patience ran out
   bool interrupted = false;    ///< `stop` was raised
   double elapsed_s = 0.0;
+  /// Fine-tuning: validation RMSE of the init model before the first epoch (first target, its
+  /// unit); NaN otherwise.
+  double init_val_rmse = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// Trainable values of the model train_estimator(kind, ..., settings) would fit: weights and
+/// biases of the network (BatchNorm running statistics excluded), or the coefficients and
+/// intercepts of a linear model ((inputs + 1) x targets).
+std::size_t trainable_parameters(EstimatorKind kind, const TrainSettings& settings);
 
 /// The per-epoch training log, CSV with the header
 /// `epoch,train_loss,val_loss,val_rmse_<unit>,lr,elapsed_s,best` (`val_rmse` when the target
@@ -139,8 +164,10 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
 /// `columns` (finite in every row); `pattern`, `run` and `load_n` are kept when present, other
 /// columns are dropped. Run ids are renumbered so that runs of different files never merge.
 /// Throws DataError naming the file, line and column.
+/// `rows_per_file`, when given, receives the rows read from each path, in order.
 Dataset read_rig_logs(const std::vector<std::string>& paths,
-                      const std::vector<std::string>& columns);
+                      const std::vector<std::string>& columns,
+                      std::vector<std::size_t>* rows_per_file = nullptr);
 
 /// Loads any model file (linear, mlp, lstm, truth). Throws ModelError naming the file and the
 /// field for a wrong format or version, a missing field, a wrong shape, a non-finite value or

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/provenance.hpp>
 #include <pamctl/rig_log.hpp>
 
 #include "regulator_stage.hpp"
@@ -293,7 +294,13 @@ std::string to_json(const PlantModel& m) {
   if (m.fit_rows_interpolated > 0) fit["rows_interpolated"] = m.fit_rows_interpolated;
   if (m.fit_rows_skipped > 0) fit["rows_skipped"] = m.fit_rows_skipped;
   if (!m.source.empty()) fit["source"] = m.source;
+  if (std::isfinite(m.fit_pressure_min_kpa) && std::isfinite(m.fit_pressure_max_kpa))
+    fit["pressure_range_kpa"] = {m.fit_pressure_min_kpa, m.fit_pressure_max_kpa};
+  if (std::isfinite(m.fit_load_min_n) && std::isfinite(m.fit_load_max_n))
+    fit["load_range_n"] = {m.fit_load_min_n, m.fit_load_max_n};
   j["fit"] = fit;
+  if (!m.provenance.empty())
+    j["provenance"] = nlohmann::json::parse(provenance_to_json(m.provenance));
   return j.dump(2) + "\n";
 }
 
@@ -391,7 +398,22 @@ PlantModel parse_plant_model(const std::string& text, const std::string& name) {
     };
     count("rows_interpolated", m.fit_rows_interpolated);
     count("rows_skipped", m.fit_rows_skipped);
+    // Optional (files written before they were recorded): [min, max] of what the fit saw.
+    auto range = [&](const char* k, double& lo, double& hi) {
+      if (!fit.contains(k)) return;
+      const auto& v = fit[k];
+      const std::string field = std::string("fit.") + k;
+      if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+        throw ModelError(name, field, "expected [min, max], two numbers, found " + v.dump());
+      lo = v[0].get<double>();
+      hi = v[1].get<double>();
+      if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi)
+        throw ModelError(name, field, "expected finite min <= max, found " + v.dump());
+    };
+    range("pressure_range_kpa", m.fit_pressure_min_kpa, m.fit_pressure_max_kpa);
+    range("load_range_n", m.fit_load_min_n, m.fit_load_max_n);
   }
+  if (j.contains("provenance")) m.provenance = provenance_from_json(j["provenance"].dump(), name);
   m.validate();
   return m;
 }
@@ -773,6 +795,9 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   std::vector<double> dts;
   double p_max = 0.0;
   double f_max = 0.0;
+  // The pressures and loads the fit sees (kept rows, interpolated ones included).
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double p_lo = kInf, p_hi = -kInf, f_lo = kInf, f_hi = -kInf;
   std::size_t skipped = 0;
   std::size_t interpolated = 0;
   long first_missing = -1;
@@ -802,6 +827,10 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
       r.l.push_back(li);
       p_max = std::max(p_max, pi);
       f_max = std::max(f_max, fi);
+      p_lo = std::min(p_lo, pi);
+      p_hi = std::max(p_hi, pi);
+      f_lo = std::min(f_lo, fi);
+      f_hi = std::max(f_hi, fi);
     };
     for (std::size_t i = rr.begin; i < rr.end;) {
       if (missing(i) == nullptr) {
@@ -862,6 +891,10 @@ PlantModel identify_plant(const Dataset& data, const std::string& name,
   m.fit_rows_skipped = skipped;
   m.fit_first_missing_row = first_missing;
   m.fit_first_missing_column = first_column;
+  m.fit_pressure_min_kpa = p_lo;
+  m.fit_pressure_max_kpa = p_hi;
+  m.fit_load_min_n = f_lo;
+  m.fit_load_max_n = f_hi;
   if (settings.regulator_from) {
     const PlantModel& g = *settings.regulator_from;
     m.dead_time_s = g.dead_time_s;

@@ -34,6 +34,7 @@
 
 #include <pamctl/dataset.hpp>
 #include <pamctl/plant.hpp>
+#include <pamctl/provenance.hpp>
 
 namespace pamctl {
 
@@ -80,6 +81,17 @@ struct PlantModel {
   long fit_first_missing_row = -1;
   std::string fit_first_missing_column;
   std::string source;  ///< the data file it came from
+  /// The pressures [kPa] and loads [N] of the data identify() fitted on (min and max of the
+  /// rows it used; the plant file's "fit.pressure_range_kpa" and "fit.load_range_n"): the
+  /// model extrapolates outside them (`pamctl track --plant` warns for a load outside). NaN:
+  /// unknown (files written before they were recorded, hand-made models).
+  double fit_pressure_min_kpa = kNotMeasured;
+  double fit_pressure_max_kpa = kNotMeasured;
+  double fit_load_min_n = kNotMeasured;
+  double fit_load_max_n = kNotMeasured;
+  /// Where the file came from (the optional "provenance" object; docs/plant-format.md). Empty
+  /// (not written) unless set, e.g. by `pamctl identify`.
+  Provenance provenance;
 
   /// A smooth, hand-made model of a McKibben muscle like the paper's (100 mm at rest, about
   /// 83 mm at 300 kPa, Section 2.4): for tests and as a fallback before identification.

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/rig_log.hpp>
@@ -30,6 +32,26 @@ struct IdentifyArgs {
   std::string regulator_from;
 };
 
+// The controllers command 0-300 kPa (SafetySettings) and track runs at 0-3 N: a model fitted on
+// less extrapolates there. Said on stderr with the ranges seen, which the plant file keeps
+// (fit.pressure_range_kpa, fit.load_range_n) for `track --plant` to check the run's load.
+constexpr double kCommandMaxKpa = 300.0;
+constexpr double kCoveredFraction = 0.9;  // a pressure range reaching 270 kPa covers the top
+
+void warn_fit_ranges(const std::string& data, const PlantModel& m) {
+  std::printf("  data range  pressure %.1f ... %.1f kPa, load %.2f ... %.2f N\n",
+              m.fit_pressure_min_kpa, m.fit_pressure_max_kpa, m.fit_load_min_n, m.fit_load_max_n);
+  if (m.fit_pressure_max_kpa < kCoveredFraction * kCommandMaxKpa)
+    std::fprintf(stderr,
+                 "identify: warning: %s: the pressures reach %.1f kPa at most, the controllers "
+                 "command up to %.0f kPa: above %.1f kPa the model extrapolates its static map\n",
+                 data.c_str(), m.fit_pressure_max_kpa, kCommandMaxKpa, m.fit_pressure_max_kpa);
+  std::fprintf(stderr,
+               "identify: %s: fitted on loads %.2f ... %.2f N; at other loads the model "
+               "extrapolates (track --plant warns when a run's load is outside)\n",
+               data.c_str(), m.fit_load_min_n, m.fit_load_max_n);
+}
+
 void run_identify(const IdentifyArgs& a) {
   RigLogReadOptions ro;
   // The columns must be there (identify_plant names a missing one), but a value may be empty
@@ -51,9 +73,14 @@ void run_identify(const IdentifyArgs& a) {
   s.hold_band_kpa = a.hold_band_kpa;
   s.max_gap_s = a.max_gap_s;
   s.validate();
-  const PlantModel m = identify_plant(data, a.data, s);
+  PlantModel m = identify_plant(data, a.data, s);
+  std::vector<ProvenanceInput> inputs = {
+      describe_input(a.data, "data", static_cast<long long>(data.rows()))};
+  if (!a.regulator_from.empty()) inputs.push_back(describe_input(a.regulator_from, "regulator"));
+  m.provenance = provenance(std::move(inputs));
   save_plant_model(m, a.out);
   std::printf("identify: %zu rows from %s\n", data.rows(), a.data.c_str());
+  warn_fit_ranges(a.data, m);
   if (m.fit_rows_interpolated + m.fit_rows_skipped > 0)
     std::fprintf(stderr,
                  "identify: warning: %s: %zu row(s) miss a value the fit needs (the first: data "

@@ -247,6 +247,14 @@ void setup_node(CLI::App& app) {
     settings.initial_reference_mm = reference_mm;
     settings.preroll_s = preroll_s;
     settings.log_path = log_path;
+    {
+      std::vector<ProvenanceInput> inputs;
+      if (estimator_spec != "truth") inputs.push_back(describe_input(estimator_spec, "model"));
+      if (!plant_path.empty()) inputs.push_back(describe_input(plant_path, "plant"));
+      if (reference && reference->kind() == "csv")
+        inputs.push_back(describe_input(reference_spec, "reference"));
+      set_provenance_metadata(settings.log_metadata, provenance(std::move(inputs)));
+    }
     settings.validate();
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});

@@ -46,6 +46,10 @@ void run_predict(const PredictArgs& a) {
   auto estimates = model->predict_targets(data);
   for (std::size_t t = 0; t < targets.size(); ++t)
     data.set_numeric(estimate_column_name(targets[t]), std::move(estimates[t]));
+  set_provenance_metadata(
+      data.metadata,
+      provenance({describe_input(a.model, "model"),
+                  describe_input(a.data, "data", static_cast<long long>(data.rows()))}));
   write_rig_log(a.out, data);
   std::fprintf(stderr, "predict: wrote %s (%zu rows, %s)\n", a.out.c_str(), data.rows(),
                std::string(model->kind()).c_str());

@@ -28,9 +28,10 @@ void run_simulate(const SimulateArgs& args) {
   const std::size_t runs = protocol_runs(set).size();
   Progress progress("simulate " + args.protocol, runs);
   progress.update(0);
-  const Dataset data = simulate_set(
+  Dataset data = simulate_set(
       set, options, [&progress](std::size_t done, std::size_t) { progress.update(done); });
   progress.finish(std::to_string(data.rows()) + " rows");
+  set_provenance_metadata(data.metadata, provenance());
   write_rig_log(args.out, data);
 }
 

@@ -123,6 +123,28 @@ double mpc_grid_step_s(const char* option, double rate_hz, double requested_s) {
 
 namespace {
 
+// The files a run reads, for the log's provenance: the model, the plant, a reference CSV.
+std::vector<ProvenanceInput> track_inputs(const TrackArgs& a, bool reference_is_file) {
+  std::vector<ProvenanceInput> inputs;
+  if (a.estimator != "truth") inputs.push_back(describe_input(a.estimator, "model"));
+  if (!a.plant.empty()) inputs.push_back(describe_input(a.plant, "plant"));
+  if (reference_is_file) inputs.push_back(describe_input(a.reference, "reference"));
+  return inputs;
+}
+
+// A plant file records the loads it was identified on (fit.load_range_n); a run outside them
+// predicts with an extrapolated load term.
+void warn_load_outside_fit(const std::string& path, const PlantModel& m, double load_n) {
+  if (!(std::isfinite(m.fit_load_min_n) && std::isfinite(m.fit_load_max_n))) return;
+  constexpr double kTolerance = 1e-9;
+  if (load_n >= m.fit_load_min_n - kTolerance && load_n <= m.fit_load_max_n + kTolerance) return;
+  std::fprintf(stderr,
+               "track: warning: %s was identified on loads %.2f ... %.2f N and --load-n %.2f N "
+               "is outside them: its prediction extrapolates (identify it on data at this "
+               "load)\n",
+               path.c_str(), m.fit_load_min_n, m.fit_load_max_n, load_n);
+}
+
 void run_track(const TrackArgs& a) {
   if (a.controller != "pid" && a.controller != "mpc")
     throw UsageError("--controller: expected pid or mpc, got '" + a.controller + "'");
@@ -156,6 +178,7 @@ void run_track(const TrackArgs& a) {
   }
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
+  if (!a.plant.empty()) warn_load_outside_fit(a.plant, model, a.load_n);
 
   std::unique_ptr<Controller> controller;
   double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
@@ -189,6 +212,7 @@ void run_track(const TrackArgs& a) {
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
   if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
+  set_provenance_metadata(log.metadata, provenance(track_inputs(a, reference->kind() == "csv")));
   write_rig_log(a.out, log);
   // From here a signal only makes the exit status say the run was stopped.
   const auto finish = [&] {

@@ -7,10 +7,12 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tool.hpp"
@@ -41,12 +43,78 @@ struct TrainArgs {
   std::vector<std::string> inputs;
   std::vector<std::string> targets;
   std::string log;
+  std::string init;
 };
 
 std::string format_num(double v, const char* fmt) {
   char buf[64];
   std::snprintf(buf, sizeof buf, fmt, v);
   return buf;
+}
+
+// `--init`: the model to fine-tune, checked to be an MLP or LSTM of the kind asked for; its
+// architecture becomes the settings' starting point.
+std::shared_ptr<const ModelEstimator> load_init(const TrainArgs& a, EstimatorKind kind,
+                                                TrainSettings& s) {
+  if (kind == EstimatorKind::kLinear)
+    throw UsageError(
+        "--init: a linear model is fitted in one step (least squares) and has no weights to "
+        "start from; train it without --init on all the data");
+  std::shared_ptr<const Estimator> loaded = load_estimator(a.init);
+  auto model = std::dynamic_pointer_cast<const ModelEstimator>(loaded);
+  if (!model || model->kind() != a.model)
+    throw UsageError("--init " + a.init + ": a " + std::string(loaded->kind()) +
+                     " model; --model " + a.model +
+                     " asks for another kind (fine-tuning keeps the kind)");
+  s.take_architecture_from(*model);
+  return model;
+}
+
+// A setting that differs from the --init model's, named by its option.
+void check_init_compatible(const TrainArgs& a, const TrainSettings& s) {
+  try {
+    s.validate();
+  } catch (const ConfigError& e) {
+    if (!s.init) throw;
+    static const std::pair<const char*, const char*> kOptions[] = {
+        {"TrainSettings.inputs", "--inputs"},
+        {"TrainSettings.targets", "--target"},
+        {"TrainSettings.hidden", "--hidden / --layers"},
+        {"TrainSettings.lookback", "--lookback"},
+        {"TrainSettings.filter_window", "--filter"},
+        {"TrainSettings.init", "--init"}};
+    for (const auto& [field, option] : kOptions)
+      if (e.field() == field) {
+        std::string detail = e.what();
+        const std::string prefix = "setting '" + e.field() + "': ";
+        if (detail.rfind(prefix, 0) == 0) detail = detail.substr(prefix.size());
+        throw UsageError(std::string(option) + ": " + detail + " (--init " + a.init + ")");
+      }
+    throw;
+  }
+}
+
+// Fewer training windows than this per trainable parameter gets a warning (docs/estimators.md).
+// The paper's own set-up (3 x 150 LSTM, 453 601 parameters) on the simulator's train set (7400
+// rows) has 0.016 and trains well, fast()'s 2 x 64 LSTM (50 433) 0.15; a tenth of the paper's
+// data is where a network this size starts to fit noise. A linear fit below 10 rows per
+// coefficient has little to average over.
+constexpr double kMinWindowsPerParameterNeural = 0.01;
+constexpr double kMinRowsPerCoefficientLinear = 10.0;
+
+void warn_small_data(EstimatorKind kind, const TrainSettings& s, std::size_t windows) {
+  const std::size_t params = trainable_parameters(kind, s);
+  const bool linear = kind == EstimatorKind::kLinear;
+  const double threshold = linear ? kMinRowsPerCoefficientLinear : kMinWindowsPerParameterNeural;
+  const double per = static_cast<double>(windows) / static_cast<double>(params);
+  if (per >= threshold) return;
+  std::fprintf(stderr,
+               "train: warning: %zu training rows for %zu trainable parameters (%.3g per "
+               "parameter, below %g): the data is too small for this %s, which can fit its noise; "
+               "%s\n",
+               windows, params, per, threshold, to_string(kind),
+               linear ? "record more rows"
+                      : "record more runs or use a smaller network (--hidden, --layers)");
 }
 
 void run_train(const TrainArgs& a) {
@@ -58,6 +126,8 @@ void run_train(const TrainArgs& a) {
     s = TrainSettings::fast();
   else
     throw UsageError("--preset: expected paper or fast, found '" + a.preset + "'");
+  std::shared_ptr<const ModelEstimator> init;
+  if (!a.init.empty()) init = load_init(a, kind, s);
   if (!a.inputs.empty()) s.inputs = a.inputs;
   if (!a.targets.empty()) s.targets = a.targets;
   // size-typed settings: a negative count cannot be represented, refuse it here
@@ -81,13 +151,22 @@ void run_train(const TrainArgs& a) {
   if (a.patience >= 0) s.patience = a.patience;
   if (a.seed >= 0) s.seed = static_cast<std::uint64_t>(a.seed);
   if (a.threads != kUnset) s.threads = a.threads;
-  s.validate();
+  s.init = init;
+  check_init_compatible(a, s);
 
   std::vector<std::string> needed = s.inputs;
   needed.insert(needed.end(), s.targets.begin(), s.targets.end());
-  const Dataset data = read_rig_logs(a.data, needed);
-  std::fprintf(stderr, "train: %s on %zu rows in %zu runs from %zu file(s)\n", a.model.c_str(),
-               data.rows(), data.runs().size(), a.data.size());
+  std::vector<std::size_t> rows_per_file;
+  const Dataset data = read_rig_logs(a.data, needed, &rows_per_file);
+  std::fprintf(stderr, "train: %s on %zu rows in %zu runs from %zu file(s)%s\n", a.model.c_str(),
+               data.rows(), data.runs().size(), a.data.size(),
+               init ? (", fine-tuning " + a.init).c_str() : "");
+  // Every row of the data has finite inputs and targets (read_rig_logs): each is a window.
+  warn_small_data(kind, s, data.rows());
+  std::vector<ProvenanceInput> inputs;
+  for (std::size_t i = 0; i < a.data.size(); ++i)
+    inputs.push_back(describe_input(a.data[i], "data", static_cast<long long>(rows_per_file[i])));
+  if (init) inputs.push_back(describe_input(a.init, "init"));
 
   std::unique_ptr<Progress> progress;
   // Ctrl-C (SIGINT) stops neural training after the current batch with the best weights so
@@ -121,12 +200,15 @@ void run_train(const TrainArgs& a) {
   // An interrupted or early-stopped run ends the bar where it stopped, not at the planned end.
   if (progress && summary.epochs_run == s.epochs) progress->finish();
   progress.reset();
+  model->set_provenance(provenance(std::move(inputs)));
   model->save(a.out);
   std::ostringstream msg;
   msg << "train: wrote " << a.out << " (" << a.model;
   if (kind != EstimatorKind::kLinear) {
     msg << ", " << summary.epochs_run << " epochs, best epoch " << summary.best_epoch
-        << ", validation RMSE " << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
+        << ", validation RMSE ";
+    if (init) msg << format_num(summary.init_val_rmse, "%.3f") << " at the start, ";
+    msg << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
     if (summary.interrupted) msg << ", interrupted: best weights so far";
     if (summary.stopped_early) msg << ", stopped early";
   }
@@ -165,12 +247,20 @@ void setup_train(CLI::App& app) {
   c->add_option("--inputs", a->inputs, "input columns (default pressure_kpa,fiber)")
       ->delimiter(',');
   c->add_option("--target", a->targets, "target columns (default length_mm)")->delimiter(',');
+  c->add_option("--init", a->init,
+                "fine-tune this mlp / lstm model file: same kind, inputs, targets and "
+                "architecture (taken from it); its normalisation is kept")
+      ->check(CLI::ExistingFile);
   c->add_option("--log", a->log,
                 "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best), "
                 "complete after every epoch");
   c->footer(
       "Ctrl-C (SIGINT) stops mlp / lstm training after the current batch: the model (best\n"
-      "weights so far) and the log are written, exit 130. A second Ctrl-C ends it at once.");
+      "weights so far) and the log are written, exit 130. A second Ctrl-C ends it at once.\n"
+      "--init M.json starts from M's weights (e.g. to add closed-loop runs): the preset's\n"
+      "epochs, lr and schedule apply (a smaller --lr disturbs less); the start counts as epoch\n"
+      "0, so the result is never worse on the validation windows; --epochs 0 scores M only.\n"
+      "Linear models are refitted, not fine-tuned.");
   c->callback([a] { run_train(*a); });
 }
 

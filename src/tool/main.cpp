@@ -170,6 +170,7 @@ void Progress::finish(std::string_view extra) {
 
 int main(int argc, char** argv) {
   using namespace pamctl::tool;
+  set_invocation(argc, argv);  // recorded in every file this run writes
   CLI::App app{"pamctl: length estimation and control of smart pneumatic artificial muscles",
                "pamctl"};
   app.require_subcommand(1);

@@ -16,6 +16,8 @@
 
 #include <CLI/CLI.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/provenance.hpp>
+#include <vector>
 
 namespace pamctl {
 class Dataset;
@@ -29,6 +31,16 @@ using SetupFn = void (*)(CLI::App& app);
 
 /// Registers a subcommand; called from static initialisers through PAMCTL_REGISTER_COMMAND.
 bool register_command(const char* name, SetupFn setup);
+
+/// Records the command line of this run once, from main(): "pamctl" and argv[1..], each word
+/// quoted as a shell reads it back (quote_command_line).
+void set_invocation(int argc, char** argv);
+/// The command line recorded by set_invocation(); empty before it.
+const std::string& invocation();
+/// The provenance of an output of this run: the pamctl version, invocation(), `inputs` (in
+/// the order the command read them) and the current UTC time. Every command passes it to the
+/// writer of each file it writes.
+Provenance provenance(std::vector<ProvenanceInput> inputs = {});
 
 /// Bad usage detected inside a callback (contradictory options, ...): exit code 2.
 class UsageError : public pamctl::Error {

@@ -180,12 +180,14 @@ class ControlNode::Log {
   }
 
  public:
-  explicit Log(const std::string& path) : path_(path), rows_(1 << 16) {
+  Log(const std::string& path, const std::vector<std::pair<std::string, std::string>>& metadata)
+      : path_(path), rows_(1 << 16) {
     file_ = std::fopen(path.c_str(), "w");
     if (!file_)
       throw IoError("cannot open the control log '" + path + "': " + std::strerror(errno));
+    std::fprintf(file_, "# source=pamctl node control\n");
+    for (const auto& [k, v] : metadata) std::fprintf(file_, "# %s=%s\n", k.c_str(), v.c_str());
     std::fprintf(file_,
-                 "# source=pamctl node control\n"
                  "time_s,seq,reference_mm,length_mm,length_est_mm,command_kpa,pressure_kpa,fiber,"
                  "load_n,solve_ms,status,commanded\n");
     std::fflush(file_);
@@ -273,6 +275,13 @@ void ControlNodeSettings::validate() const {
   if (preview_ticks > 10000)
     throw ConfigError("ControlNodeSettings.preview_ticks",
                       "is " + std::to_string(preview_ticks) + ", expected [0, 10000]");
+  for (const auto& [k, v] : log_metadata)
+    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
+        v.find_first_of("\r\n") != std::string::npos)
+      throw ConfigError("ControlNodeSettings.log_metadata",
+                        "key '" + k +
+                            "': expected one word without '=' and a value without line "
+                            "breaks");
 }
 
 ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
@@ -294,7 +303,8 @@ ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller&
   command_pub_ = transport.publisher<PressureCommand>();
   estimate_pub_ = transport.publisher<LengthEstimate>();
   status_pub_ = transport.publisher<NodeStatus>();
-  if (!settings_.log_path.empty()) log_ = std::make_unique<Log>(settings_.log_path);
+  if (!settings_.log_path.empty())
+    log_ = std::make_unique<Log>(settings_.log_path, settings_.log_metadata);
   estimator_.reset();
   safe_.reset(0.0);
   controller_.reset(kNotMeasured);

@@ -70,11 +70,17 @@ TEST_F(SimulateCli, SameSeedSameFileAndRateOption) {
       run("simulate --protocol test --seed 5 --rate-hz 5 --out '" + a.string() + "'").exit_code, 0);
   ASSERT_EQ(
       run("simulate --protocol test --seed 5 --rate-hz 5 --out '" + b.string() + "'").exit_code, 0);
-  std::ifstream fa(a), fb(b);
-  std::stringstream sa, sb;
-  sa << fa.rdbuf();
-  sb << fb.rdbuf();
-  EXPECT_EQ(sa.str(), sb.str());
+  // The same bytes, but for the provenance lines (the command names its output, created_utc
+  // the time): docs/rig-log.md.
+  const auto without_provenance = [](const fs::path& path) {
+    std::ifstream in(path);
+    std::string text, line;
+    while (std::getline(in, line))
+      if (line.rfind("# command=", 0) != 0 && line.rfind("# created_utc=", 0) != 0)
+        text += line + "\n";
+    return text;
+  };
+  EXPECT_EQ(without_provenance(a), without_provenance(b));
   const Dataset d = read_rig_log(a.string());
   EXPECT_EQ(d.runs().size(), 9u);
   EXPECT_EQ(d.runs()[0].size(), 325u);  // 65 s step pattern at 5 Hz

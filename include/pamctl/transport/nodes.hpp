@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <pamctl/controllers/controller.hpp>
@@ -107,6 +108,10 @@ struct ControlNodeSettings {
   /// Controller::preview_ticks() at the period whatever is set here.
   std::size_t preview_ticks = 20;
   std::string log_path;  ///< CSV log of every sample (empty: none), flushed every 0.2 s
+  /// Metadata written at the top of the log as `# key=value` lines after `# source=...` (the
+  /// tool puts its provenance there: docs/rig-log.md). Keys one word without '=', values
+  /// without line breaks; checked by validate().
+  std::vector<std::pair<std::string, std::string>> log_metadata;
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
 };

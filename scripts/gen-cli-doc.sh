@@ -14,7 +14,7 @@ tool="${1:-build/default/bin/pamctl}"
   echo '```'
   "$tool" --help
   echo '```'
-  for cmd in simulate train predict evaluate identify track node; do
+  for cmd in simulate train predict evaluate identify track info node; do
     echo
     echo "## pamctl $cmd"
     echo

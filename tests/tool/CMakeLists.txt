@@ -22,3 +22,8 @@ endif()
 pamctl_add_test(test_track_checks SOURCES test_track_checks.cpp
                 LIBS pamctl_estimators pamctl_core nlohmann_json::nlohmann_json)
 add_dependencies(test_track_checks pamctl_tool)
+
+# Provenance in every output, `pamctl info`, `train --init` and the data-size / range warnings.
+pamctl_add_test(test_provenance SOURCES test_provenance.cpp
+                LIBS pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_provenance pamctl_tool)

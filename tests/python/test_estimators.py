@@ -129,6 +129,24 @@ def test_training_history_log_and_callback(tmp_path, data, neural):
     np.testing.assert_allclose(t["val_rmse_mm"], h["val_rmse"], rtol=1e-6)
 
 
+def test_fine_tuning_starts_from_the_model_and_keeps_its_architecture(data, neural):
+    model, _ = pamctl.train_estimator("lstm", data, lookback=5, **TINY)
+    # 0 epochs: the model back unchanged, with its validation RMSE on the data.
+    same, summary = pamctl.train_estimator("lstm", data, init=model, preset="fast", epochs=0,
+                                           threads=1)
+    np.testing.assert_array_equal(same.predict(data), model.predict(data))
+    assert summary.best_epoch == 0
+    assert summary.init_val_rmse == pytest.approx(summary.best_val_rmse)
+    tuned, summary = pamctl.train_estimator("lstm", data, init=model, preset="fast", epochs=2,
+                                            lr=1e-3, threads=1)
+    assert summary.best_val_rmse <= summary.init_val_rmse
+    assert tuned.info["training"]["start"] == "init model (fine-tuned)"
+    with pytest.raises(pamctl.ConfigError, match="hidden"):
+        pamctl.train_estimator("lstm", data, init=model, hidden=16, epochs=1)
+    with pytest.raises(pamctl.ConfigError, match="init"):
+        pamctl.train_estimator("mlp", data, init=model, epochs=1)
+
+
 def test_exception_in_on_epoch_stops_training(data, neural):
     calls = []
 

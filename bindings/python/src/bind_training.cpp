@@ -77,7 +77,8 @@ TrainSettings settings_for(const py::object& base, const std::string& preset,
                            std::optional<int> patience, std::optional<std::uint64_t> seed,
                            std::optional<int> threads,
                            std::optional<std::vector<std::string>> inputs,
-                           std::optional<std::vector<std::string>> targets) {
+                           std::optional<std::vector<std::string>> targets,
+                           std::shared_ptr<const ModelEstimator> init) {
   TrainSettings s;
   if (!base.is_none()) {
     s = base.cast<TrainSettings>();
@@ -88,6 +89,9 @@ TrainSettings settings_for(const py::object& base, const std::string& preset,
   } else {
     throw ConfigError("preset", "expected 'paper' or 'fast', found '" + preset + "'");
   }
+  // Fine-tuning: the model's architecture first, so that only a given override can differ.
+  if (init) s.take_architecture_from(*init);
+  s.init = init;
   set_if(inputs, s.inputs);
   set_if(targets, s.targets);
   set_if(epochs, s.epochs);
@@ -200,6 +204,9 @@ void bind_training(py::module_& m) {
       .def_property_readonly("interrupted",
                              [](const TrainReport& r) { return r.summary.interrupted; })
       .def_property_readonly("elapsed_s", [](const TrainReport& r) { return r.summary.elapsed_s; })
+      .def_property_readonly(
+          "init_val_rmse", [](const TrainReport& r) { return r.summary.init_val_rmse; },
+          "Fine-tuning: the init model's validation RMSE before the first epoch (NaN otherwise).")
       .def_property_readonly("history", &history_dict,
                              "{epoch, train_loss, val_loss, val_rmse, lr, elapsed_s, best}: "
                              "arrays with one entry per epoch (empty for linear).")
@@ -290,10 +297,10 @@ void bind_training(py::module_& m) {
          std::optional<std::uint64_t> seed, std::optional<int> threads,
          std::optional<std::vector<std::string>> inputs,
          std::optional<std::vector<std::string>> targets, const py::object& on_epoch,
-         const py::object& log) {
+         const py::object& log, std::shared_ptr<ModelEstimator> init) {
         TrainSettings s =
             settings_for(settings, preset, epochs, batch, lr, hidden, layers, lookback, filter,
-                         val_split, patience, seed, threads, inputs, targets);
+                         val_split, patience, seed, threads, inputs, targets, init);
         const EstimatorKind k = to_kind(kind);
         auto report = std::make_unique<TrainReport>();
         report->target = s.targets.empty() ? std::string() : s.targets.front();
@@ -335,13 +342,15 @@ void bind_training(py::module_& m) {
       py::arg("val_split") = py::none(), py::arg("patience") = py::none(),
       py::arg("seed") = py::none(), py::arg("threads") = py::none(), py::arg("inputs") = py::none(),
       py::arg("targets") = py::none(), py::arg("on_epoch") = py::none(),
-      py::arg("log") = py::none(),
+      py::arg("log") = py::none(), py::arg("init") = py::none(),
       "Trains an estimator ('linear'|'mlp'|'lstm' or EstimatorKind) on a Dataset, with the "
       "options of `pamctl train`: preset 'paper' (Table 1) or 'fast', then the overrides "
       "(epochs, batch, lr, hidden = units per layer, layers, lookback, filter, val_split, "
       "patience, seed, threads, inputs, targets); or a TrainSettings. The GIL is released; "
       "on_epoch(dict) is called after each epoch, and Ctrl-C or an exception there stops "
-      "training. `log` writes the training log CSV. Returns (model, TrainSummary).");
+      "training. `log` writes the training log CSV. `init` (a trained MLP or LSTM) fine-tunes it: "
+      "its architecture and normalisation are kept, the start counts as epoch 0 (epochs=0 "
+      "scores it only); see `pamctl train --init`. Returns (model, TrainSummary).");
 
   m.def(
       "load_estimator", [](const std::string& path) { return as_python(load_estimator(path)); },

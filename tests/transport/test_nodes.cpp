@@ -6,9 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include <pamctl/error.hpp>
+#include <pamctl/rig_log.hpp>
 #include <pamctl/simulator.hpp>
 #include <pamctl/transport.hpp>
 #include <pamctl/transport/in_process.hpp>
@@ -205,4 +209,42 @@ TEST(ControlNode, RejectsBadSettings) {
   pamctl::TruthEstimator est;
   FixedController ctl;
   EXPECT_THROW(pt::ControlNode(t, est, ctl, s), pamctl::IoError);
+  s = {};
+  s.log_metadata = {{"two words", "x"}};
+  EXPECT_THROW(s.validate(), pamctl::ConfigError);
+  s.log_metadata = {{"command", "a\nb"}};
+  EXPECT_THROW(s.validate(), pamctl::ConfigError);
+}
+
+// The log starts with the metadata it is given (the tool's provenance) and reads as a rig log.
+TEST(ControlNode, LogMetadataComesBeforeTheHeader) {
+  const std::string log = ::testing::TempDir() + "pamctl_node_meta_" +
+                          std::to_string(reinterpret_cast<std::uintptr_t>(&log)) + ".csv";
+  pt::ControlNodeSettings s;
+  s.initial_reference_mm = 90.0;
+  s.log_path = log;
+  s.log_metadata = {{"pamctl_version", "0.1.0"}, {"command", "pamctl node control --log x.csv"}};
+  s.validate();
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport t(bus, {});
+  pamctl::TruthEstimator est;
+  FixedController ctl;
+  {
+    pt::ControlNode node(t, est, ctl, s);
+    pt::SensorSample sample;
+    sample.pressure_kpa = 100.0;
+    sample.fiber = 2.0;
+    sample.load_n = 1.2;
+    sample.length_mm = 95.0;
+    sample.seq = 1;
+    sample.stamp_ns = 1'000'000'000;
+    node.on_sample(sample, sample.stamp_ns);
+    node.stop(sample.stamp_ns + kPeriodNs);
+  }
+  const pamctl::Dataset d = pamctl::read_rig_log(log, pamctl::RigLogReadOptions::requiring({}));
+  EXPECT_EQ(d.meta("source"), "pamctl node control");
+  EXPECT_EQ(d.meta("pamctl_version"), "0.1.0");
+  EXPECT_EQ(d.meta("command"), "pamctl node control --log x.csv");
+  EXPECT_EQ(d.rows(), 1u);
+  std::remove(log.c_str());
 }

@@ -204,10 +204,14 @@ void show_model(const std::string& path, const Json& doc, const std::string& tex
   const std::string suffix = unit.empty() ? "" : "_" + unit;
   const std::string val = training_value(i, "best_val_rmse" + suffix);
   const std::string fit = training_value(i, "fit_rmse" + suffix);
+  const std::string init = training_value(i, "init_val_rmse" + suffix);
+  const std::string best_epoch = training_value(i, "best_epoch");
   if (!val.empty())
-    line("validation", "RMSE " + val + (unit.empty() ? "" : " " + unit) + " (" +
-                           i.targets.front().name + ", best epoch " +
-                           training_value(i, "best_epoch") + ")");
+    line("validation",
+         "RMSE " + val + (unit.empty() ? "" : " " + unit) + " (" + i.targets.front().name +
+             (best_epoch == "0" ? ", the start kept" : ", best epoch " + best_epoch) +
+             (init.empty() ? "" : "; fine-tuned from " + init + (unit.empty() ? "" : " " + unit)) +
+             ")");
   else if (!training_value(i, "best_val_loss").empty()) {
     // Files written before best_val_rmse_<unit>: the same figure from the normalised loss.
     const double loss = std::atof(training_value(i, "best_val_loss").c_str());

@@ -97,6 +97,12 @@ def test_same_options_as_the_command_line_give_the_same_model(kind, tmp_path, si
     here, _ = pamctl.train_estimator(kind, data, filter=2, **TINY)
     there = pamctl.load_estimator(str(cli_model))
     np.testing.assert_array_equal(here.predict(data), there.predict(data))
+    # The tool records where its file came from; a library-trained model has nothing recorded.
+    prov = there.info["provenance"]
+    assert prov["command"].startswith("pamctl train --model " + kind)
+    assert prov["inputs"][0]["path"] == sim_paths["train"]
+    assert prov["inputs"][0]["role"] == "data" and prov["inputs"][0]["rows"] == len(data)
+    assert here.info["provenance"] is None
 
 
 @pytest.mark.parametrize("kind", ["linear", "mlp"])

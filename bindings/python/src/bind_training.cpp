@@ -233,23 +233,37 @@ void bind_training(py::module_& m) {
 
   py::class_<ModelEstimator, Estimator, std::shared_ptr<ModelEstimator>>(
       m, "ModelEstimator", "A trained estimator (linear, MLP or LSTM) from a model file.")
-      .def_property_readonly("info",
-                             [](const ModelEstimator& e) {
-                               const ModelInfo& i = e.info();
-                               py::dict d;
-                               std::vector<std::string> in, out;
-                               for (const auto& s : i.inputs) in.push_back(s.name);
-                               for (const auto& s : i.targets) out.push_back(s.name);
-                               d["kind"] = i.kind;
-                               d["inputs"] = in;
-                               d["targets"] = out;
-                               d["lookback"] = i.lookback;
-                               d["filter_window"] = i.preprocessing.filter_window;
-                               py::dict training;
-                               for (const auto& [k, v] : i.training) training[py::str(k)] = v;
-                               d["training"] = training;
-                               return d;
-                             })
+      .def_property_readonly(
+          "info",
+          [](const ModelEstimator& e) {
+            const ModelInfo& i = e.info();
+            py::dict d;
+            std::vector<std::string> in, out;
+            for (const auto& s : i.inputs) in.push_back(s.name);
+            for (const auto& s : i.targets) out.push_back(s.name);
+            d["kind"] = i.kind;
+            d["inputs"] = in;
+            d["targets"] = out;
+            d["lookback"] = i.lookback;
+            d["filter_window"] = i.preprocessing.filter_window;
+            py::dict training;
+            for (const auto& [k, v] : i.training) training[py::str(k)] = v;
+            d["training"] = training;
+            // Where the file came from (None when not recorded).
+            const Provenance& p = i.provenance;
+            if (p.empty()) {
+              d["provenance"] = py::none();
+            } else {
+              py::list inputs;
+              for (const auto& in : p.inputs)
+                inputs.append(py::dict(py::arg("path") = in.path, py::arg("role") = in.role,
+                                       py::arg("bytes") = in.bytes, py::arg("rows") = in.rows));
+              d["provenance"] = py::dict(py::arg("pamctl_version") = p.pamctl_version,
+                                         py::arg("command") = p.command, py::arg("inputs") = inputs,
+                                         py::arg("created_utc") = p.created_utc);
+            }
+            return d;
+          })
       .def("set_threads", &ModelEstimator::set_threads, py::arg("threads"),
            "Worker threads of the batch predict() (default 2).")
       .def_property_readonly(

@@ -23,6 +23,7 @@
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
+#include <pamctl/controllers/safety.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
@@ -132,9 +133,18 @@ std::vector<ProvenanceInput> track_inputs(const TrackArgs& a, bool reference_is_
   return inputs;
 }
 
-// A plant file records the loads it was identified on (fit.load_range_n); a run outside them
-// predicts with an extrapolated load term.
-void warn_load_outside_fit(const std::string& path, const PlantModel& m, double load_n) {
+// A plant file records the pressures and loads it was identified on (fit.pressure_range_kpa,
+// fit.load_range_n); a run at a load outside them predicts with an extrapolated load term.
+// Likewise for pressures: the controllers command up to the safety policy's maximum, and a
+// plant fitted on less than 90% of it extrapolates its static map at the top.
+void warn_outside_fit(const std::string& path, const PlantModel& m, double load_n) {
+  const double max_kpa = SafetySettings{}.max_kpa;
+  if (std::isfinite(m.fit_pressure_max_kpa) && m.fit_pressure_max_kpa < 0.9 * max_kpa)
+    std::fprintf(stderr,
+                 "track: warning: %s was identified on pressures up to %.1f kPa and the "
+                 "controller may command up to %.0f kPa: above %.1f kPa its prediction "
+                 "extrapolates\n",
+                 path.c_str(), m.fit_pressure_max_kpa, max_kpa, m.fit_pressure_max_kpa);
   if (!(std::isfinite(m.fit_load_min_n) && std::isfinite(m.fit_load_max_n))) return;
   constexpr double kTolerance = 1e-9;
   if (load_n >= m.fit_load_min_n - kTolerance && load_n <= m.fit_load_max_n + kTolerance) return;
@@ -178,7 +188,7 @@ void run_track(const TrackArgs& a) {
   }
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
-  if (!a.plant.empty()) warn_load_outside_fit(a.plant, model, a.load_n);
+  if (!a.plant.empty()) warn_outside_fit(a.plant, model, a.load_n);
 
   std::unique_ptr<Controller> controller;
   double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)

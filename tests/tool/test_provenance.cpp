@@ -241,6 +241,17 @@ TEST_F(ProvenanceTool, IdentifySaysTheRangesItSawAndTrackWarnsOutsideThem) {
   r = run(track + " --load-n 1.9 --out " + p("inside.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  // A plant fitted on low pressures only: the controller's top range is extrapolated.
+  Json low = plant;
+  low["fit"]["pressure_range_kpa"] = Json::array({0.0, 150.0});
+  write_text(p("low.json"), low.dump());
+  r = run("track --controller pid --estimator truth --reference step --duration-s 2 --plant " +
+          p("low.json") + " --load-n 1.9 --out " + p("low.csv"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("was identified on pressures up to 150.0 kPa and the controller may "
+                       "command up to 300 kPa"),
+            std::string::npos)
+      << r.err;
   const pamctl::Provenance prov = provenance_from_metadata(read_rig_log(p("inside.csv")).metadata);
   ASSERT_EQ(prov.inputs.size(), 1u);
   EXPECT_EQ(prov.inputs[0].role, "plant");

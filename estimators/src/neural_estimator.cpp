@@ -188,8 +188,8 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
   const std::size_t lookback = lstm ? s.lookback : 1;
   const auto* init = dynamic_cast<const NeuralEstimator*>(s.init.get());
   if (s.init && (init == nullptr || s.init->info().kind != to_string(kind)))
-    throw ConfigError("TrainSettings.init", "the init model is a " + s.init->info().kind +
-                                                " model; fine-tuning keeps the kind, asked for " +
+    throw ConfigError("TrainSettings.init", "the init model's kind is " + s.init->info().kind +
+                                                "; fine-tuning keeps the kind, asked for " +
                                                 to_string(kind));
   const Eigen::MatrixXd y = columns(data, s.targets);
   ModelInfo info = init != nullptr ? start_from(*init, data, s)

@@ -63,9 +63,8 @@ std::shared_ptr<const ModelEstimator> load_init(const TrainArgs& a, EstimatorKin
   std::shared_ptr<const Estimator> loaded = load_estimator(a.init);
   auto model = std::dynamic_pointer_cast<const ModelEstimator>(loaded);
   if (!model || model->kind() != a.model)
-    throw UsageError("--init " + a.init + ": a " + std::string(loaded->kind()) +
-                     " model; --model " + a.model +
-                     " asks for another kind (fine-tuning keeps the kind)");
+    throw UsageError("--init " + a.init + ": its kind is " + std::string(loaded->kind()) +
+                     ", --model " + a.model + " asks for another (fine-tuning keeps the kind)");
   s.take_architecture_from(*model);
   return model;
 }

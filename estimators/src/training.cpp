@@ -183,7 +183,19 @@ std::size_t trainable_parameters(EstimatorKind kind, const TrainSettings& s) {
   return nn::Network(spec, 0).parameter_count();
 }
 
-TrainingLog::TrainingLog(const std::string& target) : text_(header(target)) {}
+TrainingLog::TrainingLog(const std::string& target,
+                         const std::vector<std::pair<std::string, std::string>>& metadata) {
+  for (const auto& [k, v] : metadata) {
+    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
+        v.find_first_of("\r\n") != std::string::npos)
+      throw ConfigError("TrainingLog.metadata",
+                        "key '" + k +
+                            "': expected one word without '=' and a value without line "
+                            "breaks");
+    text_ += "# " + k + "=" + v + "\n";
+  }
+  text_ += header(target);
+}
 
 std::string TrainingLog::header(const std::string& target) {
   const std::string unit = unit_from_name(target);

@@ -175,7 +175,9 @@ void run_train(const TrainArgs& a) {
   // The log is rewritten atomically after every epoch: whenever the process stops (Ctrl-C,
   // kill), the file on disk is a complete CSV of the epochs done. Linear fits have no epochs:
   // their log is the header only.
-  TrainingLog log(s.targets.front());
+  std::vector<std::pair<std::string, std::string>> log_metadata;
+  set_provenance_metadata(log_metadata, provenance(inputs));
+  TrainingLog log(s.targets.front(), log_metadata);
   if (!a.log.empty()) log.write(a.log);
   if (kind != EstimatorKind::kLinear) {
     progress = std::make_unique<Progress>("train " + a.model, static_cast<std::size_t>(s.epochs));

@@ -38,8 +38,11 @@ TEST_F(ToolEstimators, TrainPredictEvaluateLinear) {
                  " --log " + p("lin_log.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
   ASSERT_TRUE(fs::exists(p("lin.json")));
-  // A least-squares fit has no epochs: its log is the header alone.
-  EXPECT_EQ(slurp(p("lin_log.csv")), "epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best\n");
+  // A least-squares fit has no epochs: its log is the header alone, after the provenance lines.
+  const std::string lin_log = slurp(p("lin_log.csv"));
+  EXPECT_EQ(lin_log.rfind("# pamctl_version=", 0), 0u) << lin_log;
+  EXPECT_EQ(lin_log.substr(lin_log.find("\nepoch") + 1),
+            "epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best\n");
 
   r = run("predict --model " + p("lin.json") + " --data " + p("test.csv") + " --out " +
           p("pred.csv"));

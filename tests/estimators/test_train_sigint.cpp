@@ -55,7 +55,9 @@ std::vector<std::vector<std::string>> log_rows(const std::string& text) {
   std::vector<std::vector<std::string>> rows;
   if (text.empty() || text.back() != '\n') return rows;
   std::vector<std::string> lines = split(text.substr(0, text.size() - 1), '\n');
-  for (std::size_t i = 1; i < lines.size(); ++i) rows.push_back(split(lines[i], ','));
+  std::size_t header = 0;  // after the `# key=value` provenance lines
+  while (header < lines.size() && lines[header].rfind("#", 0) == 0) ++header;
+  for (std::size_t i = header + 1; i < lines.size(); ++i) rows.push_back(split(lines[i], ','));
   return rows;
 }
 
@@ -116,7 +118,9 @@ TEST_F(TrainSigint, CtrlCLeavesACompleteModelAndLog) {
 
   // The log: the header, then epochs 1..k, every line complete.
   const std::string text = slurp(p("log.csv"));
-  ASSERT_EQ(text.rfind("epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best\n", 0), 0u);
+  ASSERT_NE(text.find("\nepoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best\n"),
+            std::string::npos);
+  EXPECT_EQ(text.rfind("# pamctl_version=", 0), 0u);  // the provenance comes first
   const auto rows = log_rows(text);
   ASSERT_GE(rows.size(), logged);
   int best_in_log = 0;

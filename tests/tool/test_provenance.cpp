@@ -25,9 +25,10 @@ using Json = nlohmann::json;
 
 // The val_loss of the first epoch in a training log (epoch,train_loss,val_loss,...).
 double first_val_loss(const std::string& log) {
-  const auto first = log.find('\n');
-  const auto second = log.find('\n', first + 1);
-  std::string row = log.substr(first + 1, second - first - 1);
+  // The header comes after the provenance lines; the first epoch's row after it.
+  const auto header_end = log.find('\n', log.find("\nepoch,") + 1);
+  const auto row_end = log.find('\n', header_end + 1);
+  std::string row = log.substr(header_end + 1, row_end - header_end - 1);
   for (int field = 0; field < 2; ++field) row = row.substr(row.find(',') + 1);
   return std::stod(row.substr(0, row.find(',')));
 }
@@ -163,7 +164,12 @@ TEST_F(ProvenanceTool, FineTuningForZeroEpochsGivesBackTheSamePredictions) {
   r = run("train --model lstm --data " + p("more.csv") + " --epochs 2" + kTinyLstm + " --out " +
           p("fresh.json") + " --log " + p("fresh_log.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
-  const double tuned_first = first_val_loss(slurp(p("tuned_log.csv")));
+  // The training log records its provenance too.
+  const std::string tuned_log = slurp(p("tuned_log.csv"));
+  EXPECT_EQ(tuned_log.rfind("# pamctl_version=0.1.0\n# command=pamctl train --model lstm ", 0), 0u)
+      << tuned_log;
+  EXPECT_NE(tuned_log.find("# input=" + p("lstm.json") + " role=init"), std::string::npos);
+  const double tuned_first = first_val_loss(tuned_log);
   const double fresh_first = first_val_loss(slurp(p("fresh_log.csv")));
   std::printf("first epoch val loss: fine-tuned %.4f, fresh %.4f\n", tuned_first, fresh_first);
   EXPECT_LT(tuned_first, 0.25 * fresh_first);

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <pamctl/dataset.hpp>
@@ -135,14 +136,18 @@ std::size_t trainable_parameters(EstimatorKind kind, const TrainSettings& settin
 class TrainingLog {
  public:
   /// `target`: the first target column, which names the RMSE column (length_mm -> val_rmse_mm).
-  explicit TrainingLog(const std::string& target);
+  /// `metadata`: `# key=value` lines before the header (`pamctl train --log` puts its
+  /// provenance there: docs/rig-log.md); keys one word without '=', values without line
+  /// breaks (ConfigError otherwise).
+  explicit TrainingLog(const std::string& target,
+                       const std::vector<std::pair<std::string, std::string>>& metadata = {});
   /// The header line of a log for `target` (with its newline).
   static std::string header(const std::string& target);
   /// One data line (with its newline): loss values to 9 significant digits.
   static std::string row(const EpochProgress& epoch);
   /// Adds one epoch to the text.
   void append(const EpochProgress& epoch);
-  /// The whole CSV so far (header first).
+  /// The whole CSV so far (metadata and header first).
   const std::string& text() const noexcept { return text_; }
   /// Writes the CSV so far to `path` atomically (pamctl::write_file_atomically), so that the
   /// file on disk is always complete, also when the process is stopped between two calls.

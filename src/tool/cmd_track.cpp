@@ -23,6 +23,7 @@
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
+#include <pamctl/controllers/safety.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
@@ -124,7 +125,7 @@ double mpc_grid_step_s(const char* option, double rate_hz, double requested_s) {
 namespace {
 
 // The files `track` reads: a model, a plant file, a reference CSV (not the built-in names).
-std::vector<NamedPath> track_inputs(const TrackArgs& a) {
+std::vector<NamedPath> track_input_paths(const TrackArgs& a) {
   std::vector<NamedPath> in;
   if (a.estimator != "truth") in.push_back({"--estimator", a.estimator});
   in.push_back({"--plant", a.plant});
@@ -132,8 +133,39 @@ std::vector<NamedPath> track_inputs(const TrackArgs& a) {
   return in;
 }
 
+// The files a run reads, for the log's provenance: the model, the plant, a reference CSV.
+std::vector<ProvenanceInput> track_inputs(const TrackArgs& a, bool reference_is_file) {
+  std::vector<ProvenanceInput> inputs;
+  if (a.estimator != "truth") inputs.push_back(describe_input(a.estimator, "model"));
+  if (!a.plant.empty()) inputs.push_back(describe_input(a.plant, "plant"));
+  if (reference_is_file) inputs.push_back(describe_input(a.reference, "reference"));
+  return inputs;
+}
+
+// A plant file records the pressures and loads it was identified on (fit.pressure_range_kpa,
+// fit.load_range_n); a run at a load outside them predicts with an extrapolated load term.
+// Likewise for pressures: the controllers command up to the safety policy's maximum, and a
+// plant fitted on less than 90% of it extrapolates its static map at the top.
+void warn_outside_fit(const std::string& path, const PlantModel& m, double load_n) {
+  const double max_kpa = SafetySettings{}.max_kpa;
+  if (std::isfinite(m.fit_pressure_max_kpa) && m.fit_pressure_max_kpa < 0.9 * max_kpa)
+    std::fprintf(stderr,
+                 "track: warning: %s was identified on pressures up to %.1f kPa and the "
+                 "controller may command up to %.0f kPa: above %.1f kPa its prediction "
+                 "extrapolates\n",
+                 path.c_str(), m.fit_pressure_max_kpa, max_kpa, m.fit_pressure_max_kpa);
+  if (!(std::isfinite(m.fit_load_min_n) && std::isfinite(m.fit_load_max_n))) return;
+  constexpr double kTolerance = 1e-9;
+  if (load_n >= m.fit_load_min_n - kTolerance && load_n <= m.fit_load_max_n + kTolerance) return;
+  std::fprintf(stderr,
+               "track: warning: %s was identified on loads %.2f ... %.2f N and --load-n %.2f N "
+               "is outside them: its prediction extrapolates (identify it on data at this "
+               "load)\n",
+               path.c_str(), m.fit_load_min_n, m.fit_load_max_n, load_n);
+}
+
 void run_track(const TrackArgs& a) {
-  check_outputs({{"--out", a.out}}, track_inputs(a));  // before any work
+  check_outputs({{"--out", a.out}}, track_input_paths(a));  // before any work
   // With the log on standard output, the summary goes to stderr.
   std::FILE* const summary_out = a.out == "-" ? stderr : stdout;
   if (a.controller != "pid" && a.controller != "mpc")
@@ -168,6 +200,7 @@ void run_track(const TrackArgs& a) {
   }
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
+  if (!a.plant.empty()) warn_outside_fit(a.plant, model, a.load_n);
 
   std::unique_ptr<Controller> controller;
   double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
@@ -207,6 +240,7 @@ void run_track(const TrackArgs& a) {
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
   if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
+  set_provenance_metadata(log.metadata, provenance(track_inputs(a, reference->kind() == "csv")));
   // Stopped: an earlier log at --out stays; the partial one goes beside it.
   const std::string log_path = stopped ? interrupted_output(a.out) : a.out;
   write_rig_log(log_path, log);

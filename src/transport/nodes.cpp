@@ -184,7 +184,8 @@ class ControlNode::Log {
   // A file log grows in partial_path(path) and is renamed over `path` when the node stops, so
   // an earlier log at `path` survives a node that is killed or fails; `-`, a device or a FIFO
   // is written in place as the rows come (file_io.hpp).
-  explicit Log(const std::string& path) : path_(path), rows_(1 << 16) {
+  Log(const std::string& path, const std::vector<std::pair<std::string, std::string>>& metadata)
+      : path_(path), rows_(1 << 16) {
     const OutputTarget target = resolve_output(path);  // IoError names the path and the reason
     if (target.kind == OutputKind::kStream) {
       file_ = path == "-" ? stdout : std::fopen(target.resolved.c_str(), "w");
@@ -195,8 +196,9 @@ class ControlNode::Log {
     if (!file_)
       throw IoError("cannot open the control log '" + (partial_.empty() ? path : partial_) +
                     "': " + std::strerror(errno));
+    std::fprintf(file_, "# source=pamctl node control\n");
+    for (const auto& [k, v] : metadata) std::fprintf(file_, "# %s=%s\n", k.c_str(), v.c_str());
     std::fprintf(file_,
-                 "# source=pamctl node control\n"
                  "time_s,seq,reference_mm,length_mm,length_est_mm,command_kpa,pressure_kpa,fiber,"
                  "load_n,solve_ms,status,commanded\n");
     std::fflush(file_);
@@ -294,6 +296,13 @@ void ControlNodeSettings::validate() const {
   if (preview_ticks > 10000)
     throw ConfigError("ControlNodeSettings.preview_ticks",
                       "is " + std::to_string(preview_ticks) + ", expected [0, 10000]");
+  for (const auto& [k, v] : log_metadata)
+    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
+        v.find_first_of("\r\n") != std::string::npos)
+      throw ConfigError("ControlNodeSettings.log_metadata",
+                        "key '" + k +
+                            "': expected one word without '=' and a value without line "
+                            "breaks");
 }
 
 ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
@@ -315,7 +324,8 @@ ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller&
   command_pub_ = transport.publisher<PressureCommand>();
   estimate_pub_ = transport.publisher<LengthEstimate>();
   status_pub_ = transport.publisher<NodeStatus>();
-  if (!settings_.log_path.empty()) log_ = std::make_unique<Log>(settings_.log_path);
+  if (!settings_.log_path.empty())
+    log_ = std::make_unique<Log>(settings_.log_path, settings_.log_metadata);
   estimator_.reset();
   safe_.reset(0.0);
   controller_.reset(kNotMeasured);

@@ -31,3 +31,8 @@ add_dependencies(test_data_safety pamctl_tool)
 if(TARGET pamctl_transport_fastdds)
   target_compile_definitions(test_data_safety PRIVATE PAMCTL_TEST_FASTDDS=1)
 endif()
+
+# Provenance in every output, `pamctl info`, `train --init` and the data-size / range warnings.
+pamctl_add_test(test_provenance SOURCES test_provenance.cpp
+                LIBS pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_provenance pamctl_tool)

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <pamctl/controllers/controller.hpp>
@@ -110,6 +111,10 @@ struct ControlNodeSettings {
   /// every 0.2 s) and is renamed over `log_path` when the node stops, so an earlier log there
   /// is replaced only by a complete one; `-`, a device or a FIFO is written as the rows come.
   std::string log_path;
+  /// Metadata written at the top of the log as `# key=value` lines after `# source=...` (the
+  /// tool puts its provenance there: docs/rig-log.md). Keys one word without '=', values
+  /// without line breaks; checked by validate().
+  std::vector<std::pair<std::string, std::string>> log_metadata;
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
 };

@@ -40,7 +40,7 @@ constexpr double kCoveredFraction = 0.9;  // a pressure range reaching 270 kPa c
 
 void warn_fit_ranges(std::FILE* summary, const std::string& data, const PlantModel& m) {
   std::fprintf(summary, "  data range  pressure %.1f ... %.1f kPa, load %.2f ... %.2f N\n",
-              m.fit_pressure_min_kpa, m.fit_pressure_max_kpa, m.fit_load_min_n, m.fit_load_max_n);
+               m.fit_pressure_min_kpa, m.fit_pressure_max_kpa, m.fit_load_min_n, m.fit_load_max_n);
   if (m.fit_pressure_max_kpa < kCoveredFraction * kCommandMaxKpa)
     std::fprintf(stderr,
                  "identify: warning: %s: the pressures reach %.1f kPa at most, the controllers "

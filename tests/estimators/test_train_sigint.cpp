@@ -98,11 +98,12 @@ TEST_F(TrainSigint, CtrlCLeavesACompleteModelAndLog) {
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
-  // Wait until a few epochs are logged (the log is rewritten atomically after each).
+  // Wait until a few epochs are logged (the log grows in log.partial.csv, rewritten atomically
+  // after each epoch, and takes its name when training ends: docs/errors.md, "Data safety").
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   std::size_t logged = 0;
   while (std::chrono::steady_clock::now() < deadline) {
-    logged = log_rows(slurp(p("log.csv"))).size();
+    logged = log_rows(slurp(p("log.partial.csv"))).size();
     if (logged >= 3) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -117,6 +118,7 @@ TEST_F(TrainSigint, CtrlCLeavesACompleteModelAndLog) {
       << slurp(p("stderr.txt"));
 
   // The log: the header, then epochs 1..k, every line complete.
+  EXPECT_FALSE(std::filesystem::exists(p("log.partial.csv"))) << "the partial log was left";
   const std::string text = slurp(p("log.csv"));
   ASSERT_NE(text.find("\nepoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best\n"),
             std::string::npos);

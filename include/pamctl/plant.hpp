@@ -30,6 +30,15 @@ class LoadProfile {
   std::vector<std::pair<double, double>> points_{{0.0, 1.2}};
 };
 
+/// What a plant knows of its own hardware (the simulator is always healthy): a driver whose
+/// board went silent, whose line is gone or corrupted, or that restarted reports it here, and
+/// the rig node vents and says so until it is healthy again.
+struct PlantHealth {
+  bool ok = true;            ///< sensors and actuator reachable
+  const char* reason = "";   ///< a static text when not ok, e.g. "no sample from the board"
+  std::uint64_t faults = 0;  ///< fault events so far
+};
+
 /// A rig: E/P regulator, muscle and sensors. step() is the per-tick call.
 class Plant {
  public:
@@ -46,6 +55,9 @@ class Plant {
   virtual void set_load_profile(const LoadProfile& profile) = 0;
   /// Plant time since reset [s].
   virtual double time_s() const noexcept = 0;
+  /// The hardware's state after the last step(); the default (a simulation) is always ok.
+  /// Real-time safe.
+  virtual PlantHealth health() const noexcept { return {}; }
 };
 
 }  // namespace pamctl

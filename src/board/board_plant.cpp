@@ -175,17 +175,8 @@ struct BoardPlant::Line {
 BoardPlant::BoardPlant(const std::string& device, const RigConfig& config)
     : config_((config.validate(), config)), line_(std::make_unique<Line>()) {
   line_->device = device;
-  line_->fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-  if (line_->fd < 0)
+  if (!open_line())
     throw IoError("cannot open the board's serial line '" + device + "': " + std::strerror(errno));
-  termios t{};
-  if (::tcgetattr(line_->fd, &t) == 0) {
-    ::cfmakeraw(&t);
-    ::cfsetispeed(&t, baud_constant(config_.baud));
-    ::cfsetospeed(&t, baud_constant(config_.baud));
-    t.c_cflag |= CLOCAL | CREAD;
-    (void)::tcsetattr(line_->fd, TCSANOW, &t);
-  }
   // Handshake: CONFIG, until the board answers with a HELLO (it may be booting).
   const auto give_up = Clock::now() + std::chrono::seconds(3);
   bool hello = false;
@@ -220,6 +211,44 @@ BoardPlant::BoardPlant(const std::string& device, const RigConfig& config)
   }
 }
 
+bool BoardPlant::open_line() noexcept {
+  line_->fd = ::open(line_->device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (line_->fd < 0) return false;
+  termios t{};
+  if (::tcgetattr(line_->fd, &t) == 0) {
+    ::cfmakeraw(&t);
+    ::cfsetispeed(&t, baud_constant(config_.baud));
+    ::cfsetospeed(&t, baud_constant(config_.baud));
+    t.c_cflag |= CLOCAL | CREAD;
+    (void)::tcsetattr(line_->fd, TCSANOW, &t);
+  }
+  decoder_.reset();
+  return true;
+}
+
+void BoardPlant::close_line() noexcept {
+  if (line_->fd >= 0) ::close(line_->fd);
+  line_->fd = -1;
+  gone_ = true;
+}
+
+PlantHealth BoardPlant::health() const noexcept {
+  PlantHealth h;
+  h.faults = faults_;
+  h.ok = false;
+  if (gone_)
+    h.reason = "the board's serial line is gone (cable pulled?)";
+  else if (storm_)  // before silence: a storm leaves no sample either, and says why
+    h.reason = "most frames on the line are corrupted (CRC storm)";
+  else if (silent_)
+    h.reason = "no sample from the board (silent or unplugged)";
+  else if (restarted_)
+    h.reason = "the board restarted (vented; configured again)";
+  else
+    h.ok = true;
+  return h;
+}
+
 BoardPlant::~BoardPlant() {
   if (line_ && line_->fd >= 0) send_setpoint(0);  // vent before letting go
 }
@@ -237,18 +266,27 @@ bool BoardPlant::send_config() noexcept {
 void BoardPlant::send_setpoint(std::uint16_t counts) noexcept {
   std::uint8_t f[kMaxFrameBytes];
   const std::size_t n = encode_setpoint(seq_++, counts, f);
-  (void)!::write(line_->fd, f, n);  // a full or gone line: the board's watchdog vents
+  if (line_->fd >= 0) (void)!::write(line_->fd, f, n);  // full or gone: the board's watchdog vents
 }
 
 bool BoardPlant::read_frames(int timeout_ms) noexcept {
   bool sample = false;
+  if (line_->fd < 0) return false;
   pollfd p{line_->fd, POLLIN, 0};
   if (::poll(&p, 1, timeout_ms) <= 0) return false;
+  if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) {  // the device is gone
+    close_line();
+    return false;
+  }
   std::uint8_t buf[512];
   Frame frames[32];
   for (;;) {
     const ssize_t n = ::read(line_->fd, buf, sizeof buf);
-    if (n <= 0) break;
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
+      close_line();
+      break;
+    }
+    if (n < 0) break;
     const std::size_t k = decoder_.feed(buf, static_cast<std::size_t>(n), frames, 32);
     for (std::size_t i = 0; i < k; ++i) {
       if (frames[i].kind == Frame::Kind::kHello) {
@@ -256,6 +294,7 @@ bool BoardPlant::read_frames(int timeout_ms) noexcept {
         if (status_.hello.channel_count > 0 && !expect_hello_) {
           ++status_.resets;
           reconfigure_ = true;
+          restarted_ = true;
         }
         expect_hello_ = false;
         status_.hello = frames[i].hello;
@@ -281,6 +320,14 @@ void BoardPlant::reset(std::uint64_t) {
 }
 
 Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
+  // A vanished device is looked for again at every step (a cable plugged back in).
+  if (gone_ && open_line()) {
+    gone_ = false;
+    reconfigure_ = true;
+  }
+  restarted_ = false;
+  const std::uint64_t good_before = decoder_.stats().frames;
+  const std::uint64_t bad_before = decoder_.stats().dropped();
   const double cmd =
       std::isfinite(command_kpa) ? std::clamp(command_kpa, 0.0, config_.max_kpa) : 0.0;
   const double full = status_.hello.setpoint_max;
@@ -293,19 +340,33 @@ Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
   // The newest sample: what is there now, else wait for the next one.
   const std::uint64_t before = status_.samples;
   (void)read_frames(0);
-  if (status_.samples == before) {
+  if (status_.samples == before && !gone_) {
     const int wait_ms = static_cast<int>(std::ceil(1000.0 * (2.0 * std::max(dt_s, 0.0)) + 50.0));
     const auto give_up = Clock::now() + std::chrono::milliseconds(wait_ms);
-    while (status_.samples == before && Clock::now() < give_up) {
+    while (status_.samples == before && !gone_ && Clock::now() < give_up) {
       const auto left =
           std::chrono::duration_cast<std::chrono::milliseconds>(give_up - Clock::now());
       (void)read_frames(static_cast<int>(std::max<long>(1, left.count())));
     }
   }
+  // The health of this step: silence, and the share of corrupted frames over the last steps.
+  good_[ring_] = static_cast<std::uint32_t>(decoder_.stats().frames - good_before);
+  bad_[ring_] = static_cast<std::uint32_t>(decoder_.stats().dropped() - bad_before);
+  ring_ = (ring_ + 1) % good_.size();
+  std::uint64_t good = 0, bad = 0;
+  for (std::size_t k = 0; k < good_.size(); ++k) {
+    good += good_[k];
+    bad += bad_[k];
+  }
+  storm_ = bad >= 8 && bad > good;
+  silent_ = status_.samples == before;
+  const bool ok = health().ok;
+  if (!ok && was_ok_) ++faults_;
+  was_ok_ = ok;
   Sample s;
   s.command_kpa = counts * config_.regulator_kpa_per_count;
   s.time_s = time_s_;
-  if (status_.samples == before) {  // silence: the board is gone or stuck
+  if (silent_) {  // the board is gone or stuck: no measurement
     ++status_.timeouts;
     return s;
   }

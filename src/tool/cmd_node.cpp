@@ -4,6 +4,7 @@
 #include <csignal>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tool.hpp"
@@ -17,8 +18,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
+#include <pamctl/board/board_plant.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
@@ -101,6 +104,55 @@ void check_duration(double duration_s) {
     throw UsageError("--duration-s is " + std::to_string(duration_s) + ", expected >= 0");
 }
 
+// "DEVICE[,baud=N]" of --driver serial:...
+std::pair<std::string, int> parse_serial(const std::string& spec) {
+  const std::size_t comma = spec.find(',');
+  const std::string device = spec.substr(0, comma);
+  if (device.empty())
+    throw UsageError(
+        "--driver serial:DEVICE[,baud=N]: the device is missing (e.g. serial:/dev/ttyACM0)");
+  if (comma == std::string::npos) return {device, 0};
+  const std::string option = spec.substr(comma + 1);
+  if (option.rfind("baud=", 0) != 0)
+    throw UsageError("--driver serial:" + spec + ": expected ',baud=N' after the device, found '" +
+                     option + "'");
+  char* end = nullptr;
+  const long baud = std::strtol(option.c_str() + 5, &end, 10);
+  if (end == option.c_str() + 5 || *end != '\0' || baud <= 0 || baud > 4000000)
+    throw UsageError("--driver serial:" + spec + ": baud must be a whole number of bit/s, found '" +
+                     option.substr(5) + "'");
+  return {device, static_cast<int>(baud)};
+}
+
+// The plant behind `pamctl node rig`: the simulator, or a sensor board on a serial line.
+std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& driver,
+                                      const std::string& rig_config, double rate_hz, double load_n,
+                                      std::uint64_t seed) {
+  if (driver == "sim") {
+    if (!rig_config.empty())
+      throw UsageError("--rig-config: only with --driver serial:DEVICE (the simulator has none)");
+    auto sim = std::make_unique<RigSimulator>(SimulatorParams::paper(), seed);
+    sim->set_load(load_n);
+    return sim;
+  }
+  if (driver.rfind("serial:", 0) != 0)
+    throw UsageError("--driver: expected sim or serial:DEVICE[,baud=N], found '" + driver + "'");
+  if (cmd.count("--load-n") + cmd.count("--seed") > 0)
+    throw UsageError("--load-n, --seed: only with --driver sim (a real rig measures its load)");
+  const auto [device, baud] = parse_serial(driver.substr(7));
+  board::RigConfig config =
+      rig_config.empty() ? board::RigConfig{} : board::load_rig_config(rig_config);
+  if (baud != 0) config.baud = baud;
+  config.rate_hz = rate_hz;  // the board samples at the node's rate
+  auto plant = std::make_unique<board::BoardPlant>(device, config);
+  const board::Hello& h = plant->status().hello;
+  std::printf("rig: board firmware %u.%u.%u on %s: %u channels at %u Hz, watchdog %u ms\n",
+              h.firmware_major, h.firmware_minor, h.firmware_patch, device.c_str(), h.channel_count,
+              h.rate_hz, h.watchdog_ms);
+  std::fflush(stdout);
+  return plant;
+}
+
 // An open-loop controller: a fixed pressure whatever the length (rig bring-up, tests of the
 // transport). PID and MPC come from the controllers component.
 class ConstantController final : public Controller {
@@ -133,6 +185,14 @@ void setup_node(CLI::App& app) {
   add_common(rig, rig_common);
   rig->add_option("--load-n", load_n, "load on the muscle [N]")->capture_default_str();
   rig->add_option("--seed", seed, "simulator seed")->capture_default_str();
+  static std::string driver = "sim", rig_config;
+  rig->add_option("--driver", driver,
+                  "sim (the rig simulator) or serial:DEVICE[,baud=N]: a sensor board with the "
+                  "reference firmware (docs/board-protocol.md), e.g. serial:/dev/ttyACM0")
+      ->capture_default_str();
+  rig->add_option("--rig-config", rig_config,
+                  "with --driver serial: RIG.json, the board's channels, scales and regulator "
+                  "(docs/board-protocol.md; default: the reference wiring)");
 
   static CommonOptions ctl_common;
   static std::string estimator_spec, controller_spec, reference_spec, log_path, plant_path;
@@ -190,18 +250,18 @@ void setup_node(CLI::App& app) {
   rig->callback(unavailable);
   control->callback(unavailable);
 #else
-  rig->callback([] {
+  rig->callback([rig] {
     check_duration(rig_common.duration_s);
     const auto topts = transport_options(rig_common);
     const auto dopts = dds_options(rig_common, "rig");
-    RigSimulator sim(SimulatorParams::paper(), seed);
-    sim.set_load(load_n);
+    const std::unique_ptr<Plant> plant =
+        make_rig_plant(*rig, driver, rig_config, rig_common.rate_hz, load_n, seed);
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(rig_common.realtime_priority);
     auto bus = transport::make_fastdds_transport(topts, dopts);
     {
-      transport::RigNode node(*bus, sim);
+      transport::RigNode node(*bus, *plant);
       node.run(stop_signals.flag(), stdout, rig_common.duration_s);
     }
     bus.reset();  // deletes the participant before exit

@@ -91,6 +91,26 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
   }
   if (h.alive_writers > 0) had_writer_ = true;
   const NodeState before = status_.state;
+  const char* rig_name = transport_.options().rig.c_str();
+  // A hardware plant whose board failed (Plant::health() after the last step): vent, say why,
+  // and keep stepping at 0 kPa so that the driver sees the board come back.
+  const PlantHealth health = plant_.health();
+  if (!health.ok) {
+    if (before != NodeState::kRigFault) {
+      ++stats_.fault_events;
+      set_state(NodeState::kRigFault, now_stamp_ns(), "rig %s: hardware fault: %s: vented to 0 kPa",
+                rig_name, health.reason);
+    }
+    applied_kpa_ = 0.0;
+    const Sample s = plant_.step(0.0, period_s_);
+    ++stats_.ticks;
+    if (sensor_pub_->publish(to_message(s, seq_++, now_stamp_ns())) != Status::kOk)
+      ++stats_.publish_failures;
+    return status_.state != before;
+  }
+  if (before == NodeState::kRigFault)
+    set_state(NodeState::kRigWaiting, now_stamp_ns(),
+              "rig %s: hardware back: waiting for pressure commands", rig_name);
   // A controller whose liveliness lapsed is gone even if its last command is recent.
   const bool writer_lost = had_writer_ && h.alive_writers == 0;
   const bool fresh =

@@ -31,4 +31,10 @@ else()
   add_dependencies(test_serial_bridge pamctl_firmware)
   target_compile_definitions(test_serial_bridge PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+  # Hardware faults: silence, a vanished device, a CRC storm, a reset; and the rig node's state.
+  pamctl_add_test(test_board_faults SOURCES test_board_faults.cpp board_sim.cpp
+                  LIBS pamctl_transport pamctl_core PkgConfig::SIMAVR)
+  add_dependencies(test_board_faults pamctl_firmware)
+  target_compile_definitions(test_board_faults PRIVATE
+    PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
 endif()

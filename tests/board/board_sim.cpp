@@ -93,6 +93,11 @@ std::uint16_t BoardSim::pwm_counts() const {
   return static_cast<std::uint16_t>(avr_->data[kOcr1aL] | (avr_->data[kOcr1aH] << 8));
 }
 
+void BoardSim::reset() {
+  avr_reset(avr_);
+  input_.clear();
+}
+
 double BoardSim::time_s() const { return static_cast<double>(avr_->cycle) / kClockHz; }
 
 void BoardSim::on_output(avr_irq_t*, std::uint32_t value, void* self) {
@@ -150,7 +155,10 @@ void PtyBoard::loop() {
       physics_(sim_, kStepS);
       sim_.run_for(kStepS);
       // board -> PC (a full pty buffer drops bytes, as a real line would)
-      const auto out = sim_.take_output();
+      auto out = sim_.take_output();
+      if (const int every = corrupt_every_; every > 0)
+        for (auto& b : out)
+          if (++sent_ % static_cast<std::uint64_t>(every) == 0) b ^= 0x10;
       if (!unplugged_ && !out.empty()) (void)!::write(master_, out.data(), out.size());
     }
     simulated += kStepS;

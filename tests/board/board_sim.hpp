@@ -42,6 +42,8 @@ class BoardSim {
   std::uint16_t pwm_counts() const;
   /// Simulated time since the start [s].
   double time_s() const;
+  /// Presses the reset button: the firmware starts again (and says HELLO).
+  void reset();
 
  private:
   static void on_output(avr_irq_t* irq, std::uint32_t value, void* self);
@@ -73,6 +75,8 @@ class PtyBoard {
   void with_board(const std::function<void(BoardSim&)>& f);
   /// Pulls the cable: the board stops hearing and being heard (true) or is back (false).
   void set_unplugged(bool unplugged) { unplugged_ = unplugged; }
+  /// A noisy line: one bit of every `every`-th byte the board sends is flipped (0: clean).
+  void set_corruption(int every) { corrupt_every_ = every; }
 
  private:
   void loop();
@@ -84,6 +88,8 @@ class PtyBoard {
   std::mutex mutex_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> unplugged_{false};
+  std::atomic<int> corrupt_every_{0};
+  std::uint64_t sent_ = 0;
   std::thread thread_;
 };
 

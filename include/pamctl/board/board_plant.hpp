@@ -75,6 +75,10 @@ class BoardPlant final : public Plant {
   void set_load(double) override {}
   void set_load_profile(const LoadProfile&) override {}
   double time_s() const noexcept override { return time_s_; }
+  /// Not ok while the line is gone (the device vanished: it is reopened at every step), after
+  /// a step without a sample, while more than half of the frames of the last 16 steps were
+  /// corrupted (a CRC storm), and for the step that saw the board restart.
+  PlantHealth health() const noexcept override;
 
   const BoardStatus& status() const noexcept { return status_; }
   const RigConfig& config() const noexcept { return config_; }
@@ -82,6 +86,8 @@ class BoardPlant final : public Plant {
  private:
   struct Line;
   bool read_frames(int timeout_ms) noexcept;  // true when at least one sample arrived
+  bool open_line() noexcept;                  // (re)opens the device; false if it is not there
+  void close_line() noexcept;
   void send_setpoint(std::uint16_t counts) noexcept;
   bool send_config() noexcept;  // false when the line cannot be written
 
@@ -91,8 +97,16 @@ class BoardPlant final : public Plant {
   BoardStatus status_;
   SampleFrame last_{};
   bool have_sample_ = false;
-  bool expect_hello_ = false;  // a CONFIG was sent: its HELLO is no reset
-  bool reconfigure_ = false;   // the board restarted: send the CONFIG again
+  bool expect_hello_ = false;                     // a CONFIG was sent: its HELLO is no reset
+  bool reconfigure_ = false;                      // the board restarted: send the CONFIG again
+  bool gone_ = false;                             // the device vanished
+  bool silent_ = false;                           // the last step got no sample
+  bool restarted_ = false;                        // the last step saw an unasked HELLO
+  bool storm_ = false;                            // most frames of the last steps were corrupted
+  std::array<std::uint32_t, 16> good_{}, bad_{};  // frames per step, a ring
+  std::size_t ring_ = 0;
+  std::uint64_t faults_ = 0;
+  bool was_ok_ = true;
   std::uint16_t seq_ = 0;
   double time_s_ = 0.0;
 };

@@ -57,6 +57,7 @@ enum class NodeState : std::uint8_t {
   kControlSensorLost = 7,  ///< sensor deadline missed: not commanding
   kControlRigLost = 8,     ///< rig liveliness lost: not commanding
   kControlStopped = 9,     ///< controller shutting down
+  kRigFault = 10,          ///< the rig's hardware failed (board silent, line gone): vented
 };
 
 /// A static name for a node state ("rig_waiting", ...).
@@ -82,6 +83,8 @@ constexpr const char* to_string(NodeState s) noexcept {
       return "control_rig_lost";
     case NodeState::kControlStopped:
       return "control_stopped";
+    case NodeState::kRigFault:
+      return "rig_fault";
   }
   return "unknown";
 }

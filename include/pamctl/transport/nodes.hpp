@@ -32,6 +32,7 @@ struct RigStats {
   std::uint64_t vent_events = 0;       ///< times the rig vented for lack of commands
   std::uint64_t publish_failures = 0;  ///< samples the transport refused
   std::uint64_t overruns = 0;          ///< ticks started more than one period late
+  std::uint64_t fault_events = 0;      ///< times the plant's hardware failed (PlantHealth)
 };
 
 /// The simulated (or real) E/P regulator and sensor board on the rig's topics. Every period

@@ -19,6 +19,7 @@
 #include <unordered_set>
 
 #include <pamctl/error.hpp>
+#include <pamctl/names.hpp>
 
 // The rig-log contract is written down in docs/rig-log.md; keep the two in step.
 
@@ -26,6 +27,8 @@ namespace pamctl {
 namespace {
 
 constexpr std::size_t kShowMax = 40;
+// Column names in the list of the columns found: whole unless absurdly long.
+constexpr std::size_t kShowNameMax = 200;
 // Run ids are stored as doubles in the Dataset: beyond 2^53 they would not be exact.
 constexpr std::int64_t kMaxRunId = std::int64_t{1} << 53;
 
@@ -37,11 +40,11 @@ std::string_view trim(std::string_view s) noexcept {
   return s;
 }
 
-/// The offending text for a message: quoted, cut at kShowMax bytes, and with control and
+/// The offending text for a message: quoted, cut at `max` bytes, and with control and
 /// non-ASCII bytes escaped so that the message stays one printable line.
-std::string shown(std::string_view s) {
+std::string shown(std::string_view s, std::size_t max = kShowMax) {
   std::string out = "'";
-  for (const char ch : s.substr(0, kShowMax)) {
+  for (const char ch : s.substr(0, max)) {
     const auto c = static_cast<unsigned char>(ch);
     if (c >= 0x20 && c < 0x7f) {
       out += ch;
@@ -52,7 +55,7 @@ std::string shown(std::string_view s) {
       out += kHex[c & 15];
     }
   }
-  out += s.size() > kShowMax ? "...'" : "'";
+  out += s.size() > max ? "...'" : "'";
   return out;
 }
 
@@ -151,6 +154,17 @@ std::string unescape(const Field& f) {
   std::string s;
   append_unescaped(s, f);
   return s;
+}
+
+/// A hint for a line split by another separator than ',' (a spreadsheet's export in a locale
+/// with decimal commas): "" when the line has no ';' or tab.
+std::string separator_hint(std::string_view line) {
+  const char* kind = line.find(';') != std::string_view::npos    ? "';'-separated"
+                     : line.find('\t') != std::string_view::npos ? "tab-separated"
+                                                                 : nullptr;
+  if (kind == nullptr) return {};
+  return std::string(" (the file looks ") + kind +
+         ": rig logs are comma-separated with '.' decimals)";
 }
 
 /// The rig-log grammar, fed one line at a time (so that files can be read in blocks and text
@@ -339,13 +353,26 @@ void Parser::header(const char* p, const char* le) {
 
   std::vector<std::string> needed = {col::kTime};
   needed.insert(needed.end(), options_.required.begin(), options_.required.end());
+  // Every column found, each name shown whole on its own, so the list is complete.
   std::string found;
-  for (const auto& c : cols_) found += (found.empty() ? "" : ",") + c.name;
-  for (const auto& r : needed)
-    if (std::none_of(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == r; }))
-      fail(r, "required column is missing from the header, found the columns " + shown(found) +
-                  "; expected a column named '" + r + "'" +
-                  (some_number ? " (a name that is a number: is the header line missing?)" : ""));
+  std::vector<std::string> names;
+  for (const auto& c : cols_) {
+    found += (found.empty() ? "" : ", ") + shown(c.name, kShowNameMax);
+    names.push_back(c.name);
+  }
+  for (const auto& r : needed) {
+    if (std::any_of(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == r; }))
+      continue;
+    // A near name in the file ("fibre") is most likely the one meant; a line split by another
+    // separator has one long name, which the separator hint explains instead.
+    const std::string hint = separator_hint(header_line);
+    const std::string near = hint.empty() ? nearest_name(r, names) : std::string();
+    fail(r, "required column is missing from the header, found the column" +
+                std::string(cols_.size() == 1 ? " " : "s ") + found +
+                "; expected a column named '" + r + "'" +
+                (near.empty() ? "" : " (found '" + near + "': did you mean '" + r + "'?)") + hint +
+                (some_number ? " (a name that is a number: is the header line missing?)" : ""));
+  }
 
   for (std::size_t j = 0; j < cols_.size(); ++j) {
     Column& c = cols_[j];
@@ -375,7 +402,8 @@ void Parser::store(std::size_t j, const Field& f) {
       } else {
         const ParseResult r = parse_double(f.b, f.e, v);
         if (r == ParseResult::kNotANumber)
-          fail(c.name, "expected a number, found " + shown(f.view()) + field_of(j));
+          fail(c.name, "expected a number, found " + shown(f.view()) + field_of(j) +
+                           separator_hint(f.view()));
         if (r == ParseResult::kOutOfRange)
           fail(c.name,
                "number out of the range of a double, found " + shown(f.view()) + field_of(j));
@@ -453,6 +481,7 @@ void Parser::row(const char* p, const char* le) {
     }
   }
   const std::size_t n = cols_.size();
+  const char* const row_start = p;
   for (std::size_t j = 0; j < n; ++j) {
     Field f;
     p = scan_field(p, le, f, j);
@@ -461,7 +490,9 @@ void Parser::row(const char* p, const char* le) {
       if (p == le)
         fail(cols_[j + 1].name, "expected " + std::to_string(n) +
                                     " fields (one per header column), found " +
-                                    std::to_string(j + 1) + "; no value for this column");
+                                    std::to_string(j + 1) + "; no value for this column" +
+                                    separator_hint(std::string_view(
+                                        row_start, static_cast<std::size_t>(le - row_start))));
       ++p;
     } else if (p != le) {
       std::size_t count = n;
@@ -473,7 +504,9 @@ void Parser::row(const char* p, const char* le) {
            "expected " + std::to_string(n) + " fields (one per header column), found " +
                std::to_string(count) + ": " +
                shown(std::string_view(p + 1, static_cast<std::size_t>(le - p - 1))) +
-               " follows the last column (quote text that contains commas; decimals use '.')");
+               " follows the last column (quote text that contains commas; decimals use '.')" +
+               separator_hint(
+                   std::string_view(row_start, static_cast<std::size_t>(le - row_start))));
     }
   }
   ++rows_;

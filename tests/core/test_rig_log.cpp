@@ -355,6 +355,28 @@ TEST(RigLogBadInput, MissingRequiredColumn) {
   EXPECT_TRUE(fails_with("# c\ntime_s,pressure_kpa\n0,1\n", 2, "fiber", "expected a column"));
 }
 
+// The message lists every column found (each name on its own, so none is cut off) and names
+// a near one as the likely typo; another separator gets a hint instead.
+TEST(RigLogBadInput, MissingColumnSuggestsTheNearestAndHintsAtSeparators) {
+  RigLogReadOptions need_fiber;
+  need_fiber.required = {"fiber"};
+  EXPECT_TRUE(fails_with("time_s,pressure_kpa,fibre,a_column_with_a_name_longer_than_forty_chars\n",
+                         1, "fiber",
+                         "found the columns 'time_s', 'pressure_kpa', 'fibre', "
+                         "'a_column_with_a_name_longer_than_forty_chars'; expected a column named "
+                         "'fiber' (found 'fibre': did you mean 'fiber'?)",
+                         need_fiber));
+  EXPECT_TRUE(fails_with("time_s;pressure_kpa;fiber\n0;1,5;2\n", 1, "time_s",
+                         "(the file looks ';'-separated: rig logs are comma-separated with '.' "
+                         "decimals)",
+                         need_fiber));
+  EXPECT_TRUE(fails_with("time_s,fiber\n0;1,5\n", 2, "time_s",
+                         "expected a number, found '0;1' (field 1 of 2) (the file looks "
+                         "';'-separated",
+                         need_fiber));
+  EXPECT_TRUE(fails_with("time_s\tfiber\n", 1, "time_s", "the file looks tab-separated"));
+}
+
 TEST(RigLogBadInput, DuplicateOrEmptyColumnName) {
   EXPECT_TRUE(fails_with("time_s,pressure_kpa,fiber,time_s\n", 1, "time_s",
                          "field 4 of the header repeats field 1"));

@@ -2,15 +2,25 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <pamctl/error.hpp>
+#include <pamctl/names.hpp>
 
 namespace pamctl {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+std::string format_mm(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 // splitmix64: a counter-based generator, so level k needs no state.
 std::uint64_t mix(std::uint64_t x) noexcept {
@@ -110,7 +120,9 @@ CsvReference::CsvReference(std::vector<std::pair<double, double>> points, const 
 }
 
 namespace {
-std::vector<std::pair<double, double>> read_reference_csv(const std::string& path) {
+// `min_mm`/`max_mm`: the range every reference_mm must lie in (NaN: no check).
+std::vector<std::pair<double, double>> read_reference_csv(const std::string& path, double min_mm,
+                                                          double max_mm) {
   std::ifstream in(path);
   if (!in) throw DataError(path, 0, "", "cannot open the reference file");
   std::string line;
@@ -161,6 +173,11 @@ std::vector<std::pair<double, double>> read_reference_csv(const std::string& pat
     if (!pts.empty() && v[0] < pts.back().first)
       throw DataError(path, line_no, "time_s",
                       "time " + std::to_string(v[0]) + " is before the previous row");
+    if (v[1] < min_mm || v[1] > max_mm)
+      throw DataError(path, line_no, "reference_mm",
+                      "found " + format_mm(v[1]) + " mm at time " + format_mm(v[0]) +
+                          " s; expected " + format_mm(min_mm) + " ... " + format_mm(max_mm) +
+                          " mm, the lengths the loop can reach");
     pts.emplace_back(v[0], v[1]);
   }
   if (t_col < 0) throw DataError(path, 0, "time_s", "empty file: no header");
@@ -170,7 +187,10 @@ std::vector<std::pair<double, double>> read_reference_csv(const std::string& pat
 }  // namespace
 
 CsvReference::CsvReference(const std::string& path)
-    : CsvReference(read_reference_csv(path), path) {}
+    : CsvReference(read_reference_csv(path, -kInfinity, kInfinity), path) {}
+
+CsvReference::CsvReference(const std::string& path, double min_mm, double max_mm)
+    : CsvReference(read_reference_csv(path, min_mm, max_mm), path) {}
 
 double CsvReference::at(double time_s) const noexcept {
   if (time_s < points_.front().first) return points_.front().second;
@@ -199,7 +219,15 @@ std::unique_ptr<ReferenceSource> make_reference(const std::string& spec,
   if (spec == "sine") return std::make_unique<SineReference>(settings);
   if (spec == "random") return std::make_unique<RandomReference>(settings, false);
   if (spec == "smooth-random") return std::make_unique<RandomReference>(settings, true);
-  return std::make_unique<CsvReference>(spec);
+  const std::vector<std::string> names = {"step", "triangle", "sine", "random", "smooth-random"};
+  // A near miss of a name ("stepp") that is not a file is a typo, not a missing file.
+  const std::string near = nearest_name(spec, names);
+  if (!near.empty() && !std::ifstream(spec))
+    throw ConfigError("reference", "unknown reference '" + spec + "', expected " +
+                                       join_names(names, ", ") + " or a CSV file" +
+                                       did_you_mean(spec, names));
+  settings.validate();
+  return std::make_unique<CsvReference>(spec, settings.min_mm, settings.max_mm);
 }
 
 }  // namespace pamctl

@@ -106,6 +106,34 @@ TEST(Reference, CsvErrorsNameFileLineAndColumn) {
   EXPECT_THROW(CsvReference{"/nonexistent/ref.csv"}, DataError);
 }
 
+// make_reference refuses a CSV row outside the settings' range (the lengths the loop can
+// reach) naming its line, and a near miss of a built-in name that is no file.
+TEST(Reference, MakeReferenceChecksTheRangeAndNames) {
+  const std::string path =
+      write_temp("ref_high.csv", "time_s,reference_mm\n0,90\n# note\n5,99.5\n");
+  try {
+    (void)make_reference(path);
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    EXPECT_EQ(e.line(), 4u);
+    EXPECT_EQ(e.column(), "reference_mm");
+    EXPECT_NE(std::string(e.what()).find("found 99.5 mm at time 5 s; expected 85 ... 99 mm"),
+              std::string::npos)
+        << e.what();
+  }
+  ReferenceSettings wide;
+  wide.max_mm = 100.0;
+  EXPECT_EQ(make_reference(path, wide)->kind(), "csv");
+  EXPECT_NO_THROW(CsvReference{path});  // the reader alone has no range
+  try {
+    (void)make_reference("triangel");
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'triangle'?"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Reference, SettingsValidate) {
   ReferenceSettings s;
   s.max_mm = 80.0;

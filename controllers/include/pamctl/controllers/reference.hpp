@@ -104,6 +104,9 @@ class CsvReference final : public ReferenceSource {
   /// Reads `path`. Throws DataError naming file, line, column and value for a missing file,
   /// header or column, an unparsable or non-finite value, or decreasing time.
   explicit CsvReference(const std::string& path);
+  /// Reads `path` like CsvReference(path) and also refuses, naming its line, a row whose
+  /// reference_mm lies outside [min_mm, max_mm] (the lengths the loop can reach).
+  CsvReference(const std::string& path, double min_mm, double max_mm);
   /// Builds from points already in memory (same rules; `name` is used in errors).
   CsvReference(std::vector<std::pair<double, double>> points, const std::string& name);
   double at(double time_s) const noexcept override;
@@ -116,8 +119,10 @@ class CsvReference final : public ReferenceSource {
 };
 
 /// Makes a reference from a spec: "step", "triangle", "sine", "random", "smooth-random", or a
-/// path to a CSV file (anything else). Throws ConfigError for invalid settings and DataError
-/// for a bad CSV.
+/// path to a CSV file (anything else) whose every reference_mm lies inside
+/// [settings.min_mm, settings.max_mm] (85-99 mm by default). Throws ConfigError for invalid
+/// settings and for a near miss of a name that is no file ("stepp": the valid names and "did
+/// you mean 'step'?"), DataError for a bad CSV (a row out of the range names its line).
 std::unique_ptr<ReferenceSource> make_reference(const std::string& spec,
                                                 const ReferenceSettings& settings = {});
 

@@ -429,6 +429,9 @@ void IdentifySettings::validate() const {
       hysteresis_min_gain >= 1.0)
     throw ConfigError("IdentifySettings.hysteresis_min_gain",
                       "got " + num(hysteresis_min_gain) + ", expected 0 <= value < 1");
+  if (!(hold_band_kpa >= 0.0 && hold_band_kpa <= 300.0))
+    throw ConfigError("IdentifySettings.hold_band_kpa",
+                      "got " + num(hold_band_kpa) + ", expected 0 ... 300 kPa (0: all windows)");
   if (!(max_gap_s >= 0.0 && max_gap_s <= 10.0))
     throw ConfigError("IdentifySettings.max_gap_s",
                       "got " + num(max_gap_s) + ", expected 0 ... 10 s");

@@ -152,7 +152,7 @@ struct IdentifySettings {
   /// length with the model's offset held as the output disturbance), [0, 60].
   double prediction_horizon_s = 4.0;
   /// With prediction_horizon_s > 0: count only windows over which the pressure stays within
-  /// this band of its start [kPa] (0: all windows).
+  /// this band of its start [kPa] (0: all windows), [0, 300].
   double hold_band_kpa = 2.0;
   double lag_blend_kpa = 2.0;  ///< PlantModel::lag_blend_kpa of the result [kPa], > 0
   /// Take the regulator (dead time, fill and exhaust lags, their blend, slew-rate limit) from
@@ -167,8 +167,8 @@ struct IdentifySettings {
   /// 0: every such row splits.
   double max_gap_s = 0.25;
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
-  /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0; ModelError if regulator_from
-  /// is given and invalid.
+  /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0, 0 <= hold_band_kpa <= 300;
+  /// ModelError if regulator_from is given and invalid.
   void validate() const;
 };
 

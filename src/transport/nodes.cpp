@@ -89,6 +89,7 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
     command_kpa_ = std::isfinite(cmd.pressure_kpa) ? cmd.pressure_kpa : 0.0;
   }
   if (h.alive_writers > 0) had_writer_ = true;
+  stats_.incompatible_publishers = h.incompatible;
   const NodeState before = status_.state;
   // A controller whose liveliness lapsed is gone even if its last command is recent.
   const bool writer_lost = had_writer_ && h.alive_writers == 0;
@@ -129,6 +130,7 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
   const std::int64_t start = steady_now_ns();
   const std::int64_t end = duration_s > 0.0 ? start + to_ns(duration_s) : INT64_MAX;
   std::int64_t next = start;
+  bool warned_incompatible = false;
   while (!stop_flag.load()) {
     const std::int64_t now = steady_now_ns();
     if (now >= end) break;
@@ -137,6 +139,15 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
       next = now;  // do not try to catch up: one step per period of wall time
     }
     if (tick(now)) print_state_line(out, "rig", status_);
+    if (out && !warned_incompatible && stats_.incompatible_publishers > 0) {
+      warned_incompatible = true;
+      std::fprintf(out,
+                   "rig: warning: rig %s: a pressure-command publisher was refused for "
+                   "incompatible QoS: is the control node at another --rate-hz than this "
+                   "node's %g Hz? Give both nodes the same --rate-hz\n",
+                   transport_.options().rig.c_str(), transport_.options().rate_hz);
+      std::fflush(out);
+    }
     next += period_ns;
     sleep_until_ns(next, stop_flag);
   }
@@ -323,7 +334,18 @@ ControlStats ControlNode::stats() const noexcept {
   const StreamHealth h = sensor_sub_->health();
   s.lost += h.lost;
   s.deadline_missed = h.deadline_missed;
+  s.incompatible_publishers = h.incompatible;
+  // The rig stamps each sample when it takes it, one period apart at its own rate.
+  if (have_sample_ && last_seq_ > first_seq_ && last_stamp_ns_ > first_stamp_ns_)
+    s.sensor_period_s = static_cast<double>(last_stamp_ns_ - first_stamp_ns_) * 1e-9 /
+                        static_cast<double>(last_seq_ - first_seq_);
   return s;
+}
+
+bool ControlNode::rate_mismatch() const noexcept {
+  if (!have_sample_ || last_seq_ < first_seq_ + 10) return false;
+  const double ratio = stats().sensor_period_s / transport_.options().period_s();
+  return std::isfinite(ratio) && (ratio < 0.8 || ratio > 1.25);
 }
 
 bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept {
@@ -341,6 +363,7 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
     controller_.reset(kNotMeasured);
     first_seq_ = m.seq;
     last_seq_ = m.seq;
+    first_stamp_ns_ = m.stamp_ns;
   } else if (m.seq > last_seq_ + 1) {
     stats_.lost += m.seq - last_seq_ - 1;
   }
@@ -350,6 +373,7 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   have_sample_ = true;
   last_seq_ = m.seq;
   last_sample_ns_ = now_ns;
+  last_stamp_ns_ = m.stamp_ns;
 
   // Plant time: the rig steps exactly one period per sample.
   const double time_s = static_cast<double>(m.seq - first_seq_) * period_s - settings_.preroll_s;
@@ -457,6 +481,9 @@ void ControlNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double
   const std::int64_t start = steady_now_ns();
   const std::int64_t end = duration_s > 0.0 ? start + to_ns(duration_s) : INT64_MAX;
   SensorSample m;
+  bool warned_rate = false, warned_incompatible = false;
+  const char* rig = transport_.options().rig.c_str();
+  const double rate_hz = transport_.options().rate_hz;
   while (!stop_flag.load()) {
     std::int64_t now = steady_now_ns();
     if (now >= end) break;
@@ -472,6 +499,26 @@ void ControlNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double
         print_state_line(out, "control", status_);
     }
     if (check_peer(steady_now_ns())) print_state_line(out, "control", status_);
+    // The two nodes must share one rate: say so rather than run on a wrong clock or wait.
+    if (out && !warned_rate && rate_mismatch()) {
+      warned_rate = true;
+      const double period_s = stats().sensor_period_s;
+      std::fprintf(out,
+                   "control: warning: rig %s: sensor samples come every %.3g s (%.3g Hz) but "
+                   "this node runs at %g Hz: loop time and the controller's dt are wrong; give "
+                   "both nodes the same --rate-hz\n",
+                   rig, period_s, 1.0 / period_s, rate_hz);
+      std::fflush(out);
+    }
+    if (out && !warned_incompatible && stats().incompatible_publishers > 0) {
+      warned_incompatible = true;
+      std::fprintf(out,
+                   "control: warning: rig %s: a sensor publisher was refused for incompatible "
+                   "QoS: is the rig node at another --rate-hz than this node's %g Hz? Give both "
+                   "nodes the same --rate-hz\n",
+                   rig, rate_hz);
+      std::fflush(out);
+    }
   }
   stop(steady_now_ns());
   print_state_line(out, "control", status_);

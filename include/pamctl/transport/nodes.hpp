@@ -31,6 +31,9 @@ struct RigStats {
   std::uint64_t vent_events = 0;       ///< times the rig vented for lack of commands
   std::uint64_t publish_failures = 0;  ///< samples the transport refused
   std::uint64_t overruns = 0;          ///< ticks started more than one period late
+  /// Command publishers the transport refused for incompatible QoS: on DDS a control node at
+  /// another --rate-hz offers another deadline (DDS count). run() prints a warning once.
+  std::uint32_t incompatible_publishers = 0;
 };
 
 /// The simulated (or real) E/P regulator and sensor board on the rig's topics. Every period
@@ -90,6 +93,13 @@ struct ControlStats {
   std::uint64_t commands = 0;          ///< pressure commands published
   std::uint64_t publish_failures = 0;  ///< messages the transport refused
   std::uint64_t log_rows_dropped = 0;  ///< log rows lost because the writer fell behind
+  /// The rig's sample period measured from the samples' stamps and seq since the run (or the
+  /// last resume) began [s]; NaN before two samples. ControlNode::rate_mismatch() compares it
+  /// with the node's own period.
+  double sensor_period_s = kNotMeasured;
+  /// Sensor publishers the transport refused for incompatible QoS: on DDS a rig node at
+  /// another --rate-hz offers another deadline (DDS count).
+  std::uint32_t incompatible_publishers = 0;
 };
 
 /// Settings of the control node.
@@ -144,6 +154,10 @@ class ControlNode {
   const NodeStatus& status() const noexcept { return status_; }
   /// Counters (lost and deadline_missed include the transport's counts).
   ControlStats stats() const noexcept;
+  /// True when at least 10 samples of the current run came at a period (stats().sensor_period_s)
+  /// more than 25 % away from this node's (the rig node runs at another rate: loop time and
+  /// the controller's dt_s would be wrong). run() prints a warning once. Real-time safe.
+  bool rate_mismatch() const noexcept;
 
  private:
   class Log;
@@ -172,6 +186,8 @@ class ControlNode {
   std::uint64_t last_seq_ = 0;
   std::uint64_t first_seq_ = 0;
   std::int64_t last_sample_ns_ = 0;  // steady clock
+  std::int64_t first_stamp_ns_ = 0;  // stamp of the run's first sample (rate_mismatch)
+  std::int64_t last_stamp_ns_ = 0;
 };
 
 }  // namespace pamctl::transport

@@ -5,6 +5,7 @@
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
+#include <pamctl/names.hpp>
 #include <pamctl/rig_log.hpp>
 
 #include "neural_loader.hpp"
@@ -50,7 +51,8 @@ EstimatorKind parse_estimator_kind(std::string_view name) {
   if (name == "linear") return EstimatorKind::kLinear;
   if (name == "mlp") return EstimatorKind::kMlp;
   if (name == "lstm") return EstimatorKind::kLstm;
-  throw ConfigError("model", "expected linear, mlp or lstm, found '" + std::string(name) + "'");
+  throw ConfigError("model", "expected linear, mlp or lstm, found '" + std::string(name) + "'" +
+                                 did_you_mean(name, {"linear", "mlp", "lstm"}));
 }
 
 TrainSettings TrainSettings::paper() { return TrainSettings{}; }

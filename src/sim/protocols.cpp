@@ -7,6 +7,7 @@
 #include <string>
 
 #include <pamctl/error.hpp>
+#include <pamctl/names.hpp>
 
 namespace pamctl {
 namespace {
@@ -156,7 +157,8 @@ ProtocolSet protocol_set_from_string(std::string_view name) {
   for (ProtocolSet s : {ProtocolSet::kTrain, ProtocolSet::kTest, ProtocolSet::kManual})
     if (name == to_string(s)) return s;
   throw ConfigError("protocol", "unknown protocol set '" + std::string(name) +
-                                    "', expected train, test or manual");
+                                    "', expected train, test or manual" +
+                                    did_you_mean(name, {"train", "test", "manual"}));
 }
 
 std::vector<RunSpec> protocol_runs(ProtocolSet set) {

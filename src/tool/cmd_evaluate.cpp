@@ -177,8 +177,9 @@ void print_text(const std::vector<Evaluation>& evs, const std::vector<std::strin
 }
 
 void run_evaluate(const EvaluateArgs& a) {
-  if (a.format != "text" && a.format != "json")
-    throw UsageError("--format: expected text or json, found '" + a.format + "'");
+  if (a.format != "text" && a.format != "json") refuse_name("--format", a.format, {"text", "json"});
+  for (const auto& path : a.models) check_input_file("--model", path);
+  for (const auto& path : a.data) check_input_file("--data", path);
   std::vector<std::unique_ptr<Estimator>> models;
   std::vector<std::string> needed;
   for (const auto& path : a.models) {
@@ -195,9 +196,11 @@ void run_evaluate(const EvaluateArgs& a) {
   try {
     data = read_rig_logs(a.data, needed);
   } catch (const DataError& e) {
-    if (!e.column().empty() && std::string(e.what()).find("missing") != std::string::npos)
+    const std::string what = e.what();
+    if (!e.column().empty() && what.find("missing") != std::string::npos)
       throw DataError(e.file(), e.line(), e.column(),
-                      "the model(s) need column '" + e.column() + "', which this file lacks");
+                      "the model(s) need column '" + e.column() + "', which this file lacks" +
+                          found_columns(what));
     throw;
   }
   std::vector<Evaluation> evs;
@@ -227,13 +230,10 @@ void run_evaluate(const EvaluateArgs& a) {
     for (std::size_t k = 0; k < labels.size(); ++k)
       if (k != m && evs[k].kind == evs[m].kind) labels[m] = a.models[m];
   if (a.format == "json") {
-    if (evs.size() == 1) {
-      std::cout << to_json(evs[0], a.models[0]).dump(2) << "\n";
-    } else {
-      nlohmann::json all = nlohmann::json::array();
-      for (std::size_t m = 0; m < evs.size(); ++m) all.push_back(to_json(evs[m], a.models[m]));
-      std::cout << nlohmann::json{{"models", all}}.dump(2) << "\n";
-    }
+    // One shape whatever the number of models (docs/cli.md): {"models": [one object each]}.
+    nlohmann::json all = nlohmann::json::array();
+    for (std::size_t m = 0; m < evs.size(); ++m) all.push_back(to_json(evs[m], a.models[m]));
+    std::cout << nlohmann::json{{"models", all}}.dump(2) << "\n";
   } else {
     print_text(evs, labels, a.data);
   }
@@ -243,17 +243,22 @@ void setup_evaluate(CLI::App& app) {
   auto a = std::make_shared<EvaluateArgs>();
   CLI::App* c = app.add_subcommand("evaluate",
                                    "RMSE (Eq. 3) of models per target, pattern (or run) and load");
-  c->add_option("--model", a->models, "model file(s) (repeat to compare in one table)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  c->add_option("--data", a->data, "rig log(s) with the ground truth")
-      ->required()
-      ->check(CLI::ExistingFile);
-  c->add_option("--format", a->format, "text (Table 2 layout) or json");
+  c->add_option("--model", a->models, "model file(s) (repeat to compare in one table)")->required();
+  c->add_option("--data", a->data, "rig log(s) with the ground truth")->required();
+  c->add_option("--format", a->format,
+                "text (Table 2 layout) or json ({\"models\": [...]}, see below)");
   c->footer(
       "Rows whose inputs leave a model's plausible range (input_range in the model file) are\n"
       "extrapolated (a stream refuses them); stderr then says how many: 'evaluate: warning:\n"
-      "<model>: N of M rows have an input outside the model's plausible range ...'.");
+      "<model>: N of M rows have an input outside the model's plausible range ...'.\n"
+      "--format json prints one shape whatever the number of models, one element per --model\n"
+      "in order (an RMSE that cannot be computed is null; <unit> follows the first target):\n"
+      "  {\"models\": [{\"model\": FILE, \"kind\": KIND, \"runs\": N, \"excluded_per_run\": N,\n"
+      "               \"rows\": N, \"rmse_<unit>\": {\"<pattern or run>\": RMSE, ..., \"all\": "
+      "RMSE},\n"
+      "               \"rmse_<unit>_by_load\": {\"<load>\": RMSE, ...},\n"
+      "               \"targets\": [{\"name\", \"unit\", \"group_column\", \"rmse\", \"by_load\",\n"
+      "                            \"rows\"}, ...]}, ...]}");
   c->callback([a] { run_evaluate(*a); });
 }
 

@@ -38,8 +38,6 @@ void run_identify(const IdentifyArgs& a) {
   // needed to fit the regulator; identify_plant says so if it is missing.
   ro.required = {};
   IdentifySettings s;
-  if (!a.regulator_from.empty()) s.regulator_from = load_plant_model(a.regulator_from);
-  const Dataset data = read_rig_log(a.data, ro);
   s.basis_size = a.basis;
   s.max_dead_time_s = a.max_dead_time_s;
   s.fit_creep = !a.no_creep;
@@ -50,6 +48,20 @@ void run_identify(const IdentifyArgs& a) {
   s.prediction_horizon_s = a.prediction_horizon_s;
   s.hold_band_kpa = a.hold_band_kpa;
   s.max_gap_s = a.max_gap_s;
+  // Every option before any file is read (the regulator file is validated with it below).
+  validate_options([&s] { s.validate(); },
+                   {{"IdentifySettings.basis_size", "--basis"},
+                    {"IdentifySettings.max_dead_time_s", "--max-dead-time-s"},
+                    {"IdentifySettings.lag_blend_kpa", "--lag-blend-kpa"},
+                    {"IdentifySettings.prediction_horizon_s", "--prediction-horizon-s"},
+                    {"IdentifySettings.hold_band_kpa", "--hold-band-kpa"},
+                    {"IdentifySettings.max_gap_s", "--max-gap-s"}});
+  check_input_file("--data", a.data);
+  if (!a.regulator_from.empty()) {
+    check_input_file("--regulator-from", a.regulator_from);
+    s.regulator_from = load_plant_model(a.regulator_from);
+  }
+  const Dataset data = read_rig_log(a.data, ro);
   s.validate();
   const PlantModel m = identify_plant(data, a.data, s);
   save_plant_model(m, a.out);

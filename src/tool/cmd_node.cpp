@@ -46,7 +46,9 @@ struct CommonOptions {
 void add_common(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--domain", o.domain, "DDS domain id, 0..232")->capture_default_str();
   cmd->add_option("--rig", o.rig, "rig name: topics pamctl/<rig>/...")->capture_default_str();
-  cmd->add_option("--rate-hz", o.rate_hz, "sensor and command rate [Hz] (both nodes must agree)")
+  cmd->add_option("--rate-hz", o.rate_hz,
+                  "sensor and command rate [Hz] (both nodes must agree; each warns on stdout "
+                  "when the other runs at another rate)")
       ->capture_default_str();
   cmd->add_option("--transport", o.transport,
                   "default (Fast DDS defaults) or loopback (UDPv4 on 127.0.0.1, initial "
@@ -67,25 +69,34 @@ transport::TransportOptions transport_options(const CommonOptions& o) {
   t.rig = o.rig;
   t.rate_hz = o.rate_hz;
   t.naming = o.ros2 ? transport::Naming::kRos2 : transport::Naming::kNative;
-  t.validate();
+  validate_options([&t] { t.validate(); },
+                   {{"TransportOptions.rig", "--rig"}, {"TransportOptions.rate_hz", "--rate-hz"}});
   return t;
 }
 
 transport::FastDdsOptions dds_options(const CommonOptions& o, const char* name) {
   transport::FastDdsOptions d;
   d.domain_id = o.domain;
+  if (o.transport != "default" && o.transport != "loopback")
+    refuse_name("--transport", o.transport, {"default", "loopback"});
   d.profile = transport::parse_dds_profile(o.transport, "--transport");
   d.participant_name = std::string("pamctl_") + name + "_" + o.rig;
-  d.validate();
+  validate_options([&d] { d.validate(); }, {{"FastDdsOptions.domain_id", "--domain"}});
   return d;
+}
+
+// The options both nodes share, before any file is read or any participant made.
+void check_common(const CommonOptions& o) {
+  if (!(o.duration_s >= 0.0) || !std::isfinite(o.duration_s))
+    throw UsageError("--duration-s is " + std::to_string(o.duration_s) + ", expected >= 0");
+  if (o.realtime_priority < 0 || o.realtime_priority > 99)
+    throw UsageError("--realtime-priority is " + std::to_string(o.realtime_priority) +
+                     ", expected 0 (off) or 1..99");
 }
 
 // Before the participant exists, so that Fast DDS's threads inherit the policy.
 void apply_realtime(int priority) {
   if (priority == 0) return;
-  if (priority < 1 || priority > 99)
-    throw UsageError("--realtime-priority is " + std::to_string(priority) +
-                     ", expected 0 (off) or 1..99");
   sched_param p{};
   p.sched_priority = priority;
   if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
@@ -93,11 +104,6 @@ void apply_realtime(int priority) {
                      std::strerror(errno) + " (needs CAP_SYS_NICE or an rtprio limit)");
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
     std::fprintf(stderr, "pamctl node: warning: memory not locked: %s\n", std::strerror(errno));
-}
-
-void check_duration(double duration_s) {
-  if (!(duration_s >= 0.0) || !std::isfinite(duration_s))
-    throw UsageError("--duration-s is " + std::to_string(duration_s) + ", expected >= 0");
 }
 
 // An open-loop controller: a fixed pressure whatever the length (rig bring-up, tests of the
@@ -130,8 +136,8 @@ void setup_node(CLI::App& app) {
       "the simulated regulator and sensor board: publishes SensorSample at the rate, "
       "applies PressureCommand, vents when commands stop");
   add_common(rig, rig_common);
-  rig->add_option("--load-n", load_n, "load on the muscle [N]")->capture_default_str();
-  rig->add_option("--seed", seed, "simulator seed")->capture_default_str();
+  rig->add_option("--load-n", load_n, "load on the muscle [N], 0 ... 3")->capture_default_str();
+  rig->add_option("--seed", seed, "simulator seed")->capture_default_str()->check(whole_number());
 
   static CommonOptions ctl_common;
   static std::string estimator_spec, controller_spec, reference_spec, log_path, plant_path;
@@ -166,7 +172,8 @@ void setup_node(CLI::App& app) {
                       "topic is followed");
   control->add_option("--reference-mm", reference_mm, "constant reference [mm]");
   control->add_option("--reference-seed", reference_seed, "seed of the random references")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(whole_number());
   control
       ->add_option("--preroll-s", preroll_s,
                    "with --reference: hold its starting value this long first [s]")
@@ -187,7 +194,8 @@ void setup_node(CLI::App& app) {
   control->callback(unavailable);
 #else
   rig->callback([] {
-    check_duration(rig_common.duration_s);
+    check_common(rig_common);
+    check_option_range("--load-n", load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
     const auto topts = transport_options(rig_common);
     const auto dopts = dds_options(rig_common, "rig");
     RigSimulator sim(SimulatorParams::paper(), seed);
@@ -202,10 +210,56 @@ void setup_node(CLI::App& app) {
     }
     bus.reset();  // deletes the participant before exit
   });
-  control->callback([] {
-    check_duration(ctl_common.duration_s);
+  control->callback([control] {
+    // Every option before any file is read or any participant made.
+    check_common(ctl_common);
     const auto topts = transport_options(ctl_common);
     const auto dopts = dds_options(ctl_common, "control");
+    if (controller_spec != "pid" && controller_spec != "mpc" && controller_spec != "constant")
+      refuse_name("--controller", controller_spec, {"pid", "mpc", "constant"});
+    if (controller_spec == "constant")
+      check_option_range("--command-kpa", command_kpa, 0.0, 300.0, "kPa");
+    else if (control->count("--command-kpa") > 0)
+      throw UsageError("--command-kpa: only used by --controller constant (given " +
+                       controller_spec + ")");
+    if (controller_spec != "mpc")
+      for (const char* option : {"--horizon", "--mpc-dt-s", "--deadline-ms"})
+        if (control->count(option) > 0)
+          throw UsageError(std::string(option) + ": only used by --controller mpc (given " +
+                           controller_spec + ")");
+    MpcSettings ms = MpcSettings::simulated_rig();
+    if (controller_spec == "mpc") {
+      ms.horizon = horizon;
+      if (control->count("--mpc-dt-s") > 0 && std::isnan(mpc_dt_s))
+        throw UsageError("--mpc-dt-s: expected a whole multiple of the period, found nan");
+      ms.dt_s = mpc_grid_step_s("--mpc-dt-s", ctl_common.rate_hz, mpc_dt_s);
+      // a solve must leave the node time to publish within the period
+      ms.deadline_ms = control->count("--deadline-ms") > 0
+                           ? deadline_ms
+                           : std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
+      validate_options([&ms] { ms.validate(); }, {{"MpcSettings.horizon", "--horizon"},
+                                                  {"MpcSettings.deadline_ms", "--deadline-ms"}});
+    }
+    if (!reference_spec.empty() && control->count("--reference-mm") > 0)
+      throw UsageError("--reference and --reference-mm exclude each other");
+    if (reference_spec.empty() && control->count("--preroll-s") > 0)
+      throw UsageError("--preroll-s: only used with --reference");
+    if (control->count("--reference-mm") > 0) {
+      const ReferenceSettings range;
+      check_option_range("--reference-mm", reference_mm, range.min_mm, range.max_mm,
+                         "mm (the lengths the loop can reach)");
+    }
+    transport::ControlNodeSettings settings;
+    settings.initial_reference_mm = reference_mm;
+    settings.preroll_s = preroll_s;
+    settings.log_path = log_path;
+    validate_options([&settings] { settings.validate(); },
+                     {{"ControlNodeSettings.initial_reference_mm", "--reference-mm"},
+                      {"ControlNodeSettings.preroll_s", "--preroll-s"}});
+    if (!reference_spec.empty()) check_reference_option("--reference", reference_spec);
+    if (estimator_spec != "truth") check_input_file("--estimator", estimator_spec);
+    if (!plant_path.empty()) check_input_file("--plant", plant_path);
+
     std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
                                                ? std::make_unique<TruthEstimator>()
                                                : load_estimator(estimator_spec);
@@ -213,41 +267,21 @@ void setup_node(CLI::App& app) {
                              "the node");
     std::unique_ptr<Controller> controller;
     if (controller_spec == "constant") {
-      if (!(command_kpa >= 0.0 && command_kpa <= 300.0))
-        throw UsageError("--command-kpa is " + std::to_string(command_kpa) + ", expected [0, 300]");
       controller = std::make_unique<ConstantController>(command_kpa);
-    } else if (controller_spec == "pid" || controller_spec == "mpc") {
+    } else {
       const PlantModel model =
           plant_path.empty() ? PlantModel::simulated_rig() : load_plant_model(plant_path);
-      if (controller_spec == "pid") {
+      if (controller_spec == "pid")
         controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
-      } else {
-        MpcSettings ms = MpcSettings::simulated_rig();
-        ms.horizon = horizon;
-        ms.dt_s = mpc_grid_step_s("--mpc-dt-s", ctl_common.rate_hz, mpc_dt_s);
-        // a solve must leave the node time to publish within the period
-        ms.deadline_ms = !std::isnan(deadline_ms)
-                             ? deadline_ms
-                             : std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
-        ms.validate();
+      else
         controller = std::make_unique<MpcController>(model, ms);
-      }
-    } else {
-      throw UsageError("--controller is '" + controller_spec + "', expected pid, mpc or constant");
     }
-    if (!reference_spec.empty() && std::isfinite(reference_mm))
-      throw UsageError("--reference and --reference-mm exclude each other");
     std::unique_ptr<ReferenceSource> reference;
     if (!reference_spec.empty()) {
       ReferenceSettings rs;
       rs.seed = reference_seed;
       reference = make_reference(reference_spec, rs);
     }
-    transport::ControlNodeSettings settings;
-    settings.initial_reference_mm = reference_mm;
-    settings.preroll_s = preroll_s;
-    settings.log_path = log_path;
-    settings.validate();
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(ctl_common.realtime_priority);

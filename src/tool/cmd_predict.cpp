@@ -29,15 +29,18 @@ Dataset read_for_model(const std::string& path, const Estimator& model,
   } catch (const DataError& e) {
     const auto inputs = model.input_names();
     const bool is_input = std::find(inputs.begin(), inputs.end(), e.column()) != inputs.end();
-    if (is_input && std::string(e.what()).find("missing") != std::string::npos)
+    const std::string what = e.what();
+    if (is_input && what.find("missing") != std::string::npos)
       throw DataError(path, e.line(), e.column(),
                       "the model " + model_path + " needs input column '" + e.column() +
-                          "', which this file lacks");
+                          "', which this file lacks" + found_columns(what));
     throw;
   }
 }
 
 void run_predict(const PredictArgs& a) {
+  check_input_file("--model", a.model);
+  check_input_file("--data", a.data);
   const auto model = load_estimator(a.model);
   Dataset data = read_for_model(a.data, *model, a.model, model->input_names());
   const auto targets = model->target_names();
@@ -54,8 +57,8 @@ void run_predict(const PredictArgs& a) {
 void setup_predict(CLI::App& app) {
   auto a = std::make_shared<PredictArgs>();
   CLI::App* c = app.add_subcommand("predict", "Add the estimates of a model to a rig log");
-  c->add_option("--model", a->model, "model file (JSON)")->required()->check(CLI::ExistingFile);
-  c->add_option("--data", a->data, "rig log to estimate")->required()->check(CLI::ExistingFile);
+  c->add_option("--model", a->model, "model file (JSON)")->required();
+  c->add_option("--data", a->data, "rig log to estimate")->required();
   c->add_option("--out", a->out, "rig log to write, with a <target>_est column per target")
       ->required();
   c->footer(

@@ -20,11 +20,13 @@ struct SimulateArgs {
 };
 
 void run_simulate(const SimulateArgs& args) {
+  if (args.protocol != "train" && args.protocol != "test" && args.protocol != "manual")
+    refuse_name("--protocol", args.protocol, {"train", "test", "manual"});
   const ProtocolSet set = protocol_set_from_string(args.protocol);
   SimulateOptions options;
   options.seed = args.seed;
   options.rate_hz = args.rate_hz;
-  options.validate();
+  validate_options([&options] { options.validate(); }, {{"SimulateOptions.rate_hz", "--rate-hz"}});
   const std::size_t runs = protocol_runs(set).size();
   Progress progress("simulate " + args.protocol, runs);
   progress.update(0);
@@ -43,7 +45,8 @@ void setup_simulate(CLI::App& app) {
                   "1.4/1.9/2.4 N) or manual (hand-turned regulator, 2 min at 1.5 N)")
       ->required();
   cmd->add_option("--seed", args->seed, "Seed of noise and random patterns (deterministic)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(whole_number());
   cmd->add_option("--rate-hz", args->rate_hz, "Output sample rate [Hz], (0, 1000]")
       ->capture_default_str();
   cmd->add_option("--out", args->out, "Output rig-log CSV file")->required();

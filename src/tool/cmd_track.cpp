@@ -123,30 +123,59 @@ double mpc_grid_step_s(const char* option, double rate_hz, double requested_s) {
 
 namespace {
 
-void run_track(const TrackArgs& a) {
+void run_track(const TrackArgs& a, const CLI::App& cmd) {
+  // Every option is checked before any file is read (docs/errors.md, "Options").
   if (a.controller != "pid" && a.controller != "mpc")
-    throw UsageError("--controller: expected pid or mpc, got '" + a.controller + "'");
-  if (a.format != "text" && a.format != "json")
-    throw UsageError("--format: expected text or json, got '" + a.format + "'");
-  if (!std::isfinite(a.load_n) || a.load_n < 0.0 || a.load_n > 3.0)
-    throw UsageError("--load-n: expected 0 ... 3 N (the paper's maximum), got " +
-                     std::to_string(a.load_n));
+    refuse_name("--controller", a.controller, {"pid", "mpc"});
+  if (a.format != "text" && a.format != "json") refuse_name("--format", a.format, {"text", "json"});
+  check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
   ClosedLoopSettings settings;
   settings.rate_hz = a.rate_hz;
   settings.duration_s = a.duration_s;
-  settings.validate();
+  validate_options([&settings] { settings.validate(); },
+                   {{"ClosedLoopSettings.rate_hz", "--rate-hz"},
+                    {"ClosedLoopSettings.duration_s", "--duration-s"}});
+  SensorCheckSettings checks;
+  checks.check_range = !a.no_range_check;
+  checks.frozen_after_s = a.frozen_after_s;
+  checks.frozen_resolution = a.frozen_resolution;
+  if (!a.frozen_inputs.empty()) checks.frozen_inputs = a.frozen_inputs;
+  validate_options([&checks] { checks.validate(); },
+                   {{"SensorCheckSettings.frozen_after_s", "--frozen-after-s"},
+                    {"SensorCheckSettings.frozen_resolution", "--frozen-resolution"},
+                    {"SensorCheckSettings.frozen_inputs", "--frozen-inputs"}});
+  PidGains gains = PidGains::simulated_rig();
+  MpcSettings ms = MpcSettings::simulated_rig();
+  double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
+  if (a.controller == "pid") {
+    for (const char* option : {"--horizon", "--mpc-dt-s", "--deadline-ms"})
+      if (cmd.count(option) > 0)
+        throw UsageError(std::string(option) + ": only used by --controller mpc (given pid)");
+    gains.reference_rate_mm_per_s = a.reference_rate;
+    validate_options([&gains] { gains.validate(); },
+                     {{"PidGains.reference_rate_mm_per_s", "--reference-rate-mm-s"}});
+  } else {
+    ms.horizon = a.horizon;
+    if (cmd.count("--mpc-dt-s") > 0 && std::isnan(a.mpc_dt_s))
+      throw UsageError("--mpc-dt-s: expected a whole multiple of the loop period, found nan");
+    ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", a.rate_hz, a.mpc_dt_s);
+    if (cmd.count("--deadline-ms") > 0) ms.deadline_ms = a.deadline_ms;
+    ms.reference_rate_mm_per_s = a.reference_rate;
+    validate_options([&ms] { ms.validate(); },
+                     {{"MpcSettings.horizon", "--horizon"},
+                      {"MpcSettings.deadline_ms", "--deadline-ms"},
+                      {"MpcSettings.reference_rate_mm_per_s", "--reference-rate-mm-s"}});
+  }
+  check_reference_option("--reference", a.reference);
+  if (a.estimator != "truth") check_input_file("--estimator", a.estimator);
+  if (!a.plant.empty()) check_input_file("--plant", a.plant);
 
   ReferenceSettings rs;
   rs.seed = a.seed;
   std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
   std::unique_ptr<Estimator> estimator = make_estimator(a.estimator);
   if (auto* model = dynamic_cast<ModelEstimator*>(estimator.get())) {
-    SensorCheckSettings checks;
-    checks.check_range = !a.no_range_check;
-    checks.frozen_after_s = a.frozen_after_s;
-    checks.frozen_resolution = a.frozen_resolution;
-    if (!a.frozen_inputs.empty()) checks.frozen_inputs = a.frozen_inputs;
-    model->set_sensor_checks(checks);  // ConfigError names the field
+    model->set_sensor_checks(checks);
     // A faster loop is decimated to the model's rate; a slower one cannot be.
     warn_slower_than_trained("track", a.estimator, *model, 1.0 / a.rate_hz, "the loop");
   } else if (a.checks_given) {
@@ -158,19 +187,10 @@ void run_track(const TrackArgs& a) {
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
 
   std::unique_ptr<Controller> controller;
-  double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
-  if (a.controller == "pid") {
-    PidGains gains = PidGains::simulated_rig();
-    gains.reference_rate_mm_per_s = a.reference_rate;  // validated by the controller
+  if (a.controller == "pid")
     controller = std::make_unique<PidController>(gains, model);
-  } else {
-    MpcSettings ms = MpcSettings::simulated_rig();
-    ms.horizon = a.horizon;
-    ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", a.rate_hz, a.mpc_dt_s);
-    if (!std::isnan(a.deadline_ms)) ms.deadline_ms = a.deadline_ms;  // validate() checks it
-    ms.reference_rate_mm_per_s = a.reference_rate;
+  else
     controller = std::make_unique<MpcController>(model, ms);  // sizes the loop's preview
-  }
 
   RigSimulator sim(SimulatorParams::paper(), a.seed);
   const auto ticks = static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz));
@@ -237,24 +257,36 @@ void run_track(const TrackArgs& a) {
   std::printf("track: %s controller, %s estimator, %s reference, load %.2f N, %.0f s at %g Hz\n",
               a.controller.c_str(), std::string(estimator->kind()).c_str(),
               std::string(reference->kind()).c_str(), a.load_n, a.duration_s, a.rate_hz);
-  std::printf("  tracking RMSE    %.3f mm (true length vs reference)\n", s.tracking_rmse_mm);
-  std::printf("  estimation RMSE  %.3f mm\n", s.estimation_rmse_mm);
-  std::printf("  max error        %.3f mm\n", s.max_error_mm);
+  // A value that is not a number is said in words (never "nan" in the text summary).
+  const auto value = [](double v, const char* fmt, const char* words) {
+    if (!std::isfinite(v)) return std::string(words);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, fmt, v);
+    return std::string(buf);
+  };
+  std::printf("  tracking RMSE    %s (true length vs reference)\n",
+              value(s.tracking_rmse_mm, "%.3f mm", "not measured").c_str());
+  std::printf("  estimation RMSE  %s\n",
+              value(s.estimation_rmse_mm, "%.3f mm", "not measured (no true length)").c_str());
+  std::printf("  max error        %s\n", value(s.max_error_mm, "%.3f mm", "not measured").c_str());
   std::printf("  saturation       %.1f s\n", s.saturation_s);
-  std::printf("  solve time       median %.3f ms, p99 %.3f ms, max %.3f ms", s.solve_ms_median,
-              s.solve_ms_p99, s.solve_ms_max);
+  std::printf("  solve time       median %s, p99 %s, max %s",
+              value(s.solve_ms_median, "%.3f ms", "none").c_str(),
+              value(s.solve_ms_p99, "%.3f ms", "none").c_str(),
+              value(s.solve_ms_max, "%.3f ms", "none").c_str());
   if (std::isfinite(mpc_dt_s) && mpc_dt_s * a.rate_hz > 1.5)
     std::printf(" (one solve per %g s grid step)", mpc_dt_s);
   std::printf("\n");
   if (s.fallback_ticks || s.safety_ticks)
     std::printf("  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks, s.safety_ticks);
   if (!s.steps.empty()) {
-    std::printf("  steps            %zu, max overshoot %.3f mm, max 2%% settling %.2f s\n",
-                s.steps.size(), s.max_overshoot_mm, s.max_settling_s);
+    std::printf("  steps            %zu, max overshoot %s, max 2%% settling %s\n", s.steps.size(),
+                value(s.max_overshoot_mm, "%.3f mm", "not measured").c_str(),
+                value(s.max_settling_s, "%.2f s", "not settled").c_str());
     std::printf(
-        "  estimate steps   max overshoot %.3f mm, max 2%% settling %.2f s (what the "
-        "controller sees)\n",
-        s.max_estimate_overshoot_mm, s.max_estimate_settling_s);
+        "  estimate steps   max overshoot %s, max 2%% settling %s (what the controller sees)\n",
+        value(s.max_estimate_overshoot_mm, "%.3f mm", "not measured").c_str(),
+        value(s.max_estimate_settling_s, "%.2f s", "not settled").c_str());
   }
   std::printf("  log              %s\n", a.out.c_str());
   if (stopped) std::printf("  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
@@ -269,15 +301,18 @@ void setup_track(CLI::App& app) {
   cmd->add_option("--estimator", a->estimator,
                   "A model file (pamctl train) or 'truth' (the simulator's true length)")
       ->required();
-  cmd->add_option("--reference", a->reference,
-                  "step, triangle (0.05 Hz), sine, random (steps every 6 s), smooth-random, or a "
-                  "CSV file with columns time_s,reference_mm; all inside 85-99 mm")
+  cmd->add_option(
+         "--reference", a->reference,
+         "step, triangle (0.05 Hz), sine, random (steps every 6 s), smooth-random, or a "
+         "CSV file with columns time_s,reference_mm; all inside 85-99 mm (a file row outside "
+         "is refused)")
       ->required();
   cmd->add_option("--load-n", a->load_n, "Constant load [N], 0 ... 3")->required();
   cmd->add_option("--duration-s", a->duration_s, "Run length [s]")->capture_default_str();
   cmd->add_option("--rate-hz", a->rate_hz, "Loop rate [Hz], 0.1 ... 1000")->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of the simulator noise and random references")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(whole_number());
   cmd->add_option("--plant", a->plant,
                   "Prediction model (pamctl identify); default: the built-in model identified "
                   "on the simulator");
@@ -320,7 +355,7 @@ void setup_track(CLI::App& app) {
     a->checks_given = cmd->count("--no-range-check") + cmd->count("--frozen-after-s") +
                           cmd->count("--frozen-resolution") + cmd->count("--frozen-inputs") >
                       0;
-    run_track(*a);
+    run_track(*a, *cmd);
   });
 }
 

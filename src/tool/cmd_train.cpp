@@ -18,26 +18,24 @@
 namespace pamctl::tool {
 namespace {
 
-// "Option not given": any value a user gives, 0 and negatives too, reaches validate(), which
-// names the field and the range.
-constexpr int kUnset = std::numeric_limits<int>::min();
-
 struct TrainArgs {
   std::string model;
   std::vector<std::string> data;
   std::string out;
   std::string preset = "paper";
-  int epochs = kUnset;
-  int batch = kUnset;
+  // Each value is used only when its option was given (`given`), and then whatever it is:
+  // validate() names the option, the value and the range.
+  int epochs = 0;
+  int batch = 0;
   double lr = 0.0;
-  int hidden = kUnset;
-  int layers = kUnset;
-  int lookback = kUnset;
-  int filter = kUnset;
-  double val_split = -1.0;
-  int patience = -1;
-  long long seed = -1;
-  int threads = kUnset;
+  int hidden = 0;
+  int layers = 0;
+  int lookback = 0;
+  int filter = 0;
+  double val_split = 0.0;
+  int patience = 0;
+  long long seed = 0;
+  int threads = 0;
   std::vector<std::string> inputs;
   std::vector<std::string> targets;
   std::string log;
@@ -49,7 +47,10 @@ std::string format_num(double v, const char* fmt) {
   return buf;
 }
 
-void run_train(const TrainArgs& a) {
+void run_train(const TrainArgs& a, const CLI::App& cmd) {
+  const auto given = [&cmd](const char* option) { return cmd.count(option) > 0; };
+  if (a.model != "linear" && a.model != "mlp" && a.model != "lstm")
+    refuse_name("--model", a.model, {"linear", "mlp", "lstm"});
   const EstimatorKind kind = parse_estimator_kind(a.model);
   TrainSettings s;
   if (a.preset == "paper")
@@ -57,7 +58,7 @@ void run_train(const TrainArgs& a) {
   else if (a.preset == "fast")
     s = TrainSettings::fast();
   else
-    throw UsageError("--preset: expected paper or fast, found '" + a.preset + "'");
+    refuse_name("--preset", a.preset, {"paper", "fast"});
   if (!a.inputs.empty()) s.inputs = a.inputs;
   if (!a.targets.empty()) s.targets = a.targets;
   // size-typed settings: a negative count cannot be represented, refuse it here
@@ -66,22 +67,39 @@ void run_train(const TrainArgs& a) {
       throw UsageError(std::string(option) + ": expected a count >= 1, found " + std::to_string(v));
     return static_cast<std::size_t>(v);
   };
-  if (a.epochs != kUnset) s.epochs = a.epochs;
-  if (a.batch != kUnset) s.batch = a.batch;
-  if (a.lr > 0.0) {
+  if (given("--epochs")) s.epochs = a.epochs;
+  if (given("--batch")) s.batch = a.batch;
+  if (given("--lr")) {
     s.lr = a.lr;
-    if (s.lr_min > s.lr) s.lr_min = s.lr;
+    // the schedule's floor follows a smaller given rate (a NaN or negative rate is refused)
+    if (s.lr > 0.0 && s.lr_min > s.lr) s.lr_min = s.lr;
   }
-  if (a.layers != kUnset) s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
-  if (a.hidden != kUnset)
+  if (given("--layers")) s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
+  if (given("--hidden"))
     for (int& h : s.hidden) h = a.hidden;
-  if (a.lookback != kUnset) s.lookback = count(a.lookback, "--lookback");
-  if (a.filter != kUnset) s.filter_window = count(a.filter, "--filter");
-  if (a.val_split >= 0.0) s.val_split = a.val_split;
-  if (a.patience >= 0) s.patience = a.patience;
-  if (a.seed >= 0) s.seed = static_cast<std::uint64_t>(a.seed);
-  if (a.threads != kUnset) s.threads = a.threads;
-  s.validate();
+  if (given("--lookback")) s.lookback = count(a.lookback, "--lookback");
+  if (given("--filter")) s.filter_window = count(a.filter, "--filter");
+  if (given("--val-split")) s.val_split = a.val_split;
+  if (given("--patience")) s.patience = a.patience;
+  if (given("--seed")) {
+    if (a.seed < 0)
+      throw UsageError("--seed: expected an integer >= 0, found " + std::to_string(a.seed));
+    s.seed = static_cast<std::uint64_t>(a.seed);
+  }
+  if (given("--threads")) s.threads = a.threads;
+  validate_options([&s] { s.validate(); }, {{"TrainSettings.epochs", "--epochs"},
+                                            {"TrainSettings.batch", "--batch"},
+                                            {"TrainSettings.lr", "--lr"},
+                                            {"TrainSettings.lr_min", "--lr"},
+                                            {"TrainSettings.hidden", "--hidden/--layers"},
+                                            {"TrainSettings.lookback", "--lookback"},
+                                            {"TrainSettings.filter_window", "--filter"},
+                                            {"TrainSettings.val_split", "--val-split"},
+                                            {"TrainSettings.patience", "--patience"},
+                                            {"TrainSettings.threads", "--threads"},
+                                            {"TrainSettings.inputs", "--inputs"},
+                                            {"TrainSettings.targets", "--target"}});
+  for (const std::string& path : a.data) check_input_file("--data", path);
 
   std::vector<std::string> needed = s.inputs;
   needed.insert(needed.end(), s.targets.begin(), s.targets.end());
@@ -143,12 +161,8 @@ void run_train(const TrainArgs& a) {
 void setup_train(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
   CLI::App* c = app.add_subcommand("train", "Train a length estimator on rig logs");
-  c->add_option("--model", a->model, "linear | mlp | lstm")
-      ->required()
-      ->check(CLI::IsMember({"linear", "mlp", "lstm"}));
-  c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  c->add_option("--model", a->model, "linear | mlp | lstm")->required();
+  c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")->required();
   c->add_option("--out", a->out, "model file to write (JSON)")->required();
   c->add_option("--preset", a->preset, "paper (Table 1, default) or fast");
   c->add_option("--epochs", a->epochs, "training epochs");
@@ -160,7 +174,7 @@ void setup_train(CLI::App& app) {
   c->add_option("--filter", a->filter, "moving-average window on the inputs [samples]");
   c->add_option("--val-split", a->val_split, "fraction of windows held out for validation");
   c->add_option("--patience", a->patience, "early stopping after N epochs without gain (0 off)");
-  c->add_option("--seed", a->seed, "random seed");
+  c->add_option("--seed", a->seed, "random seed")->check(whole_number());
   c->add_option("--threads", a->threads, "worker threads");
   c->add_option("--inputs", a->inputs, "input columns (default pressure_kpa,fiber)")
       ->delimiter(',');
@@ -171,7 +185,7 @@ void setup_train(CLI::App& app) {
   c->footer(
       "Ctrl-C (SIGINT) stops mlp / lstm training after the current batch: the model (best\n"
       "weights so far) and the log are written, exit 130. A second Ctrl-C ends it at once.");
-  c->callback([a] { run_train(*a); });
+  c->callback([a, c] { run_train(*a, *c); });
 }
 
 }  // namespace

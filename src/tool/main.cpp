@@ -186,7 +186,19 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::ExtrasError& e) {
+    // an unknown option or subcommand: name the nearest known one
+    std::cerr << "pamctl: " << explain_unexpected_arguments(app, e.what()) << "\n";
+    return 2;
+  } catch (const CLI::ConversionError& e) {
+    std::cerr << "pamctl: " << explain_conversion_error(app, e.what()) << "\n";
+    return 2;
   } catch (const CLI::ParseError& e) {
+    // e.g. a mistyped subcommand ("A subcommand is required"): suggest the nearest one
+    if (!app.remaining(true).empty()) {
+      std::cerr << "pamctl: " << explain_unexpected_arguments(app, e.what()) << "\n";
+      return 2;
+    }
     std::cerr << "pamctl: " << e.what() << " (see --help)\n";
     return 2;
   } catch (const UsageError& e) {

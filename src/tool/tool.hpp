@@ -10,9 +10,12 @@
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <functional>
 #include <initializer_list>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <pamctl/error.hpp>
@@ -80,6 +83,56 @@ void warn_slower_than_trained(const char* command, const std::string& model_path
 /// 10 Hz). Throws UsageError naming the option unless the step is a whole multiple of the loop
 /// period (to 1e-6) and at most 10 s. MpcSettings::dt_s.
 double mpc_grid_step_s(const char* option, double rate_hz, double requested_s);
+
+/// The reader's list of the columns a file has and its suggestion, from a "required column is
+/// missing" message: "; found the columns 'a', 'b'; expected ... (found 'fibre': did you mean
+/// 'fiber'?)"; "" when `message` has none. For messages that name the model needing the column.
+std::string found_columns(const std::string& message);
+
+/// A CLI11 check for options read into an unsigned integer (seeds): CLI11 would wrap "-1" to
+/// 2^64 - 1, this refuses it: "--seed: expected a whole number >= 0, found '-1'".
+const CLI::Validator& whole_number();
+
+/// The largest load of `track --load-n` and `node rig --load-n` [N] (the paper's maximum).
+constexpr double kMaxLoadN = 3.0;
+
+/// Checks a `--reference` value before any work: a built-in name (step, triangle, sine,
+/// random, smooth-random) passes, so does a readable file (check_input_file); a near miss of a
+/// name is refused with the names and "did you mean"; anything else as a missing file:
+/// "<option> '<spec>': no such file; expected step, ... or a CSV file (time_s,reference_mm)".
+void check_reference_option(const char* option, const std::string& spec);
+
+/// The one check of an input file (model, plant, reference, rig log) before any work: throws
+/// UsageError "<option> '<path>': no such file" (or ": is a folder; expected a file", ": cannot
+/// be read: <reason>") unless `path` is a readable file.
+void check_input_file(const char* option, const std::string& path);
+
+/// Throws UsageError "<option>: expected a, b or c, found '<value>' (did you mean 'b'?)" (the
+/// suggestion only for a near miss, pamctl::did_you_mean).
+[[noreturn]] void refuse_name(const char* option, const std::string& value,
+                              const std::vector<std::string>& valid);
+
+/// Runs `validate` (a settings struct's validate()); a ConfigError for one of the listed
+/// fields (e.g. {"TrainSettings.lr", "--lr"}) becomes a UsageError that starts with the
+/// option: "--lr: setting 'TrainSettings.lr': expected a value in (0, 1], found -1". Other
+/// errors pass unchanged.
+void validate_options(const std::function<void()>& validate,
+                      std::initializer_list<std::pair<const char*, const char*>> options);
+
+/// Throws UsageError "<option>: expected <lo> ... <hi> <unit>, found <value>" unless `value` is
+/// finite and within [lo, hi].
+void check_option_range(const char* option, double value, double lo, double hi,
+                        const char* unit = "");
+
+/// The message for CLI11's "The following argument(s) were not expected: ..." (ExtrasError):
+/// "train: unknown option --lrr; --lrr: did you mean --lr? (see pamctl train --help)", the
+/// nearest option (or subcommand) of the subcommand it was given to; CLI11's `message` when
+/// no unexpected argument is an option.
+std::string explain_unexpected_arguments(const CLI::App& app, const std::string& message);
+
+/// The message for CLI11's "Could not convert: --epochs = abc" (ConversionError):
+/// "--epochs: expected a whole number, found 'abc' (see pamctl train --help)".
+std::string explain_conversion_error(const CLI::App& app, const std::string& message);
 
 /// Graceful stop on SIGINT / SIGTERM for one long-running command (`train`, `track`, the
 /// nodes). While an instance lives, the first of the given signals only raises a flag that the

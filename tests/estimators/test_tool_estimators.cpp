@@ -51,7 +51,9 @@ TEST_F(ToolEstimators, TrainPredictEvaluateLinear) {
 
   r = run("evaluate --model " + p("lin.json") + " --data " + p("test.csv") + " --format json");
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto all = nlohmann::json::parse(r.out);
+  ASSERT_EQ(all.at("models").size(), 1u);
+  const auto& j = all.at("models")[0];
   for (const char* k : {"step", "triangle", "random", "all"}) {
     ASSERT_TRUE(j["rmse_mm"].contains(k)) << k;
     EXPECT_GT(j["rmse_mm"][k].get<double>(), 0.0);
@@ -124,7 +126,9 @@ TEST_F(ToolEstimators, OnlyTheColumnsAModelUsesAreRequired) {
   EXPECT_EQ(o.rows(), d.rows());
   r = run("evaluate --model " + p("m.json") + " --data " + p("synth.csv") + " --format json");
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto all = nlohmann::json::parse(r.out);
+  ASSERT_EQ(all.at("models").size(), 1u);
+  const auto& j = all.at("models")[0];
   ASSERT_EQ(j["targets"].size(), 2u);
   EXPECT_EQ(j["targets"][1]["name"], "y2_deg");
   EXPECT_EQ(j["targets"][1]["unit"], "deg");

@@ -22,3 +22,12 @@ endif()
 pamctl_add_test(test_track_checks SOURCES test_track_checks.cpp
                 LIBS pamctl_estimators pamctl_core nlohmann_json::nlohmann_json)
 add_dependencies(test_track_checks pamctl_tool)
+
+# Every option value checked before any work, and messages that help: names, nearest names,
+# one wording for a missing file, reference range, column typos, separators (spawns the tool).
+pamctl_add_test(test_input_checks SOURCES test_input_checks.cpp
+                LIBS pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_input_checks pamctl_tool)
+if(TARGET pamctl_transport_fastdds)
+  target_compile_definitions(test_input_checks PRIVATE PAMCTL_TEST_FASTDDS=1)
+endif()

@@ -206,7 +206,9 @@ TEST_F(ToolBadInput, RunsShorterThanTheLookbackAreNotScored) {
   write_text(p("runs.csv"), text);
   r = run("evaluate --model " + p("lstm.json") + " --data " + p("runs.csv") + " --format json");
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto all = nlohmann::json::parse(r.out);
+  ASSERT_EQ(all.at("models").size(), 1u) << "one shape for one model as for several";
+  const auto& j = all.at("models")[0];
   EXPECT_EQ(j["excluded_per_run"].get<int>(), 29);
   EXPECT_EQ(j["runs"].get<int>(), 2);
   EXPECT_EQ(j["rows"].get<int>(), 80 - 29) << "only the long run is scored";
@@ -405,29 +407,32 @@ TEST_F(ToolBadInput, OutOfRangeOptionsExitTwoNamingTheSetting) {
   const std::vector<Case> cases = {
       {"rate 0",
        track + " --load-n 1.7 --controller pid --rate-hz 0",
-       "setting 'ClosedLoopSettings.rate_hz'",
+       "--rate-hz: setting 'ClosedLoopSettings.rate_hz'",
        {"got 0", "0.1 <= rate_hz <= 1000"}},
       {"rate above 1 kHz",
        track + " --load-n 1.7 --controller pid --rate-hz 5000",
-       "setting 'ClosedLoopSettings.rate_hz'",
+       "--rate-hz: setting 'ClosedLoopSettings.rate_hz'",
        {"got 5000"}},
       {"horizon 0",
        track + " --load-n 1.7 --controller mpc --horizon 0",
-       "setting 'MpcSettings.horizon'",
+       "--horizon: setting 'MpcSettings.horizon'",
        {"got 0", "2 ... 200"}},
       {"duration 0",
        track + " --load-n 1.7 --controller pid --duration-s 0",
-       "setting 'ClosedLoopSettings.duration_s'",
+       "--duration-s: setting 'ClosedLoopSettings.duration_s'",
        {"got 0"}},
       {"load above 3 N", track + " --controller pid --load-n 7", "--load-n", {"0 ... 3", "7"}},
-      {"unknown controller", track + " --load-n 1.7 --controller lqr", "--controller", {"'lqr'"}},
+      {"unknown controller",
+       track + " --load-n 1.7 --controller lqr",
+       "--controller",
+       {"expected pid or mpc", "'lqr'"}},
       {"MPC deadline -1 ms",
        track + " --load-n 1.7 --controller mpc --deadline-ms -1",
-       "setting 'MpcSettings.deadline_ms'",
+       "--deadline-ms: setting 'MpcSettings.deadline_ms'",
        {"-1"}},
       {"PID reference rate 0 mm/s",
        track + " --load-n 1.7 --controller pid --reference-rate-mm-s 0",
-       "setting 'PidGains.reference_rate_mm_per_s'",
+       "--reference-rate-mm-s: setting 'PidGains.reference_rate_mm_per_s'",
        {"got 0", "> 0 mm/s"}},
       {"MPC grid step not a multiple of the loop period",
        track + " --load-n 1.7 --controller mpc --rate-hz 100 --mpc-dt-s 0.015",
@@ -439,18 +444,18 @@ TEST_F(ToolBadInput, OutOfRangeOptionsExitTwoNamingTheSetting) {
        {"whole multiple", "0.05"}},
       {"MPC reference rate -3 mm/s",
        track + " --load-n 1.7 --controller mpc --reference-rate-mm-s -3",
-       "setting 'MpcSettings.reference_rate_mm_per_s'",
+       "--reference-rate-mm-s: setting 'MpcSettings.reference_rate_mm_per_s'",
        {"-3", "> 0 mm/s"}},
       // a given 0 is a value, never "not given": validate() refuses it
       {"lookback 0",
        "train --model lstm --preset fast --data " + p("good.csv") + " --lookback 0 --out " +
            p("log.csv"),
-       "setting 'TrainSettings.lookback'",
+       "--lookback: setting 'TrainSettings.lookback'",
        {"found 0"}},
       {"epochs 0",
        "train --model lstm --preset fast --data " + p("good.csv") + " --epochs 0 --out " +
            p("log.csv"),
-       "setting 'TrainSettings.epochs'",
+       "--epochs: setting 'TrainSettings.epochs'",
        {"found 0"}},
       {"negative lookback",
        "train --model lstm --data " + p("good.csv") + " --lookback -3 --out " + p("log.csv"),

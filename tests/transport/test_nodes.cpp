@@ -188,6 +188,36 @@ TEST(ControlNode, CommandsEachSampleStopsOnSensorLossAndResumesWithAReset) {
   EXPECT_NE(drain(*status).back().message().find("resumed"), std::string_view::npos);
 }
 
+// The control node measures the rig's period from the samples' stamps and seq, so a rig at
+// another rate is seen (issue 17: both nodes used to wait or run on a wrong clock silently).
+TEST(ControlNode, SeesARigAtAnotherRate) {
+  for (const double rig_hz : {10.0, 50.0, 2.0}) {
+    SCOPED_TRACE(rig_hz);
+    auto bus = pt::InProcessBus::create();
+    pt::InProcessTransport ctl_side(bus, {});  // 10 Hz
+    pamctl::TruthEstimator est;
+    FixedController ctl;
+    pt::ControlNode node(ctl_side, est, ctl, pt::ControlNodeSettings{});
+    EXPECT_TRUE(std::isnan(node.stats().sensor_period_s));
+    const auto rig_period_ns = static_cast<std::int64_t>(1e9 / rig_hz);
+    pt::SensorSample s;
+    s.pressure_kpa = 10.0;
+    s.length_mm = 95.0;
+    s.fiber = 2.0;
+    s.load_n = 1.2;
+    for (std::uint64_t k = 0; k <= 12; ++k) {
+      s.seq = k;
+      s.stamp_ns = 1'000'000'000'000 + static_cast<std::int64_t>(k) * rig_period_ns;
+      node.on_sample(s, 5'000'000'000 + static_cast<std::int64_t>(k) * kPeriodNs);
+      if (k < 10) {
+        EXPECT_FALSE(node.rate_mismatch()) << "too few samples to judge, " << k;
+      }
+    }
+    EXPECT_NEAR(node.stats().sensor_period_s, 1.0 / rig_hz, 1e-9);
+    EXPECT_EQ(node.rate_mismatch(), rig_hz != 10.0);
+  }
+}
+
 TEST(ControlNode, RejectsBadSettings) {
   pt::ControlNodeSettings s;
   s.safety.hold_s = -1.0;

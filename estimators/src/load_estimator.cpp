@@ -4,6 +4,7 @@
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
+#include <pamctl/names.hpp>
 #include <sstream>
 
 #include "model_file.hpp"
@@ -68,7 +69,8 @@ std::unique_ptr<Estimator> parse_estimator(const std::string& text, const std::s
     if (!e.file().empty()) throw;
     rethrow_with_file(e, name);
   }
-  r.fail("kind", "expected \"linear\", \"mlp\", \"lstm\" or \"truth\", found \"" + kind + "\"");
+  r.fail("kind", "expected \"linear\", \"mlp\", \"lstm\" or \"truth\", found \"" + kind + "\"" +
+                     did_you_mean(kind, {"linear", "mlp", "lstm", "truth"}, "\""));
 }
 
 std::unique_ptr<Estimator> load_estimator(const std::string& path) {

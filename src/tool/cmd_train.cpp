@@ -120,8 +120,11 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (kind != EstimatorKind::kLinear) {
     progress = std::make_unique<Progress>("train " + a.model, static_cast<std::size_t>(s.epochs));
     s.on_epoch = [&](const EpochProgress& e) {
-      std::string extra = "loss " + format_num(e.train_loss, "%.4g") + "  val_rmse " +
-                          format_num(e.val_rmse, "%.3f") + (unit.empty() ? "" : " " + unit) +
+      // words, not nan, when there is no validation split
+      const std::string val = std::isfinite(e.val_rmse) ? format_num(e.val_rmse, "%.3f") +
+                                                              (unit.empty() ? "" : " " + unit)
+                                                        : std::string("none (--val-split 0)");
+      std::string extra = "loss " + format_num(e.train_loss, "%.4g") + "  val_rmse " + val +
                           "  lr " + format_num(e.lr, "%.2g") + (e.best ? "  *" : "");
       progress->update(static_cast<std::size_t>(e.epoch), extra);
       if (!a.log.empty()) {
@@ -144,7 +147,11 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   msg << "train: wrote " << a.out << " (" << a.model;
   if (kind != EstimatorKind::kLinear) {
     msg << ", " << summary.epochs_run << " epochs, best epoch " << summary.best_epoch
-        << ", validation RMSE " << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
+        << (s.val_split > 0.0 ? ", validation RMSE " : ", training RMSE (no validation split) ");
+    if (std::isfinite(summary.best_val_rmse))
+      msg << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
+    else
+      msg << "not measured";
     if (summary.interrupted) msg << ", interrupted: best weights so far";
     if (summary.stopped_early) msg << ", stopped early";
   }

@@ -296,6 +296,13 @@ TEST_F(InputChecks, UnknownNamesListTheValidOnesAndTheNearest) {
        "--format: expected text or json, found 'jsn' (did you mean 'json'?)"},
   };
   for (const Case& c : cases) expect_refused(c.args, c.start);
+  // The kind in a model file, too.
+  std::string model = slurp(p("lin.json"));
+  model.replace(model.find("\"linear\""), 8, "\"linaer\"");
+  write_text(p("typo.json"), model);
+  expect_refused("predict --model " + p("typo.json") + " --data " + p("good.csv") + " --out " +
+                     p("o.csv"),
+                 p("typo.json") + ": field 'kind'", {"(did you mean \"linear\"?)"});
   // A name nothing is near gets the list but no guess.
   const ToolResult r = run(track("--format yaml"));
   EXPECT_EQ(r.last_err_line().find("did you mean"), std::string::npos) << r.err;
@@ -435,6 +442,19 @@ TEST_F(InputChecks, TrackTextSummaryHasNoNan) {
   const ToolResult j = run(track("--format json", p("late.csv"), "pid", 10.0));
   ASSERT_EQ(j.code, 0) << j.err;
   EXPECT_TRUE(nlohmann::json::parse(j.out)["max_settling_s"].is_null()) << j.out;
+}
+
+// Training without a validation split says so in words on its progress lines and summary.
+TEST_F(InputChecks, TrainWithoutValidationPrintsNoNan) {
+  const ToolResult r =
+      run("train --model mlp --preset fast --epochs 2 --hidden 4 --layers 1 "
+          "--val-split 0 --patience 0 --threads 1 --data " +
+          p("good.csv") + " --out " + p("m.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("val_rmse none (--val-split 0)"), std::string::npos) << r.err;
+  // the best epoch is chosen on the training loss then, and the summary says so
+  EXPECT_NE(r.err.find("training RMSE (no validation split)"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("nan"), std::string::npos) << r.err;
 }
 
 }  // namespace

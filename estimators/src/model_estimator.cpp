@@ -2,6 +2,7 @@
 #include <cmath>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
+#include <pamctl/names.hpp>
 #include <thread>
 
 namespace pamctl {
@@ -210,10 +211,14 @@ void ModelEstimator::set_sensor_checks(const SensorCheckSettings& settings) {
       if (info_.inputs[i].name == name) watch[i] = 1, found = true;
     if (!found && !is_default) {
       std::string have;
-      for (const auto& s : info_.inputs) have += (have.empty() ? "" : ", ") + s.name;
+      std::vector<std::string> names;
+      for (const auto& s : info_.inputs) {
+        have += (have.empty() ? "" : ", ") + s.name;
+        names.push_back(s.name);
+      }
       throw ConfigError("SensorCheckSettings.frozen_inputs",
                         "'" + name + "' is not an input of this " + info_.kind +
-                            " model (its inputs: " + have + ")");
+                            " model (its inputs: " + have + ")" + did_you_mean(name, names));
     }
   }
   checks_ = settings;

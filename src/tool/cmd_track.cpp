@@ -175,7 +175,8 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
   std::unique_ptr<Estimator> estimator = make_estimator(a.estimator);
   if (auto* model = dynamic_cast<ModelEstimator*>(estimator.get())) {
-    model->set_sensor_checks(checks);
+    validate_options([&] { model->set_sensor_checks(checks); },
+                     {{"SensorCheckSettings.frozen_inputs", "--frozen-inputs"}});
     // A faster loop is decimated to the model's rate; a slower one cannot be.
     warn_slower_than_trained("track", a.estimator, *model, 1.0 / a.rate_hz, "the loop");
   } else if (a.checks_given) {

@@ -1,5 +1,6 @@
 // `pamctl train`: fits a linear, MLP or LSTM estimator on rig logs and writes its model file.
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -45,6 +46,29 @@ std::string format_num(double v, const char* fmt) {
   char buf[64];
   std::snprintf(buf, sizeof buf, fmt, v);
   return buf;
+}
+
+// Reads the rig logs; a column the user named in --inputs / --target that a file lacks is
+// that option's typo more likely than the file's: the message names the option and suggests
+// the file's nearest column.
+Dataset read_training_data(const TrainArgs& a, const std::vector<std::string>& needed) {
+  try {
+    return read_rig_logs(a.data, needed);
+  } catch (const DataError& e) {
+    const auto named_in = [&e](const std::vector<std::string>& v) {
+      return std::find(v.begin(), v.end(), e.column()) != v.end();
+    };
+    const char* option = named_in(a.inputs)    ? "--inputs"
+                         : named_in(a.targets) ? "--target"
+                                               : nullptr;
+    const std::string what = e.what();
+    if (option == nullptr || what.find("required column is missing") == std::string::npos) throw;
+    const std::string near = nearest_found_column(what);
+    throw DataError(
+        e.file(), e.line(), e.column(),
+        std::string(option) + " names column '" + e.column() + "', which this file lacks" +
+            (near.empty() ? "" : " (did you mean '" + near + "'?)") + found_columns(what, false));
+  }
 }
 
 void run_train(const TrainArgs& a, const CLI::App& cmd) {
@@ -103,7 +127,7 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
 
   std::vector<std::string> needed = s.inputs;
   needed.insert(needed.end(), s.targets.begin(), s.targets.end());
-  const Dataset data = read_rig_logs(a.data, needed);
+  const Dataset data = read_training_data(a, needed);
   std::fprintf(stderr, "train: %s on %zu rows in %zu runs from %zu file(s)\n", a.model.c_str(),
                data.rows(), data.runs().size(), a.data.size());
 

@@ -42,9 +42,19 @@ void check_input_file(const char* option, const std::string& path) {
     throw UsageError(what + ": cannot be read: " + std::strerror(errno));
 }
 
-std::string found_columns(const std::string& message) {
+std::string found_columns(const std::string& message, bool with_expectation) {
   const auto at = message.find("found the column");
-  return at == std::string::npos ? std::string() : "; " + message.substr(at);
+  if (at == std::string::npos) return {};
+  const auto end = with_expectation ? std::string::npos : message.find("; expected", at);
+  return "; " + message.substr(at, end == std::string::npos ? end : end - at);
+}
+
+std::string nearest_found_column(const std::string& message) {
+  const std::string open = "(found '";
+  const auto at = message.find(open);
+  const auto end = at == std::string::npos ? at : message.find("': did you mean", at);
+  if (end == std::string::npos) return {};
+  return message.substr(at + open.size(), end - at - open.size());
 }
 
 void check_reference_option(const char* option, const std::string& spec) {

@@ -86,8 +86,13 @@ double mpc_grid_step_s(const char* option, double rate_hz, double requested_s);
 
 /// The reader's list of the columns a file has and its suggestion, from a "required column is
 /// missing" message: "; found the columns 'a', 'b'; expected ... (found 'fibre': did you mean
-/// 'fiber'?)"; "" when `message` has none. For messages that name the model needing the column.
-std::string found_columns(const std::string& message);
+/// 'fiber'?)" (only "; found the columns 'a', 'b'" without `with_expectation`); "" when
+/// `message` has none. For messages that name the model or option needing the column.
+std::string found_columns(const std::string& message, bool with_expectation = true);
+
+/// The file's column the reader called near the missing one ("fibre" in "(found 'fibre': did
+/// you mean 'fiber'?)"); "" when it named none.
+std::string nearest_found_column(const std::string& message);
 
 /// A CLI11 check for options read into an unsigned integer (seeds): CLI11 would wrap "-1" to
 /// 2^64 - 1, this refuses it: "--seed: expected a whole number >= 0, found '-1'".

@@ -300,9 +300,9 @@ TEST_F(InputChecks, UnknownNamesListTheValidOnesAndTheNearest) {
   std::string model = slurp(p("lin.json"));
   model.replace(model.find("\"linear\""), 8, "\"linaer\"");
   write_text(p("typo.json"), model);
-  expect_refused("predict --model " + p("typo.json") + " --data " + p("good.csv") + " --out " +
-                     p("o.csv"),
-                 p("typo.json") + ": field 'kind'", {"(did you mean \"linear\"?)"});
+  expect_refused(
+      "predict --model " + p("typo.json") + " --data " + p("good.csv") + " --out " + p("o.csv"),
+      p("typo.json") + ": field 'kind'", {"(did you mean \"linear\"?)"});
   // A name nothing is near gets the list but no guess.
   const ToolResult r = run(track("--format yaml"));
   EXPECT_EQ(r.last_err_line().find("did you mean"), std::string::npos) << r.err;
@@ -382,6 +382,25 @@ TEST_F(InputChecks, AColumnTypoSuggestsTheNearestNameAndListsEveryColumn) {
   expect_refused("train --model linear --data " + p("typo.csv") + " --out " + p("m.json"),
                  p("typo.csv") + ":1: column 'fiber'",
                  {"required column is missing", parts[0], parts[1]});
+  // A typo in the option rather than in the file: the option is named, the file's column
+  // suggested.
+  expect_refused("train --model linear --inputs pressure_kpa,fiebr --data " + p("good.csv") +
+                     " --out " + p("m.json"),
+                 p("good.csv") + ":1: column 'fiebr'",
+                 {"--inputs names column 'fiebr', which this file lacks (did you mean 'fiber'?); "
+                  "found the columns 'time_s', 'pressure_kpa', 'fiber', 'length_mm'"});
+  expect_refused(
+      "train --model linear --target lenght_mm --data " + p("good.csv") + " --out " + p("m.json"),
+      p("good.csv") + ":1: column 'lenght_mm'",
+      {"--target names column 'lenght_mm', which this file lacks (did you mean "
+       "'length_mm'?)"});
+  // A frozen-check input that the model does not have.
+  expect_refused("track --controller pid --estimator " + p("lin.json") +
+                     " --reference step --load-n 1.7 --duration-s 2 --frozen-inputs fibre --out " +
+                     p("log.csv"),
+                 "--frozen-inputs: setting 'SensorCheckSettings.frozen_inputs': 'fibre' is not an "
+                 "input of this linear model (its inputs: pressure_kpa, fiber) (did you mean "
+                 "'fiber'?)");
 }
 
 // A ';'-separated file, or decimal commas, get a hint.

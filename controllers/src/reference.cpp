@@ -150,16 +150,31 @@ std::vector<std::pair<double, double>> read_reference_csv(const std::string& pat
         if (cells[i] == "time_s") t_col = static_cast<int>(i);
         if (cells[i] == "reference_mm") r_col = static_cast<int>(i);
       }
-      if (t_col < 0) throw DataError(path, line_no, "time_s", "header lacks column time_s");
-      if (r_col < 0)
-        throw DataError(path, line_no, "reference_mm", "header lacks column reference_mm");
+      // The columns found, the nearest to a missing one, a hint for another separator.
+      std::vector<std::string> names;
+      std::string found;
+      for (const auto& c : cells) {
+        names.push_back(c);
+        found += (found.empty() ? "'" : ", '") + c + "'";
+      }
+      const auto lacks = [&](const char* column) {
+        const std::string near = nearest_name(column, names);
+        return DataError(
+            path, line_no, column,
+            std::string("header lacks column ") + column + ", found " + found +
+                (near.empty() ? "" : " (found '" + near + "': did you mean '" + column + "'?)") +
+                csv_separator_hint(line));
+      };
+      if (t_col < 0) throw lacks("time_s");
+      if (r_col < 0) throw lacks("reference_mm");
       n_cols = static_cast<int>(cells.size());
       continue;
     }
     if (static_cast<int>(cells.size()) != n_cols)
-      throw DataError(
-          path, line_no, "",
-          "expected " + std::to_string(n_cols) + " cells, got " + std::to_string(cells.size()));
+      throw DataError(path, line_no, "",
+                      "expected " + std::to_string(n_cols) + " cells, got " +
+                          std::to_string(cells.size()) + " (decimals use '.')" +
+                          csv_separator_hint(line));
     double v[2];
     const int cols[2] = {t_col, r_col};
     const char* names[2] = {"time_s", "reference_mm"};
@@ -168,7 +183,8 @@ std::vector<std::pair<double, double>> read_reference_csv(const std::string& pat
       char* end = nullptr;
       v[j] = std::strtod(c.c_str(), &end);
       if (c.empty() || end != c.c_str() + c.size() || !std::isfinite(v[j]))
-        throw DataError(path, line_no, names[j], "expected a finite number, got '" + c + "'");
+        throw DataError(path, line_no, names[j],
+                        "expected a finite number, got '" + c + "'" + csv_separator_hint(c));
     }
     if (!pts.empty() && v[0] < pts.back().first)
       throw DataError(path, line_no, "time_s",

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Suggestions for mistyped names (columns, options, references, model kinds): the one
-/// "did you mean ...?" of pamctl's messages.
+/// "did you mean ...?" of pamctl's messages, and the hint for a CSV line in another locale.
 
 #include <cstddef>
 #include <string>
@@ -29,5 +29,10 @@ std::string did_you_mean(std::string_view name, const std::vector<std::string>& 
 
 /// "a, b or c": the names joined for a message.
 std::string join_names(const std::vector<std::string>& names, std::string_view last_sep = " or ");
+
+/// " (the file looks ';'-separated: rig logs are comma-separated with '.' decimals)" when
+/// `line` holds a ';' ("tab-separated" for a tab): a spreadsheet's export in a locale with
+/// decimal commas. "" otherwise.
+std::string csv_separator_hint(std::string_view line);
 
 }  // namespace pamctl

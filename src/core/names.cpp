@@ -73,4 +73,13 @@ std::string join_names(const std::vector<std::string>& names, std::string_view l
   return out;
 }
 
+std::string csv_separator_hint(std::string_view line) {
+  const char* kind = line.find(';') != std::string_view::npos    ? "';'-separated"
+                     : line.find('\t') != std::string_view::npos ? "tab-separated"
+                                                                 : nullptr;
+  if (kind == nullptr) return {};
+  return std::string(" (the file looks ") + kind +
+         ": rig logs are comma-separated with '.' decimals)";
+}
+
 }  // namespace pamctl

@@ -156,17 +156,6 @@ std::string unescape(const Field& f) {
   return s;
 }
 
-/// A hint for a line split by another separator than ',' (a spreadsheet's export in a locale
-/// with decimal commas): "" when the line has no ';' or tab.
-std::string separator_hint(std::string_view line) {
-  const char* kind = line.find(';') != std::string_view::npos    ? "';'-separated"
-                     : line.find('\t') != std::string_view::npos ? "tab-separated"
-                                                                 : nullptr;
-  if (kind == nullptr) return {};
-  return std::string(" (the file looks ") + kind +
-         ": rig logs are comma-separated with '.' decimals)";
-}
-
 /// The rig-log grammar, fed one line at a time (so that files can be read in blocks and text
 /// in memory without a copy). Nothing it keeps points into the lines it was given.
 class Parser {
@@ -365,7 +354,7 @@ void Parser::header(const char* p, const char* le) {
       continue;
     // A near name in the file ("fibre") is most likely the one meant; a line split by another
     // separator has one long name, which the separator hint explains instead.
-    const std::string hint = separator_hint(header_line);
+    const std::string hint = csv_separator_hint(header_line);
     const std::string near = hint.empty() ? nearest_name(r, names) : std::string();
     fail(r, "required column is missing from the header, found the column" +
                 std::string(cols_.size() == 1 ? " " : "s ") + found +
@@ -403,7 +392,7 @@ void Parser::store(std::size_t j, const Field& f) {
         const ParseResult r = parse_double(f.b, f.e, v);
         if (r == ParseResult::kNotANumber)
           fail(c.name, "expected a number, found " + shown(f.view()) + field_of(j) +
-                           separator_hint(f.view()));
+                           csv_separator_hint(f.view()));
         if (r == ParseResult::kOutOfRange)
           fail(c.name,
                "number out of the range of a double, found " + shown(f.view()) + field_of(j));
@@ -491,7 +480,7 @@ void Parser::row(const char* p, const char* le) {
         fail(cols_[j + 1].name, "expected " + std::to_string(n) +
                                     " fields (one per header column), found " +
                                     std::to_string(j + 1) + "; no value for this column" +
-                                    separator_hint(std::string_view(
+                                    csv_separator_hint(std::string_view(
                                         row_start, static_cast<std::size_t>(le - row_start))));
       ++p;
     } else if (p != le) {
@@ -505,7 +494,7 @@ void Parser::row(const char* p, const char* le) {
                std::to_string(count) + ": " +
                shown(std::string_view(p + 1, static_cast<std::size_t>(le - p - 1))) +
                " follows the last column (quote text that contains commas; decimals use '.')" +
-               separator_hint(
+               csv_separator_hint(
                    std::string_view(row_start, static_cast<std::size_t>(le - row_start))));
     }
   }

@@ -418,6 +418,17 @@ TEST_F(InputChecks, SemicolonsAndDecimalCommasGetAHint) {
   expect_refused(
       "predict --model " + p("lin.json") + " --data " + p("rows.csv") + " --out " + p("o.csv"),
       p("rows.csv") + ":2: column 'time_s'", {"found '0;150'", hint});
+  // A reference file from the same spreadsheet, and one with a misspelt column.
+  write_text(p("ref_semi.csv"), "time_s;reference_mm\n0;90,5\n");
+  expect_refused(track("", p("ref_semi.csv")), p("ref_semi.csv") + ":1: column 'time_s'",
+                 {"header lacks column time_s", hint});
+  write_text(p("ref_commas.csv"), "time_s,reference_mm\n0,90,5\n");
+  expect_refused(track("", p("ref_commas.csv")),
+                 p("ref_commas.csv") + ":2:", {"expected 2 cells, got 3 (decimals use '.')"});
+  write_text(p("ref_typo.csv"), "time_s,refrence_mm\n0,90\n");
+  expect_refused(track("", p("ref_typo.csv")), p("ref_typo.csv") + ":1: column 'reference_mm'",
+                 {"found 'time_s', 'refrence_mm' (found 'refrence_mm': did you mean "
+                  "'reference_mm'?)"});
   write_text(p("tabs.csv"), "time_s\tpressure_kpa\tfiber\tlength_mm\n0\t150\t0.5\t95\n");
   expect_refused(
       "predict --model " + p("lin.json") + " --data " + p("tabs.csv") + " --out " + p("o.csv"),

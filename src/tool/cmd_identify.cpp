@@ -30,7 +30,7 @@ struct IdentifyArgs {
   std::string regulator_from;
 };
 
-void run_identify(const IdentifyArgs& a) {
+void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
   RigLogReadOptions ro;
   // The columns must be there (identify_plant names a missing one), but a value may be empty
   // (a dropout): identify_plant bridges short gaps and splits the run at long ones. Text that
@@ -57,7 +57,7 @@ void run_identify(const IdentifyArgs& a) {
                     {"IdentifySettings.hold_band_kpa", "--hold-band-kpa"},
                     {"IdentifySettings.max_gap_s", "--max-gap-s"}});
   check_input_file("--data", a.data);
-  if (!a.regulator_from.empty()) {
+  if (cmd.count("--regulator-from") > 0) {  // a given "" is refused, not taken for none
     check_input_file("--regulator-from", a.regulator_from);
     s.regulator_from = load_plant_model(a.regulator_from);
   }
@@ -146,7 +146,7 @@ void setup_identify(CLI::App& app) {
   cmd->add_option("--lag-blend-kpa", a->lag_blend_kpa,
                   "Width of the smooth switch between the fill and exhaust lags [kPa]")
       ->capture_default_str();
-  cmd->callback([a] { run_identify(*a); });
+  cmd->callback([a, cmd] { run_identify(*a, *cmd); });
 }
 
 }  // namespace

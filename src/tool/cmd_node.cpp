@@ -240,9 +240,9 @@ void setup_node(CLI::App& app) {
       validate_options([&ms] { ms.validate(); }, {{"MpcSettings.horizon", "--horizon"},
                                                   {"MpcSettings.deadline_ms", "--deadline-ms"}});
     }
-    if (!reference_spec.empty() && control->count("--reference-mm") > 0)
+    if (control->count("--reference") > 0 && control->count("--reference-mm") > 0)
       throw UsageError("--reference and --reference-mm exclude each other");
-    if (reference_spec.empty() && control->count("--preroll-s") > 0)
+    if (control->count("--reference") == 0 && control->count("--preroll-s") > 0)
       throw UsageError("--preroll-s: only used with --reference");
     if (control->count("--reference-mm") > 0) {
       const ReferenceSettings range;
@@ -256,9 +256,10 @@ void setup_node(CLI::App& app) {
     validate_options([&settings] { settings.validate(); },
                      {{"ControlNodeSettings.initial_reference_mm", "--reference-mm"},
                       {"ControlNodeSettings.preroll_s", "--preroll-s"}});
-    if (!reference_spec.empty()) check_reference_option("--reference", reference_spec);
+    // a given "" is refused, not taken for "not given"
+    if (control->count("--reference") > 0) check_reference_option("--reference", reference_spec);
     if (estimator_spec != "truth") check_input_file("--estimator", estimator_spec);
-    if (!plant_path.empty()) check_input_file("--plant", plant_path);
+    if (control->count("--plant") > 0) check_input_file("--plant", plant_path);
 
     std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
                                                ? std::make_unique<TruthEstimator>()

@@ -168,7 +168,7 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   }
   check_reference_option("--reference", a.reference);
   if (a.estimator != "truth") check_input_file("--estimator", a.estimator);
-  if (!a.plant.empty()) check_input_file("--plant", a.plant);
+  if (cmd.count("--plant") > 0) check_input_file("--plant", a.plant);  // "" too
 
   ReferenceSettings rs;
   rs.seed = a.seed;

@@ -60,6 +60,7 @@ std::string nearest_found_column(const std::string& message) {
 void check_reference_option(const char* option, const std::string& spec) {
   const std::vector<std::string> names = {"step", "triangle", "sine", "random", "smooth-random"};
   if (std::find(names.begin(), names.end(), spec) != names.end()) return;
+  if (spec.empty()) return check_input_file(option, spec);
   struct stat st {};
   if (::stat(spec.c_str(), &st) == 0) return check_input_file(option, spec);
   if (!nearest_name(spec, names).empty()) {

@@ -355,6 +355,15 @@ TEST_F(InputChecks, AMissingInputFileHasOneWordingEverywhere) {
 #endif
   };
   for (const Case& c : cases) expect_refused(c.args, c.option + " '" + c.path + "': no such file");
+  // A given empty path is refused, never taken for "not given" (the built-in plant, the
+  // reference topic).
+  expect_refused(track("--plant ''"), "--plant: the path is empty; expected a file");
+  expect_refused("identify --data " + good + " --regulator-from '' --out " + p("plant.json"),
+                 "--regulator-from: the path is empty; expected a file");
+#ifdef PAMCTL_TEST_FASTDDS
+  expect_refused("node control --domain 88 --estimator truth --controller pid --reference ''",
+                 "--reference: the path is empty; expected a file");
+#endif
   // A folder is not a file either.
   expect_refused("predict --model " + dir_.string() + " --data " + good + " --out " + p("o.csv"),
                  "--model '" + dir_.string() + "': is a folder; expected a file");

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/names.hpp>
 #include <pamctl/rig_log.hpp>
 
 #include "regulator_stage.hpp"
@@ -749,9 +750,18 @@ void fit_regulator(const std::vector<RunData>& runs, double ts, const IdentifySe
 PlantModel identify_plant(const Dataset& data, const std::string& name,
                           const IdentifySettings& settings) {
   settings.validate();
-  for (const char* c : {col::kTime, col::kPressure, col::kLoad, col::kLength})
-    if (!data.has_numeric(c))
-      throw DataError(name, 0, c, "identification needs column '" + std::string(c) + "'");
+  for (const char* c : {col::kTime, col::kPressure, col::kLoad, col::kLength}) {
+    if (data.has_numeric(c)) continue;
+    // The columns the data have, and the nearest one (a misspelt header).
+    const std::vector<std::string> names = data.column_names();
+    std::string found;
+    for (const auto& n : names) found += (found.empty() ? "'" : ", '") + n + "'";
+    const std::string near = nearest_name(c, names);
+    throw DataError(name, 0, c,
+                    "identification needs column '" + std::string(c) + "', found the columns " +
+                        found +
+                        (near.empty() ? "" : " (found '" + near + "': did you mean '" + c + "'?)"));
+  }
   // The regulator is fitted from the commands to the measured pressure, unless it is given.
   const bool fit_reg = !settings.regulator_from;
   if (fit_reg && !data.has_numeric(col::kCommand))

@@ -391,6 +391,16 @@ TEST_F(InputChecks, AColumnTypoSuggestsTheNearestNameAndListsEveryColumn) {
   expect_refused("train --model linear --data " + p("typo.csv") + " --out " + p("m.json"),
                  p("typo.csv") + ":1: column 'fiber'",
                  {"required column is missing", parts[0], parts[1]});
+  // identify names the columns it needs itself (their values may be empty: dropouts).
+  ASSERT_EQ(run("simulate --protocol manual --out " + p("manual.csv")).code, 0);
+  std::string manual = slurp(p("manual.csv"));
+  manual.replace(manual.find("pressure_kpa"), 12, "presure_kpa");
+  write_text(p("manual.csv"), manual);
+  expect_refused("identify --data " + p("manual.csv") + " --out " + p("plant.json"),
+                 p("manual.csv") +
+                     ": column 'pressure_kpa': identification needs column "
+                     "'pressure_kpa', found the columns 'time_s', 'presure_kpa'",
+                 {"(found 'presure_kpa': did you mean 'pressure_kpa'?)"});
   // A typo in the option rather than in the file: the option is named, the file's column
   // suggested.
   expect_refused("train --model linear --inputs pressure_kpa,fiebr --data " + p("good.csv") +

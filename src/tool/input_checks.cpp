@@ -90,11 +90,13 @@ void validate_options(const std::function<void()>& validate,
 }
 
 namespace {
+
 std::string number_text(double v) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "%g", v);
   return buf;
 }
+
 }  // namespace
 
 void check_option_range(const char* option, double value, double lo, double hi, const char* unit) {
@@ -115,10 +117,6 @@ void option_names(const CLI::App& app, std::vector<std::string>& out) {
        app.get_subcommands([](const CLI::App* a) { return a->get_name().empty(); }))
     option_names(*g, out);
 }
-
-}  // namespace
-
-namespace {
 
 // The subcommand the user was in (the deepest one parsed) and its words ("train", "node rig").
 const CLI::App* current_command(const CLI::App& app, std::string& words) {

@@ -222,7 +222,7 @@ TEST_F(InputChecks, NodeOptionsAreCheckedBeforeAnyFileOrParticipant) {
 // `node rig` and `node control` at different rates say so instead of waiting silently: the
 // control node measures the rig's sample period from the samples (a faster rig: samples
 // arrive, at the wrong rate), the rig sees the control node's commands refused for their QoS
-// (its deadline follows its rate).
+// (its deadline follows its rate); with a slower rig the control node sees its samples refused.
 TEST_F(InputChecks, NodesAtDifferentRatesSaySo) {
   const std::string tool = PAMCTL_TOOL_PATH;
   const std::string common = " --domain 88 --rig ratecheck --transport loopback --duration-s 4";
@@ -245,6 +245,20 @@ TEST_F(InputChecks, NodesAtDifferentRatesSaySo) {
                      "node's 50 Hz?"),
             std::string::npos)
       << rig;
+
+  // A slower rig: its samples never reach the control node, which says why.
+  const std::string slow = "'" + tool + "' node rig --rate-hz 10" + common + " >'" + p("rig.out") +
+                           "' 2>&1 & '" + tool + "' node control --rate-hz 50" + common +
+                           " --estimator truth --controller constant --command-kpa 100 "
+                           "--reference-mm 90 >'" +
+                           p("control.out") + "' 2>&1; wait";
+  ASSERT_EQ(std::system(("sh -c \"" + slow + "\"").c_str()), 0);
+  const std::string waiting = slurp(p("control.out"));
+  EXPECT_NE(waiting.find("control: warning: rig ratecheck: a sensor publisher was refused for "
+                         "incompatible QoS: is the rig node at another --rate-hz than this "
+                         "node's 50 Hz?"),
+            std::string::npos)
+      << waiting;
 }
 #endif
 

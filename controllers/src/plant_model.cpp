@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/file_io.hpp>
+#include <pamctl/names.hpp>
 #include <pamctl/provenance.hpp>
 #include <pamctl/rig_log.hpp>
 
@@ -452,6 +453,9 @@ void IdentifySettings::validate() const {
       hysteresis_min_gain >= 1.0)
     throw ConfigError("IdentifySettings.hysteresis_min_gain",
                       "got " + num(hysteresis_min_gain) + ", expected 0 <= value < 1");
+  if (!(hold_band_kpa >= 0.0 && hold_band_kpa <= 300.0))
+    throw ConfigError("IdentifySettings.hold_band_kpa",
+                      "got " + num(hold_band_kpa) + ", expected 0 ... 300 kPa (0: all windows)");
   if (!(max_gap_s >= 0.0 && max_gap_s <= 10.0))
     throw ConfigError("IdentifySettings.max_gap_s",
                       "got " + num(max_gap_s) + ", expected 0 ... 10 s");
@@ -769,9 +773,18 @@ void fit_regulator(const std::vector<RunData>& runs, double ts, const IdentifySe
 PlantModel identify_plant(const Dataset& data, const std::string& name,
                           const IdentifySettings& settings) {
   settings.validate();
-  for (const char* c : {col::kTime, col::kPressure, col::kLoad, col::kLength})
-    if (!data.has_numeric(c))
-      throw DataError(name, 0, c, "identification needs column '" + std::string(c) + "'");
+  for (const char* c : {col::kTime, col::kPressure, col::kLoad, col::kLength}) {
+    if (data.has_numeric(c)) continue;
+    // The columns the data have, and the nearest one (a misspelt header).
+    const std::vector<std::string> names = data.column_names();
+    std::string found;
+    for (const auto& n : names) found += (found.empty() ? "'" : ", '") + n + "'";
+    const std::string near = nearest_name(c, names);
+    throw DataError(name, 0, c,
+                    "identification needs column '" + std::string(c) + "', found the columns " +
+                        found +
+                        (near.empty() ? "" : " (found '" + near + "': did you mean '" + c + "'?)"));
+  }
   // The regulator is fitted from the commands to the measured pressure, unless it is given.
   const bool fit_reg = !settings.regulator_from;
   if (fit_reg && !data.has_numeric(col::kCommand))

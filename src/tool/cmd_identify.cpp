@@ -52,10 +52,7 @@ void warn_fit_ranges(std::FILE* summary, const std::string& data, const PlantMod
                data.c_str(), m.fit_load_min_n, m.fit_load_max_n);
 }
 
-void run_identify(const IdentifyArgs& a) {
-  check_outputs({{"--out", a.out}}, {{"--data", a.data}, {"--regulator-from", a.regulator_from}});
-  // With the plant file on standard output, the summary goes to stderr.
-  std::FILE* const summary = a.out == "-" ? stderr : stdout;
+void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
   RigLogReadOptions ro;
   // The columns must be there (identify_plant names a missing one), but a value may be empty
   // (a dropout): identify_plant bridges short gaps and splits the run at long ones. Text that
@@ -63,8 +60,6 @@ void run_identify(const IdentifyArgs& a) {
   // needed to fit the regulator; identify_plant says so if it is missing.
   ro.required = {};
   IdentifySettings s;
-  if (!a.regulator_from.empty()) s.regulator_from = load_plant_model(a.regulator_from);
-  const Dataset data = read_rig_log(a.data, ro);
   s.basis_size = a.basis;
   s.max_dead_time_s = a.max_dead_time_s;
   s.fit_creep = !a.no_creep;
@@ -75,6 +70,23 @@ void run_identify(const IdentifyArgs& a) {
   s.prediction_horizon_s = a.prediction_horizon_s;
   s.hold_band_kpa = a.hold_band_kpa;
   s.max_gap_s = a.max_gap_s;
+  // Every option before any file is read (the regulator file is validated with it below).
+  validate_options([&s] { s.validate(); },
+                   {{"IdentifySettings.basis_size", "--basis"},
+                    {"IdentifySettings.max_dead_time_s", "--max-dead-time-s"},
+                    {"IdentifySettings.lag_blend_kpa", "--lag-blend-kpa"},
+                    {"IdentifySettings.prediction_horizon_s", "--prediction-horizon-s"},
+                    {"IdentifySettings.hold_band_kpa", "--hold-band-kpa"},
+                    {"IdentifySettings.max_gap_s", "--max-gap-s"}});
+  check_input_file("--data", a.data);
+  const bool regulator_given = cmd.count("--regulator-from") > 0;
+  if (regulator_given)  // a given "" is refused, not taken for none
+    check_input_file("--regulator-from", a.regulator_from);
+  check_outputs({{"--out", a.out}}, {{"--data", a.data}, {"--regulator-from", a.regulator_from}});
+  // With the plant file on standard output, the summary goes to stderr.
+  std::FILE* const summary = a.out == "-" ? stderr : stdout;
+  if (regulator_given) s.regulator_from = load_plant_model(a.regulator_from);
+  const Dataset data = read_rig_log(a.data, ro);
   s.validate();
   PlantModel m = identify_plant(data, a.data, s);
   std::vector<ProvenanceInput> inputs = {
@@ -168,7 +180,7 @@ void setup_identify(CLI::App& app) {
   cmd->add_option("--lag-blend-kpa", a->lag_blend_kpa,
                   "Width of the smooth switch between the fill and exhaust lags [kPa]")
       ->capture_default_str();
-  cmd->callback([a] { run_identify(*a); });
+  cmd->callback([a, cmd] { run_identify(*a, *cmd); });
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // `pamctl train`: fits a linear, MLP or LSTM estimator on rig logs and writes its model file.
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -20,26 +21,24 @@
 namespace pamctl::tool {
 namespace {
 
-// "Option not given": any value a user gives, 0 and negatives too, reaches validate(), which
-// names the field and the range.
-constexpr int kUnset = std::numeric_limits<int>::min();
-
 struct TrainArgs {
   std::string model;
   std::vector<std::string> data;
   std::string out;
   std::string preset = "paper";
-  int epochs = kUnset;
-  int batch = kUnset;
+  // Each value is used only when its option was given (`given`), and then whatever it is:
+  // validate() names the option, the value and the range.
+  int epochs = 0;
+  int batch = 0;
   double lr = 0.0;
-  int hidden = kUnset;
-  int layers = kUnset;
-  int lookback = kUnset;
-  int filter = kUnset;
-  double val_split = -1.0;
-  int patience = -1;
-  long long seed = -1;
-  int threads = kUnset;
+  int hidden = 0;
+  int layers = 0;
+  int lookback = 0;
+  int filter = 0;
+  double val_split = 0.0;
+  int patience = 0;
+  long long seed = 0;
+  int threads = 0;
   std::vector<std::string> inputs;
   std::vector<std::string> targets;
   std::string log;
@@ -116,15 +115,34 @@ void warn_small_data(EstimatorKind kind, const TrainSettings& s, std::size_t win
                       : "record more runs or use a smaller network (--hidden, --layers)");
 }
 
-void run_train(const TrainArgs& a) {
-  {
-    std::vector<NamedPath> inputs;
-    for (const auto& d : a.data) inputs.push_back({"--data", d});
-    inputs.push_back({"--init", a.init});  // fine-tuning in place would replace the start
-    std::vector<NamedPath> outputs = {{"--out", a.out}};
-    if (!a.log.empty()) outputs.push_back({"--log", a.log});
-    check_outputs(outputs, inputs);  // before any epoch runs
+// Reads the rig logs; a column the user named in --inputs / --target that a file lacks is
+// that option's typo more likely than the file's: the message names the option and suggests
+// the file's nearest column.
+Dataset read_training_data(const TrainArgs& a, const std::vector<std::string>& needed,
+                           std::vector<std::size_t>* rows_per_file) {
+  try {
+    return read_rig_logs(a.data, needed, rows_per_file);
+  } catch (const DataError& e) {
+    const auto named_in = [&e](const std::vector<std::string>& v) {
+      return std::find(v.begin(), v.end(), e.column()) != v.end();
+    };
+    const char* option = named_in(a.inputs)    ? "--inputs"
+                         : named_in(a.targets) ? "--target"
+                                               : nullptr;
+    const std::string what = e.what();
+    if (option == nullptr || what.find("required column is missing") == std::string::npos) throw;
+    const std::string near = nearest_found_column(what);
+    throw DataError(
+        e.file(), e.line(), e.column(),
+        std::string(option) + " names column '" + e.column() + "', which this file lacks" +
+            (near.empty() ? "" : " (did you mean '" + near + "'?)") + found_columns(what, false));
   }
+}
+
+void run_train(const TrainArgs& a, const CLI::App& cmd) {
+  const auto given = [&cmd](const char* option) { return cmd.count(option) > 0; };
+  if (a.model != "linear" && a.model != "mlp" && a.model != "lstm")
+    refuse_name("--model", a.model, {"linear", "mlp", "lstm"});
   const EstimatorKind kind = parse_estimator_kind(a.model);
   TrainSettings s;
   if (a.preset == "paper")
@@ -132,7 +150,18 @@ void run_train(const TrainArgs& a) {
   else if (a.preset == "fast")
     s = TrainSettings::fast();
   else
-    throw UsageError("--preset: expected paper or fast, found '" + a.preset + "'");
+    refuse_name("--preset", a.preset, {"paper", "fast"});
+  // Every input exists and no output replaces one, before any file is read or epoch runs.
+  for (const std::string& path : a.data) check_input_file("--data", path);
+  if (given("--init")) check_input_file("--init", a.init);
+  {
+    std::vector<NamedPath> inputs;
+    for (const auto& d : a.data) inputs.push_back({"--data", d});
+    inputs.push_back({"--init", a.init});  // fine-tuning in place would replace the start
+    std::vector<NamedPath> outputs = {{"--out", a.out}};
+    if (!a.log.empty()) outputs.push_back({"--log", a.log});
+    check_outputs(outputs, inputs);
+  }
   std::shared_ptr<const ModelEstimator> init;
   if (!a.init.empty()) init = load_init(a, kind, s);
   if (!a.inputs.empty()) s.inputs = a.inputs;
@@ -143,28 +172,45 @@ void run_train(const TrainArgs& a) {
       throw UsageError(std::string(option) + ": expected a count >= 1, found " + std::to_string(v));
     return static_cast<std::size_t>(v);
   };
-  if (a.epochs != kUnset) s.epochs = a.epochs;
-  if (a.batch != kUnset) s.batch = a.batch;
-  if (a.lr > 0.0) {
+  if (given("--epochs")) s.epochs = a.epochs;
+  if (given("--batch")) s.batch = a.batch;
+  if (given("--lr")) {
     s.lr = a.lr;
-    if (s.lr_min > s.lr) s.lr_min = s.lr;
+    // the schedule's floor follows a smaller given rate (a NaN or negative rate is refused)
+    if (s.lr > 0.0 && s.lr_min > s.lr) s.lr_min = s.lr;
   }
-  if (a.layers != kUnset) s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
-  if (a.hidden != kUnset)
+  if (given("--layers")) s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
+  if (given("--hidden"))
     for (int& h : s.hidden) h = a.hidden;
-  if (a.lookback != kUnset) s.lookback = count(a.lookback, "--lookback");
-  if (a.filter != kUnset) s.filter_window = count(a.filter, "--filter");
-  if (a.val_split >= 0.0) s.val_split = a.val_split;
-  if (a.patience >= 0) s.patience = a.patience;
-  if (a.seed >= 0) s.seed = static_cast<std::uint64_t>(a.seed);
-  if (a.threads != kUnset) s.threads = a.threads;
+  if (given("--lookback")) s.lookback = count(a.lookback, "--lookback");
+  if (given("--filter")) s.filter_window = count(a.filter, "--filter");
+  if (given("--val-split")) s.val_split = a.val_split;
+  if (given("--patience")) s.patience = a.patience;
+  if (given("--seed")) {
+    if (a.seed < 0)
+      throw UsageError("--seed: expected an integer >= 0, found " + std::to_string(a.seed));
+    s.seed = static_cast<std::uint64_t>(a.seed);
+  }
+  if (given("--threads")) s.threads = a.threads;
   s.init = init;
-  check_init_compatible(a, s);
-
+  // check_init_compatible() names a setting the --init model fixes; validate_options() the rest.
+  validate_options([&] { check_init_compatible(a, s); },
+                   {{"TrainSettings.epochs", "--epochs"},
+                    {"TrainSettings.batch", "--batch"},
+                    {"TrainSettings.lr", "--lr"},
+                    {"TrainSettings.lr_min", "--lr"},
+                    {"TrainSettings.hidden", "--hidden/--layers"},
+                    {"TrainSettings.lookback", "--lookback"},
+                    {"TrainSettings.filter_window", "--filter"},
+                    {"TrainSettings.val_split", "--val-split"},
+                    {"TrainSettings.patience", "--patience"},
+                    {"TrainSettings.threads", "--threads"},
+                    {"TrainSettings.inputs", "--inputs"},
+                    {"TrainSettings.targets", "--target"}});
   std::vector<std::string> needed = s.inputs;
   needed.insert(needed.end(), s.targets.begin(), s.targets.end());
   std::vector<std::size_t> rows_per_file;
-  const Dataset data = read_rig_logs(a.data, needed, &rows_per_file);
+  const Dataset data = read_training_data(a, needed, &rows_per_file);
   std::fprintf(stderr, "train: %s on %zu rows in %zu runs from %zu file(s)%s\n", a.model.c_str(),
                data.rows(), data.runs().size(), a.data.size(),
                init ? (", fine-tuning " + a.init).c_str() : "");
@@ -193,8 +239,11 @@ void run_train(const TrainArgs& a) {
   if (kind != EstimatorKind::kLinear) {
     progress = std::make_unique<Progress>("train " + a.model, static_cast<std::size_t>(s.epochs));
     s.on_epoch = [&](const EpochProgress& e) {
-      std::string extra = "loss " + format_num(e.train_loss, "%.4g") + "  val_rmse " +
-                          format_num(e.val_rmse, "%.3f") + (unit.empty() ? "" : " " + unit) +
+      // words, not nan, when there is no validation split
+      const std::string val = std::isfinite(e.val_rmse) ? format_num(e.val_rmse, "%.3f") +
+                                                              (unit.empty() ? "" : " " + unit)
+                                                        : std::string("none (--val-split 0)");
+      std::string extra = "loss " + format_num(e.train_loss, "%.4g") + "  val_rmse " + val +
                           "  lr " + format_num(e.lr, "%.2g") + (e.best ? "  *" : "");
       progress->update(static_cast<std::size_t>(e.epoch), extra);
       if (!a.log.empty()) log.append(e);
@@ -223,9 +272,12 @@ void run_train(const TrainArgs& a) {
   msg << "train: wrote " << out << " (" << a.model;
   if (kind != EstimatorKind::kLinear) {
     msg << ", " << summary.epochs_run << " epochs, best epoch " << summary.best_epoch
-        << ", validation RMSE ";
+        << (s.val_split > 0.0 ? ", validation RMSE " : ", training RMSE (no validation split) ");
     if (init) msg << format_num(summary.init_val_rmse, "%.3f") << " at the start, ";
-    msg << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
+    if (std::isfinite(summary.best_val_rmse))
+      msg << format_num(summary.best_val_rmse, "%.3f") << " " << unit;
+    else
+      msg << "not measured";
     if (summary.interrupted) msg << ", interrupted: best weights so far";
     if (summary.stopped_early) msg << ", stopped early";
   }
@@ -247,12 +299,8 @@ void run_train(const TrainArgs& a) {
 void setup_train(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
   CLI::App* c = app.add_subcommand("train", "Train a length estimator on rig logs");
-  c->add_option("--model", a->model, "linear | mlp | lstm")
-      ->required()
-      ->check(CLI::IsMember({"linear", "mlp", "lstm"}));
-  c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  c->add_option("--model", a->model, "linear | mlp | lstm")->required();
+  c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")->required();
   c->add_option("--out", a->out, "model file to write (JSON; '-': standard output)")->required();
   c->add_option("--preset", a->preset, "paper (Table 1, default) or fast");
   c->add_option("--epochs", a->epochs, "training epochs");
@@ -264,7 +312,7 @@ void setup_train(CLI::App& app) {
   c->add_option("--filter", a->filter, "moving-average window on the inputs [samples]");
   c->add_option("--val-split", a->val_split, "fraction of windows held out for validation");
   c->add_option("--patience", a->patience, "early stopping after N epochs without gain (0 off)");
-  c->add_option("--seed", a->seed, "random seed");
+  c->add_option("--seed", a->seed, "random seed")->check(whole_number());
   c->add_option("--threads", a->threads, "worker threads");
   c->add_option("--inputs", a->inputs, "input columns (default pressure_kpa,fiber)")
       ->delimiter(',');
@@ -286,7 +334,7 @@ void setup_train(CLI::App& app) {
       "epochs, lr and schedule apply (a smaller --lr disturbs less); the start counts as epoch\n"
       "0, so the result is never worse on the validation windows; --epochs 0 scores M only.\n"
       "Linear models are refitted, not fine-tuned.");
-  c->callback([a] { run_train(*a); });
+  c->callback([a, c] { run_train(*a, *c); });
 }
 
 }  // namespace

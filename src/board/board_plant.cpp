@@ -187,18 +187,16 @@ BoardPlant::BoardPlant(const std::string& device, const RigConfig& config)
     const auto resend = Clock::now() + std::chrono::milliseconds(500);
     while (!hello && Clock::now() < resend) {
       (void)read_frames(50);
-      // The answer to the CONFIG, not the HELLO a booting board sends by itself: it states the
-      // watchdog asked for and a rate the board could take (a board may round it).
-      const Hello& h = status_.hello;
-      hello = h.channel_count > 0 && h.watchdog_ms == config_.watchdog_ms &&
-              std::abs(h.rate_hz - config_.rate_hz) <= 0.25 * config_.rate_hz;
+      // The answer to the CONFIG, not the HELLO a booting board sends by itself.
+      hello = configured(status_.hello);
     }
   }
   if (!hello)
     throw IoError("no HELLO from a board on '" + device +
                   "' within 3 s (is the firmware flashed, the baud rate " +
                   std::to_string(config_.baud) + "?)");
-  status_.resets = 0;
+  handshake_done_ = true;
+  reconfigure_ = false;
   for (const auto* m :
        {&config_.pressure_kpa, &config_.fiber, &config_.load_n, &config_.length_mm}) {
     if (m->channel == 0) continue;
@@ -232,6 +230,12 @@ void BoardPlant::close_line() noexcept {
   gone_ = true;
 }
 
+bool BoardPlant::configured(const Hello& h) const noexcept {
+  // The watchdog asked for and a rate the board could take (a board may round it).
+  return h.channel_count > 0 && h.watchdog_ms == config_.watchdog_ms &&
+         std::abs(h.rate_hz - config_.rate_hz) <= 0.25 * config_.rate_hz;
+}
+
 PlantHealth BoardPlant::health() const noexcept {
   PlantHealth h;
   h.faults = faults_;
@@ -259,7 +263,6 @@ bool BoardPlant::send_config() noexcept {
   cfg.watchdog_ms = config_.watchdog_ms;
   std::uint8_t f[kMaxFrameBytes];
   const std::size_t n = encode_config(seq_++, cfg, f);
-  expect_hello_ = true;
   return ::write(line_->fd, f, n) >= 0 || errno == EAGAIN;
 }
 
@@ -290,15 +293,19 @@ bool BoardPlant::read_frames(int timeout_ms) noexcept {
     const std::size_t k = decoder_.feed(buf, static_cast<std::size_t>(n), frames, 32);
     for (std::size_t i = 0; i < k; ++i) {
       if (frames[i].kind == Frame::Kind::kHello) {
-        // A HELLO we did not ask for: the board restarted at its defaults; configure it again.
-        if (status_.hello.channel_count > 0 && !expect_hello_) {
-          ++status_.resets;
-          reconfigure_ = true;
-          restarted_ = true;
-        }
-        expect_hello_ = false;
         status_.hello = frames[i].hello;
+        // Not at the rate and watchdog asked for (a board back at its defaults): again.
+        if (handshake_done_ && !configured(status_.hello)) reconfigure_ = true;
       } else if (frames[i].kind == Frame::Kind::kSample) {
+        // The first sample after a reset says so: a board that had been running came back
+        // vented at its defaults (the first sample after power-up is no restart).
+        const bool fresh_boot = frames[i].sample.flags & PAMCTL_WIRE_FLAG_FRESH_BOOT;
+        if (fresh_boot && board_up_ && handshake_done_) {
+          ++status_.resets;
+          restarted_ = true;
+          reconfigure_ = true;
+        }
+        board_up_ = !fresh_boot;
         if (have_sample_)
           time_s_ += 1e-6 * static_cast<std::uint32_t>(frames[i].sample.board_time_us -
                                                        last_.board_time_us);

@@ -151,17 +151,9 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
     s = TrainSettings::fast();
   else
     refuse_name("--preset", a.preset, {"paper", "fast"});
-  // Every input exists and no output replaces one, before any file is read or epoch runs.
-  for (const std::string& path : a.data) check_input_file("--data", path);
+  // The --init model is read first: its architecture is what the given options are checked
+  // against (check_init_compatible below).
   if (given("--init")) check_input_file("--init", a.init);
-  {
-    std::vector<NamedPath> inputs;
-    for (const auto& d : a.data) inputs.push_back({"--data", d});
-    inputs.push_back({"--init", a.init});  // fine-tuning in place would replace the start
-    std::vector<NamedPath> outputs = {{"--out", a.out}};
-    if (!a.log.empty()) outputs.push_back({"--log", a.log});
-    check_outputs(outputs, inputs);
-  }
   std::shared_ptr<const ModelEstimator> init;
   if (!a.init.empty()) init = load_init(a, kind, s);
   if (!a.inputs.empty()) s.inputs = a.inputs;
@@ -207,6 +199,16 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
                     {"TrainSettings.threads", "--threads"},
                     {"TrainSettings.inputs", "--inputs"},
                     {"TrainSettings.targets", "--target"}});
+  // Then every input exists and no output replaces one, before any data is read or epoch runs.
+  for (const std::string& path : a.data) check_input_file("--data", path);
+  {
+    std::vector<NamedPath> inputs;
+    for (const auto& d : a.data) inputs.push_back({"--data", d});
+    inputs.push_back({"--init", a.init});  // fine-tuning in place would replace the start
+    std::vector<NamedPath> outputs = {{"--out", a.out}};
+    if (!a.log.empty()) outputs.push_back({"--log", a.log});
+    check_outputs(outputs, inputs);
+  }
   std::vector<std::string> needed = s.inputs;
   needed.insert(needed.end(), s.targets.begin(), s.targets.end());
   std::vector<std::size_t> rows_per_file;

@@ -109,18 +109,20 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
       ++stats_.publish_failures;
     return status_.state != before;
   }
-  if (before == NodeState::kRigFault)
-    set_state(NodeState::kRigWaiting, now_stamp_ns(),
-              "rig %s: hardware back: waiting for pressure commands", rig_name);
   // A controller whose liveliness lapsed is gone even if its last command is recent.
   const bool writer_lost = had_writer_ && h.alive_writers == 0;
   const bool fresh =
       last_command_ns_ != 0 && now_ns - last_command_ns_ <= deadline_ns_ && !writer_lost;
   const char* rig = transport_.options().rig.c_str();
+  const bool back = before == NodeState::kRigFault;  // the hardware is healthy again
   if (fresh) {
     if (before != NodeState::kRigRunning)
       set_state(NodeState::kRigRunning, now_stamp_ns(),
-                "rig %s: pressure commands arriving: applying them", rig);
+                "rig %s: %spressure commands arriving: applying them", rig,
+                back ? "hardware back: " : "");
+  } else if (back) {
+    set_state(NodeState::kRigWaiting, now_stamp_ns(),
+              "rig %s: hardware back: waiting for pressure commands", rig);
   } else if (before == NodeState::kRigRunning) {
     ++stats_.vent_events;
     const double silent_s = static_cast<double>(now_ns - last_command_ns_) * 1e-9;

@@ -37,4 +37,12 @@ else()
   add_dependencies(test_board_faults pamctl_firmware)
   target_compile_definitions(test_board_faults PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+  # The whole chain as processes: control node, DDS, rig node on the serial line, firmware.
+  if(TARGET pamctl_transport_fastdds)
+    pamctl_add_test(test_serial_node SOURCES test_serial_node.cpp board_sim.cpp
+                    LIBS pamctl_core PkgConfig::SIMAVR)
+    add_dependencies(test_serial_node pamctl_firmware pamctl_tool)
+    target_compile_definitions(test_serial_node PRIVATE
+      PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+  endif()
 endif()

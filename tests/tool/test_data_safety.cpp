@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -332,20 +333,30 @@ std::string all_output(ChildProcess& c) {
   return c.output();
 }
 
-// The epochs in a training log (its lines after the header).
+// The epochs in a training log: its lines after the header (and after the provenance lines,
+// `# key=value`, before it).
 std::size_t epoch_rows(const std::string& path) {
-  const std::string t = slurp(path);
-  const auto lines = static_cast<std::size_t>(std::count(t.begin(), t.end(), '\n'));
-  EXPECT_EQ(t.rfind("epoch,", 0), 0u) << path << ": " << t.substr(0, 80);
-  return lines > 0 ? lines - 1 : 0;
+  std::istringstream in(slurp(path));
+  std::string line;
+  std::size_t rows = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      EXPECT_EQ(line.rfind("epoch,", 0), 0u) << path << ": " << line;
+      header = true;
+      continue;
+    }
+    ++rows;
+  }
+  return rows;
 }
 
-// Waits until the training log growing at `path` holds an epoch (its header and one row).
+// Waits until the training log growing at `path` holds an epoch.
 bool wait_for_an_epoch(const std::string& path) {
   const auto end = std::chrono::steady_clock::now() + 60s;
   while (std::chrono::steady_clock::now() < end) {
-    const std::string t = slurp(path);
-    if (std::count(t.begin(), t.end(), '\n') >= 2) return true;
+    if (fs::exists(path) && epoch_rows(path) >= 1) return true;
     std::this_thread::sleep_for(20ms);
   }
   return false;

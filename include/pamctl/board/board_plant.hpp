@@ -49,7 +49,7 @@ struct BoardStatus {
   Hello hello;                  ///< the last HELLO
   std::uint64_t samples = 0;    ///< samples taken
   std::uint64_t timeouts = 0;   ///< steps that got no sample in time (sensors returned NaN)
-  std::uint64_t resets = 0;     ///< HELLOs after the first: the board restarted
+  std::uint64_t resets = 0;     ///< samples flagged FRESH_BOOT after the handshake: restarts
   std::uint8_t last_flags = 0;  ///< flags of the last sample (PAMCTL_WIRE_FLAG_*)
   LinkStats link;               ///< frames accepted and dropped on the line
 };
@@ -89,7 +89,8 @@ class BoardPlant final : public Plant {
   bool open_line() noexcept;                  // (re)opens the device; false if it is not there
   void close_line() noexcept;
   void send_setpoint(std::uint16_t counts) noexcept;
-  bool send_config() noexcept;  // false when the line cannot be written
+  bool send_config() noexcept;                     // false when the line cannot be written
+  bool configured(const Hello& h) const noexcept;  // h runs at the config's rate and watchdog
 
   RigConfig config_;
   std::unique_ptr<Line> line_;
@@ -97,11 +98,12 @@ class BoardPlant final : public Plant {
   BoardStatus status_;
   SampleFrame last_{};
   bool have_sample_ = false;
-  bool expect_hello_ = false;                     // a CONFIG was sent: its HELLO is no reset
+  bool handshake_done_ = false;                   // the constructor's CONFIG was answered
+  bool board_up_ = false;                         // a sample since the board's boot
   bool reconfigure_ = false;                      // the board restarted: send the CONFIG again
   bool gone_ = false;                             // the device vanished
   bool silent_ = false;                           // the last step got no sample
-  bool restarted_ = false;                        // the last step saw an unasked HELLO
+  bool restarted_ = false;                        // the last step saw the board restart
   bool storm_ = false;                            // most frames of the last steps were corrupted
   std::array<std::uint32_t, 16> good_{}, bad_{};  // frames per step, a ring
   std::size_t ring_ = 0;

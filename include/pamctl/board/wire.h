@@ -5,8 +5,8 @@
  *
  * A frame on the wire is a COBS-encoded packet followed by one 0x00 delimiter. The packet is
  *
- *   version (1 byte) | type (1) | sequence (2, little-endian) | payload (0..PAMCTL_WIRE_MAX_PAYLOAD)
- *   | CRC-16/CCITT-FALSE over all the bytes before it (2, little-endian)
+ *   version (1 byte) | type (1) | sequence (2, little-endian) | payload
+ * (0..PAMCTL_WIRE_MAX_PAYLOAD) | CRC-16/CCITT-FALSE over all the bytes before it (2, little-endian)
  *
  * Every multi-byte field is little-endian. Nothing here allocates, prints or fails silently:
  * each function returns a length (0 on a bad input) or a status code. */
@@ -127,8 +127,8 @@ static inline uint32_t pamctl_wire_get32(const uint8_t* p) {
 /* Builds one frame: header, `payload` (`n` bytes, at most PAMCTL_WIRE_MAX_PAYLOAD), CRC, COBS,
  * delimiter, into `frame` (room for PAMCTL_WIRE_MAX_FRAME bytes). Returns the frame length
  * including the delimiter, or 0 when the payload is too long. */
-static inline size_t pamctl_wire_frame(uint8_t type, uint16_t seq, const uint8_t* payload,
-                                       size_t n, uint8_t* frame) {
+static inline size_t pamctl_wire_frame(uint8_t type, uint16_t seq, const uint8_t* payload, size_t n,
+                                       uint8_t* frame) {
   uint8_t packet[PAMCTL_WIRE_MAX_PACKET];
   if (n > PAMCTL_WIRE_MAX_PAYLOAD) return 0;
   packet[0] = (uint8_t)PAMCTL_WIRE_VERSION;
@@ -179,8 +179,8 @@ static inline int pamctl_wire_expected_payload(uint8_t type, const uint8_t* payl
 /* Checks and unpacks one COBS frame body (the bytes between two delimiters). On
  * PAMCTL_WIRE_OK, `packet` (room for PAMCTL_WIRE_MAX_PACKET bytes) holds the decoded packet
  * and *type, *seq, *payload_len are set; the payload starts at packet + PAMCTL_WIRE_HEADER. */
-static inline int pamctl_wire_unpack(const uint8_t* cobs, size_t n, uint8_t* packet,
-                                     uint8_t* type, uint16_t* seq, size_t* payload_len) {
+static inline int pamctl_wire_unpack(const uint8_t* cobs, size_t n, uint8_t* packet, uint8_t* type,
+                                     uint16_t* seq, size_t* payload_len) {
   const size_t len = pamctl_wire_cobs_decode(cobs, n, packet, PAMCTL_WIRE_MAX_PACKET);
   if (len == 0) return PAMCTL_WIRE_BAD_COBS;
   if (len < PAMCTL_WIRE_HEADER + PAMCTL_WIRE_CRC) return PAMCTL_WIRE_TOO_SHORT;

@@ -5,8 +5,8 @@
  *
  * A frame on the wire is a COBS-encoded packet followed by one 0x00 delimiter. The packet is
  *
- *   version (1 byte) | type (1) | sequence (2, little-endian) | payload
- * (0..PAMCTL_WIRE_MAX_PAYLOAD) | CRC-16/CCITT-FALSE over all the bytes before it (2, little-endian)
+ *   version (1 byte) | type (1) | sequence (2) | payload (0 ... PAMCTL_WIRE_MAX_PAYLOAD bytes)
+ *   | CRC-16/CCITT-FALSE over all the bytes before it (2)
  *
  * Every multi-byte field is little-endian. Nothing here allocates, prints or fails silently:
  * each function returns a length (0 on a bad input) or a status code. */

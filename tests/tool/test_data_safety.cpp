@@ -392,6 +392,36 @@ TEST_F(DataSafety, TrainStoppedKeepsAnExistingModelAndLogAndWritesTheBestWeights
   }
 }
 
+// A signal at any moment of training, from before the handler is installed to well into the
+// epochs: the earlier model is never replaced, and whatever was written is complete.
+TEST_F(DataSafety, TrainStoppedAtAnyMomentNeverReplacesTheEarlierModel) {
+  const std::string good = "{\"an earlier\": \"model\"}\n";
+  int beside = 0;
+  for (int k = 0; k < 6; ++k) {
+    const std::string where = "moment " + std::to_string(k);
+    write_text(p("good.json"), good);
+    fs::remove(p("good.interrupted.json"));
+    const int sig = k % 2 == 0 ? SIGINT : SIGTERM;
+    ChildProcess train({PAMCTL_TOOL_PATH, "train", "--model", "mlp", "--preset", "fast", "--hidden",
+                        "8", "--epochs", "100000", "--patience", "0", "--data", p("data.csv"),
+                        "--out", p("good.json")});
+    std::this_thread::sleep_for(std::chrono::milliseconds(k * k * 60));  // 0 ... 1.5 s
+    train.signal(sig);
+    const auto code = train.wait_exit(60s);
+    ASSERT_TRUE(code.has_value()) << where;
+    EXPECT_EQ(*code, 128 + sig) << where << ": " << all_output(train);
+    EXPECT_EQ(slurp(p("good.json")), good) << where << ": the earlier model was replaced";
+    if (fs::exists(p("good.interrupted.json"))) {
+      ++beside;
+      EXPECT_TRUE(nlohmann::json::accept(slurp(p("good.interrupted.json")))) << where;
+    }
+    for (const auto& e : entries())
+      EXPECT_EQ(e.find(".tmp."), std::string::npos) << where << ": " << e << " left";
+  }
+  std::printf("train: %d of 6 signalled runs wrote the best weights beside the model\n", beside);
+  EXPECT_GE(beside, 1) << "the later moments are well into training";
+}
+
 TEST_F(DataSafety, TrainStoppedWithANewOutputWritesItThere) {
   ChildProcess train({PAMCTL_TOOL_PATH, "train", "--model", "mlp", "--preset", "fast", "--hidden",
                       "8", "--epochs", "100000", "--patience", "0", "--data", p("data.csv"),

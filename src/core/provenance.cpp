@@ -9,44 +9,19 @@
 #include <pamctl/error.hpp>
 #include <string_view>
 
+#include "utf8.hpp"
+
 namespace pamctl {
 namespace {
 
 using Json = nlohmann::ordered_json;
-
-// Length of the valid UTF-8 sequence starting at s[i] (0: invalid), control bytes included.
-std::size_t utf8_length(std::string_view s, std::size_t i) {
-  const auto c = static_cast<unsigned char>(s[i]);
-  if (c < 0x80) return 1;
-  std::size_t len = 0;
-  unsigned lo = 0x80, hi = 0xbf;
-  if (c >= 0xc2 && c <= 0xdf) {
-    len = 2;
-  } else if (c >= 0xe0 && c <= 0xef) {
-    len = 3;
-    if (c == 0xe0) lo = 0xa0;  // overlong
-    if (c == 0xed) hi = 0x9f;  // surrogates
-  } else if (c >= 0xf0 && c <= 0xf4) {
-    len = 4;
-    if (c == 0xf0) lo = 0x90;  // overlong
-    if (c == 0xf4) hi = 0x8f;  // beyond U+10FFFF
-  } else {
-    return 0;
-  }
-  if (i + len > s.size()) return 0;
-  for (std::size_t k = 1; k < len; ++k) {
-    const auto b = static_cast<unsigned char>(s[i + k]);
-    if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xbf)) return 0;
-  }
-  return len;
-}
 
 bool is_control(unsigned char c) { return c < 0x20 || c == 0x7f; }
 
 // Printable UTF-8: valid, without control characters.
 bool printable_utf8(std::string_view s) {
   for (std::size_t i = 0; i < s.size();) {
-    const std::size_t n = utf8_length(s, i);
+    const std::size_t n = detail::utf8_sequence_length(s, i);
     if (n == 0 || (n == 1 && is_control(static_cast<unsigned char>(s[i])))) return false;
     i += n;
   }
@@ -122,7 +97,7 @@ std::string quote_shell_word(const std::string& word) {
   std::string out = "$'";
   char buf[8];
   for (std::size_t i = 0; i < word.size();) {
-    const std::size_t n = utf8_length(word, i);
+    const std::size_t n = detail::utf8_sequence_length(word, i);
     const auto c = static_cast<unsigned char>(word[i]);
     if (n > 1) {
       out.append(word, i, n);

@@ -16,21 +16,6 @@
 namespace pamctl::test {
 namespace {
 
-constexpr const char* kHeader = "time_s,pressure_kpa,fiber,length_mm\n";
-
-// 80 rows of a linear muscle with a little deterministic scatter.
-std::string good_rows() {
-  std::string s;
-  char line[160];
-  for (int i = 0; i < 80; ++i) {
-    const double p = 150.0 + 100.0 * std::sin(0.3 * i), f = 0.5 + 0.3 * std::cos(0.17 * i);
-    const double l = 100.0 - 0.05 * p + 4.0 * f + 0.01 * std::sin(1.7 * i);
-    std::snprintf(line, sizeof line, "%.1f,%.6f,%.6f,%.6f\n", 0.1 * i, p, f, l);
-    s += line;
-  }
-  return s;
-}
-
 /// A refused command: its arguments, the start of the message and parts it must hold.
 struct RefusedCase {
   RefusedCase(std::string args_, std::string start_, std::vector<std::string> parts_ = {})
@@ -43,7 +28,7 @@ class InputChecks : public ToolTest {
  protected:
   void SetUp() override {
     ToolTest::SetUp();
-    write_text(p("good.csv"), kHeader + good_rows());
+    write_text(p("good.csv"), kLinearLogHeader + linear_log_rows());
     const ToolResult r =
         run("train --model linear --data " + p("good.csv") + " --out " + p("lin.json"));
     ASSERT_EQ(r.code, 0) << r.err;
@@ -447,7 +432,7 @@ TEST_F(InputChecks, SemicolonsAndDecimalCommasGetAHint) {
   expect_refused("train --model linear --data " + p("semi.csv") + " --out " + p("m.json"),
                  p("semi.csv") + ":1:", {hint});
   // A comma header with rows in the other locale's format.
-  write_text(p("rows.csv"), std::string(kHeader) + "0;150,5;0,5;95\n");
+  write_text(p("rows.csv"), std::string(kLinearLogHeader) + "0;150,5;0,5;95\n");
   expect_refused(
       "predict --model " + p("lin.json") + " --data " + p("rows.csv") + " --out " + p("o.csv"),
       p("rows.csv") + ":2: column 'time_s'", {"found '0;150'", hint});

@@ -15,26 +15,11 @@
 namespace pamctl::test {
 namespace {
 
-constexpr const char* kHeader = "time_s,pressure_kpa,fiber,length_mm\n";
-
-// 80 rows of a linear muscle with a little deterministic scatter.
-std::string good_rows() {
-  std::string s;
-  char line[160];
-  for (int i = 0; i < 80; ++i) {
-    const double p = 150.0 + 100.0 * std::sin(0.3 * i), f = 0.5 + 0.3 * std::cos(0.17 * i);
-    const double l = 100.0 - 0.05 * p + 4.0 * f + 0.01 * std::sin(1.7 * i);
-    std::snprintf(line, sizeof line, "%.1f,%.6f,%.6f,%.6f\n", 0.1 * i, p, f, l);
-    s += line;
-  }
-  return s;
-}
-
 class ToolBadInput : public ToolTest {
  protected:
   void SetUp() override {
     ToolTest::SetUp();
-    write_text(p("good.csv"), kHeader + good_rows());
+    write_text(p("good.csv"), kLinearLogHeader + linear_log_rows());
     const ToolResult r =
         run("train --model linear --data " + p("good.csv") + " --out " + p("lin.json"));
     ASSERT_EQ(r.code, 0) << r.err;
@@ -77,7 +62,7 @@ struct BadLog {
 };
 
 std::vector<BadLog> bad_logs() {
-  const std::string h = kHeader;
+  const std::string h = kLinearLogHeader;
   return {
       {"empty file", "", 1, {"empty", "expected a header"}},
       {"only a byte-order mark", "\xEF\xBB\xBF", 1, {"empty"}},
@@ -158,7 +143,7 @@ TEST_F(ToolBadInput, DataLackingAModelInputNamesTheModelAndTheColumn) {
 
 TEST_F(ToolBadInput, CrlfLineEndingsAndAByteOrderMarkAreAccepted) {
   std::string crlf = "\xEF\xBB\xBF";
-  for (char ch : std::string(kHeader) + good_rows()) {
+  for (char ch : std::string(kLinearLogHeader) + linear_log_rows()) {
     if (ch == '\n') crlf += '\r';
     crlf += ch;
   }
@@ -189,7 +174,7 @@ TEST_F(ToolBadInput, RunsShorterThanTheLookbackAreNotScored) {
   ASSERT_EQ(r.code, 0) << r.err;
   // Run 0: 10 rows (shorter than 30); run 1: the 80 good rows.
   std::string text = "time_s,pressure_kpa,fiber,length_mm,run\n";
-  const std::string rows = good_rows();
+  const std::string rows = linear_log_rows();
   std::size_t pos = 0;
   for (int k = 0; k < 80; ++k) {
     const std::size_t nl = rows.find('\n', pos);

@@ -12,6 +12,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -46,6 +48,23 @@ inline std::string slurp(const fs::path& p) {
 
 inline void write_text(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary) << text;
+}
+
+/// The header of linear_log_rows(): the columns a linear estimator trains on.
+constexpr const char* kLinearLogHeader = "time_s,pressure_kpa,fiber,length_mm\n";
+
+/// 80 rows of a linear muscle with a little deterministic scatter (no header): a small rig log
+/// that `train --model linear` fits, for the tests of what a user sees.
+inline std::string linear_log_rows() {
+  std::string s;
+  char line[160];
+  for (int i = 0; i < 80; ++i) {
+    const double p = 150.0 + 100.0 * std::sin(0.3 * i), f = 0.5 + 0.3 * std::cos(0.17 * i);
+    const double l = 100.0 - 0.05 * p + 4.0 * f + 0.01 * std::sin(1.7 * i);
+    std::snprintf(line, sizeof line, "%.1f,%.6f,%.6f,%.6f\n", 0.1 * i, p, f, l);
+    s += line;
+  }
+  return s;
 }
 
 /// A scratch folder per test (removed with everything in it afterwards).

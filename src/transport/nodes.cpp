@@ -92,30 +92,22 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
   if (h.alive_writers > 0) had_writer_ = true;
   stats_.incompatible_publishers = h.incompatible;
   const NodeState before = status_.state;
-  const char* rig_name = transport_.options().rig.c_str();
+  const char* rig = transport_.options().rig.c_str();
   // A hardware plant whose board failed (Plant::health() after the last step): vent, say why,
-  // and keep stepping at 0 kPa so that the driver sees the board come back.
+  // and keep stepping at 0 kPa (below) so that the driver sees the board come back.
   const PlantHealth health = plant_.health();
-  if (!health.ok) {
-    if (before != NodeState::kRigFault) {
-      ++stats_.fault_events;
-      set_state(NodeState::kRigFault, now_stamp_ns(), "rig %s: hardware fault: %s: vented to 0 kPa",
-                rig_name, health.reason);
-    }
-    applied_kpa_ = 0.0;
-    const Sample s = plant_.step(0.0, period_s_);
-    ++stats_.ticks;
-    if (sensor_pub_->publish(to_message(s, seq_++, now_stamp_ns())) != Status::kOk)
-      ++stats_.publish_failures;
-    return status_.state != before;
-  }
   // A controller whose liveliness lapsed is gone even if its last command is recent.
   const bool writer_lost = had_writer_ && h.alive_writers == 0;
   const bool fresh =
       last_command_ns_ != 0 && now_ns - last_command_ns_ <= deadline_ns_ && !writer_lost;
-  const char* rig = transport_.options().rig.c_str();
   const bool back = before == NodeState::kRigFault;  // the hardware is healthy again
-  if (fresh) {
+  if (!health.ok) {
+    if (before != NodeState::kRigFault) {
+      ++stats_.fault_events;
+      set_state(NodeState::kRigFault, now_stamp_ns(), "rig %s: hardware fault: %s: vented to 0 kPa",
+                rig, health.reason);
+    }
+  } else if (fresh) {
     if (before != NodeState::kRigRunning)
       set_state(NodeState::kRigRunning, now_stamp_ns(),
                 "rig %s: %spressure commands arriving: applying them", rig,

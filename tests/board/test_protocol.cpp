@@ -26,6 +26,17 @@ Bytes cobs(const Bytes& in) {
   return out;
 }
 
+// A packet framed by hand, independently of pamctl_wire_frame(): its CRC appended
+// (little-endian), COBS, the delimiter. For packets the encoders would never write.
+Bytes frame_by_hand(Bytes packet) {
+  const std::uint16_t crc = pamctl_wire_crc16(packet.data(), packet.size());
+  packet.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+  packet.push_back(static_cast<std::uint8_t>(crc >> 8));
+  Bytes f = cobs(packet);
+  f.push_back(0x00);
+  return f;
+}
+
 Bytes sample_frame(std::uint16_t seq, std::uint32_t t = 1000, std::uint8_t channels = 3) {
   SampleFrame s;
   s.board_time_us = t;
@@ -89,13 +100,7 @@ TEST(BoardWire, CobsRoundTripsEveryLengthAndRefusesMalformedInput) {
 TEST(BoardWire, ASetpointFrameIsExactlyTheDocumentedBytes) {
   // docs/board-protocol.md, "Example": setpoint 0x0123 counts, sequence 5.
   // packet: 01 20 05 00 23 01 | CRC over those 6 bytes, little-endian.
-  const Bytes packet = {0x01, 0x20, 0x05, 0x00, 0x23, 0x01};
-  const std::uint16_t crc = pamctl_wire_crc16(packet.data(), packet.size());
-  Bytes with_crc = packet;
-  with_crc.push_back(static_cast<std::uint8_t>(crc & 0xFF));
-  with_crc.push_back(static_cast<std::uint8_t>(crc >> 8));
-  Bytes expected = cobs(with_crc);
-  expected.push_back(0x00);
+  const Bytes expected = frame_by_hand({0x01, 0x20, 0x05, 0x00, 0x23, 0x01});
   std::uint8_t frame[kMaxFrameBytes];
   const std::size_t n = encode_setpoint(5, 0x0123, frame);
   EXPECT_EQ(Bytes(frame, frame + n), expected);
@@ -218,24 +223,12 @@ TEST(FrameDecoder, TruncatedForeignAndOverlongFramesAreDroppedAndCounted) {
   cut.push_back(0);
   EXPECT_TRUE(decode(d, cut).empty());
   // Another version: a valid CRC over version 2.
-  Bytes v2 = {0x02, PAMCTL_WIRE_SETPOINT, 0x07, 0x00, 0x10, 0x00};
-  const std::uint16_t crc = pamctl_wire_crc16(v2.data(), v2.size());
-  v2.push_back(crc & 0xFF);
-  v2.push_back(crc >> 8);
-  Bytes v2f = cobs(v2);
-  v2f.push_back(0);
-  EXPECT_TRUE(decode(d, v2f).empty());
+  EXPECT_TRUE(
+      decode(d, frame_by_hand({0x02, PAMCTL_WIRE_SETPOINT, 0x07, 0x00, 0x10, 0x00})).empty());
   // An unknown type and a wrong payload length, both with a valid CRC.
   for (const Bytes& bad : {Bytes{0x01, 0x7E, 0x08, 0x00, 0x10, 0x00},
-                           Bytes{0x01, PAMCTL_WIRE_SETPOINT, 0x09, 0x00, 0x10, 0x00, 0x00}}) {
-    Bytes p = bad;
-    const std::uint16_t c = pamctl_wire_crc16(p.data(), p.size());
-    p.push_back(c & 0xFF);
-    p.push_back(c >> 8);
-    Bytes f = cobs(p);
-    f.push_back(0);
-    EXPECT_TRUE(decode(d, f).empty());
-  }
+                           Bytes{0x01, PAMCTL_WIRE_SETPOINT, 0x09, 0x00, 0x10, 0x00, 0x00}})
+    EXPECT_TRUE(decode(d, frame_by_hand(bad)).empty());
   // A lost delimiter: 300 bytes without a 0x00.
   Bytes noise(300, 0x41);
   noise.push_back(0);

@@ -324,11 +324,13 @@ void setup_node(CLI::App& app) {
     if (control->count("--reference") > 0) check_reference_option("--reference", reference_spec);
     if (estimator_spec != "truth") check_input_file("--estimator", estimator_spec);
     if (control->count("--plant") > 0) check_input_file("--plant", plant_path);
-    if (control->count("--log") > 0) {  // an output never replaces an input
-      std::vector<NamedPath> inputs = {{"--plant", plant_path}, reference_input(reference_spec)};
-      if (estimator_spec != "truth") inputs.push_back({"--estimator", estimator_spec});
+    // The files the node reads: for check_outputs() and the log's provenance.
+    std::vector<NamedPath> inputs;
+    if (estimator_spec != "truth") inputs.push_back({"--estimator", estimator_spec});
+    inputs.push_back({"--plant", plant_path});
+    inputs.push_back(reference_input(reference_spec));
+    if (control->count("--log") > 0)  // an output never replaces an input
       check_outputs({{"--log", log_path}}, inputs);
-    }
 
     std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
                                                ? std::make_unique<TruthEstimator>()
@@ -352,14 +354,7 @@ void setup_node(CLI::App& app) {
       rs.seed = reference_seed;
       reference = make_reference(reference_spec, rs);
     }
-    {
-      std::vector<ProvenanceInput> inputs;
-      if (estimator_spec != "truth") inputs.push_back(describe_input(estimator_spec, "model"));
-      if (!plant_path.empty()) inputs.push_back(describe_input(plant_path, "plant"));
-      if (reference && reference->kind() == "csv")
-        inputs.push_back(describe_input(reference_spec, "reference"));
-      set_provenance_metadata(settings.log_metadata, provenance(std::move(inputs)));
-    }
+    set_provenance_metadata(settings.log_metadata, provenance(describe_inputs(inputs)));
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(ctl_common.realtime_priority);

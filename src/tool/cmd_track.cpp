@@ -124,22 +124,14 @@ double mpc_grid_step_s(const char* option, double rate_hz, double requested_s) {
 
 namespace {
 
-// The files `track` reads: a model, a plant file, a reference CSV (not the built-in names).
+// The files `track` reads: a model, a plant file, a reference CSV (not the built-in names);
+// for check_outputs() and the log's provenance.
 std::vector<NamedPath> track_input_paths(const TrackArgs& a) {
   std::vector<NamedPath> in;
   if (a.estimator != "truth") in.push_back({"--estimator", a.estimator});
   in.push_back({"--plant", a.plant});
   in.push_back(reference_input(a.reference));
   return in;
-}
-
-// The files a run reads, for the log's provenance: the model, the plant, a reference CSV.
-std::vector<ProvenanceInput> track_inputs(const TrackArgs& a, bool reference_is_file) {
-  std::vector<ProvenanceInput> inputs;
-  if (a.estimator != "truth") inputs.push_back(describe_input(a.estimator, "model"));
-  if (!a.plant.empty()) inputs.push_back(describe_input(a.plant, "plant"));
-  if (reference_is_file) inputs.push_back(describe_input(a.reference, "reference"));
-  return inputs;
 }
 
 // A plant file records the pressures and loads it was identified on (fit.pressure_range_kpa,
@@ -261,7 +253,7 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
   if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
-  set_provenance_metadata(log.metadata, provenance(track_inputs(a, reference->kind() == "csv")));
+  set_provenance_metadata(log.metadata, provenance(describe_inputs(track_input_paths(a))));
   // Stopped: an earlier log at --out stays; the partial one goes beside it.
   const std::string log_path = stopped ? interrupted_output(a.out) : a.out;
   write_rig_log(log_path, log);

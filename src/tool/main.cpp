@@ -125,6 +125,25 @@ NamedPath reference_input(const std::string& spec) {
   return {"--reference", spec};
 }
 
+std::vector<ProvenanceInput> describe_inputs(const std::vector<NamedPath>& inputs) {
+  static const std::pair<const char*, const char*> kRoles[] = {{"--estimator", "model"},
+                                                               {"--model", "model"},
+                                                               {"--plant", "plant"},
+                                                               {"--reference", "reference"},
+                                                               {"--regulator-from", "regulator"},
+                                                               {"--init", "init"},
+                                                               {"--data", "data"}};
+  std::vector<ProvenanceInput> out;
+  for (const NamedPath& in : inputs) {
+    if (in.path.empty()) continue;
+    const char* role = "input";
+    for (const auto& [option, r] : kRoles)
+      if (in.option == option) role = r;
+    out.push_back(describe_input(in.path, role));
+  }
+  return out;
+}
+
 bool register_command(const char* name, SetupFn setup) {
   registry().emplace_back(name, setup);
   return true;

@@ -166,6 +166,12 @@ std::string explain_unexpected_arguments(const CLI::App& app, const std::string&
 /// "--epochs: expected a whole number, found 'abc' (see pamctl train --help)".
 std::string explain_conversion_error(const CLI::App& app, const std::string& message);
 
+/// The provenance records of a command's input files, from the list it gives check_outputs()
+/// (empty paths skipped). The role follows the option: --estimator and --model "model",
+/// --plant "plant", --reference "reference", --regulator-from "regulator", --init "init",
+/// --data "data".
+std::vector<ProvenanceInput> describe_inputs(const std::vector<NamedPath>& inputs);
+
 /// Graceful stop on SIGINT / SIGTERM for one long-running command (`train`, `track`, the
 /// nodes). While an instance lives, the first of the given signals only raises a flag that the
 /// command polls to finish its current step and write its output; it also puts every watched

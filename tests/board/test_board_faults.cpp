@@ -73,6 +73,10 @@ TEST(BoardFaults, ABoardResetMidRunIsReportedAndTheBoardIsConfiguredAgain) {
   config.rate_hz = 50;  // not the firmware's default: a reset board must be told again
   board::BoardPlant plant(board.device(), config);
   EXPECT_TRUE(step_until(plant, true).ok);
+  // Running first: samples after its boot sample (a board reset before it ever ran is just its
+  // power-up, and the plant does not call it a restart).
+  for (int k = 0; k < 100 && plant.status().samples < 5; ++k) (void)plant.step(50.0, 0.02);
+  ASSERT_GE(plant.status().samples, 5u);
   board.with_board([](BoardSim& b) { b.reset(); });
   bool reported = false;
   for (int k = 0; k < 100 && !reported; ++k) {

@@ -9,7 +9,7 @@ PACKAGES=(
   clang clang-format libclang-rt-14-dev
   libeigen3-dev nlohmann-json3-dev libcli11-dev
   coinor-libipopt-dev
-  libfastrtps-dev libfastcdr-dev fastddsgen
+  libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-dev python3-numpy python3-matplotlib python3-pytest python3-pybind11 pybind11-dev
   gcc-avr avr-libc simavr libsimavr-dev libelf-dev

@@ -52,3 +52,37 @@ endif()
 
 # Sensor faults at the control node and its log (issue 7).
 pamctl_add_test(test_node_faults SOURCES test_node_faults.cpp LIBS pamctl_transport pamctl_core)
+
+# Interoperability with another DDS implementation: a C program on Eclipse Cyclone DDS whose
+# types idlc generates from the installed IDL (and from the same file rewritten to the ROS 2
+# type names, ros2_idl.cmake), no pamctl code. Built when Cyclone DDS is found (Debian:
+# cyclonedds-dev cyclonedds-tools, which scripts/install-deps.sh installs, so CI runs it).
+find_package(CycloneDDS QUIET)
+if(TARGET pamctl_transport_fastdds AND TARGET CycloneDDS::ddsc AND COMMAND idlc_generate)
+  enable_language(C)
+  set(_ros2_idl ${CMAKE_CURRENT_BINARY_DIR}/pamctl_msgs_dds_.idl)
+  add_custom_command(OUTPUT ${_ros2_idl}
+    COMMAND ${CMAKE_COMMAND} -DIN=${PAMCTL_MSGS_IDL} -DOUT=${_ros2_idl}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/ros2_idl.cmake
+    DEPENDS ${PAMCTL_MSGS_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/ros2_idl.cmake
+    COMMENT "pamctl_msgs.idl with ROS 2 type names (Cyclone interoperability test)")
+  # final: XCDR1 with no headers, the layout of pamctl's own type support (and idlc's default).
+  idlc_generate(TARGET pamctl_msgs_cyclone FILES ${PAMCTL_MSGS_IDL} DEFAULT_EXTENSIBILITY final)
+  idlc_generate(TARGET pamctl_msgs_cyclone_ros2 FILES ${_ros2_idl} DEFAULT_EXTENSIBILITY final)
+  foreach(_naming native ros2)
+    set(_peer cyclone_peer_${_naming})
+    add_executable(${_peer} cyclone_peer.c)
+    if(_naming STREQUAL "ros2")
+      target_link_libraries(${_peer} PRIVATE pamctl_msgs_cyclone_ros2 CycloneDDS::ddsc m)
+      target_compile_definitions(${_peer} PRIVATE PAMCTL_PEER_ROS2)
+    else()
+      target_link_libraries(${_peer} PRIVATE pamctl_msgs_cyclone CycloneDDS::ddsc m)
+    endif()
+    set_target_properties(${_peer} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                                              C_EXTENSIONS OFF)
+    pamctl_configure_target(${_peer})
+  endforeach()
+else()
+  message(STATUS "pamctl: Cyclone DDS interoperability test skipped (needs the Fast DDS "
+                 "transport and Cyclone DDS: cyclonedds-dev cyclonedds-tools)")
+endif()

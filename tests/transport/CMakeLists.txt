@@ -82,6 +82,13 @@ if(TARGET pamctl_transport_fastdds AND TARGET CycloneDDS::ddsc AND COMMAND idlc_
                                               C_EXTENSIONS OFF)
     pamctl_configure_target(${_peer})
   endforeach()
+
+  pamctl_add_test(test_cyclone_interop SOURCES test_cyclone_interop.cpp
+                  LIBS pamctl_transport_fastdds)
+  target_compile_definitions(test_cyclone_interop PRIVATE
+    PAMCTL_CYCLONE_PEER_NATIVE="$<TARGET_FILE:cyclone_peer_native>"
+    PAMCTL_CYCLONE_PEER_ROS2="$<TARGET_FILE:cyclone_peer_ros2>")
+  add_dependencies(test_cyclone_interop cyclone_peer_native cyclone_peer_ros2 pamctl_tool)
 else()
   message(STATUS "pamctl: Cyclone DDS interoperability test skipped (needs the Fast DDS "
                  "transport and Cyclone DDS: cyclonedds-dev cyclonedds-tools)")

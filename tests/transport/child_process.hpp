@@ -101,6 +101,18 @@ class ChildProcess {
     return found;
   }
 
+  // Waits until `n` lines containing `needle` have arrived; true if they did within `timeout`.
+  bool wait_lines(const std::string& needle, std::size_t n, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    auto enough = [&] {
+      std::size_t count = 0;
+      for (const auto& l : lines_) count += l.text.find(needle) != std::string::npos;
+      return count >= n;
+    };
+    cv_.wait_for(lock, timeout, [&] { return enough() || eof_; });
+    return enough();
+  }
+
   std::string output() {
     std::lock_guard<std::mutex> lock(mutex_);
     std::string all;

@@ -170,7 +170,10 @@ TEST_P(CycloneInterop, CyclonePeerReadsTheRigAndCommandsIt) {
     }
   }
   EXPECT_GT(max_kpa, 100.0) << "the rig did not apply Cyclone's 150 kPa\n" << rig.output();
-  EXPECT_TRUE(cyclone.wait_line("status state=2 message=rig rig1: pressure commands arriving", 5s))
+  // Reliable, transient local, but by hand once in 3 runs it came 3 s after the first sample:
+  // Fast DDS 2.x's heartbeat period, i.e. a repair (the first send presumably went out before
+  // Cyclone knew the writer).
+  EXPECT_TRUE(cyclone.wait_line("status state=2 message=rig rig1: pressure commands arriving", 10s))
       << "the rig's NodeStatus (reliable, transient local) did not reach Cyclone\n"
       << cyclone.output();
 
@@ -235,7 +238,9 @@ TEST_P(CycloneInterop, ControlNodeFollowsACycloneReference) {
   // least 10 are seen on all three topics.
   for (const char* topic : {"sensor seq=", "estimate seq=", "command seq="})
     EXPECT_TRUE(cyclone.wait_lines(topic, 15, 10s)) << topic << "\n" << cyclone.output();
-  EXPECT_TRUE(cyclone.wait_line("status state=6 message=control rig1: sensor samples arriving", 5s))
+  // Up to a heartbeat period late, as above.
+  EXPECT_TRUE(
+      cyclone.wait_line("status state=6 message=control rig1: sensor samples arriving", 10s))
       << cyclone.output();
 
   control.signal(SIGINT);

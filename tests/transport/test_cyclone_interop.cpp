@@ -177,14 +177,15 @@ TEST_P(CycloneInterop, CyclonePeerReadsTheRigAndCommandsIt) {
       << "the rig's NodeStatus (reliable, transient local) did not reach Cyclone\n"
       << cyclone.output();
 
+  // Cyclone's deadline and liveliness kept the rig running while the peer commanded, and it
+  // vents when the commands stop (from SIGINT on: the peer's exit comes later, the more so in
+  // a sanitizer build).
+  EXPECT_FALSE(rig.wait_line("rig: rig_vented", 0ms)) << rig.output();
+  const auto stop = ChildProcess::Clock::now();
   cyclone.signal(SIGINT);
   ASSERT_EQ(cyclone.wait_exit(10s), 0) << cyclone.output();
-  const auto peer_gone = ChildProcess::Clock::now();
   const auto s = summary(cyclone);
-  // Cyclone's deadline and liveliness kept the rig running until the peer left, and it vents
-  // when the commands stop.
-  EXPECT_FALSE(rig.wait_line("rig: rig_vented", 0ms)) << rig.output();
-  EXPECT_TRUE(rig.wait_line("rig: rig_vented", 5s, peer_gone)) << rig.output();
+  EXPECT_TRUE(rig.wait_line("rig: rig_vented", 5s, stop)) << rig.output();
 
   // Every sample both saw: the same values, bit for bit.
   const auto theirs = peer_sensors(cyclone.output());

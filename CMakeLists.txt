@@ -37,7 +37,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
-add_subdirectory(src)
+add_subdirectory(src/core)
+add_subdirectory(src/sim)
+add_subdirectory(src/board)
 add_subdirectory(estimators)
 add_subdirectory(controllers)
 add_subdirectory(src/transport)
@@ -45,7 +47,8 @@ add_subdirectory(src/tool)
 
 add_library(pamctl INTERFACE)
 add_library(pamctl::pamctl ALIAS pamctl)
-target_link_libraries(pamctl INTERFACE pamctl_core pamctl_estimators pamctl_controllers pamctl_transport)
+target_link_libraries(pamctl INTERFACE pamctl_core pamctl_sim pamctl_board pamctl_estimators
+                                       pamctl_controllers pamctl_transport)
 set_target_properties(pamctl PROPERTIES EXPORT_NAME pamctl)
 install(TARGETS pamctl EXPORT pamctlTargets)
 

@@ -39,3 +39,20 @@ function(pamctl_add_library name export_name)
           RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
+
+# pamctl_install_headers(<target> [DIRECTORY <subdir>] [FILES <file>...]): installs the public
+# headers a component owns: include/pamctl/<subdir>/ whole and the named files directly in
+# include/pamctl/. Each component installs only its own headers.
+function(pamctl_install_headers target)
+  cmake_parse_arguments(ARG "" "DIRECTORY" "FILES" ${ARGN})
+  set(_inc ${PROJECT_SOURCE_DIR}/include/pamctl)
+  if(ARG_DIRECTORY)
+    install(DIRECTORY ${_inc}/${ARG_DIRECTORY} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pamctl)
+  endif()
+  foreach(f ${ARG_FILES})
+    if(NOT EXISTS ${_inc}/${f})
+      message(FATAL_ERROR "pamctl_install_headers(${target}): no header include/pamctl/${f}")
+    endif()
+    install(FILES ${_inc}/${f} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pamctl)
+  endforeach()
+endfunction()

@@ -18,8 +18,8 @@
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/protocols.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace {
 

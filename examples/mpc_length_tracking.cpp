@@ -12,7 +12,7 @@
 #include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 int main(int argc, char** argv) {
   const std::string model = argc > 1 ? argv[1] : "truth";

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The rig as controllers and transports see it: a plant that takes a pressure command and
-/// returns what the sensors measured. The simulator (pamctl/simulator.hpp) and hardware
+/// returns what the sensors measured. The simulator (pamctl/sim/simulator.hpp) and hardware
 /// drivers implement it; Python subclasses can too.
 
 #include <cstdint>

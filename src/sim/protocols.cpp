@@ -1,4 +1,4 @@
-#include <pamctl/protocols.hpp>
+#include <pamctl/sim/protocols.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -28,10 +28,10 @@
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/simulator.hpp>
-#include <pamctl/transport.hpp>
+#include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/fastdds.hpp>
 #include <pamctl/transport/nodes.hpp>
+#include <pamctl/transport/transport.hpp>
 #endif
 
 namespace pamctl::tool {

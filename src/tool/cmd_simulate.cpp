@@ -4,8 +4,8 @@
 #include <memory>
 #include <string>
 
-#include <pamctl/protocols.hpp>
 #include <pamctl/rig_log.hpp>
+#include <pamctl/sim/protocols.hpp>
 
 #include "tool.hpp"
 

@@ -28,7 +28,7 @@
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/rig_log.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 #include "tool.hpp"
 

@@ -10,6 +10,8 @@ pamctl_add_library(pamctl_transport transport SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/nodes.cpp)
 target_link_libraries(pamctl_transport PUBLIC pamctl_core pamctl_estimators pamctl_controllers
                                        PRIVATE Threads::Threads)
+# include/pamctl/transport/, and transport.hpp's old path (before 0.2), which forwards to it.
+pamctl_install_headers(pamctl_transport DIRECTORY transport FILES transport.hpp)
 
 # The wire contract, installed for other DDS programs (fastddsgen, ROS 2 users).
 set(PAMCTL_MSGS_IDL ${CMAKE_CURRENT_SOURCE_DIR}/idl/pamctl_msgs.idl CACHE INTERNAL "")

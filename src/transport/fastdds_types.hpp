@@ -9,7 +9,7 @@
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
-#include <pamctl/transport.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pamctl::transport::detail {
 

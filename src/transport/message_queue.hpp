@@ -9,7 +9,7 @@
 #include <mutex>
 #include <vector>
 
-#include <pamctl/transport.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pamctl::transport::detail {
 

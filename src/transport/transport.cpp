@@ -1,4 +1,4 @@
-#include <pamctl/transport.hpp>
+#include <pamctl/transport/transport.hpp>
 
 #include <algorithm>
 #include <chrono>

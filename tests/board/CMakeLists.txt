@@ -6,7 +6,7 @@ target_include_directories(pamctl_wire_c PRIVATE ${PROJECT_SOURCE_DIR}/include)
 set_target_properties(pamctl_wire_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                                                C_EXTENSIONS OFF)
 target_compile_options(pamctl_wire_c PRIVATE -Wall -Wextra -Wpedantic -Werror)
-pamctl_add_test(test_board_protocol SOURCES test_protocol.cpp LIBS pamctl_core pamctl_wire_c)
+pamctl_add_test(test_board_protocol SOURCES test_protocol.cpp LIBS pamctl_board pamctl_wire_c)
 
 # The firmware (examples/firmware) in the AVR simulator: needs the firmware built (gcc-avr)
 # and simavr (Debian: simavr libsimavr-dev libelf-dev).
@@ -21,26 +21,26 @@ elseif(NOT SIMAVR_FOUND)
                  "libsimavr-dev libelf-dev)")
 else()
   pamctl_add_test(test_firmware_sim SOURCES test_firmware_sim.cpp board_sim.cpp
-                  LIBS pamctl_core PkgConfig::SIMAVR)
+                  LIBS pamctl_board pamctl_sim PkgConfig::SIMAVR)
   add_dependencies(test_firmware_sim pamctl_firmware)
   target_compile_definitions(test_firmware_sim PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
   # The PC side (BoardPlant) on a pty, the firmware behind it in real time.
   pamctl_add_test(test_serial_bridge SOURCES test_serial_bridge.cpp board_sim.cpp
-                  LIBS pamctl_core PkgConfig::SIMAVR)
+                  LIBS pamctl_board pamctl_sim PkgConfig::SIMAVR)
   add_dependencies(test_serial_bridge pamctl_firmware)
   target_compile_definitions(test_serial_bridge PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
   # Hardware faults: silence, a vanished device, a CRC storm, a reset; and the rig node's state.
   pamctl_add_test(test_board_faults SOURCES test_board_faults.cpp board_sim.cpp
-                  LIBS pamctl_transport pamctl_core PkgConfig::SIMAVR)
+                  LIBS pamctl_transport pamctl_board pamctl_sim PkgConfig::SIMAVR)
   add_dependencies(test_board_faults pamctl_firmware)
   target_compile_definitions(test_board_faults PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
   # The whole chain as processes: control node, DDS, rig node on the serial line, firmware.
   if(TARGET pamctl_transport_fastdds)
     pamctl_add_test(test_serial_node SOURCES test_serial_node.cpp board_sim.cpp
-                    LIBS pamctl_core PkgConfig::SIMAVR)
+                    LIBS pamctl_board pamctl_sim PkgConfig::SIMAVR)
     add_dependencies(test_serial_node pamctl_firmware pamctl_tool)
     target_compile_definitions(test_serial_node PRIVATE
       PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")

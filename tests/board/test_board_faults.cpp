@@ -12,9 +12,9 @@
 #include <thread>
 
 #include <pamctl/board/board_plant.hpp>
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/in_process.hpp>
 #include <pamctl/transport/nodes.hpp>
+#include <pamctl/transport/transport.hpp>
 
 #include "board_sim.hpp"
 

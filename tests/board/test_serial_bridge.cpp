@@ -12,7 +12,7 @@
 
 #include <pamctl/board/board_plant.hpp>
 #include <pamctl/error.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 #include "board_sim.hpp"
 #include "wired_rig.hpp"

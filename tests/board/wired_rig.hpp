@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <mutex>
 
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 #include "board_sim.hpp"
 

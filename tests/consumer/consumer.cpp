@@ -1,4 +1,6 @@
-// Uses the installed package: core types, the rig-log round trip and an estimator.
+// Uses the installed package: core types, the rig-log round trip and an estimator. Built with
+// the compiler's default -march (not the library's -march=native): Eigen objects that cross the
+// boundary must agree on their heap alignment (EIGEN_MAX_ALIGN_BYTES, published by pamctl::core).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -19,9 +21,15 @@ int main() {
   }
   pamctl::write_rig_log("consumer.csv", d);
   const pamctl::Dataset back = pamctl::read_rig_log("consumer.csv");
+  // Allocated by the library, freed here (a mismatch of alignment aborts in free()).
+  double column_sum = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::MatrixXd m = back.matrix({"pressure_kpa", "length_mm"});
+    column_sum = m.col(0).sum();
+  }
   pamctl::TruthEstimator truth;
   const pamctl::Estimate e = truth.update(back.sample(9));
-  if (back.rows() != 10 || e.status != pamctl::Status::kOk ||
+  if (back.rows() != 10 || std::abs(column_sum - 450.0) > 1e-9 || e.status != pamctl::Status::kOk ||
       std::abs(e.length_mm - 95.5) > 1e-12) {
     std::fprintf(stderr, "consumer: unexpected result\n");
     return EXIT_FAILURE;

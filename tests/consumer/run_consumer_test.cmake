@@ -13,6 +13,35 @@ file(REMOVE_RECURSE ${PREFIX} ${CONSUMER_BINARY_DIR})
 file(MAKE_DIRECTORY ${CONSUMER_BINARY_DIR})
 run(${CMAKE_COMMAND} --install ${PAMCTL_BINARY_DIR} --prefix ${PREFIX})
 
+# Each component installs its own public headers, once, and together they install all of them:
+# the installed include/pamctl/ is the union of the source trees' include/pamctl/, and no file
+# is in the install manifest twice (two components claiming one header).
+set(source_headers "")
+foreach(root include estimators/include controllers/include)
+  file(GLOB_RECURSE hs RELATIVE ${PAMCTL_SOURCE_DIR}/${root} ${PAMCTL_SOURCE_DIR}/${root}/pamctl/*)
+  list(APPEND source_headers ${hs})
+endforeach()
+file(GLOB_RECURSE installed_headers RELATIVE ${PREFIX}/include ${PREFIX}/include/pamctl/*)
+list(SORT source_headers)
+list(SORT installed_headers)
+if(NOT source_headers STREQUAL installed_headers)
+  set(missing ${source_headers})
+  list(REMOVE_ITEM missing ${installed_headers})
+  set(extra ${installed_headers})
+  list(REMOVE_ITEM extra ${source_headers})
+  message(FATAL_ERROR "installed headers differ from the source trees: not installed: "
+                      "[${missing}]; installed but not in a source tree: [${extra}]")
+endif()
+file(STRINGS ${PAMCTL_BINARY_DIR}/install_manifest.txt manifest)
+set(unique ${manifest})
+list(REMOVE_DUPLICATES unique)
+list(LENGTH manifest n_all)
+list(LENGTH unique n_unique)
+if(NOT n_all EQUAL n_unique)
+  message(FATAL_ERROR "a file is installed twice (two components own it): see "
+                      "${PAMCTL_BINARY_DIR}/install_manifest.txt")
+endif()
+
 # Extract the first ```cpp block of the README into the consumer's build folder.
 file(READ ${README} readme)
 string(FIND "${readme}" "```cpp\n" start)

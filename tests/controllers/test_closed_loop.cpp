@@ -11,7 +11,7 @@
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/rig_log.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl {
 namespace {

@@ -12,8 +12,8 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/dataset.hpp>
 #include <pamctl/error.hpp>
-#include <pamctl/protocols.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl {
 namespace {

@@ -2,7 +2,7 @@ pamctl_add_test(test_estimators
   SOURCES test_estimator_suite.cpp test_linear.cpp test_neural.cpp test_sensor_checks.cpp
           test_sample_rate.cpp test_fine_tune.cpp
           alloc_counter.cpp
-  LIBS pamctl_estimators nlohmann_json::nlohmann_json)
+  LIBS pamctl_estimators pamctl_sim nlohmann_json::nlohmann_json)
 pamctl_add_test(test_tool_estimators
   SOURCES test_tool_estimators.cpp
   LIBS pamctl_estimators nlohmann_json::nlohmann_json)

@@ -19,8 +19,8 @@
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/protocols.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl::test {
 namespace {

@@ -5,7 +5,7 @@
 #   driver, built with -fsanitize=fuzzer on top of PAMCTL_SANITIZE.
 add_library(pamctl_fuzz_targets STATIC targets.cpp)
 # A target for another loader adds its library here (e.g. pamctl::estimators for model files).
-target_link_libraries(pamctl_fuzz_targets PUBLIC pamctl::core pamctl::estimators
+target_link_libraries(pamctl_fuzz_targets PUBLIC pamctl::core pamctl::board pamctl::estimators
                                                  pamctl::controllers)
 pamctl_configure_target(pamctl_fuzz_targets)
 

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include <pamctl/protocols.hpp>
+#include <pamctl/sim/protocols.hpp>
 
 namespace pamctl {
 namespace {

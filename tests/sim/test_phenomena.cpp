@@ -6,8 +6,8 @@
 #include <utility>
 #include <vector>
 
-#include <pamctl/protocols.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl {
 namespace {

@@ -6,7 +6,7 @@
 #include <set>
 
 #include <pamctl/error.hpp>
-#include <pamctl/protocols.hpp>
+#include <pamctl/sim/protocols.hpp>
 
 namespace pamctl {
 namespace {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include <pamctl/error.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl {
 namespace {

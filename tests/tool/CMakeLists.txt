@@ -5,11 +5,11 @@ add_dependencies(test_tool_bad_input pamctl_tool)
 
 # Every settings struct's validate() on out-of-range and contradictory values.
 pamctl_add_test(test_options_errors SOURCES test_options_errors.cpp
-                LIBS pamctl_controllers pamctl_estimators pamctl_transport pamctl_core)
+                LIBS pamctl_controllers pamctl_estimators pamctl_transport pamctl_sim)
 
 # Sensor faults and controller failures in the closed loop, with a real estimator.
 pamctl_add_test(test_runtime_faults SOURCES test_runtime_faults.cpp
-                LIBS pamctl_controllers pamctl_estimators pamctl_core)
+                LIBS pamctl_controllers pamctl_estimators pamctl_sim)
 
 # SIGINT/SIGTERM at any moment for `pamctl track` and `pamctl node` (spawns the tool).
 pamctl_add_test(test_signals SOURCES test_signals.cpp LIBS pamctl_core)
@@ -20,7 +20,7 @@ endif()
 
 # `pamctl track` with a trained model whose sensor checks trip (range, frozen) and their options.
 pamctl_add_test(test_track_checks SOURCES test_track_checks.cpp
-                LIBS pamctl_estimators pamctl_core nlohmann_json::nlohmann_json)
+                LIBS pamctl_estimators pamctl_sim nlohmann_json::nlohmann_json)
 add_dependencies(test_track_checks pamctl_tool)
 
 # Data safety: outputs that are inputs, special files, symlinks, hard links, `-`, missing folders

@@ -16,9 +16,9 @@
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/simulator.hpp>
-#include <pamctl/transport.hpp>
+#include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/nodes.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pamctl {
 namespace {

@@ -21,9 +21,9 @@
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/protocols.hpp>
 #include <pamctl/rig_log.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl {
 namespace {

@@ -11,8 +11,8 @@
 #include <string>
 
 #include <pamctl/estimators/training.hpp>
-#include <pamctl/protocols.hpp>
 #include <pamctl/rig_log.hpp>
+#include <pamctl/sim/protocols.hpp>
 
 #include "tool_runner.hpp"
 

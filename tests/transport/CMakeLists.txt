@@ -2,7 +2,7 @@
 # participants in separate processes over 127.0.0.1 (loopback profile), each on its own domain
 # id so that parallel ctest runs do not cross-talk.
 pamctl_add_test(test_transport_core SOURCES test_transport_core.cpp LIBS pamctl_transport)
-pamctl_add_test(test_nodes SOURCES test_nodes.cpp LIBS pamctl_transport)
+pamctl_add_test(test_nodes SOURCES test_nodes.cpp LIBS pamctl_transport pamctl_sim)
 
 if(TARGET pamctl_transport_fastdds)
   add_executable(transport_peer transport_peer.cpp)
@@ -46,7 +46,7 @@ endif()
 
 if(TARGET pamctl_transport_fastdds)
   pamctl_add_test(test_tracking_fastdds SOURCES test_tracking_fastdds.cpp
-                  LIBS pamctl_controllers pamctl_estimators pamctl_core)
+                  LIBS pamctl_controllers pamctl_estimators pamctl_sim)
   add_dependencies(test_tracking_fastdds pamctl_tool)
 endif()
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <thread>
 
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/transport.hpp>
 
 #include "child_process.hpp"
 

@@ -11,9 +11,9 @@
 #include <string>
 
 #include <pamctl/rig_log.hpp>
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/in_process.hpp>
 #include <pamctl/transport/nodes.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pt = pamctl::transport;
 

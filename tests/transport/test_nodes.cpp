@@ -13,10 +13,10 @@
 
 #include <pamctl/error.hpp>
 #include <pamctl/rig_log.hpp>
-#include <pamctl/simulator.hpp>
-#include <pamctl/transport.hpp>
+#include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/in_process.hpp>
 #include <pamctl/transport/nodes.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pt = pamctl::transport;
 

@@ -11,8 +11,8 @@
 #include <thread>
 
 #include <pamctl/file_io.hpp>
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/transport.hpp>
 
 #include "child_process.hpp"
 

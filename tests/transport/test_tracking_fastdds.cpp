@@ -21,7 +21,7 @@
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/file_io.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 #include "child_process.hpp"
 

@@ -7,8 +7,8 @@
 #include <thread>
 
 #include <pamctl/error.hpp>
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/in_process.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pt = pamctl::transport;
 using namespace std::chrono_literals;

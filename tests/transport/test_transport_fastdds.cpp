@@ -9,8 +9,8 @@
 #include <cstring>
 #include <thread>
 
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/transport.hpp>
 
 #include "child_process.hpp"
 

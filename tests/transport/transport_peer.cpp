@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string>
 
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace {
 volatile std::sig_atomic_t g_stop = 0;

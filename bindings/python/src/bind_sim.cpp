@@ -1,8 +1,8 @@
 // The rig simulator (a Plant) with its parameter structs, and the paper's protocols and data
 // sets. simulate_set() runs with the GIL released.
 #include <pamctl/error.hpp>
-#include <pamctl/protocols.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 #include <initializer_list>
 #include <optional>
@@ -52,7 +52,7 @@ void bind_sim(py::module_& m) {
     py::class_<RegulatorParams> c(
         m, "RegulatorParams",
         "E/P regulator and pneumatic line: dead time, first-order lag, rate limit. Units in the "
-        "field names; ranges: pamctl/simulator.hpp.");
+        "field names; ranges: pamctl/sim/simulator.hpp.");
     c.def(py::init<>());
     c.def_readwrite("dead_time_s", &RegulatorParams::dead_time_s);
     c.def_readwrite("fill_time_constant_s", &RegulatorParams::fill_time_constant_s);
@@ -66,7 +66,7 @@ void bind_sim(py::module_& m) {
     py::class_<MuscleParams> c(
         m, "MuscleParams",
         "The McKibben muscle: contraction, load effect, braid-friction hysteresis, mechanics. "
-        "Units in the field names; ranges: pamctl/simulator.hpp.");
+        "Units in the field names; ranges: pamctl/sim/simulator.hpp.");
     c.def(py::init<>());
     c.def_readwrite("rest_length_mm", &MuscleParams::rest_length_mm);
     c.def_readwrite("max_contraction_mm", &MuscleParams::max_contraction_mm);
@@ -93,7 +93,7 @@ void bind_sim(py::module_& m) {
     py::class_<FiberParams> c(
         m, "FiberParams",
         "The optical fiber and photo detector: macrobending (Eq. 1), microbending, memory, noise. "
-        "Units in the field names; ranges: pamctl/simulator.hpp.");
+        "Units in the field names; ranges: pamctl/sim/simulator.hpp.");
     c.def(py::init<>());
     c.def_readwrite("r0_mm", &FiberParams::r0_mm);
     c.def_readwrite("l0_mm", &FiberParams::l0_mm);
@@ -143,9 +143,10 @@ void bind_sim(py::module_& m) {
                     "adc_full_scale_v"});
   }
   {
-    py::class_<SensorParams> c(m, "SensorParams",
-                               "Noise and resolution of the pressure sensor, laser and force "
-                               "gauge. Units in the field names; ranges: pamctl/simulator.hpp.");
+    py::class_<SensorParams> c(
+        m, "SensorParams",
+        "Noise and resolution of the pressure sensor, laser and force "
+        "gauge. Units in the field names; ranges: pamctl/sim/simulator.hpp.");
     c.def(py::init<>());
     c.def_readwrite("pressure_noise_kpa", &SensorParams::pressure_noise_kpa);
     c.def_readwrite("pressure_resolution_kpa", &SensorParams::pressure_resolution_kpa);

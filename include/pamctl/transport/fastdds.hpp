@@ -8,7 +8,7 @@
 #include <string>
 
 #include <pamctl/error.hpp>
-#include <pamctl/transport.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pamctl::transport {
 

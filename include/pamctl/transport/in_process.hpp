@@ -8,7 +8,7 @@
 
 #include <memory>
 
-#include <pamctl/transport.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pamctl::transport {
 

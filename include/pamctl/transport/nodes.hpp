@@ -21,7 +21,7 @@
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/plant.hpp>
-#include <pamctl/transport.hpp>
+#include <pamctl/transport/transport.hpp>
 
 namespace pamctl::transport {
 

@@ -14,7 +14,7 @@
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/reference.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace {
 

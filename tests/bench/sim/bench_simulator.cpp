@@ -11,8 +11,8 @@
 #include <array>
 #include <cmath>
 
-#include <pamctl/protocols.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace {
 

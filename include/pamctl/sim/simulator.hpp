@@ -1,0 +1,219 @@
+#pragma once
+/// @file
+/// The rig simulator: a digital twin of the paper's rig (E/P regulator, smart McKibben muscle
+/// with a braided optical fiber, pressure sensor, force gauge, laser displacement meter).
+/// Every phenomenon of the paper's Section 2.4 has its own named parameter; the equations and
+/// the calibration are documented in docs/simulator.md.
+///
+/// Usage:
+/// @code
+///   pamctl::RigSimulator sim(pamctl::SimulatorParams::paper(), /*seed=*/7);
+///   sim.set_load(1.2);
+///   for (int k = 0; k < 600; ++k) {
+///     const pamctl::Sample s = sim.step(/*command_kpa=*/150.0, /*dt_s=*/0.1);
+///     // s.pressure_kpa, s.fiber: what an estimator sees; s.length_mm: the laser truth
+///   }
+/// @endcode
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include <pamctl/plant.hpp>
+#include <pamctl/sample.hpp>
+
+namespace pamctl {
+
+/// Number of elementary hysteresis operators (play operators / Maxwell-slip elements) per
+/// hysteretic path. Fixed so that the real-time state has a fixed size.
+inline constexpr std::size_t kHysteresisElements = 3;
+
+/// E/P regulator and pneumatic line: dead time, first-order lag, rate limit.
+struct RegulatorParams {
+  double dead_time_s = 0.08;              ///< transport delay command -> valve [s], [0, 1]
+  double fill_time_constant_s = 0.30;     ///< first-order lag when filling [s], (0, 10]
+  double exhaust_time_constant_s = 0.20;  ///< first-order lag when exhausting [s], (0, 10]
+  double rate_limit_kpa_per_s = 500.0;    ///< max |dp/dt| of the muscle pressure [kPa/s], > 0
+  double max_pressure_kpa = 500.0;        ///< supply pressure: commands are clamped [kPa], > 0
+};
+
+/// The McKibben muscle: quasi-static contraction, load effect, braid-friction hysteresis,
+/// second-order mechanics.
+///
+/// Backbone length (no friction):
+///   l_bb(p, F) = rest_length_mm + F * rest_compliance_mm_per_n / (1 + p / stiffening_kpa)
+///                - max_contraction_mm * (1 - exp(-max(p - threshold_kpa, 0) / saturation_kpa))
+///                  * (1 - load_contraction_loss_per_n * F)
+/// Friction (Prandtl-Ishlinskii play operators of half-widths friction_play_mm on l_bb, with
+/// weights friction_weights) shifts the length by phi(p) * sum_i w_i d_i with
+/// phi(p) = p / (p + friction_pressure_kpa), because the braid's contact force grows with the
+/// pressure (no friction in a vented muscle). Rubber viscoelasticity: a part creep_fraction of
+/// that quasi-static length is reached only through a first-order creep of time constant
+/// creep_time_constant_s; the mechanics (natural_frequency_hz, damping_ratio) follow the result.
+struct MuscleParams {
+  double rest_length_mm = 100.0;              ///< length vented and unloaded [mm], (0, 1000]
+  double max_contraction_mm = 23.5;           ///< contraction asymptote [mm], [0, rest)
+  double threshold_kpa = 15.0;                ///< pressure before the tube starts to expand [kPa]
+  double saturation_kpa = 150.0;              ///< pressure scale of the contraction curve [kPa]
+  double load_contraction_loss_per_n = 0.03;  ///< relative contraction lost per newton [1/N]
+  double rest_compliance_mm_per_n = 0.30;     ///< elastic stretch under load, vented [mm/N]
+  double stiffening_kpa = 100.0;              ///< pressure that halves the compliance [kPa]
+  std::array<double, kHysteresisElements> friction_play_mm{1.0, 2.5, 4.5};  ///< [mm], >= 0
+  std::array<double, kHysteresisElements> friction_weights{0.3, 0.3, 0.4};  ///< [-], >= 0
+  double friction_pressure_kpa = 60.0;  ///< pressure at which friction is half developed
+  double creep_fraction = 0.30;         ///< part of the length change that creeps [-], [0, 1]
+  double creep_time_constant_s = 4.0;   ///< viscoelastic creep time constant [s], > 0
+  double natural_frequency_hz = 4.0;    ///< load-muscle mass-spring frequency [Hz], > 0
+  double damping_ratio = 0.9;           ///< well damped [-], > 0
+  /// Clamped (hold_length): the sleeve carries the load plus this stiffness times the distance
+  /// between the clamp and the muscle's unloaded length [N/mm], >= 0.
+  double held_stiffness_n_per_mm = 3.0;
+};
+
+/// The optical fiber and its photo detector: macrobending (Eq. 1), microbending from load and
+/// pressure with its own hysteresis, creep and first-cycle (Mullins-like) memory, LED drift,
+/// detector noise and ADC quantization.
+///
+/// Bend radius (Eq. 1): R = r0 / (sin(theta0) * sqrt(1 - (l / l0)^2 cos^2(theta0))).
+/// Macrobending loss [dB]: macro_gain_db * exp(-R / macro_radius_mm).
+/// Microbending loss [dB]: m = (1 - creep_fraction) * m_eq + creep_fraction * m_slow with
+///   m_eq = [load_gain_db_per_n * T / (1 + T / load_saturation_n) * (1 + load_pressure_coupling
+///          * p_h / reference_pressure_kpa) + pressure_gain_db * (p_h / reference_pressure_kpa)^
+///          pressure_exponent] * (1 - memory_softening * (1 - p_h / peak)),
+///   T the sleeve tension [N] (the load, or the force gauge when the length is held), p_h the
+///   pressure through play operators of half-widths micro_play_kpa (the fiber's own
+///   hysteresis), peak the largest p_h seen (decays towards p_h with memory_recovery_s), and
+///   m_slow relaxing towards m_eq with creep_time_constant_s.
+/// Detector: V = led_volts * (1 + drift) * 10^(-(macro + micro) / 10) + noise, quantized by an
+/// adc_bits converter over [0, adc_full_scale_v].
+struct FiberParams {
+  double r0_mm = 2.5;                     ///< Eq. 1 r0: sleeve radius at l0 [mm], > 0
+  double l0_mm = 100.0;                   ///< Eq. 1 l0: sleeve length at braiding [mm], > 0
+  double theta0_deg = 25.0;               ///< Eq. 1 theta0: braid angle at l0 [deg], (0, 90)
+  double macro_gain_db = 14.0;            ///< macrobending loss scale [dB], >= 0
+  double macro_radius_mm = 5.0;           ///< decay radius of the macrobending loss [mm], > 0
+  double load_gain_db_per_n = 0.35;       ///< microbending per newton of sleeve tension [dB/N]
+  double load_saturation_n = 10.0;        ///< tension at which that gain halves [N], > 0
+  double load_pressure_coupling = 1.0;    ///< growth of the load term at reference pressure [-]
+  double pressure_gain_db = 0.55;         ///< microbending from pressure at reference [dB], >= 0
+  double pressure_exponent = 2.0;         ///< shape of the pressure microbending [-], >= 1
+  double reference_pressure_kpa = 300.0;  ///< normalising pressure [kPa], > 0
+  std::array<double, kHysteresisElements> micro_play_kpa{8.0, 20.0, 40.0};  ///< [kPa], >= 0
+  std::array<double, kHysteresisElements> micro_weights{0.1, 0.1, 0.1};     ///< [-], sum <= 1
+  double creep_fraction = 0.4;         ///< part of the microbending that creeps [-], [0, 1]
+  double creep_time_constant_s = 4.0;  ///< creep time constant [s], > 0
+  double memory_softening = 0.10;      ///< Mullins-like softening below the past peak [-], [0,1)
+  double memory_recovery_s = 120.0;    ///< time for the past peak to fade [s], > 0
+  double led_volts = 2.6;              ///< detector output with no loss [V], > 0
+  double led_drift_fraction = 0.0005;  ///< std of the slow LED drift (relative) [-], >= 0
+  double led_drift_time_s = 300.0;     ///< correlation time of the LED drift [s], > 0
+  double detector_noise_v = 0.0006;    ///< white detector noise std [V], >= 0
+  int adc_bits = 12;                   ///< ADC resolution [bits], [1, 24]; 0 = no quantization
+  double adc_full_scale_v = 3.3;       ///< ADC full scale [V], > 0
+};
+
+/// The other sensors.
+struct SensorParams {
+  double pressure_noise_kpa = 0.2;       ///< pressure sensor white noise std [kPa], >= 0
+  double pressure_resolution_kpa = 0.1;  ///< pressure sensor quantum [kPa], >= 0 (0 = none)
+  double laser_noise_mm = 0.01;          ///< laser displacement meter noise std [mm], >= 0
+  double laser_resolution_mm = 0.01;     ///< laser quantum [mm], >= 0 (0 = none)
+  double force_noise_n = 0.005;          ///< force gauge noise std [N], >= 0
+};
+
+/// Every parameter of the rig simulator. Plain struct with defaulted members (the defaults are
+/// the paper() preset); validate() checks the ranges documented on each member.
+struct SimulatorParams {
+  RegulatorParams regulator;
+  MuscleParams muscle;
+  FiberParams fiber;
+  SensorParams sensors;
+  double internal_rate_hz = 1000.0;  ///< integration rate [Hz], [100, 100000]
+
+  /// The preset calibrated against the paper (Fig. 4-6, Table 2); see docs/simulator.md.
+  static SimulatorParams paper();
+  /// Throws ConfigError naming the field (e.g. "SimulatorParams.regulator.dead_time_s") and
+  /// the allowed range if any member is out of range or non-finite.
+  void validate() const;
+};
+
+/// The digital twin of the paper's rig, behind the Plant interface.
+///
+/// State: regulator delay line and pressure, muscle hysteresis and mechanics, fiber hysteresis,
+/// creep and memory, LED drift, noise generator. All memory is allocated in the constructor;
+/// step() is real-time safe. Deterministic: the same params, seed and calls give bit-identical
+/// samples (std::mt19937_64 with our own normal transform).
+class RigSimulator final : public Plant {
+ public:
+  /// Validates `params` (ConfigError) and resets with `seed`.
+  explicit RigSimulator(const SimulatorParams& params = SimulatorParams::paper(),
+                        std::uint64_t seed = 1);
+
+  /// Vented, at rest under the current load, released (no hold_length), virgin fiber (no
+  /// history), time 0; `seed` fixes the noise.
+  void reset(std::uint64_t seed) override;
+  /// Integrates `dt_s` at the internal rate with `command_kpa` at the regulator input and
+  /// returns the sensors at the end: time_s, pressure_kpa (measured muscle pressure, not the
+  /// command), fiber [V], load_n (force gauge), length_mm (laser), command_kpa. A non-finite
+  /// command is treated as 0 kPa (vent); dt_s <= 0 or non-finite advances nothing and only
+  /// samples the sensors; dt_s is capped at 3600 s. Real-time safe: never throws, allocates or
+  /// prints.
+  Sample step(double command_kpa, double dt_s) noexcept override;
+  /// A constant external load [N] from now on (ConfigError if negative or non-finite).
+  void set_load(double load_n) override;
+  /// A load profile over plant time.
+  void set_load_profile(const LoadProfile& profile) override;
+  /// Plant time since reset [s].
+  double time_s() const noexcept override { return time_s_; }
+  /// The parameters in use.
+  const SimulatorParams& params() const noexcept { return params_; }
+
+  /// Clamps both ends at `length_mm` (the paper's Fig. 6 experiment: length held while the
+  /// pressure changes); std::nullopt releases the muscle, which then moves from there.
+  void hold_length(std::optional<double> length_mm);
+
+  /// True (noise-free) internal values, for tests and documentation.
+  double true_pressure_kpa() const noexcept { return pressure_kpa_; }
+  double true_length_mm() const noexcept { return length_mm_; }
+  /// Noise-free fiber output before ADC [V].
+  double true_fiber_v() const noexcept;
+  /// Bend radius of Eq. 1 at length `length_mm` [mm].
+  double bend_radius_mm(double length_mm) const noexcept;
+
+ private:
+  void substep(double command_kpa, double h_s) noexcept;
+  double tension_n() const noexcept;
+  double free_length_mm(double load_n) const noexcept;
+  double micro_equilibrium_db() const noexcept;
+  double normal() noexcept;
+
+  SimulatorParams params_;
+  LoadProfile load_;
+  std::mt19937_64 rng_;
+
+  // regulator
+  std::vector<double> delay_line_;  // commands of the last dead_time at the internal rate
+  std::size_t delay_pos_ = 0;
+  double pressure_kpa_ = 0.0;
+  double last_command_kpa_ = 0.0;
+  // muscle
+  std::array<double, kHysteresisElements> friction_y_{};  // play outputs on l_bb [mm]
+  double backbone_mm_ = 0.0;
+  double static_length_mm_ = 0.0;
+  double creep_length_mm_ = 0.0;
+  double length_mm_ = 0.0;
+  double velocity_mm_s_ = 0.0;
+  std::optional<double> held_mm_;
+  // fiber
+  std::array<double, kHysteresisElements> micro_y_{};  // play outputs on pressure [kPa]
+  double micro_pressure_kpa_ = 0.0;
+  double peak_kpa_ = 0.0;
+  double micro_slow_db_ = 0.0;
+  double drift_ = 0.0;
+  double time_s_ = 0.0;
+};
+
+}  // namespace pamctl

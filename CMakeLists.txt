@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(pamctl VERSION 0.1.0 LANGUAGES CXX
+project(pamctl VERSION 0.2.0 LANGUAGES CXX
         DESCRIPTION "Closed-loop length control of smart pneumatic artificial muscles")
 
 # Options default on only when pamctl is the top-level project (as Eigen and fmt do).

@@ -36,6 +36,7 @@ endif()
 pamctl_add_test(test_provenance SOURCES test_provenance.cpp
                 LIBS pamctl_core nlohmann_json::nlohmann_json)
 add_dependencies(test_provenance pamctl_tool)
+target_compile_definitions(test_provenance PRIVATE PAMCTL_VERSION="${PROJECT_VERSION}")
 
 # Every option value checked before any work, and messages that help: names, nearest names,
 # one wording for a missing file, reference range, column typos, separators (spawns the tool).

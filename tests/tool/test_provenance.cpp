@@ -59,7 +59,7 @@ TEST_F(ProvenanceTool, SimulateRecordsTheCommandLineWordForWord) {
   ASSERT_EQ(r.code, 0) << r.err;
   const Dataset d = read_rig_log(out);
   const pamctl::Provenance prov = provenance_from_metadata(d.metadata);
-  EXPECT_EQ(prov.pamctl_version, "0.1.0");
+  EXPECT_EQ(prov.pamctl_version, PAMCTL_VERSION);  // the version of the tool that ran
   EXPECT_EQ(split_shell_words(prov.command),
             (std::vector<std::string>{"pamctl", "simulate", "--protocol", "manual", "--seed", "3",
                                       "--rate-hz", "5", "--out", out}))
@@ -83,7 +83,7 @@ TEST_F(ProvenanceTool, TrainRecordsItsDataAndInfoShowsTheModel) {
   ASSERT_EQ(r.code, 0) << r.err;
   const Json model = Json::parse(slurp(p("lin.json")));
   const Json& prov = model["provenance"];
-  EXPECT_EQ(prov["pamctl_version"], "0.1.0");
+  EXPECT_EQ(prov["pamctl_version"], PAMCTL_VERSION);
   EXPECT_EQ(prov["command"], "pamctl train --model linear --data " + p("train.csv") + " --data " +
                                  p("more.csv") + " --out " + p("lin.json"));
   ASSERT_EQ(prov["inputs"].size(), 2u);
@@ -166,7 +166,9 @@ TEST_F(ProvenanceTool, FineTuningForZeroEpochsGivesBackTheSamePredictions) {
   ASSERT_EQ(r.code, 0) << r.err;
   // The training log records its provenance too.
   const std::string tuned_log = slurp(p("tuned_log.csv"));
-  EXPECT_EQ(tuned_log.rfind("# pamctl_version=0.1.0\n# command=pamctl train --model lstm ", 0), 0u)
+  EXPECT_EQ(tuned_log.rfind(
+                "# pamctl_version=" PAMCTL_VERSION "\n# command=pamctl train --model lstm ", 0),
+            0u)
       << tuned_log;
   EXPECT_NE(tuned_log.find("# input=" + p("lstm.json") + " role=init"), std::string::npos);
   const double tuned_first = first_val_loss(tuned_log);

@@ -7,7 +7,8 @@
 pamctl_add_library(pamctl_transport transport SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/transport.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/in_process.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/nodes.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/nodes.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/remote_plant.cpp)
 target_link_libraries(pamctl_transport PUBLIC pamctl_core pamctl_estimators pamctl_controllers
                                        PRIVATE Threads::Threads)
 # include/pamctl/transport/, and transport.hpp's old path (before 0.2), which forwards to it.

@@ -3,6 +3,7 @@
 # id so that parallel ctest runs do not cross-talk.
 pamctl_add_test(test_transport_core SOURCES test_transport_core.cpp LIBS pamctl_transport)
 pamctl_add_test(test_nodes SOURCES test_nodes.cpp LIBS pamctl_transport pamctl_sim)
+pamctl_add_test(test_remote_plant SOURCES test_remote_plant.cpp LIBS pamctl_transport pamctl_sim)
 
 if(TARGET pamctl_transport_fastdds)
   add_executable(transport_peer transport_peer.cpp)

@@ -8,28 +8,7 @@
 
 namespace pamctl {
 
-void ClosedLoopSettings::validate() const {
-  auto fail = [](const char* field, double v, const char* range) {
-    throw ConfigError(std::string("ClosedLoopSettings.") + field,
-                      "got " + std::to_string(v) + ", expected " + range);
-  };
-  if (!std::isfinite(rate_hz) || rate_hz < 0.1 || rate_hz > 1000.0)
-    fail("rate_hz", rate_hz, "0.1 <= rate_hz <= 1000");
-  if (!std::isfinite(duration_s) || duration_s <= 0.0 || duration_s > 1e6)
-    fail("duration_s", duration_s, "0 < duration_s <= 1e6");
-  if (!std::isfinite(preroll_s) || preroll_s < 0.0 || preroll_s > 600.0)
-    fail("preroll_s", preroll_s, "0 <= preroll_s <= 600");
-  if (!std::isfinite(preroll_command_kpa))
-    fail("preroll_command_kpa", preroll_command_kpa, "finite");
-  if (preview_ticks > 10000) fail("preview_ticks", static_cast<double>(preview_ticks), "<= 10000");
-  if (!(settle_fraction > 0.0 && settle_fraction < 1.0))
-    fail("settle_fraction", settle_fraction, "0 < settle_fraction < 1");
-  if (!std::isfinite(settle_floor_mm) || settle_floor_mm < 0.0)
-    fail("settle_floor_mm", settle_floor_mm, ">= 0");
-  if (!std::isfinite(step_guard_s) || step_guard_s < 0.0 || step_guard_s > 60.0)
-    fail("step_guard_s", step_guard_s, "0 <= step_guard_s <= 60");
-  safety.validate();
-}
+void ClosedLoopSettings::validate() const { validate_fields(*this); }
 
 namespace {
 

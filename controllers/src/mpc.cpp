@@ -27,12 +27,6 @@ std::mutex& ipopt_mutex() {
   return m;
 }
 
-void check(bool ok, const char* field, double v, const char* range) {
-  if (!ok)
-    throw ConfigError(std::string("MpcSettings.") + field,
-                      "got " + std::to_string(v) + ", expected " + range);
-}
-
 // Loop ticks per grid step: dt_s over the loop period (a bad loop period counts as dt_s).
 long grid_stride(const MpcSettings& s, double loop_dt_s) noexcept {
   const double ratio = std::isfinite(loop_dt_s) && loop_dt_s > 0.0 ? s.dt_s / loop_dt_s : 1.0;
@@ -172,37 +166,7 @@ class MpcNlp final : public Ipopt::TNLP {
 
 }  // namespace
 
-void MpcSettings::validate() const {
-  check(horizon >= 2 && horizon <= 200, "horizon", horizon, "2 ... 200 ticks");
-  check(std::isfinite(dt_s) && dt_s > 0.0 && dt_s <= 10.0, "dt_s", dt_s, "0 < dt_s <= 10 s");
-  check(std::isfinite(weight_tracking) && weight_tracking > 0.0, "weight_tracking", weight_tracking,
-        "a finite value > 0");
-  check(std::isfinite(weight_du) && weight_du >= 0.0, "weight_du", weight_du, ">= 0");
-  check(std::isfinite(weight_u) && weight_u >= 0.0, "weight_u", weight_u, ">= 0");
-  check(std::isfinite(weight_slack_l1) && weight_slack_l1 >= 0.0, "weight_slack_l1",
-        weight_slack_l1, ">= 0");
-  check(std::isfinite(weight_slack_l2) && weight_slack_l2 > 0.0, "weight_slack_l2", weight_slack_l2,
-        "> 0");
-  check(std::isfinite(min_kpa), "min_kpa", min_kpa, "a finite value");
-  check(std::isfinite(max_kpa) && max_kpa > min_kpa && max_kpa <= kMaxCommandKpa, "max_kpa",
-        max_kpa, "> min_kpa and <= 300 kPa (kMaxCommandKpa)");
-  check(std::isfinite(rate_kpa_per_s) && rate_kpa_per_s > 0.0, "rate_kpa_per_s", rate_kpa_per_s,
-        "a finite value > 0");
-  check(std::isfinite(length_min_mm), "length_min_mm", length_min_mm, "a finite value");
-  check(std::isfinite(length_max_mm) && length_max_mm > length_min_mm, "length_max_mm",
-        length_max_mm, "> length_min_mm");
-  check(disturbance_gain > 0.0 && disturbance_gain <= 1.0, "disturbance_gain", disturbance_gain,
-        "0 < gain <= 1");
-  check(std::isfinite(nominal_load_n) && nominal_load_n >= 0.0, "nominal_load_n", nominal_load_n,
-        ">= 0 N");
-  check(std::isfinite(deadline_ms) && deadline_ms > 0.0, "deadline_ms", deadline_ms, "> 0 ms");
-  check(max_iter >= 1, "max_iter", max_iter, ">= 1");
-  check(std::isfinite(tol) && tol > 0.0, "tol", tol, "> 0");
-  check(std::isfinite(warm_mu_init) && warm_mu_init > 0.0 && warm_mu_init <= 1.0, "warm_mu_init",
-        warm_mu_init, "0 < mu <= 1");
-  check(!std::isnan(reference_rate_mm_per_s) && reference_rate_mm_per_s > 0.0,
-        "reference_rate_mm_per_s", reference_rate_mm_per_s, "> 0 mm/s (inf: no limit)");
-}
+void MpcSettings::validate() const { validate_fields(*this); }
 
 MpcSettings MpcSettings::simulated_rig() { return MpcSettings{}; }
 

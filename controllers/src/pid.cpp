@@ -7,54 +7,7 @@
 #include <pamctl/error.hpp>
 
 namespace pamctl {
-namespace {
-
-void check(bool ok, const char* field, double value, const char* range) {
-  if (!ok)
-    throw ConfigError(std::string("PidGains.") + field,
-                      "got " + std::to_string(value) + ", expected " + range);
-}
-
-}  // namespace
-
-void PidGains::validate() const {
-  check(std::isfinite(kp_kpa_per_mm) && kp_kpa_per_mm >= 0.0, "kp_kpa_per_mm", kp_kpa_per_mm,
-        "a finite value >= 0");
-  check(std::isfinite(ki_kpa_per_mm_s) && ki_kpa_per_mm_s >= 0.0, "ki_kpa_per_mm_s",
-        ki_kpa_per_mm_s, "a finite value >= 0");
-  check(std::isfinite(kd_kpa_s_per_mm) && kd_kpa_s_per_mm >= 0.0, "kd_kpa_s_per_mm",
-        kd_kpa_s_per_mm, "a finite value >= 0");
-  check(std::isfinite(derivative_filter_s) && derivative_filter_s >= 0.0, "derivative_filter_s",
-        derivative_filter_s, "a finite value >= 0 s");
-  check(setpoint_weight_p >= 0.0 && setpoint_weight_p <= 1.0, "setpoint_weight_p",
-        setpoint_weight_p, "a value in [0, 1]");
-  check(setpoint_weight_d >= 0.0 && setpoint_weight_d <= 1.0, "setpoint_weight_d",
-        setpoint_weight_d, "a value in [0, 1]");
-  check(std::isfinite(min_kpa), "min_kpa", min_kpa, "a finite value");
-  check(std::isfinite(max_kpa) && max_kpa > min_kpa && max_kpa <= kMaxCommandKpa, "max_kpa",
-        max_kpa, "> min_kpa and <= 300 kPa (kMaxCommandKpa)");
-  check(!std::isnan(slew_kpa_per_s) && slew_kpa_per_s > 0.0, "slew_kpa_per_s", slew_kpa_per_s,
-        "> 0 kPa/s (inf: no limit)");
-  check(std::isfinite(integral_min_kpa) && integral_min_kpa <= 0.0, "integral_min_kpa",
-        integral_min_kpa, "a finite value <= 0");
-  check(std::isfinite(integral_max_kpa) && integral_max_kpa >= 0.0, "integral_max_kpa",
-        integral_max_kpa, "a finite value >= 0");
-  check(std::isfinite(tracking_time_s) && tracking_time_s > 0.0, "tracking_time_s", tracking_time_s,
-        "a finite value > 0 s");
-  check(!std::isnan(reference_rate_mm_per_s) && reference_rate_mm_per_s > 0.0,
-        "reference_rate_mm_per_s", reference_rate_mm_per_s, "> 0 mm/s (inf: no limit)");
-  check(std::isfinite(schedule_slope_mm_per_kpa) && schedule_slope_mm_per_kpa > 0.0,
-        "schedule_slope_mm_per_kpa", schedule_slope_mm_per_kpa, "a finite value > 0");
-  check(std::isfinite(schedule_max_scale) && schedule_max_scale >= 1.0, "schedule_max_scale",
-        schedule_max_scale, "a finite value >= 1");
-  check(std::isfinite(nominal_load_n) && nominal_load_n >= 0.0, "nominal_load_n", nominal_load_n,
-        "a finite value >= 0 N");
-  check(
-      std::isfinite(feedforward_lead_s) && feedforward_lead_s >= 0.0 && feedforward_lead_s <= 10.0,
-      "feedforward_lead_s", feedforward_lead_s, "0 ... 10 s");
-  check(creep_compensation >= 0.0 && creep_compensation <= 1.0, "creep_compensation",
-        creep_compensation, "a value in [0, 1]");
-}
+void PidGains::validate() const { validate_fields(*this); }
 
 PidGains PidGains::simulated_rig() {
   // Grid search on the current simulator with PlantModel::simulated_rig() (truth estimator,

@@ -431,34 +431,7 @@ PlantModel load_plant_model(const std::string& path) {
 // ---------------------------------------------------------------- identification
 
 void IdentifySettings::validate() const {
-  if (!std::isfinite(max_dead_time_s) || max_dead_time_s < 0.0 || max_dead_time_s > 5.0)
-    throw ConfigError("IdentifySettings.max_dead_time_s",
-                      "got " + num(max_dead_time_s) + ", expected 0 <= value <= 5 s");
-  if (basis_size < 2 || basis_size > 40)
-    throw ConfigError("IdentifySettings.basis_size",
-                      "got " + std::to_string(basis_size) + ", expected 2 ... 40");
-  if (!std::isfinite(ridge) || ridge < 0.0)
-    throw ConfigError("IdentifySettings.ridge", "got " + num(ridge) + ", expected >= 0");
-  if (!std::isfinite(asymmetry_min_gain) || asymmetry_min_gain < 0.0 || asymmetry_min_gain >= 1.0)
-    throw ConfigError("IdentifySettings.asymmetry_min_gain",
-                      "got " + num(asymmetry_min_gain) + ", expected 0 <= value < 1");
-  if (!std::isfinite(prediction_horizon_s) || prediction_horizon_s < 0.0 ||
-      prediction_horizon_s > 60.0)
-    throw ConfigError("IdentifySettings.prediction_horizon_s",
-                      "got " + num(prediction_horizon_s) + ", expected 0 ... 60 s");
-  if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
-    throw ConfigError("IdentifySettings.lag_blend_kpa",
-                      "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
-  if (!std::isfinite(hysteresis_min_gain) || hysteresis_min_gain < 0.0 ||
-      hysteresis_min_gain >= 1.0)
-    throw ConfigError("IdentifySettings.hysteresis_min_gain",
-                      "got " + num(hysteresis_min_gain) + ", expected 0 <= value < 1");
-  if (!(hold_band_kpa >= 0.0 && hold_band_kpa <= 300.0))
-    throw ConfigError("IdentifySettings.hold_band_kpa",
-                      "got " + num(hold_band_kpa) + ", expected 0 ... 300 kPa (0: all windows)");
-  if (!(max_gap_s >= 0.0 && max_gap_s <= 10.0))
-    throw ConfigError("IdentifySettings.max_gap_s",
-                      "got " + num(max_gap_s) + ", expected 0 ... 10 s");
+  validate_fields(*this);
   if (regulator_from) regulator_from->validate();
 }
 

@@ -40,20 +40,7 @@ void ReferenceSource::preview(double t0_s, double dt_s, std::size_t n, double* o
   for (std::size_t k = 0; k < n; ++k) out[k] = at(t0_s + static_cast<double>(k + 1) * dt_s);
 }
 
-void ReferenceSettings::validate() const {
-  if (!std::isfinite(min_mm) || min_mm < 20.0 || min_mm > 200.0)
-    throw ConfigError("ReferenceSettings.min_mm",
-                      "got " + std::to_string(min_mm) + ", expected 20 <= min_mm <= 200");
-  if (!std::isfinite(max_mm) || max_mm <= min_mm || max_mm > 200.0)
-    throw ConfigError("ReferenceSettings.max_mm",
-                      "got " + std::to_string(max_mm) + ", expected min_mm < max_mm <= 200");
-  if (!std::isfinite(frequency_hz) || frequency_hz <= 0.0 || frequency_hz > 10.0)
-    throw ConfigError("ReferenceSettings.frequency_hz",
-                      "got " + std::to_string(frequency_hz) + ", expected 0 < f <= 10 Hz");
-  if (!std::isfinite(hold_s) || hold_s < 0.05 || hold_s > 3600.0)
-    throw ConfigError("ReferenceSettings.hold_s",
-                      "got " + std::to_string(hold_s) + ", expected 0.05 <= hold_s <= 3600 s");
-}
+void ReferenceSettings::validate() const { validate_fields(*this); }
 
 StepReference::StepReference(const ReferenceSettings& s) : s_(s) { s_.validate(); }
 

@@ -8,22 +8,7 @@
 
 namespace pamctl {
 
-void SafetySettings::validate() const {
-  if (!std::isfinite(min_kpa) || min_kpa < 0.0 || min_kpa >= kMaxCommandKpa)
-    throw ConfigError(
-        "SafetySettings.min_kpa",
-        "got " + std::to_string(min_kpa) + ", expected 0 <= min_kpa < 300 (kMaxCommandKpa)");
-  if (!std::isfinite(max_kpa) || max_kpa <= min_kpa || max_kpa > kMaxCommandKpa)
-    throw ConfigError(
-        "SafetySettings.max_kpa",
-        "got " + std::to_string(max_kpa) + ", expected min_kpa < max_kpa <= 300 (kMaxCommandKpa)");
-  if (std::isnan(rate_kpa_per_s) || rate_kpa_per_s <= 0.0)
-    throw ConfigError("SafetySettings.rate_kpa_per_s",
-                      "got " + std::to_string(rate_kpa_per_s) + ", expected > 0 (inf: no limit)");
-  if (!std::isfinite(hold_s) || hold_s < 0.0 || hold_s > 3600.0)
-    throw ConfigError("SafetySettings.hold_s",
-                      "got " + std::to_string(hold_s) + ", expected 0 <= hold_s <= 3600");
-}
+void SafetySettings::validate() const { validate_fields(*this); }
 
 CommandShaper::CommandShaper(const SafetySettings& settings) : settings_(settings) {
   settings_.validate();

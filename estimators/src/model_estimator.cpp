@@ -119,18 +119,9 @@ bool SampleDecimator::due(double time_s) const noexcept {
 }
 
 void SensorCheckSettings::validate() const {
-  const auto fail = [](const char* field, const std::string& detail) {
-    throw ConfigError(std::string("SensorCheckSettings.") + field, detail);
-  };
-  if (!(frozen_after_s >= 0.0 && frozen_after_s <= 3600.0))
-    fail("frozen_after_s", "expected 0 (off) ... 3600 s, found " + std::to_string(frozen_after_s));
-  if (!(frozen_resolution >= 0.0) || !std::isfinite(frozen_resolution))
-    fail("frozen_resolution",
-         "expected a finite value >= 0, found " + std::to_string(frozen_resolution));
-  if (!(fallback_dt_s > 0.0 && fallback_dt_s <= 60.0))
-    fail("fallback_dt_s", "expected (0, 60] s, found " + std::to_string(fallback_dt_s));
+  validate_fields(*this);
   for (const auto& name : frozen_inputs)
-    if (name.empty()) fail("frozen_inputs", "empty input name");
+    if (name.empty()) throw ConfigError("SensorCheckSettings.frozen_inputs", "empty input name");
 }
 
 InputPipeline::InputPipeline(const ModelInfo& info)

@@ -21,12 +21,6 @@ void check(bool ok, const char* field, const std::string& detail) {
   if (!ok) throw ConfigError(std::string("TrainSettings.") + field, detail);
 }
 
-std::string show(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 void check_names(const std::vector<std::string>& names, const char* field) {
   check(!names.empty(), field, "expected at least one column name");
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -127,33 +121,12 @@ void TrainSettings::validate() const {
   for (const auto& t : targets)
     for (const auto& i : inputs)
       check(t != i, "targets", "column '" + t + "' cannot be both an input and a target");
-  check(filter_window >= 1 && filter_window <= 10000, "filter_window",
-        "expected 1..10000 samples, found " + std::to_string(filter_window));
-  check(lookback >= 1 && lookback <= 10000, "lookback",
-        "expected 1..10000 samples, found " + std::to_string(lookback));
+  validate_fields(*this);
   check(!hidden.empty() && hidden.size() <= 16, "hidden",
         "expected 1..16 hidden layers, found " + std::to_string(hidden.size()));
   for (int h : hidden)
     check(h >= 1 && h <= 4096, "hidden",
           "expected 1..4096 units per layer, found " + std::to_string(h));
-  // Fine-tuning may run 0 epochs: the init model, scored on the new data.
-  const int min_epochs = init ? 0 : 1;
-  check(epochs >= min_epochs && epochs <= 1000000, "epochs",
-        "expected " + std::to_string(min_epochs) + "..1000000, found " + std::to_string(epochs));
-  check(batch >= 2 && batch <= 1000000, "batch",
-        "expected 2..1000000, found " + std::to_string(batch));
-  check(lr > 0.0 && lr <= 1.0, "lr", "expected a value in (0, 1], found " + show(lr));
-  check(beta1 >= 0.0 && beta1 < 1.0, "beta1", "expected [0, 1), found " + show(beta1));
-  check(beta2 >= 0.0 && beta2 < 1.0, "beta2", "expected [0, 1), found " + show(beta2));
-  check(val_split >= 0.0 && val_split <= 0.5, "val_split",
-        "expected [0, 0.5], found " + show(val_split));
-  check(range_margin >= 0.0 && range_margin <= 100.0, "range_margin",
-        "expected [0, 100] (fraction of the training span), found " + show(range_margin));
-  check(patience >= 0, "patience", "expected >= 0 (0 = off), found " + std::to_string(patience));
-  check(lr_min >= 0.0 && lr_min <= lr, "lr_min",
-        "expected [0, lr=" + show(lr) + "], found " + show(lr_min));
-  check(threads >= 1 && threads <= 64, "threads",
-        "expected 1..64, found " + std::to_string(threads));
   check(patience == 0 || val_split > 0.0, "patience",
         "early stopping needs a validation split (val_split > 0)");
   if (init) check_init(*this);

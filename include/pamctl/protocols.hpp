@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <pamctl/dataset.hpp>
+#include <pamctl/fields.hpp>
 #include <pamctl/simulator.hpp>
 
 namespace pamctl {
@@ -77,6 +78,18 @@ struct SimulateOptions {
   double rate_hz = 10.0;   ///< output sample rate [Hz], (0, internal_rate_hz]
   SimulatorParams params = SimulatorParams::paper();
   double rest_s = 10.0;  ///< vented rest before each run while the load is applied [s], >= 0
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = SimulateOptions;
+    return field_list<S>(
+        "SimulateOptions", RangeNotation::kInterval,
+        field("seed", &S::seed, "", "Fixes noise and random/manual patterns."),
+        field("rate_hz", &S::rate_hz, "Hz", "Output sample rate (at most the internal rate).")
+            .above(0.0)
+            .max([](const S& s) { return s.params.internal_rate_hz; }, nullptr),
+        field("params", &S::params, "", "The simulator's parameters."),
+        field("rest_s", &S::rest_s, "s", "Vented rest before each run.").min(0.0).max(3600.0));
+  }
   /// Throws ConfigError naming the field and allowed range.
   void validate() const;
 };

@@ -182,16 +182,7 @@ std::vector<RunSpec> protocol_runs(ProtocolSet set) {
   return runs;
 }
 
-void SimulateOptions::validate() const {
-  params.validate();
-  if (!std::isfinite(rate_hz) || rate_hz <= 0.0 || rate_hz > params.internal_rate_hz)
-    throw ConfigError("SimulateOptions.rate_hz",
-                      "value " + num(rate_hz) + " out of range, expected (0, " +
-                          num(params.internal_rate_hz) + "] Hz (the internal rate)");
-  if (!std::isfinite(rest_s) || rest_s < 0.0 || rest_s > 3600.0)
-    throw ConfigError("SimulateOptions.rest_s",
-                      "value " + num(rest_s) + " out of range, expected [0, 3600] s");
-}
+void SimulateOptions::validate() const { validate_fields(*this); }
 
 Dataset simulate_set(ProtocolSet set, const SimulateOptions& options) {
   return simulate_set(set, options, SimulateProgress{});

@@ -309,18 +309,7 @@ class ControlNode::Log {
 // Control node
 
 void ControlNodeSettings::validate() const {
-  safety.validate();
-  if (!std::isnan(initial_reference_mm) &&
-      !(std::isfinite(initial_reference_mm) && initial_reference_mm > 0.0))
-    throw ConfigError("ControlNodeSettings.initial_reference_mm",
-                      "is " + std::to_string(initial_reference_mm) +
-                          ", expected a length > 0 mm or NaN (wait for the reference topic)");
-  if (!(preroll_s >= 0.0 && preroll_s <= 600.0))
-    throw ConfigError("ControlNodeSettings.preroll_s",
-                      "is " + std::to_string(preroll_s) + ", expected [0, 600]");
-  if (preview_ticks > 10000)
-    throw ConfigError("ControlNodeSettings.preview_ticks",
-                      "is " + std::to_string(preview_ticks) + ", expected [0, 10000]");
+  validate_fields(*this);
   for (const auto& [k, v] : log_metadata)
     if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
         v.find_first_of("\r\n") != std::string::npos)

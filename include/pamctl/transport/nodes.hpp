@@ -9,6 +9,7 @@
 /// change and stops when asked.
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -20,6 +21,7 @@
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/fields.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/transport.hpp>
 
@@ -126,6 +128,30 @@ struct ControlNodeSettings {
   /// tool puts its provenance there: docs/rig-log.md). Keys one word without '=', values
   /// without line breaks; checked by validate().
   std::vector<std::pair<std::string, std::string>> log_metadata;
+  /// The fields, their ranges and help (validate()). log_path and log_metadata are listed
+  /// for their names; validate() checks the metadata's keys and values itself.
+  [[nodiscard]] static auto fields() {
+    using S = ControlNodeSettings;
+    return field_list<S>(
+        "ControlNodeSettings", RangeNotation::kInterval,
+        field("safety", &S::safety, "", "hold / vent / clamp / rate limit"),
+        field("initial_reference_mm", &S::initial_reference_mm, "mm",
+              "reference before any LengthReference arrives (NaN: wait for one)")
+            .check(
+                [](const S& s) {
+                  const double r = s.initial_reference_mm;
+                  return std::isnan(r) || (std::isfinite(r) && r > 0.0);
+                },
+                "a length > 0 mm or NaN (wait for the reference topic)"),
+        field("preroll_s", &S::preroll_s, "s", "reference held at its start value this long")
+            .min(0.0)
+            .max(600.0),
+        field("preview_ticks", &S::preview_ticks, "", "reference preview handed to the controller")
+            .min(0.0)
+            .max(10000.0),
+        field("log_path", &S::log_path, "", "CSV log of every sample (empty: none)"),
+        field("log_metadata", &S::log_metadata, "", "`# key=value` lines at the top of the log"));
+  }
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
 };

@@ -40,9 +40,35 @@ struct ClosedLoopSettings {
   /// [s], [0, 60]: a controller with a reference preview (MPC, the PID's feedforward lead)
   /// starts the next step early, and that move is not part of the current step's response.
   double step_guard_s = 0.5;
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = ClosedLoopSettings;
+    return field_list<S>(
+        "ClosedLoopSettings", RangeNotation::kInequality,
+        field("rate_hz", &S::rate_hz, "Hz", "loop rate").min(0.1).max(1000.0),
+        field("duration_s", &S::duration_s, "s", "logged run length").above(0.0).max(1e6),
+        field("preroll_s", &S::preroll_s, "s", "time before the logged run").min(0.0).max(600.0),
+        field("preroll_closed_loop", &S::preroll_closed_loop, "",
+              "run the loop during the pre-roll (else hold preroll_command_kpa)"),
+        field("preroll_command_kpa", &S::preroll_command_kpa, "kPa",
+              "open-loop pre-roll command, and the first command"),
+        field("preview_ticks", &S::preview_ticks, "", "reference preview handed to the controller")
+            .max(10000.0),
+        field("safety", &S::safety, "", "hold / vent / clamp / rate limit"),
+        field("settle_fraction", &S::settle_fraction, "",
+              "settling band as a fraction of the step size")
+            .above(0.0)
+            .below(1.0),
+        field("settle_floor_mm", &S::settle_floor_mm, "mm", "smallest settling band half-width")
+            .min(0.0),
+        field("step_guard_s", &S::step_guard_s, "s",
+              "each step is measured up to this long before the next one")
+            .min(0.0)
+            .max(60.0));
+  }
   /// Throws ConfigError naming the field: 0.1 <= rate_hz <= 1000, 0 < duration_s <= 1e6,
   /// 0 <= preroll_s <= 600, preview_ticks <= 10000, settle_fraction in (0, 1),
-  /// settle_floor_mm >= 0, plus SafetySettings::validate().
+  /// settle_floor_mm >= 0, 0 <= step_guard_s <= 60, plus SafetySettings::validate().
   void validate() const;
 };
 

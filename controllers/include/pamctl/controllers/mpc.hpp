@@ -44,6 +44,7 @@
 
 #include <pamctl/controllers/controller.hpp>
 #include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/fields.hpp>
 
 namespace pamctl {
 
@@ -83,6 +84,43 @@ struct MpcSettings {
   /// unshaped reference.
   double reference_rate_mm_per_s = std::numeric_limits<double>::infinity();
 
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = MpcSettings;
+    return field_list<S>(
+        "MpcSettings", RangeNotation::kEllipsis,
+        field("horizon", &S::horizon, "ticks", "N: prediction and control horizon").min(2).max(200),
+        field("dt_s", &S::dt_s, "s", "prediction grid step and solve period").above(0.0).max(10.0),
+        field("weight_tracking", &S::weight_tracking, "", "q [1/mm^2]").above(0.0),
+        field("weight_du", &S::weight_du, "", "w_du [1/kPa^2]").min(0.0),
+        field("weight_u", &S::weight_u, "", "w_u [1/kPa^2], towards the steady-state pressure")
+            .min(0.0),
+        field("weight_slack_l1", &S::weight_slack_l1, "", "rho1 [1/mm]").min(0.0),
+        field("weight_slack_l2", &S::weight_slack_l2, "", "rho2 [1/mm^2]").above(0.0),
+        field("min_kpa", &S::min_kpa, "kPa", "hard lower command bound"),
+        field("max_kpa", &S::max_kpa, "kPa", "hard upper command bound")
+            .above([](const S& s) { return s.min_kpa; }, "min_kpa")
+            .max(kMaxCommandKpa),
+        field("rate_kpa_per_s", &S::rate_kpa_per_s, "kPa/s", "hard |du|/dt bound").above(0.0),
+        field("length_min_mm", &S::length_min_mm, "mm", "soft lower length bound"),
+        field("length_max_mm", &S::length_max_mm, "mm", "soft upper length bound")
+            .above([](const S& s) { return s.length_min_mm; }, "length_min_mm"),
+        field("disturbance_gain", &S::disturbance_gain, "", "output-disturbance observer gain")
+            .above(0.0)
+            .max(1.0),
+        field("nominal_load_n", &S::nominal_load_n, "N", "load used when the input's load is NaN")
+            .min(0.0),
+        field("deadline_ms", &S::deadline_ms, "ms", "wall-clock budget per solve").above(0.0),
+        field("max_iter", &S::max_iter, "", "Ipopt max_iter").min(1),
+        field("tol", &S::tol, "", "Ipopt tol").above(0.0),
+        field("warm_mu_init", &S::warm_mu_init, "", "barrier parameter a warm solve starts from")
+            .above(0.0)
+            .max(1.0),
+        field("reference_rate_mm_per_s", &S::reference_rate_mm_per_s, "mm/s",
+              "reference rate limit")
+            .above(0.0)
+            .infinity_allowed());
+  }
   /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
   /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,
   /// 0 < disturbance_gain <= 1, deadline_ms > 0, max_iter >= 1, tol > 0, 0 < warm_mu_init <= 1,

@@ -43,6 +43,7 @@
 
 #include <pamctl/controllers/controller.hpp>
 #include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/fields.hpp>
 
 namespace pamctl {
 
@@ -95,6 +96,57 @@ struct PidGains {
   /// Below 1 the last part of the approach comes by creep from the start side instead.
   double creep_compensation = 1.0;
 
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = PidGains;
+    const auto weight = [](const char* name, double S::*member, const char* help) {
+      return field(name, member, "", help).min(0.0).max(1.0);
+    };
+    return field_list<S>(
+        "PidGains", RangeNotation::kEllipsis,
+        field("kp_kpa_per_mm", &S::kp_kpa_per_mm, "", "proportional gain [kPa/mm]").min(0.0),
+        field("ki_kpa_per_mm_s", &S::ki_kpa_per_mm_s, "", "integral gain [kPa/(mm s)]").min(0.0),
+        field("kd_kpa_s_per_mm", &S::kd_kpa_s_per_mm, "", "derivative gain [kPa s/mm]").min(0.0),
+        field("derivative_filter_s", &S::derivative_filter_s, "s",
+              "derivative low-pass time constant")
+            .min(0.0),
+        weight("setpoint_weight_p", &S::setpoint_weight_p,
+               "b: share of the reference's change in P"),
+        weight("setpoint_weight_d", &S::setpoint_weight_d, "c: same for the D term"),
+        field("min_kpa", &S::min_kpa, "kPa", "output lower limit"),
+        field("max_kpa", &S::max_kpa, "kPa", "output upper limit")
+            .above([](const S& s) { return s.min_kpa; }, "min_kpa")
+            .max(kMaxCommandKpa),
+        field("slew_kpa_per_s", &S::slew_kpa_per_s, "kPa/s", "output rate limit")
+            .above(0.0)
+            .infinity_allowed(),
+        field("integral_min_kpa", &S::integral_min_kpa, "kPa", "integral clamp, lower").max(0.0),
+        field("integral_max_kpa", &S::integral_max_kpa, "kPa", "integral clamp, upper").min(0.0),
+        field("anti_windup", &S::anti_windup, "", "anti-windup scheme"),
+        field("tracking_time_s", &S::tracking_time_s, "s", "back-calculation time constant")
+            .above(0.0),
+        field("feedforward", &S::feedforward, "", "add the inverse static map (needs a model)"),
+        field("reference_rate_mm_per_s", &S::reference_rate_mm_per_s, "mm/s",
+              "reference rate limit")
+            .above(0.0)
+            .infinity_allowed(),
+        field("gain_schedule", &S::gain_schedule, "", "gain scheduling (needs a model)"),
+        field("schedule_slope_mm_per_kpa", &S::schedule_slope_mm_per_kpa, "",
+              "plant slope for which the gains are given")
+            .above(0.0),
+        field("schedule_max_scale", &S::schedule_max_scale, "", "bound of the schedule factor")
+            .min(1.0),
+        field("nominal_load_n", &S::nominal_load_n, "N",
+              "load used by the feedforward when the input's load is NaN")
+            .min(0.0),
+        field("reference_model", &S::reference_model, "", "two-degree-of-freedom mode"),
+        field("feedforward_lead_s", &S::feedforward_lead_s, "s",
+              "how far ahead the feedforward looks in the reference preview")
+            .min(0.0)
+            .max(10.0),
+        weight("creep_compensation", &S::creep_compensation,
+               "share of the model's creep the feedforward inverts"));
+  }
   /// Throws ConfigError naming the field and its allowed range: gains >= 0 and finite,
   /// derivative_filter_s >= 0, weights in [0, 1], min_kpa < max_kpa, slew_kpa_per_s > 0,
   /// integral_min_kpa <= 0 <= integral_max_kpa, tracking_time_s > 0, nominal_load_n >= 0,

@@ -33,6 +33,7 @@
 #include <vector>
 
 #include <pamctl/dataset.hpp>
+#include <pamctl/fields.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/provenance.hpp>
 
@@ -178,6 +179,50 @@ struct IdentifySettings {
   /// [s], so the simulation runs through short dropouts; a longer gap splits its run. [0, 10];
   /// 0: every such row splits.
   double max_gap_s = 0.25;
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = IdentifySettings;
+    const auto gain = [](const char* name, double S::*member, const char* help) {
+      return field(name, member, "", help).min(0.0).below(1.0);
+    };
+    return field_list<S>(
+        "IdentifySettings", RangeNotation::kEllipsis,
+        field("max_dead_time_s", &S::max_dead_time_s, "s", "dead-time search range [0, max]")
+            .min(0.0)
+            .max(5.0),
+        field("fit_creep", &S::fit_creep, "", "also fit creep_fraction and creep_time_s"),
+        field("basis_size", &S::basis_size, "", "number of logistic basis functions")
+            .min(2)
+            .max(40),
+        field("ridge", &S::ridge, "", "ridge on the basis weights (relative)").min(0.0),
+        field("fit_hysteresis", &S::fit_hysteresis, "",
+              "fit the hysteresis term (kept if it gains hysteresis_min_gain)"),
+        gain("hysteresis_min_gain", &S::hysteresis_min_gain,
+             "relative mean-square gain the hysteresis term needs"),
+        field("fit_asymmetric_lag", &S::fit_asymmetric_lag, "",
+              "fit separate fill and exhaust lags"),
+        gain("asymmetry_min_gain", &S::asymmetry_min_gain,
+             "relative mean-square gain separate lags (and the rate limit) need"),
+        field("fit_rate_limit", &S::fit_rate_limit, "", "fit the regulator's slew-rate limit"),
+        field("prediction_horizon_s", &S::prediction_horizon_s, "s",
+              "horizon of the length-change error the dynamics are chosen by (0: free run)")
+            .min(0.0)
+            .max(60.0),
+        field("hold_band_kpa", &S::hold_band_kpa, "kPa",
+              "pressure band the prediction windows stay in (0: all windows)")
+            .min(0.0)
+            .max(300.0),
+        field("lag_blend_kpa", &S::lag_blend_kpa, "kPa", "PlantModel::lag_blend_kpa of the result")
+            .above(0.0)
+            .max(100.0),
+        field("regulator_from", &S::regulator_from, "",
+              "A PlantModel whose regulator is taken instead of fitted (None: fit it from "
+              "command_kpa); the data then need no command_kpa."),
+        field("max_gap_s", &S::max_gap_s, "s",
+              "Longest gap of rows missing a value that is bridged by interpolation.")
+            .min(0.0)
+            .max(10.0));
+  }
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
   /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0, 0 <= hold_band_kpa <= 300;
   /// ModelError if regulator_from is given and invalid.

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include <pamctl/fields.hpp>
+
 namespace pamctl {
 
 /// A wanted length over time.
@@ -37,6 +39,21 @@ struct ReferenceSettings {
   double frequency_hz = 0.05;  ///< triangle and sine frequency [Hz]
   double hold_s = 6.0;         ///< step and random-step dwell time [s]
   std::uint64_t seed = 1;      ///< random and smooth-random levels
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = ReferenceSettings;
+    return field_list<S>(
+        "ReferenceSettings", RangeNotation::kInequality,
+        field("min_mm", &S::min_mm, "mm", "lowest wanted length").min(20.0).max(200.0),
+        field("max_mm", &S::max_mm, "mm", "highest wanted length")
+            .above([](const S& s) { return s.min_mm; }, "min_mm")
+            .max(200.0),
+        field("frequency_hz", &S::frequency_hz, "Hz", "triangle and sine frequency")
+            .above(0.0)
+            .max(10.0),
+        field("hold_s", &S::hold_s, "s", "step and random-step dwell time").min(0.05).max(3600.0),
+        field("seed", &S::seed, "", "random and smooth-random levels"));
+  }
   /// Throws ConfigError naming the field: 20 <= min_mm < max_mm <= 200, 0 < frequency_hz <= 10,
   /// 0.05 <= hold_s <= 3600.
   void validate() const;

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include <pamctl/controllers/controller.hpp>
+#include <pamctl/fields.hpp>
 #include <pamctl/status.hpp>
 
 namespace pamctl {
@@ -22,6 +23,24 @@ struct SafetySettings {
   /// How long the last valid command is held while the input is invalid [s] before venting.
   double hold_s = 0.5;
 
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = SafetySettings;
+    return field_list<S>(
+        "SafetySettings", RangeNotation::kInequality,
+        field("min_kpa", &S::min_kpa, "kPa", "lowest command, also the vent pressure")
+            .min(0.0)
+            .below(kMaxCommandKpa),
+        field("max_kpa", &S::max_kpa, "kPa", "highest command")
+            .above([](const S& s) { return s.min_kpa; }, "min_kpa")
+            .max(kMaxCommandKpa),
+        field("rate_kpa_per_s", &S::rate_kpa_per_s, "kPa/s", "largest command change per second")
+            .above(0.0)
+            .infinity_allowed(),
+        field("hold_s", &S::hold_s, "s", "hold time of the last valid command before venting")
+            .min(0.0)
+            .max(3600.0));
+  }
   /// Throws ConfigError naming the field: 0 <= min_kpa < max_kpa <= 300 (kMaxCommandKpa),
   /// rate_kpa_per_s > 0,
   /// 0 <= hold_s <= 3600 (all finite except rate_kpa_per_s, which may be infinite).

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/fields.hpp>
 #include <pamctl/provenance.hpp>
 
 namespace pamctl {
@@ -117,6 +118,26 @@ struct SensorCheckSettings {
   /// (update(const double*, ...) has none) [s], (0, 60]. Default: the paper's 10 Hz.
   double fallback_dt_s = 0.1;
 
+  /// The fields, their ranges and help (validate(), Python bindings).
+  [[nodiscard]] static auto fields() {
+    using S = SensorCheckSettings;
+    return field_list<S>(
+        "SensorCheckSettings", RangeNotation::kInterval,
+        field("check_range", &S::check_range, "",
+              "report inputs outside the model's plausible range as OUT_OF_RANGE"),
+        field("frozen_after_s", &S::frozen_after_s, "s",
+              "an input unchanged for longer is SENSOR_FROZEN (0: off)")
+            .min(0.0)
+            .max(3600.0),
+        field("frozen_resolution", &S::frozen_resolution, "",
+              "largest change that counts as the same value [input units]")
+            .min(0.0),
+        field("frozen_inputs", &S::frozen_inputs, "", "inputs the frozen check watches"),
+        field("fallback_dt_s", &S::fallback_dt_s, "s",
+              "sample period assumed when a sample has no time")
+            .above(0.0)
+            .max(60.0));
+  }
   /// Throws ConfigError naming the field ("SensorCheckSettings.frozen_after_s") and range.
   void validate() const;
 };

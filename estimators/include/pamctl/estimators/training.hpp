@@ -17,6 +17,7 @@
 #include <pamctl/dataset.hpp>
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
+#include <pamctl/fields.hpp>
 
 namespace pamctl {
 
@@ -93,6 +94,52 @@ struct TrainSettings {
   /// be 0 (the model unchanged, with its validation RMSE on the data). Linear models are
   /// refused: a least-squares fit has no starting point, refit it instead. Null: random start.
   std::shared_ptr<const ModelEstimator> init;
+
+  /// The settings' fields, their ranges and help (validate(), Python bindings). The run-time
+  /// hooks on_epoch, stop and init are not settings and are not listed; validate() checks the
+  /// column lists, the hidden layers and what an init model fixes itself.
+  [[nodiscard]] static auto fields() {
+    using S = TrainSettings;
+    const auto beta = [](const char* name, double S::*member) {
+      return field(name, member, "", "Adam").min(0.0).below(1.0);
+    };
+    return field_list<S>(
+        "TrainSettings", RangeNotation::kInterval,
+        field("inputs", &S::inputs, "", "input columns in model order"),
+        field("targets", &S::targets, "", "target columns"),
+        field("filter_window", &S::filter_window, "samples",
+              "causal moving-average window on the inputs (1: off)")
+            .min(1.0)
+            .max(10000.0),
+        field("lookback", &S::lookback, "samples", "lookback window of the LSTM")
+            .min(1.0)
+            .max(10000.0),
+        field("hidden", &S::hidden, "", "units per hidden layer (1..4096 each, 1..16 layers)"),
+        field("batchnorm", &S::batchnorm, "", "BatchNorm after the last hidden layer"),
+        field("prelu", &S::prelu, "", "PReLU after the BatchNorm"),
+        // Fine-tuning may run 0 epochs: the init model, scored on the new data.
+        field("epochs", &S::epochs, "", "passes over the training windows")
+            .min([](const S& s) { return s.init ? 0.0 : 1.0; }, nullptr)
+            .max(1e6),
+        field("batch", &S::batch, "", "windows per Adam step").min(2).max(1e6),
+        field("lr", &S::lr, "", "Adam learning rate").above(0.0).max(1.0), beta("beta1", &S::beta1),
+        beta("beta2", &S::beta2),
+        field("val_split", &S::val_split, "", "share of the windows held out for validation")
+            .min(0.0)
+            .max(0.5),
+        field("patience", &S::patience, "", "epochs without improvement before stopping (0: off)")
+            .min(0),
+        field("range_margin", &S::range_margin, "",
+              "widening of the stored plausible input range (fraction of the span)")
+            .min(0.0)
+            .max(100.0),
+        field("lr_schedule", &S::lr_schedule, "", "learning-rate schedule over the epochs"),
+        field("lr_min", &S::lr_min, "", "final lr of the cosine schedule")
+            .min(0.0)
+            .max([](const S& s) { return s.lr; }, "lr"),
+        field("seed", &S::seed, "", "initialisation, shuffling, split"),
+        field("threads", &S::threads, "", "worker threads").min(1).max(64));
+  }
 
   /// Copies what fine-tuning keeps from `model` (inputs, targets, filter_window, and for an
   /// MLP or LSTM lookback, hidden, batchnorm, prelu) into these settings.

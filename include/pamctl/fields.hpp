@@ -1,0 +1,292 @@
+#pragma once
+/// @file
+/// One list of fields per settings struct. A struct declares each field once, in
+/// `[[nodiscard]] static auto fields()`: its name, member pointer, unit, help text and allowed
+/// range (closed or open ends, constant or taken from other fields, infinity allowed or not, or
+/// a predicate for the odd cases). That list drives the struct's validate() (validate_fields()),
+/// the Python bindings (bindings/python/src/common.hpp, def_fields()) and the tests that check
+/// every range at both ends (tests/core/test_fields.cpp). Standard library only.
+///
+/// @code
+/// struct Gains {
+///   double kp = 1.0;
+///   [[nodiscard]] static auto fields() {
+///     return field_list<Gains>("Gains", RangeNotation::kEllipsis,
+///                              field("kp", &Gains::kp, "kPa/mm", "proportional gain").min(0));
+///   }
+///   void validate() const { validate_fields(*this); }  // "setting 'Gains.kp': got -1, ..."
+/// };
+/// @endcode
+
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <pamctl/error.hpp>
+
+namespace pamctl {
+
+/// How validate() messages write a field's allowed range. Each struct keeps the notation its
+/// users (and their scripts matching messages) already know; the range itself is data.
+enum class RangeNotation {
+  kInequality,  ///< "got 0, expected 0.1 <= rate_hz <= 1000 Hz"
+  kEllipsis,    ///< "got 1, expected 2 ... 200 ticks"; open ends as "0 < dt_s <= 10 s"
+  kInterval,    ///< "expected (0, 1], found 0"; whole-number fields as "1..64"
+};
+
+/// One end of a field's allowed range: none, closed or open, at a constant or at a value
+/// computed from the struct (another field: `max_kpa > min_kpa`).
+template <class S>
+struct Bound {
+  /// Whether the end exists and whether it belongs to the range.
+  enum class Kind { kNone, kClosed, kOpen };
+  Kind kind = Kind::kNone;           ///< kNone: unbounded on this side
+  double value = 0.0;                ///< the bound, unless `of` is set
+  double (*of)(const S&) = nullptr;  ///< a bound that depends on other fields
+  const char* label = nullptr;       ///< how messages name `of` ("min_kpa"); null: its value
+
+  /// The bound for the settings `s`.
+  [[nodiscard]] double at(const S& s) const { return of != nullptr ? of(s) : value; }
+};
+
+/// One field of a settings struct `S` of type `T`. Range builders (min, above, max, below, ...)
+/// apply to arithmetic fields; every other field (bools, enums, strings, vectors, nested
+/// structs) is listed for its name and help only, and a nested struct with a validate() of its
+/// own is validated with the parent.
+template <class S, class T>
+struct Field {
+  using Struct = S;                ///< the settings struct
+  using Type = T;                  ///< the member's type
+  const char* name;                ///< the member's name (also its Python attribute)
+  T S::*member;                    ///< pointer to the member
+  const char* unit;                ///< unit shown after the range ("Hz"), "" for none
+  const char* help;                ///< one line for docstrings
+  Bound<S> lo;                     ///< lower end of the allowed range
+  Bound<S> hi;                     ///< upper end of the allowed range
+  bool infinity_ok = false;        ///< +-inf are allowed where the bounds allow them
+  bool (*ok)(const S&) = nullptr;  ///< an odd-case predicate, checked instead of the range
+  const char* expect = nullptr;    ///< what `ok` expects, in messages instead of the range
+
+  /// value >= v.
+  [[nodiscard]] Field min(double v) const { return with_lo(Bound<S>::Kind::kClosed, v); }
+  /// value > v.
+  [[nodiscard]] Field above(double v) const { return with_lo(Bound<S>::Kind::kOpen, v); }
+  /// value <= v.
+  [[nodiscard]] Field max(double v) const { return with_hi(Bound<S>::Kind::kClosed, v); }
+  /// value < v.
+  [[nodiscard]] Field below(double v) const { return with_hi(Bound<S>::Kind::kOpen, v); }
+  /// value > of(s), named `label` in messages.
+  [[nodiscard]] Field above(double (*of)(const S&), const char* label) const {
+    Field f = *this;
+    f.lo = {Bound<S>::Kind::kOpen, 0.0, of, label};
+    return f;
+  }
+  /// value >= of(s) (label null: messages show the bound's value).
+  [[nodiscard]] Field min(double (*of)(const S&), const char* label) const {
+    Field f = *this;
+    f.lo = {Bound<S>::Kind::kClosed, 0.0, of, label};
+    return f;
+  }
+  /// value <= of(s) (label null: messages show the bound's value).
+  [[nodiscard]] Field max(double (*of)(const S&), const char* label) const {
+    Field f = *this;
+    f.hi = {Bound<S>::Kind::kClosed, 0.0, of, label};
+    return f;
+  }
+  /// +-inf pass where the bounds allow them (messages add "(inf: no limit)").
+  [[nodiscard]] Field infinity_allowed() const {
+    Field f = *this;
+    f.infinity_ok = true;
+    return f;
+  }
+  /// The odd cases: `pred(s)` must hold (no range check); messages say `what`.
+  [[nodiscard]] Field check(bool (*pred)(const S&), const char* what) const {
+    Field f = *this;
+    f.ok = pred;
+    f.expect = what;
+    return f;
+  }
+  /// True if the field has a range or a predicate to check.
+  [[nodiscard]] bool checked() const {
+    return ok != nullptr || lo.kind != Bound<S>::Kind::kNone || hi.kind != Bound<S>::Kind::kNone ||
+           !infinity_ok;
+  }
+
+ private:
+  Field with_lo(typename Bound<S>::Kind k, double v) const {
+    Field f = *this;
+    f.lo = {k, v, nullptr, nullptr};
+    return f;
+  }
+  Field with_hi(typename Bound<S>::Kind k, double v) const {
+    Field f = *this;
+    f.hi = {k, v, nullptr, nullptr};
+    return f;
+  }
+};
+
+/// A field of `S` with no range yet (arithmetic fields must be finite until a builder says
+/// otherwise).
+template <class S, class T>
+[[nodiscard]] Field<S, T> field(const char* name, T S::*member, const char* unit,
+                                const char* help) {
+  return Field<S, T>{name, member, unit, help, {}, {}, false, nullptr, nullptr};
+}
+
+/// The fields of a settings struct, in declaration order, with the name messages give it.
+template <class S, class... T>
+struct FieldList {
+  const char* struct_name;          ///< "ClosedLoopSettings": messages say "Struct.field"
+  RangeNotation notation;           ///< how messages write ranges
+  std::tuple<Field<S, T>...> list;  ///< the fields
+
+  /// Calls `f(field)` for every field, in order.
+  template <class F>
+  void for_each(F&& f) const {
+    std::apply([&f](const auto&... x) { (f(x), ...); }, list);
+  }
+  /// The number of fields.
+  [[nodiscard]] static constexpr std::size_t size() { return sizeof...(T); }
+};
+
+/// Builds the field list of `S` (type deduction spares writing each field's type).
+template <class S, class... T>
+[[nodiscard]] FieldList<S, T...> field_list(const char* struct_name, RangeNotation notation,
+                                            Field<S, T>... fields) {
+  return FieldList<S, T...>{struct_name, notation, std::tuple<Field<S, T>...>(fields...)};
+}
+
+namespace fields_detail {
+
+template <class T, class = void>
+struct has_validate : std::false_type {};
+template <class T>
+struct has_validate<T, std::void_t<decltype(std::declval<const T&>().validate())>>
+    : std::true_type {};
+
+template <class T>
+inline constexpr bool kRanged = std::is_arithmetic_v<T> && !std::is_same_v<T, bool>;
+
+/// A number as messages show it: whole numbers without a fraction, "nan", "inf".
+inline std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+template <class S>
+std::string bound_text(const Bound<S>& b, const S& s) {
+  return b.label != nullptr ? std::string(b.label) : number(b.at(s));
+}
+
+template <class S, class T>
+std::string range_text(const Field<S, T>& f, const S& s, RangeNotation notation) {
+  using Kind = typename Bound<S>::Kind;
+  const bool has_lo = f.lo.kind != Kind::kNone;
+  const bool has_hi = f.hi.kind != Kind::kNone;
+  const bool lo_open = f.lo.kind == Kind::kOpen;
+  const bool hi_open = f.hi.kind == Kind::kOpen;
+  std::string r;
+  if (!has_lo && !has_hi) {
+    r = "a finite value";
+  } else if (has_lo && has_hi) {
+    const std::string lo = bound_text(f.lo, s);
+    const std::string hi = bound_text(f.hi, s);
+    if (notation == RangeNotation::kInterval && std::is_integral_v<T> && !lo_open && !hi_open)
+      r = lo + ".." + hi;
+    else if (notation == RangeNotation::kInterval)
+      r = std::string(lo_open ? "(" : "[") + lo + ", " + hi + (hi_open ? ")" : "]");
+    else if (notation == RangeNotation::kEllipsis && !lo_open && !hi_open)
+      r = lo + " ... " + hi;
+    else
+      r = lo + (lo_open ? " < " : " <= ") + f.name + (hi_open ? " < " : " <= ") + hi;
+  } else {
+    const std::string lhs = notation == RangeNotation::kInequality ? f.name + std::string(" ") : "";
+    r = lhs + (has_lo ? (lo_open ? "> " : ">= ") + bound_text(f.lo, s)
+                      : (hi_open ? "< " : "<= ") + bound_text(f.hi, s));
+  }
+  if (f.unit[0] != '\0' && (has_lo || has_hi)) r += std::string(" ") + f.unit;
+  if (f.infinity_ok) r += " (inf: no limit)";
+  return r;
+}
+
+template <class S, class T>
+bool in_range(const Field<S, T>& f, const S& s, double v) {
+  using Kind = typename Bound<S>::Kind;
+  if (std::isnan(v) || (std::isinf(v) && !f.infinity_ok)) return false;
+  const double lo = f.lo.at(s);
+  const double hi = f.hi.at(s);
+  if (f.lo.kind == Kind::kClosed && !(v >= lo)) return false;
+  if (f.lo.kind == Kind::kOpen && !(v > lo)) return false;
+  if (f.hi.kind == Kind::kClosed && !(v <= hi)) return false;
+  if (f.hi.kind == Kind::kOpen && !(v < hi)) return false;
+  return true;
+}
+
+}  // namespace fields_detail
+
+/// The message validate() gives for `f` holding `value` (the field's range, or the predicate's
+/// expectation), without the "setting 'Struct.field': " that ConfigError adds.
+template <class S, class T>
+[[nodiscard]] std::string out_of_range_text(const Field<S, T>& f, const S& s, double value,
+                                            RangeNotation notation) {
+  const std::string expected =
+      f.expect != nullptr ? std::string(f.expect) : fields_detail::range_text(f, s, notation);
+  const std::string shown = std::is_integral_v<T> ? std::to_string(static_cast<long long>(value))
+                                                  : fields_detail::number(value);
+  if (notation == RangeNotation::kInterval) return "expected " + expected + ", found " + shown;
+  return "got " + shown + ", expected " + expected;
+}
+
+/// Checks every listed field of `s` in order: an arithmetic field against its range (and
+/// predicate), a nested struct with its own validate(). Throws ConfigError("Struct.field",
+/// message naming the value and the allowed range) for the first field out of range.
+template <class S>
+void validate_fields(const S& s) {
+  const auto list = S::fields();
+  list.for_each([&](const auto& f) {
+    using T = typename std::decay_t<decltype(f)>::Type;
+    const T& v = s.*(f.member);
+    if constexpr (fields_detail::kRanged<T>) {
+      const double x = static_cast<double>(v);
+      const bool good = f.ok != nullptr ? f.ok(s) : fields_detail::in_range(f, s, x);
+      if (!good)
+        throw ConfigError(std::string(list.struct_name) + "." + f.name,
+                          out_of_range_text(f, s, x, list.notation));
+    } else if constexpr (fields_detail::has_validate<T>::value) {
+      v.validate();
+    }
+  });
+}
+
+/// The names of the fields of `S`, in order (Python's `Struct.field_names()`).
+template <class S>
+[[nodiscard]] std::vector<std::string> field_names() {
+  std::vector<std::string> names;
+  S::fields().for_each([&names](const auto& f) { names.emplace_back(f.name); });
+  return names;
+}
+
+/// One line describing a field: its help and, for a checked arithmetic field, its allowed
+/// range ("loop rate; 0.1 <= rate_hz <= 1000 Hz"), for docstrings.
+template <class S, class T>
+[[nodiscard]] std::string field_doc(const Field<S, T>& f, RangeNotation notation) {
+  std::string d = f.help;
+  if constexpr (fields_detail::kRanged<T>) {
+    if (f.checked()) {
+      const S defaults{};
+      d += std::string(d.empty() ? "" : "; ") + "allowed: " +
+           (f.expect != nullptr ? std::string(f.expect)
+                                : fields_detail::range_text(f, defaults, notation));
+    }
+  }
+  return d;
+}
+
+}  // namespace pamctl

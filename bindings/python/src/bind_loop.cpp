@@ -74,32 +74,11 @@ void bind_loop(py::module_& m) {
       .value("BACK_CALCULATION", AntiWindup::kBackCalculation)
       .value("CONDITIONAL", AntiWindup::kConditional);
 
-  py::class_<PidGains>(m, "PidGains",
-                       "PID gains and limits (units in the names); simulated_rig() is the "
-                       "preset tuned on the simulator.")
+  def_fields(
+      py::class_<PidGains>(m, "PidGains",
+                           "PID gains and limits (units in the names); simulated_rig() is the "
+                           "preset tuned on the simulator."))
       .def(py::init<>())
-      .def_readwrite("kp_kpa_per_mm", &PidGains::kp_kpa_per_mm)
-      .def_readwrite("ki_kpa_per_mm_s", &PidGains::ki_kpa_per_mm_s)
-      .def_readwrite("kd_kpa_s_per_mm", &PidGains::kd_kpa_s_per_mm)
-      .def_readwrite("derivative_filter_s", &PidGains::derivative_filter_s)
-      .def_readwrite("setpoint_weight_p", &PidGains::setpoint_weight_p)
-      .def_readwrite("setpoint_weight_d", &PidGains::setpoint_weight_d)
-      .def_readwrite("min_kpa", &PidGains::min_kpa)
-      .def_readwrite("max_kpa", &PidGains::max_kpa)
-      .def_readwrite("slew_kpa_per_s", &PidGains::slew_kpa_per_s)
-      .def_readwrite("integral_min_kpa", &PidGains::integral_min_kpa)
-      .def_readwrite("integral_max_kpa", &PidGains::integral_max_kpa)
-      .def_readwrite("anti_windup", &PidGains::anti_windup)
-      .def_readwrite("tracking_time_s", &PidGains::tracking_time_s)
-      .def_readwrite("feedforward", &PidGains::feedforward)
-      .def_readwrite("gain_schedule", &PidGains::gain_schedule)
-      .def_readwrite("schedule_slope_mm_per_kpa", &PidGains::schedule_slope_mm_per_kpa)
-      .def_readwrite("schedule_max_scale", &PidGains::schedule_max_scale)
-      .def_readwrite("nominal_load_n", &PidGains::nominal_load_n)
-      .def_readwrite("reference_rate_mm_per_s", &PidGains::reference_rate_mm_per_s)
-      .def_readwrite("creep_compensation", &PidGains::creep_compensation)
-      .def_readwrite("reference_model", &PidGains::reference_model)
-      .def_readwrite("feedforward_lead_s", &PidGains::feedforward_lead_s)
       .def("validate", &PidGains::validate)
       .def_static("simulated_rig", &PidGains::simulated_rig);
 
@@ -172,7 +151,7 @@ void bind_loop(py::module_& m) {
         "Reads a plant file (ModelError naming file and field).");
   m.def("parse_plant_model", &parse_plant_model, py::arg("text"), py::arg("name") = "<string>");
 
-  py::class_<IdentifySettings>(m, "IdentifySettings")
+  def_fields(py::class_<IdentifySettings>(m, "IdentifySettings"))
       .def(py::init([](double max_dead_time_s, int basis_size, double ridge) {
              IdentifySettings s;
              s.max_dead_time_s = max_dead_time_s;
@@ -181,23 +160,6 @@ void bind_loop(py::module_& m) {
              return s;
            }),
            py::arg("max_dead_time_s") = 1.0, py::arg("basis_size") = 9, py::arg("ridge") = 1e-6)
-      .def_readwrite("max_dead_time_s", &IdentifySettings::max_dead_time_s)
-      .def_readwrite("basis_size", &IdentifySettings::basis_size)
-      .def_readwrite("ridge", &IdentifySettings::ridge)
-      .def_readwrite("fit_hysteresis", &IdentifySettings::fit_hysteresis)
-      .def_readwrite("hysteresis_min_gain", &IdentifySettings::hysteresis_min_gain)
-      .def_readwrite("fit_creep", &IdentifySettings::fit_creep)
-      .def_readwrite("fit_asymmetric_lag", &IdentifySettings::fit_asymmetric_lag)
-      .def_readwrite("asymmetry_min_gain", &IdentifySettings::asymmetry_min_gain)
-      .def_readwrite("fit_rate_limit", &IdentifySettings::fit_rate_limit)
-      .def_readwrite("prediction_horizon_s", &IdentifySettings::prediction_horizon_s)
-      .def_readwrite("hold_band_kpa", &IdentifySettings::hold_band_kpa)
-      .def_readwrite("max_gap_s", &IdentifySettings::max_gap_s,
-                     "Longest gap of rows missing a value that is bridged by interpolation [s].")
-      .def_readwrite("lag_blend_kpa", &IdentifySettings::lag_blend_kpa)
-      .def_readwrite("regulator_from", &IdentifySettings::regulator_from,
-                     "A PlantModel whose regulator is taken instead of fitted (None: fit it "
-                     "from command_kpa); the data then need no command_kpa.")
       .def("validate", &IdentifySettings::validate);
   m.def(
       "identify_plant",
@@ -241,7 +203,8 @@ void bind_loop(py::module_& m) {
       .def("schedule_factor", &PidController::schedule_factor);
 
   // ---------------------------------------------------------------- references
-  py::class_<ReferenceSettings>(m, "ReferenceSettings", "Shape of the built-in references.")
+  def_fields(
+      py::class_<ReferenceSettings>(m, "ReferenceSettings", "Shape of the built-in references."))
       .def(py::init([](double min_mm, double max_mm, double frequency_hz, double hold_s,
                        std::uint64_t seed) {
              ReferenceSettings s;
@@ -254,11 +217,6 @@ void bind_loop(py::module_& m) {
            }),
            py::arg("min_mm") = 85.0, py::arg("max_mm") = 99.0, py::arg("frequency_hz") = 0.05,
            py::arg("hold_s") = 6.0, py::arg("seed") = 1)
-      .def_readwrite("min_mm", &ReferenceSettings::min_mm)
-      .def_readwrite("max_mm", &ReferenceSettings::max_mm)
-      .def_readwrite("frequency_hz", &ReferenceSettings::frequency_hz)
-      .def_readwrite("hold_s", &ReferenceSettings::hold_s)
-      .def_readwrite("seed", &ReferenceSettings::seed)
       .def("validate", &ReferenceSettings::validate);
 
   py::class_<ReferenceSource, PyReference, std::shared_ptr<ReferenceSource>>(
@@ -314,15 +272,13 @@ void bind_loop(py::module_& m) {
       "A reference from its command-line spec (as `pamctl track --reference`).");
 
   // ---------------------------------------------------------------- the loop
-  py::class_<SafetySettings>(m, "SafetySettings", "Command limits, rate limit and hold time.")
+  def_fields(
+      py::class_<SafetySettings>(m, "SafetySettings", "Command limits, rate limit and hold time."))
       .def(py::init<>())
-      .def_readwrite("min_kpa", &SafetySettings::min_kpa)
-      .def_readwrite("max_kpa", &SafetySettings::max_kpa)
-      .def_readwrite("rate_kpa_per_s", &SafetySettings::rate_kpa_per_s)
-      .def_readwrite("hold_s", &SafetySettings::hold_s)
       .def("validate", &SafetySettings::validate);
 
-  py::class_<ClosedLoopSettings>(m, "ClosedLoopSettings", "Settings of a closed-loop run.")
+  def_fields(
+      py::class_<ClosedLoopSettings>(m, "ClosedLoopSettings", "Settings of a closed-loop run."))
       .def(py::init([](double rate_hz, double duration_s, double preroll_s) {
              ClosedLoopSettings s;
              s.rate_hz = rate_hz;
@@ -331,15 +287,6 @@ void bind_loop(py::module_& m) {
              return s;
            }),
            py::arg("rate_hz") = 10.0, py::arg("duration_s") = 60.0, py::arg("preroll_s") = 5.0)
-      .def_readwrite("rate_hz", &ClosedLoopSettings::rate_hz)
-      .def_readwrite("duration_s", &ClosedLoopSettings::duration_s)
-      .def_readwrite("preroll_s", &ClosedLoopSettings::preroll_s)
-      .def_readwrite("preroll_closed_loop", &ClosedLoopSettings::preroll_closed_loop)
-      .def_readwrite("preroll_command_kpa", &ClosedLoopSettings::preroll_command_kpa)
-      .def_readwrite("preview_ticks", &ClosedLoopSettings::preview_ticks)
-      .def_readwrite("safety", &ClosedLoopSettings::safety)
-      .def_readwrite("settle_fraction", &ClosedLoopSettings::settle_fraction)
-      .def_readwrite("settle_floor_mm", &ClosedLoopSettings::settle_floor_mm)
       .def("validate", &ClosedLoopSettings::validate);
 
   py::class_<TickRecord>(m, "TickRecord", "One logged tick of the loop.")

@@ -239,7 +239,7 @@ void bind_sim(py::module_& m) {
       "protocol_runs", [](const py::object& s) { return protocol_runs(to_set(s)); }, py::arg("set"),
       "The (pattern, load) runs of a set, in simulate_set() order.");
 
-  py::class_<SimulateOptions>(m, "SimulateOptions", "Options of simulate_set().")
+  def_fields(py::class_<SimulateOptions>(m, "SimulateOptions", "Options of simulate_set()."))
       .def(py::init([](std::uint64_t seed, double rate_hz, const SimulatorParams& params,
                        double rest_s) {
              SimulateOptions o;
@@ -252,10 +252,6 @@ void bind_sim(py::module_& m) {
            py::arg("seed") = 1, py::arg("rate_hz") = 10.0,
            py::arg_v("params", SimulatorParams::paper(), "SimulatorParams.paper()"),
            py::arg("rest_s") = 10.0)
-      .def_readwrite("seed", &SimulateOptions::seed, "Fixes noise and random/manual patterns.")
-      .def_readwrite("rate_hz", &SimulateOptions::rate_hz, "Output sample rate [Hz].")
-      .def_readwrite("params", &SimulateOptions::params)
-      .def_readwrite("rest_s", &SimulateOptions::rest_s, "Vented rest before each run [s].")
       .def("validate", &SimulateOptions::validate);
 
   m.def(

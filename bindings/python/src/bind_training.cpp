@@ -159,29 +159,11 @@ void bind_training(py::module_& m) {
       .value("COSINE", LrSchedule::kCosine)
       .value("PLATEAU", LrSchedule::kPlateau);
 
-  py::class_<TrainSettings>(m, "TrainSettings",
-                            "Settings of train_estimator(); paper() is Table 1, fast() trains "
-                            "in minutes on two cores.")
+  def_fields(
+      py::class_<TrainSettings>(m, "TrainSettings",
+                                "Settings of train_estimator(); paper() is Table 1, fast() trains "
+                                "in minutes on two cores."))
       .def(py::init<>())
-      .def_readwrite("inputs", &TrainSettings::inputs)
-      .def_readwrite("targets", &TrainSettings::targets)
-      .def_readwrite("filter_window", &TrainSettings::filter_window)
-      .def_readwrite("lookback", &TrainSettings::lookback)
-      .def_readwrite("range_margin", &TrainSettings::range_margin)
-      .def_readwrite("hidden", &TrainSettings::hidden)
-      .def_readwrite("batchnorm", &TrainSettings::batchnorm)
-      .def_readwrite("prelu", &TrainSettings::prelu)
-      .def_readwrite("epochs", &TrainSettings::epochs)
-      .def_readwrite("batch", &TrainSettings::batch)
-      .def_readwrite("lr", &TrainSettings::lr)
-      .def_readwrite("beta1", &TrainSettings::beta1)
-      .def_readwrite("beta2", &TrainSettings::beta2)
-      .def_readwrite("val_split", &TrainSettings::val_split)
-      .def_readwrite("patience", &TrainSettings::patience)
-      .def_readwrite("lr_schedule", &TrainSettings::lr_schedule)
-      .def_readwrite("lr_min", &TrainSettings::lr_min)
-      .def_readwrite("seed", &TrainSettings::seed)
-      .def_readwrite("threads", &TrainSettings::threads)
       .def_static("paper", &TrainSettings::paper)
       .def_static("fast", &TrainSettings::fast)
       .def("validate", &TrainSettings::validate,
@@ -217,16 +199,12 @@ void bind_training(py::module_& m) {
           "Writes the history as CSV (epoch, train_loss, val_loss, val_rmse_<unit>, lr, "
           "elapsed_s, best), the training log `python3 -m pamctl.plot training` reads.");
 
-  py::class_<SensorCheckSettings>(
-      m, "SensorCheckSettings",
-      "Streaming plausibility checks of a trained estimator: the learned input range and the "
-      "frozen-sensor detector (statuses OUT_OF_RANGE, SENSOR_FROZEN).")
+  def_fields(
+      py::class_<SensorCheckSettings>(
+          m, "SensorCheckSettings",
+          "Streaming plausibility checks of a trained estimator: the learned input range and the "
+          "frozen-sensor detector (statuses OUT_OF_RANGE, SENSOR_FROZEN)."))
       .def(py::init<>())
-      .def_readwrite("check_range", &SensorCheckSettings::check_range)
-      .def_readwrite("frozen_after_s", &SensorCheckSettings::frozen_after_s)
-      .def_readwrite("frozen_resolution", &SensorCheckSettings::frozen_resolution)
-      .def_readwrite("frozen_inputs", &SensorCheckSettings::frozen_inputs)
-      .def_readwrite("fallback_dt_s", &SensorCheckSettings::fallback_dt_s)
       .def("validate", &SensorCheckSettings::validate);
 
   py::class_<ModelEstimator, Estimator, std::shared_ptr<ModelEstimator>>(

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// Shared helpers of the pamctl Python bindings: numpy conversions, and the slot that carries a
-/// Python exception out of a noexcept per-tick override.
+/// Shared helpers of the pamctl Python bindings: numpy conversions, the slot that carries a
+/// Python exception out of a noexcept per-tick override, and the binding of a settings
+/// struct's field list.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -12,9 +13,24 @@
 #include <utility>
 #include <vector>
 
+#include <pamctl/fields.hpp>
+
 namespace pamctl::python {
 
 namespace py = pybind11;
+
+/// Binds every field of `S::fields()` as a read-write attribute whose docstring is the field's
+/// help and allowed range, and the static `field_names()` (the list, in order, for tests): a
+/// field cannot be missing from Python. Returns the class for further definitions.
+template <class S, class... Options>
+py::class_<S, Options...> def_fields(py::class_<S, Options...> c) {
+  const auto list = S::fields();
+  list.for_each([&c, &list](const auto& f) {
+    c.def_readwrite(f.name, f.member, field_doc(f, list.notation).c_str());
+  });
+  c.def_static("field_names", &field_names<S>, "The names of the fields, in declaration order.");
+  return c;
+}
 
 /// A 1-D float64 array owning `values` (moved, no copy).
 py::array_t<double> to_numpy(std::vector<double>&& values);

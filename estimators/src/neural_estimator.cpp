@@ -241,17 +241,8 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
   nn::Network net = init != nullptr ? init->network() : nn::Network(spec, s.seed);
 
   nn::TrainOptions o;
-  o.epochs = s.epochs;
-  o.batch = s.batch;
-  o.lr = s.lr;
-  o.beta1 = s.beta1;
-  o.beta2 = s.beta2;
-  o.val_split = s.val_split;
-  o.patience = s.patience;
+  copy_same_fields(s, o);  // epochs, batch, lr, Adam, split, patience, lr_min, seed, threads
   o.lr_schedule = schedule_name(s.lr_schedule);
-  o.lr_min = s.lr_min;
-  o.seed = s.seed;
-  o.threads = s.threads;
   o.stop = s.stop;
   o.keep_initial = init != nullptr;
   const double scale0 = info.preprocessing.target_std[0];

@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <tuple>
 #include <type_traits>
 #include <utility>
@@ -271,6 +272,28 @@ template <class S>
   std::vector<std::string> names;
   S::fields().for_each([&names](const auto& f) { names.emplace_back(f.name); });
   return names;
+}
+
+/// Copies every field of `from` into the field of `to` with the same name and type (a settings
+/// struct into the options of the kernel it configures, e.g. TrainSettings into
+/// nn::TrainOptions, written once). Returns the number of fields copied.
+template <class From, class To>
+std::size_t copy_same_fields(const From& from, To& to) {
+  std::size_t copied = 0;
+  const auto to_list = To::fields();
+  From::fields().for_each([&](const auto& f) {
+    to_list.for_each([&](const auto& g) {
+      using F = typename std::decay_t<decltype(f)>::Type;
+      using G = typename std::decay_t<decltype(g)>::Type;
+      if constexpr (std::is_same_v<F, G>) {
+        if (std::string_view(f.name) == g.name) {
+          to.*(g.member) = from.*(f.member);
+          ++copied;
+        }
+      }
+    });
+  });
+  return copied;
 }
 
 /// One line describing a field: its help and, for a checked arithmetic field, its allowed

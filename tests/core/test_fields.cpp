@@ -17,6 +17,7 @@
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
+#include <pamctl/estimators/nn.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/fields.hpp>
 #include <pamctl/protocols.hpp>
@@ -176,6 +177,35 @@ TEST(Fields, EveryListedRangeIsEnforcedByValidateAtBothEnds) {
   expect_list_enforced_by_validate<SensorCheckSettings>();
   expect_list_enforced_by_validate<SimulateOptions>();
   expect_list_enforced_by_validate<transport::ControlNodeSettings>();
+  expect_list_enforced_by_validate<nn::TrainOptions>();
+}
+
+// TrainSettings reaches the network's trainer through the fields the two lists share by name:
+// a field renamed on one side only is no longer copied, and this count says so.
+TEST(Fields, TrainSettingsCarryTheirSharedFieldsIntoTheTrainOptions) {
+  TrainSettings s;
+  s.epochs = 7;
+  s.batch = 9;
+  s.lr = 3e-3;
+  s.beta1 = 0.8;
+  s.beta2 = 0.99;
+  s.val_split = 0.2;
+  s.patience = 4;
+  s.lr_min = 1e-5;
+  s.seed = 11;
+  s.threads = 3;
+  nn::TrainOptions o;
+  EXPECT_EQ(copy_same_fields(s, o), 10u);
+  EXPECT_EQ(o.epochs, 7);
+  EXPECT_EQ(o.batch, 9);
+  EXPECT_EQ(o.lr, 3e-3);
+  EXPECT_EQ(o.beta1, 0.8);
+  EXPECT_EQ(o.beta2, 0.99);
+  EXPECT_EQ(o.val_split, 0.2);
+  EXPECT_EQ(o.patience, 4);
+  EXPECT_EQ(o.lr_min, 1e-5);
+  EXPECT_EQ(o.seed, 11u);
+  EXPECT_EQ(o.threads, 3);
 }
 
 }  // namespace

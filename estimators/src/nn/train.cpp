@@ -10,7 +10,6 @@
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/nn.hpp>
 #include <random>
-#include <sstream>
 #include <thread>
 
 namespace pamctl::nn {
@@ -18,46 +17,11 @@ namespace pamctl::nn {
 // ---------------------------------------------------------------------------------------------
 // TrainOptions
 
-namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-}  // namespace
-
 void TrainOptions::validate() const {
-  const int min_epochs = keep_initial ? 0 : 1;
-  if (epochs < min_epochs || epochs > 1000000)
-    throw ConfigError("TrainOptions.epochs", std::to_string(epochs) + " not in [" +
-                                                 std::to_string(min_epochs) + ", 1000000]");
-  if (batch < 2 || batch > 1000000)
-    throw ConfigError("TrainOptions.batch",
-                      std::to_string(batch) + " not in [2, 1000000] (BatchNorm needs 2)");
-  if (!(lr > 0.0 && lr <= 10.0)) throw ConfigError("TrainOptions.lr", num(lr) + " not in (0, 10]");
-  if (!(beta1 >= 0.0 && beta1 < 1.0))
-    throw ConfigError("TrainOptions.beta1", num(beta1) + " not in [0, 1)");
-  if (!(beta2 >= 0.0 && beta2 < 1.0))
-    throw ConfigError("TrainOptions.beta2", num(beta2) + " not in [0, 1)");
-  if (!(eps > 0.0 && eps < 1.0)) throw ConfigError("TrainOptions.eps", num(eps) + " not in (0, 1)");
-  if (!(val_split >= 0.0 && val_split <= 0.9))
-    throw ConfigError("TrainOptions.val_split", num(val_split) + " not in [0, 0.9]");
-  if (patience < 0)
-    throw ConfigError("TrainOptions.patience", std::to_string(patience) + " is negative");
+  validate_fields(*this);
   if (lr_schedule != "constant" && lr_schedule != "cosine" && lr_schedule != "plateau")
     throw ConfigError("TrainOptions.lr_schedule",
                       "'" + lr_schedule + "'; expected 'constant', 'cosine' or 'plateau'");
-  if (!(lr_min >= 0.0 && lr_min <= lr))
-    throw ConfigError("TrainOptions.lr_min", num(lr_min) + " not in [0, lr = " + num(lr) + "]");
-  if (plateau_patience < 1)
-    throw ConfigError("TrainOptions.plateau_patience",
-                      std::to_string(plateau_patience) + " not >= 1");
-  if (!(plateau_factor > 0.0 && plateau_factor < 1.0))
-    throw ConfigError("TrainOptions.plateau_factor", num(plateau_factor) + " not in (0, 1)");
-  if (threads < 1 || threads > 64)
-    throw ConfigError("TrainOptions.threads", std::to_string(threads) + " not in [1, 64]");
 }
 
 TrainOptions TrainOptions::paper() {

@@ -39,6 +39,8 @@
 #include <string>
 #include <vector>
 
+#include <pamctl/fields.hpp>
+
 namespace pamctl::nn {
 
 /// The network family.
@@ -169,6 +171,36 @@ struct TrainOptions {
   /// unchanged, with its validation loss). Off: the best completed epoch is kept.
   bool keep_initial = false;
 
+  /// The options' fields and ranges (validate(); the fields TrainSettings shares by name are
+  /// copied from it). on_epoch and stop are hooks, not listed; validate() checks lr_schedule.
+  [[nodiscard]] static auto fields() {
+    using S = TrainOptions;
+    const auto fraction = [](const char* name, double S::*member, const char* help) {
+      return field(name, member, "", help).above(0.0).below(1.0);
+    };
+    return field_list<S>(
+        "TrainOptions", RangeNotation::kInterval,
+        field("epochs", &S::epochs, "", "passes over the training windows")
+            .min([](const S& s) { return s.keep_initial ? 0.0 : 1.0; }, nullptr)
+            .max(1e6),
+        field("batch", &S::batch, "", "windows per Adam step (BatchNorm needs 2)").min(2).max(1e6),
+        field("lr", &S::lr, "", "Adam learning rate (initial)").above(0.0).max(10.0),
+        field("beta1", &S::beta1, "", "Adam").min(0.0).below(1.0),
+        field("beta2", &S::beta2, "", "Adam").min(0.0).below(1.0), fraction("eps", &S::eps, "Adam"),
+        field("val_split", &S::val_split, "", "share of the windows held out for validation")
+            .min(0.0)
+            .max(0.9),
+        field("patience", &S::patience, "", "epochs without improvement before stopping").min(0),
+        field("lr_schedule", &S::lr_schedule, "", "constant, cosine or plateau"),
+        field("lr_min", &S::lr_min, "", "floor of cosine and plateau")
+            .min(0.0)
+            .max([](const S& s) { return s.lr; }, "lr"),
+        field("plateau_patience", &S::plateau_patience, "", "epochs before a cut").min(1),
+        fraction("plateau_factor", &S::plateau_factor, "lr multiplier at a cut"),
+        field("seed", &S::seed, "", "split, shuffles"),
+        field("threads", &S::threads, "", "worker threads").min(1).max(64),
+        field("keep_initial", &S::keep_initial, "", "the start counts as epoch 0"));
+  }
   /// Throws pamctl::ConfigError naming the field ("TrainOptions.lr", ...) and allowed range.
   void validate() const;
   /// Paper Table 1: Adam lr 1e-4, batch 256, 1000 epochs, split 0.9 (val_split 0.1).

@@ -48,7 +48,7 @@ class Plant {
   /// Applies `command_kpa` for `dt_s` seconds and returns the sensors at the end of the step
   /// (`command_kpa` and `time_s` filled in). Real-time safe: never throws, allocates or prints;
   /// a hardware plant that cannot read its sensors returns NaN fields.
-  virtual Sample step(double command_kpa, double dt_s) noexcept = 0;
+  [[nodiscard]] virtual Sample step(double command_kpa, double dt_s) noexcept = 0;
   /// Sets a constant load [N] from now on.
   virtual void set_load(double load_n) = 0;
   /// Sets a load profile over plant time.

@@ -46,13 +46,13 @@ struct RigLogReadOptions {
 /// text, or `time_s` not strictly increasing within a run. Accepts CRLF line endings, a UTF-8
 /// byte-order mark and RFC-4180 quoted fields (without line breaks inside quotes). A file that
 /// cannot be opened or read is a DataError with line 0.
-Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options = {});
+[[nodiscard]] Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options = {});
 
 /// Parses rig-log text already in memory; `name` is used in error messages in place of a path.
 /// Same rules and errors as read_rig_log(). Reads 1 million rows in well under a second (one
 /// pass, no per-field allocation for numeric columns; tests/bench/core).
-Dataset parse_rig_log(const std::string& text, const std::string& name,
-                      const RigLogReadOptions& options = {});
+[[nodiscard]] Dataset parse_rig_log(const std::string& text, const std::string& name,
+                                    const RigLogReadOptions& options = {});
 
 /// Formats a dataset as rig-log text (metadata as `# key=value` lines, then header and rows).
 /// Numbers are written in the shortest form that reads back bit-exactly; NaN is an empty field;

@@ -133,7 +133,7 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
 
 void RigNode::stop(std::int64_t) noexcept {
   applied_kpa_ = 0.0;
-  plant_.step(0.0, 0.0);
+  (void)plant_.step(0.0, 0.0);  // the vent command; no sample is published after stop
   set_state(NodeState::kRigStopped, now_stamp_ns(),
             "rig %s: stopping: vented to 0 kPa after %llu ticks", transport_.options().rig.c_str(),
             static_cast<unsigned long long>(stats_.ticks));

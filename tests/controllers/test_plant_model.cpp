@@ -181,7 +181,7 @@ TEST(PlantModel, LoaderErrorsNameFileAndField) {
   t.insert(pos, "-1.0,");
   expect_field(t, "static_map.low_load_mm");  // size mismatch is reported on the field
   expect_field("{not json", "");
-  EXPECT_THROW(load_plant_model("/nonexistent/plant.json"), IoError);
+  EXPECT_THROW((void)load_plant_model("/nonexistent/plant.json"), IoError);
 }
 
 // The nominal model with a regulator and length lag like the rig's.

@@ -85,7 +85,7 @@ TEST(PlantProvenance, FilesWithoutThemLoadAndMalformedOnesNameTheField) {
     nlohmann::json j = doc;
     j.merge_patch(nlohmann::json::parse(patch));
     try {
-      parse_plant_model(j.dump(), "bad.json");
+      (void)parse_plant_model(j.dump(), "bad.json");
       ADD_FAILURE() << patch << " was accepted";
     } catch (const ModelError& e) {
       EXPECT_EQ(e.field(), field) << e.what();

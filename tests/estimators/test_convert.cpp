@@ -78,7 +78,7 @@ class Convert : public ::testing::Test {
       std::vector<double> x(g.inputs);
       for (std::size_t r = 0; r < g.lookback; ++r) {
         for (std::size_t i = 0; i < g.inputs; ++i) x[i] = g.windows[k][r * g.inputs + i];
-        est->update(x.data(), x.size(), y.data());
+        (void)est->update(x.data(), x.size(), y.data());
       }
       for (std::size_t t = 0; t < g.outputs; ++t)
         EXPECT_NEAR(y[t], g.expected[k][t], tol * std::max(1.0, std::abs(g.expected[k][t])));

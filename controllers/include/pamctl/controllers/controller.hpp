@@ -41,7 +41,7 @@ class Controller {
  public:
   virtual ~Controller() = default;
   /// One tick. Real-time safe: never throws, allocates or prints.
-  virtual ControlOutput update(const ControlInput& in) noexcept = 0;
+  [[nodiscard]] virtual ControlOutput update(const ControlInput& in) noexcept = 0;
   /// Forgets history; the next command starts from `initial_command_kpa` (bumpless transfer).
   /// NaN means a cold start: no previous command, the controller starts from its own state
   /// (PID: zero integral). Real-time safe.

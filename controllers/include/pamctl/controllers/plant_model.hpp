@@ -133,9 +133,9 @@ struct PlantModel {
 
 /// Reads a plant file (docs/plant-format.md). Throws ModelError naming the file and the
 /// offending field (missing, wrong type, out of range) and IoError if it cannot be read.
-PlantModel load_plant_model(const std::string& path);
+[[nodiscard]] PlantModel load_plant_model(const std::string& path);
 /// Parses plant-file text; `name` is used as the file in errors.
-PlantModel parse_plant_model(const std::string& text, const std::string& name);
+[[nodiscard]] PlantModel parse_plant_model(const std::string& text, const std::string& name);
 /// The plant-file text of `model`.
 std::string to_json(const PlantModel& model);
 /// Writes `model` to `path` atomically. Throws IoError.

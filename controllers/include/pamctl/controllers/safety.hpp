@@ -69,7 +69,7 @@ class CommandShaper {
   /// Starts from `command_kpa` (clamped) as the last command, with no invalid time.
   void reset(double command_kpa = 0.0) noexcept;
   /// One tick. Real-time safe.
-  ShapedCommand shape(double requested_kpa, bool request_valid, double dt_s) noexcept;
+  [[nodiscard]] ShapedCommand shape(double requested_kpa, bool request_valid, double dt_s) noexcept;
   /// The last command returned [kPa].
   double last_command_kpa() const noexcept { return last_kpa_; }
   /// Time since the last valid request [s] (0 while requests are valid).
@@ -103,7 +103,7 @@ class SafeController {
   /// kDeadlineMissed, ...); `solve_ms` is the controller's. A controller that keeps failing
   /// (only fallback plans, kSolverFailed / kDeadlineMissed) for longer than `hold_s` is
   /// treated like an invalid estimate: hold, then vent, until it solves again. Real-time safe.
-  ControlOutput update(const ControlInput& in) noexcept;
+  [[nodiscard]] ControlOutput update(const ControlInput& in) noexcept;
   /// The controller's own status of the last tick (kInvalidInput when it was skipped).
   Status controller_status() const noexcept { return controller_status_; }
   /// The last shaped command, with its clamp flag.

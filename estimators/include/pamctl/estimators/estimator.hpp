@@ -29,7 +29,7 @@ class Estimator {
   /// Feeds one sample and returns the estimate for it. Real-time safe: never throws, allocates
   /// or prints. A non-finite input returns Status::kInvalidInput with the last valid length and
   /// does not enter the window.
-  virtual Estimate update(const Sample& sample) noexcept = 0;
+  [[nodiscard]] virtual Estimate update(const Sample& sample) noexcept = 0;
   /// Forgets all history (filters, window); the next update starts a new run.
   virtual void reset() noexcept = 0;
   /// "linear", "mlp", "lstm", "truth", ...
@@ -50,7 +50,8 @@ class Estimator {
   /// target into `outputs` (if not null; target_names().size() values). Returns the status;
   /// Estimate::length_mm carries the first target. Real-time safe like update(const Sample&).
   /// The default maps the paper's inputs (pressure_kpa, fiber) onto a Sample.
-  virtual Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept {
+  [[nodiscard]] virtual Estimate update(const double* inputs, std::size_t n,
+                                        double* outputs) noexcept {
     if (inputs == nullptr || n != 2) return Estimate{kNotMeasured, Status::kInvalidInput};
     Sample s;
     s.pressure_kpa = inputs[0];

@@ -217,14 +217,14 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
 /// columns are dropped. Run ids are renumbered so that runs of different files never merge.
 /// Throws DataError naming the file, line and column.
 /// `rows_per_file`, when given, receives the rows read from each path, in order.
-Dataset read_rig_logs(const std::vector<std::string>& paths,
-                      const std::vector<std::string>& columns,
-                      std::vector<std::size_t>* rows_per_file = nullptr);
+[[nodiscard]] Dataset read_rig_logs(const std::vector<std::string>& paths,
+                                    const std::vector<std::string>& columns,
+                                    std::vector<std::size_t>* rows_per_file = nullptr);
 
 /// Loads any model file (linear, mlp, lstm, truth). Throws ModelError naming the file and the
 /// field for a wrong format or version, a missing field, a wrong shape, a non-finite value or
 /// a truncated file; nothing is returned half-loaded. IoError if it cannot be read.
-std::unique_ptr<Estimator> load_estimator(const std::string& path);
+[[nodiscard]] std::unique_ptr<Estimator> load_estimator(const std::string& path);
 
 /// Parses model-file text already in memory (`name` is used in messages in place of a path).
 std::unique_ptr<Estimator> parse_estimator(const std::string& text, const std::string& name);

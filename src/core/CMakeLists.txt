@@ -25,5 +25,4 @@ target_compile_definitions(pamctl_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64)
 # Only the core's own headers: the subfolders belong to the other components.
 pamctl_install_headers(pamctl_core FILES
   dataset.hpp error.hpp fields.hpp file_io.hpp names.hpp plant.hpp provenance.hpp rig_log.hpp
-  sample.hpp
-  status.hpp)
+  sample.hpp status.hpp)

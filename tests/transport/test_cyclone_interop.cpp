@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include <pamctl/transport.hpp>
 #include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/transport.hpp>
 
 #include "child_process.hpp"
 

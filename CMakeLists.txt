@@ -40,12 +40,14 @@ find_package(Threads REQUIRED)
 add_subdirectory(src)
 add_subdirectory(estimators)
 add_subdirectory(controllers)
+add_subdirectory(src/loop)
 add_subdirectory(src/transport)
 add_subdirectory(src/tool)
 
 add_library(pamctl INTERFACE)
 add_library(pamctl::pamctl ALIAS pamctl)
-target_link_libraries(pamctl INTERFACE pamctl_core pamctl_estimators pamctl_controllers pamctl_transport)
+target_link_libraries(pamctl INTERFACE pamctl_core pamctl_estimators pamctl_controllers pamctl_loop
+                                           pamctl_transport)
 set_target_properties(pamctl PROPERTIES EXPORT_NAME pamctl)
 install(TARGETS pamctl EXPORT pamctlTargets)
 

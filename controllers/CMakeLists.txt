@@ -1,10 +1,9 @@
 # The controllers component: PID, MPC (Ipopt, private behind a pimpl), the safety policy,
-# reference sources, the identified plant model and the closed loop.
+# reference sources and the identified plant model (the closed loop is in src/loop).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 pamctl_add_library(pamctl_controllers controllers SOURCES
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/closed_loop.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_problem.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/pid.cpp

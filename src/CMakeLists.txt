@@ -12,4 +12,6 @@ target_link_libraries(pamctl_core PUBLIC Eigen3::Eigen)
 # JSON of the provenance object (model and plant files); private: no public header needs it.
 target_link_libraries(pamctl_core PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(pamctl_core PUBLIC cxx_std_17)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# include/pamctl/loop/ belongs to pamctl_loop, which installs it.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        PATTERN loop EXCLUDE)

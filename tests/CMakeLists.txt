@@ -14,7 +14,7 @@ function(pamctl_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(dir core sim board nn estimators controllers transport examples python docs tool fuzz)
+foreach(dir core sim board nn estimators controllers loop transport examples python docs tool fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -9,6 +9,7 @@ pamctl_add_library(pamctl_transport transport SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/in_process.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/nodes.cpp)
 target_link_libraries(pamctl_transport PUBLIC pamctl_core pamctl_estimators pamctl_controllers
+                                              pamctl_loop
                                        PRIVATE Threads::Threads)
 
 # The wire contract, installed for other DDS programs (fastddsgen, ROS 2 users).

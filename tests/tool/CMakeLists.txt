@@ -9,7 +9,7 @@ pamctl_add_test(test_options_errors SOURCES test_options_errors.cpp
 
 # Sensor faults and controller failures in the closed loop, with a real estimator.
 pamctl_add_test(test_runtime_faults SOURCES test_runtime_faults.cpp
-                LIBS pamctl_controllers pamctl_estimators pamctl_core)
+                LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_core)
 
 # SIGINT/SIGTERM at any moment for `pamctl track` and `pamctl node` (spawns the tool).
 pamctl_add_test(test_signals SOURCES test_signals.cpp LIBS pamctl_core)

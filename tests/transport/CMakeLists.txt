@@ -46,7 +46,7 @@ endif()
 
 if(TARGET pamctl_transport_fastdds)
   pamctl_add_test(test_tracking_fastdds SOURCES test_tracking_fastdds.cpp
-                  LIBS pamctl_controllers pamctl_estimators pamctl_core)
+                  LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_core)
   add_dependencies(test_tracking_fastdds pamctl_tool)
 endif()
 

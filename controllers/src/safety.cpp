@@ -5,6 +5,7 @@
 #include <string>
 
 #include <pamctl/error.hpp>
+#include <pamctl/sample.hpp>
 
 namespace pamctl {
 
@@ -72,9 +73,9 @@ ShapedCommand CommandShaper::shape(double requested_kpa, bool request_valid, dou
 SafeController::SafeController(Controller& controller, const SafetySettings& settings)
     : controller_(controller), shaper_(settings) {}
 
-void SafeController::reset(double initial_command_kpa) noexcept {
+void SafeController::reset(double initial_command_kpa, Start start) noexcept {
   shaper_.reset(initial_command_kpa);
-  controller_.reset(shaper_.last_command_kpa());
+  controller_.reset(start == Start::kCold ? kNotMeasured : shaper_.last_command_kpa());
   last_ = ShapedCommand{shaper_.last_command_kpa(), Status::kOk, false};
   controller_status_ = Status::kOk;
   was_invalid_ = false;

@@ -76,8 +76,14 @@ class SafeController {
  public:
   /// `controller` must outlive this object. Throws ConfigError if `settings` is invalid.
   SafeController(Controller& controller, const SafetySettings& settings = {});
-  /// Resets the controller and the shaper to `initial_command_kpa`.
-  void reset(double initial_command_kpa = 0.0) noexcept;
+  /// How reset() restarts the controller.
+  enum class Start {
+    kBumpless,  ///< from the shaper's (clamped) initial command: it commanded this plant
+    kCold,      ///< from its own state (Controller::reset(NaN)): it never commanded it
+  };
+  /// Resets the shaper to `initial_command_kpa` (clamped) and the controller as `start` says.
+  /// Real-time safe.
+  void reset(double initial_command_kpa = 0.0, Start start = Start::kBumpless) noexcept;
   /// One tick: `in.estimate_status` and `in.length_est_mm` decide whether the estimate is
   /// usable. Returns the shaped command; `status` is the shaper's status when it overrides
   /// (kHolding, kVented, kSaturated), otherwise the controller's (kOk, kSolverFailed,

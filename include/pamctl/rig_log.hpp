@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -63,6 +64,42 @@ Dataset parse_rig_log(const std::string& text, const std::string& name,
 /// text, a standard numeric column or `run` stored as text, no or a NaN `time_s`, `time_s` not
 /// increasing within a run, an infinite standard value, a non-integer or split `run`.
 std::string format_rig_log(const Dataset& data, const std::string& name = {});
+
+/// A column of rig-log text written by RigLogFormatter.
+struct RigLogColumn {
+  std::string name;   ///< the column's name
+  bool text = false;  ///< a text column (else numeric)
+};
+
+/// Rig-log text written a field at a time: the formatter of format_rig_log(), for logs whose
+/// rows come while a program runs (the control node's log, through pamctl::TickLogWriter).
+/// Fields are written exactly as format_rig_log() writes them: a number in the shortest form
+/// that reads back bit-exactly (a `run` id as an integer), NaN as an empty field, text quoted
+/// where needed (always in a text column other than `pattern`, so that it reads back as text).
+/// Unlike format_rig_log() it checks nothing (the caller writes only what the format holds:
+/// see format_rig_log(); the values of rows are not compared with each other). Appending
+/// allocates only when `out` has to grow.
+class RigLogFormatter {
+ public:
+  /// The columns of the text, in order.
+  explicit RigLogFormatter(std::vector<RigLogColumn> columns);
+  /// Appends the metadata as `# key=value` lines, then the header line.
+  void append_header(std::string& out,
+                     const std::vector<std::pair<std::string, std::string>>& metadata) const;
+  /// Appends the value of numeric column `column` (a comma first unless it is column 0).
+  void append_number(std::string& out, std::size_t column, double v) const;
+  /// Appends the value of text column `column` (a comma first unless it is column 0).
+  void append_text(std::string& out, std::size_t column, std::string_view v) const;
+  /// Ends a row.
+  static void end_row(std::string& out) { out += '\n'; }
+  /// The columns, in order.
+  const std::vector<RigLogColumn>& columns() const noexcept { return columns_; }
+
+ private:
+  std::vector<RigLogColumn> columns_;
+  std::vector<bool> always_quote_;  // per column: text other than `pattern`
+  std::vector<bool> integer_;       // per column: `run`, written as an integer
+};
 
 /// Writes format_rig_log(data, path) through write_output() (pamctl/file_io.hpp: a file is
 /// replaced atomically, a symlink followed, a device or FIFO written in place, `-` is standard

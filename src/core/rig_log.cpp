@@ -737,51 +737,69 @@ std::string format_rig_log(const Dataset& data, const std::string& name) {
                                " within run " + std::to_string(r.run));
   }
 
-  std::string out;
-  out.reserve(rows * names.size() * 12 + 256);
-  for (const auto& [k, v] : data.metadata) out += "# " + k + "=" + v + "\n";
-  for (std::size_t j = 0; j < names.size(); ++j) {
-    if (j) out += ',';
-    if (needs_quotes(names[j]))
-      append_quoted(out, names[j]);
-    else
-      out += names[j];
-  }
-  out += '\n';
+  std::vector<RigLogColumn> columns;
   std::vector<const std::vector<double>*> num(names.size(), nullptr);
   std::vector<const std::vector<std::string>*> txt(names.size(), nullptr);
-  std::vector<bool> always_quote(names.size(), false);
   for (std::size_t j = 0; j < names.size(); ++j) {
-    if (data.has_numeric(names[j])) {
-      num[j] = &data.numeric(names[j]);
-    } else {
+    columns.push_back({names[j], data.has_text(names[j])});
+    if (columns.back().text)
       txt[j] = &data.text(names[j]);
-      // Quoted values keep an unknown text column text on reading, even "007" or "".
-      always_quote[j] = names[j] != col::kPattern;
-    }
+    else
+      num[j] = &data.numeric(names[j]);
   }
-  char buf[32];
+  const RigLogFormatter format(std::move(columns));
+  std::string out;
+  out.reserve(rows * names.size() * 12 + 256);
+  format.append_header(out, data.metadata);
   for (std::size_t i = 0; i < rows; ++i) {
     for (std::size_t j = 0; j < names.size(); ++j) {
-      if (j) out += ',';
-      if (txt[j]) {
-        const std::string& s = (*txt[j])[i];
-        if (always_quote[j] || needs_quotes(s))
-          append_quoted(out, s);
-        else
-          out += s;
-        continue;
-      }
-      const double v = (*num[j])[i];
-      if (std::isnan(v)) continue;  // empty field = not measured
-      const auto r = names[j] == col::kRun
-                         ? std::to_chars(buf, buf + sizeof buf, static_cast<std::int64_t>(v))
-                         : std::to_chars(buf, buf + sizeof buf, v);
-      out.append(buf, r.ptr);
+      if (txt[j])
+        format.append_text(out, j, (*txt[j])[i]);
+      else
+        format.append_number(out, j, (*num[j])[i]);
     }
-    out += '\n';
+    RigLogFormatter::end_row(out);
   }
   return out;
+}
+
+RigLogFormatter::RigLogFormatter(std::vector<RigLogColumn> columns) : columns_(std::move(columns)) {
+  for (const RigLogColumn& c : columns_) {
+    // Quoted values keep an unknown text column text on reading, even "007" or "".
+    always_quote_.push_back(c.text && c.name != col::kPattern);
+    integer_.push_back(!c.text && c.name == col::kRun);
+  }
+}
+
+void RigLogFormatter::append_header(
+    std::string& out, const std::vector<std::pair<std::string, std::string>>& metadata) const {
+  for (const auto& [k, v] : metadata) out += "# " + k + "=" + v + "\n";
+  for (std::size_t j = 0; j < columns_.size(); ++j) {
+    if (j) out += ',';
+    if (needs_quotes(columns_[j].name))
+      append_quoted(out, columns_[j].name);
+    else
+      out += columns_[j].name;
+  }
+  out += '\n';
+}
+
+void RigLogFormatter::append_number(std::string& out, std::size_t column, double v) const {
+  if (column) out += ',';
+  if (std::isnan(v)) return;  // empty field = not measured
+  char buf[32];
+  const auto r = integer_[column]
+                     ? std::to_chars(buf, buf + sizeof buf, static_cast<std::int64_t>(v))
+                     : std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+void RigLogFormatter::append_text(std::string& out, std::size_t column, std::string_view v) const {
+  if (column) out += ',';
+  if (always_quote_[column] || needs_quotes(v))
+    append_quoted(out, v);
+  else
+    out += v;
 }
 
 void write_rig_log(const std::string& path, const Dataset& data) {

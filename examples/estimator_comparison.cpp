@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/estimators/training.hpp>
+#include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/protocols.hpp>
 #include <pamctl/simulator.hpp>
 

@@ -9,9 +9,9 @@
 #include <memory>
 #include <string>
 
-#include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/estimators/training.hpp>
+#include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/simulator.hpp>
 
 int main(int argc, char** argv) {

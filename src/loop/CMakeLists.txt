@@ -2,6 +2,8 @@
 # -> one TickRecord) and the closed loop on a Plant built on it. Above estimators and
 # controllers, below transport, tool and bindings. Installs include/pamctl/loop/ (and only it).
 pamctl_add_library(pamctl_loop loop SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/control_step.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/tick_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop.cpp)
 target_include_directories(pamctl_loop PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -1,10 +1,11 @@
-#include <pamctl/controllers/closed_loop.hpp>
+#include <pamctl/loop/closed_loop.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
 #include <pamctl/error.hpp>
+#include <pamctl/loop/tick_log.hpp>
 
 namespace pamctl {
 
@@ -155,15 +156,11 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
 ClosedLoop::ClosedLoop(Plant& plant, Estimator& estimator, Controller& controller,
                        const ReferenceSource& reference, const ClosedLoopSettings& settings)
     : plant_(plant),
-      estimator_(estimator),
       reference_(reference),
-      settings_(settings),
-      safe_(controller, settings.safety),
+      settings_((settings.validate(), settings)),
       dt_s_(1.0 / settings.rate_hz),
+      step_(estimator, controller, settings.safety, settings.preview_ticks, dt_s_),
       run_ticks_(static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz))) {
-  settings_.validate();
-  // At least what the controller reads (an MPC's whole horizon at this period).
-  preview_.assign(std::max(settings_.preview_ticks, controller.preview_ticks(dt_s_)), 0.0);
   log_.reserve(run_ticks_ + 1);
   step_times_s_.reserve(run_ticks_ + 1);
 }
@@ -171,52 +168,39 @@ ClosedLoop::ClosedLoop(Plant& plant, Estimator& estimator, Controller& controlle
 void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
   plant_.set_load_profile(load);
   plant_.reset(seed);
-  estimator_.reset();
   log_.clear();
   step_times_s_.clear();
   // Cold start of the controller (no bumpless: it never commanded this plant); the shaper's
   // rate limit starts from the pre-roll command.
-  safe_.reset(settings_.preroll_command_kpa);
-  safe_.controller().reset(kNotMeasured);
-  last_sample_ = plant_.step(settings_.preroll_command_kpa, dt_s_);
+  step_.reset(settings_.preroll_command_kpa);
+  next_ = StepInput{};
+  next_.dt_s = dt_s_;
+  next_.sample = plant_.step(settings_.preroll_command_kpa, dt_s_);
   const auto pre = static_cast<long>(std::lround(settings_.preroll_s * settings_.rate_hz));
-  const double r0 = reference_.at(0.0);
+  next_.reference_mm = reference_.at(0.0);
   for (long k = 0; k < pre; ++k) {
-    const double t = -static_cast<double>(pre - k) * dt_s_;
+    next_.time_s = tick_time_s(k - pre, dt_s_);
     double u = settings_.preroll_command_kpa;
+    TickRecord unlogged;
     if (settings_.preroll_closed_loop) {
-      u = control(t, r0, 0).command_kpa;
+      step_.hold_preview(next_.reference_mm);
+      (void)step_.update(next_, unlogged);
+      u = unlogged.command_kpa;
     } else {
-      (void)estimator_.update(last_sample_);
+      (void)step_.observe(next_, unlogged);
     }
-    last_sample_ = plant_.step(u, dt_s_);
+    step_plant(u);
   }
-  loop_time_s_ = 0.0;
   tick_index_ = 0;
 }
 
-ControlOutput ClosedLoop::control(double t, double reference_mm,
-                                  std::size_t preview_in_run) noexcept {
-  last_estimate_ = estimator_.update(last_sample_);
-  ControlInput in;
-  in.time_s = t;
-  in.dt_s = dt_s_;
-  in.reference_mm = reference_mm;
-  in.length_est_mm = last_estimate_.length_mm;
-  in.pressure_kpa = last_sample_.pressure_kpa;
-  in.load_n = last_sample_.load_n;
-  in.estimate_status = last_estimate_.status;
-  const std::size_t n = std::min(preview_in_run, preview_.size());
-  reference_.preview(t, dt_s_, n, preview_.data());
-  std::fill(preview_.begin() + static_cast<std::ptrdiff_t>(n), preview_.end(),
-            n > 0 ? preview_[n - 1] : reference_mm);
-  in.preview_mm = preview_.data();
-  in.preview_size = preview_.size();
-  return safe_.update(in);
+void ClosedLoop::step_plant(double command_kpa) noexcept {
+  next_.sample = plant_.step(command_kpa, dt_s_);
+  ++next_.seq;
 }
 
 const TickRecord& ClosedLoop::tick() noexcept {
-  const double t = loop_time_s_;
+  const double t = tick_time_s(static_cast<std::int64_t>(tick_index_), dt_s_);
   const double reference_mm = reference_.at(t);
   if (!log_.empty() && reference_.jumps_between(t - dt_s_, t) &&
       step_times_s_.size() < step_times_s_.capacity())
@@ -225,29 +209,15 @@ const TickRecord& ClosedLoop::tick() noexcept {
   // reached, so the controller must not start moving towards it (it would vent in the last
   // 0.35 s before a step up in length that the run never sees).
   const std::size_t in_run = tick_index_ + 1 < run_ticks_ ? run_ticks_ - 1 - tick_index_ : 0;
-  const ControlOutput out = control(t, reference_mm, in_run);
+  next_.time_s = t;
+  next_.reference_mm = reference_mm;
+  step_.set_preview(reference_, t, dt_s_, in_run, reference_mm);
   TickRecord rec;
-  rec.time_s = t;
-  rec.reference_mm = reference_mm;
-  rec.length_mm = last_sample_.length_mm;
-  rec.length_est_mm = last_estimate_.length_mm;
-  rec.command_kpa = out.command_kpa;
-  rec.pressure_kpa = last_sample_.pressure_kpa;
-  rec.fiber = last_sample_.fiber;
-  rec.load_n = last_sample_.load_n;
-  rec.solve_ms = out.solve_ms;
-  rec.status = out.status;
-  // At a limit of the command range: asked for by the controller (0.001 kPa, the MPC's
-  // tolerance for an active bound) or clamped there by the safety layer.
-  const SafetySettings& range = settings_.safety;
-  rec.saturated = safe_.last().clamped || out.command_kpa <= range.min_kpa + 1e-3 ||
-                  out.command_kpa >= range.max_kpa - 1e-3;
+  (void)step_.update(next_, rec);
   if (log_.size() < log_.capacity()) log_.push_back(rec);  // never reallocates
   last_record_ = rec;
-
-  last_sample_ = plant_.step(out.command_kpa, dt_s_);
+  step_plant(rec.command_kpa);
   ++tick_index_;
-  loop_time_s_ = static_cast<double>(tick_index_) * dt_s_;  // no drift from summing dt
   return last_record_;
 }
 
@@ -277,36 +247,11 @@ LoopSummary ClosedLoop::summary() const {
 }
 
 Dataset ClosedLoop::log_dataset() const {
-  const std::size_t n = log_.size();
-  std::vector<double> c[9];
-  for (auto& v : c) v.reserve(n);
-  std::vector<std::string> status;
-  status.reserve(n);
-  // A faulty sensor's +-inf is logged as "not measured" (an empty field, NaN): the rig-log
-  // format has no infinities, and the tick's status says what happened.
-  const auto logged = [](double v) { return std::isfinite(v) ? v : kNotMeasured; };
-  for (const TickRecord& r : log_) {
-    c[0].push_back(r.time_s);
-    c[1].push_back(logged(r.reference_mm));
-    c[2].push_back(logged(r.length_mm));
-    c[3].push_back(logged(r.length_est_mm));
-    c[4].push_back(logged(r.command_kpa));
-    c[5].push_back(logged(r.pressure_kpa));
-    c[6].push_back(logged(r.fiber));
-    c[7].push_back(logged(r.load_n));
-    c[8].push_back(logged(r.solve_ms));
-    status.emplace_back(to_string(r.status));
-  }
-  Dataset d;
-  const char* names[9] = {"time_s",        "reference_mm", "length_mm",
-                          "length_est_mm", "command_kpa",  "pressure_kpa",
-                          "fiber",         "load_n",       "solve_ms"};
-  for (int i = 0; i < 9; ++i) d.set_numeric(names[i], std::move(c[i]));
-  d.set_text("status", std::move(status));
+  Dataset d = tick_log_dataset(log_, closed_loop_log_columns());
   d.metadata.emplace_back("rate_hz", std::to_string(settings_.rate_hz));
   d.metadata.emplace_back("reference", std::string(reference_.kind()));
-  d.metadata.emplace_back("estimator", std::string(estimator_.kind()));
-  d.metadata.emplace_back("controller", std::string(safe_.controller().kind()));
+  d.metadata.emplace_back("estimator", std::string(step_.estimator().kind()));
+  d.metadata.emplace_back("controller", std::string(step_.controller().kind()));
   return d;
 }
 

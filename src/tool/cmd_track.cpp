@@ -18,7 +18,6 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
@@ -27,6 +26,7 @@
 #include <pamctl/estimators/estimator.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
+#include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/simulator.hpp>
 
@@ -55,46 +55,6 @@ struct TrackArgs {
   double frozen_resolution = SensorCheckSettings{}.frozen_resolution;
   std::vector<std::string> frozen_inputs;  // empty: the default
   bool checks_given = false;
-};
-
-// Passes every call through to the estimator and keeps the status of each streamed update, so
-// that the log can say why a tick was held or vented (out_of_range, sensor_frozen, ...), not
-// only that it was. Memory reserved up front: update() does not allocate.
-class StatusRecorder final : public Estimator {
- public:
-  StatusRecorder(Estimator& inner, std::size_t capacity) : inner_(inner) {
-    statuses_.reserve(capacity);
-  }
-  Estimate update(const Sample& sample) noexcept override { return record(inner_.update(sample)); }
-  Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override {
-    return record(inner_.update(inputs, n, outputs));
-  }
-  void reset() noexcept override {
-    inner_.reset();
-    statuses_.clear();
-  }
-  std::string_view kind() const noexcept override { return inner_.kind(); }
-  std::size_t lookback() const noexcept override { return inner_.lookback(); }
-  std::vector<double> predict(const Dataset& data) const override { return inner_.predict(data); }
-  void save(const std::string& path) const override { inner_.save(path); }
-  std::vector<std::string> input_names() const override { return inner_.input_names(); }
-  std::vector<std::string> target_names() const override { return inner_.target_names(); }
-  /// The statuses of the last `n` updates, as log text.
-  std::vector<std::string> last(std::size_t n) const {
-    std::vector<std::string> out;
-    const std::size_t from = statuses_.size() > n ? statuses_.size() - n : 0;
-    for (std::size_t k = from; k < statuses_.size(); ++k) out.emplace_back(to_string(statuses_[k]));
-    out.resize(n, "");
-    return out;
-  }
-
- private:
-  Estimate record(const Estimate& e) noexcept {
-    if (statuses_.size() < statuses_.capacity()) statuses_.push_back(e.status);
-    return e;
-  }
-  Estimator& inner_;
-  std::vector<Status> statuses_;
 };
 
 std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
@@ -232,9 +192,7 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
 
   RigSimulator sim(SimulatorParams::paper(), a.seed);
   const auto ticks = static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz));
-  const auto preroll = static_cast<std::size_t>(std::lround(settings.preroll_s * settings.rate_hz));
-  StatusRecorder recorder(*estimator, preroll + ticks + 1);
-  ClosedLoop loop(sim, recorder, *controller, *reference, settings);
+  ClosedLoop loop(sim, *estimator, *controller, *reference, settings);
   // The first SIGINT / SIGTERM stops the loop after the current tick; a second one ends the
   // process at once.
   StopSignals stop_signals({SIGINT, SIGTERM});
@@ -248,8 +206,7 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   progress.finish_if_shown();
   const bool stopped = stop_signals.stop_requested();
   const LoopSummary s = loop.summary();
-  Dataset log = loop.log_dataset();
-  log.set_text("estimate_status", recorder.last(log.rows()));
+  Dataset log = loop.log_dataset();  // with estimate_status: why a tick was held or vented
   log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   log.metadata.emplace_back("seed", std::to_string(a.seed));
   if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());

@@ -6,10 +6,10 @@
 #include <limits>
 #include <memory>
 
-#include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/simulator.hpp>
 

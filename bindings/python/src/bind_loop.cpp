@@ -1,11 +1,11 @@
 // The closed loop and what it is made of: PID, references, safety settings, the grey-box plant
 // model and its identification. ClosedLoop.run() and identify_plant() release the GIL.
-#include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/loop/closed_loop.hpp>
 
 #include <cmath>
 #include <memory>
@@ -353,7 +353,9 @@ void bind_loop(py::module_& m) {
       .def_readonly("load_n", &TickRecord::load_n)
       .def_readonly("solve_ms", &TickRecord::solve_ms)
       .def_readonly("status", &TickRecord::status)
-      .def_readonly("saturated", &TickRecord::saturated);
+      .def_readonly("estimate_status", &TickRecord::estimate_status)
+      .def_readonly("saturated", &TickRecord::saturated)
+      .def_readonly("seq", &TickRecord::seq);
 
   py::class_<LoopSummary>(m, "LoopSummary", "Summary metrics of a run (see to_dict()).")
       .def_readonly("ticks", &LoopSummary::ticks)
@@ -439,7 +441,8 @@ void bind_loop(py::module_& m) {
       .def("summary", &ClosedLoop::summary)
       .def("log", &ClosedLoop::log_dataset,
            "The log as a Dataset (time_s, reference_mm, length_mm, length_est_mm, command_kpa, "
-           "pressure_kpa, fiber, load_n, solve_ms, status), ready for write_rig_log().")
+           "pressure_kpa, fiber, load_n, solve_ms, status, estimate_status), ready for "
+           "write_rig_log().")
       .def_property_readonly("settings", &ClosedLoop::settings)
       .def_property_readonly("dt_s", &ClosedLoop::dt_s);
 }

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// The closed loop Plant -> Estimator -> Controller -> Plant at a fixed rate, with a reference
-/// source, a load profile, the safety policy, a log of every tick and summary metrics.
+/// source, a load profile, the safety policy, a log of every tick and summary metrics. Each
+/// tick is one ControlStep (control_step.hpp), the step the control node runs too.
 
 #include <cstddef>
 #include <cstdint>
@@ -13,6 +14,7 @@
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/dataset.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/loop/control_step.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/status.hpp>
 
@@ -44,23 +46,6 @@ struct ClosedLoopSettings {
   /// 0 <= preroll_s <= 600, preview_ticks <= 10000, settle_fraction in (0, 1),
   /// settle_floor_mm >= 0, plus SafetySettings::validate().
   void validate() const;
-};
-
-/// One logged tick. `time_s` is loop time (0 at the end of the pre-roll); the sensors are
-/// those read at `time_s` and `command_kpa` is the command decided then and applied until the
-/// next tick (unlike a rig log, whose row carries the command applied up to the row's time).
-struct TickRecord {
-  double time_s = 0.0;
-  double reference_mm = 0.0;
-  double length_mm = kNotMeasured;  ///< true length where the plant knows it
-  double length_est_mm = kNotMeasured;
-  double command_kpa = 0.0;
-  double pressure_kpa = kNotMeasured;
-  double fiber = kNotMeasured;
-  double load_n = kNotMeasured;
-  double solve_ms = 0.0;
-  Status status = Status::kOk;  ///< final status of the tick (SafeController::update)
-  bool saturated = false;       ///< the command sat at a limit of the command range (0, 300 kPa)
 };
 
 /// Metrics of one step of the reference (step-like references only).
@@ -153,8 +138,8 @@ class ClosedLoop {
   /// Resets plant (with `seed`), estimator, controller and shaper, applies `load`, runs the
   /// pre-roll and clears the log.
   void reset(std::uint64_t seed, const LoadProfile& load);
-  /// One tick: estimate from the latest sample, control, shape, step the plant by one period.
-  /// Appends a TickRecord. Real-time safe in the loop's own code.
+  /// One tick: the ControlStep on the latest sample (estimate, control, shape), then the plant
+  /// steps by one period. Appends the TickRecord. Real-time safe in the loop's own code.
   const TickRecord& tick() noexcept;
   /// reset(seed, load) then ticks for duration_s; returns summary().
   LoopSummary run(std::uint64_t seed, const LoadProfile& load);
@@ -162,33 +147,29 @@ class ClosedLoop {
   LoopSummary summary() const;
   /// The log so far.
   const std::vector<TickRecord>& log() const noexcept { return log_; }
-  /// The log as a dataset with columns time_s, reference_mm, length_mm, length_est_mm,
-  /// command_kpa, pressure_kpa, fiber, load_n, solve_ms (numeric) and status (text), ready for
-  /// write_rig_log().
+  /// The log as a dataset with the columns of closed_loop_log_columns() (tick_log.hpp):
+  /// time_s, reference_mm, length_mm, length_est_mm, command_kpa, pressure_kpa, fiber, load_n,
+  /// solve_ms (numeric), status and estimate_status (text), and metadata rate_hz, reference,
+  /// estimator and controller; ready for write_rig_log().
   Dataset log_dataset() const;
   const ClosedLoopSettings& settings() const noexcept { return settings_; }
   double dt_s() const noexcept { return dt_s_; }
 
  private:
-  /// `preview_in_run` entries of the preview come from the reference; the rest (times past the
-  /// run's last tick) repeat the last of them, or `reference_mm` when there is none.
-  ControlOutput control(double t, double reference_mm, std::size_t preview_in_run) noexcept;
+  /// Steps the plant by one period with `command_kpa`; the new sample is the next tick's.
+  void step_plant(double command_kpa) noexcept;
 
   Plant& plant_;
-  Estimator& estimator_;
   const ReferenceSource& reference_;
   ClosedLoopSettings settings_;
-  SafeController safe_;
   double dt_s_;
-  Sample last_sample_;
-  double loop_time_s_ = 0.0;
+  ControlStep step_;
+  StepInput next_;  // the latest sample, its number, and the next tick's time
   std::size_t tick_index_ = 0;
   std::size_t run_ticks_;  // ticks of duration_s: the last one is the run's end
-  std::vector<double> preview_;
   std::vector<TickRecord> log_;
   std::vector<double> step_times_s_;
   TickRecord last_record_;  // returned by tick() when the log is full
-  Estimate last_estimate_;
 };
 
 }  // namespace pamctl

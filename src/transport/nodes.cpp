@@ -14,6 +14,7 @@
 
 #include <pamctl/error.hpp>
 #include <pamctl/file_io.hpp>
+#include <pamctl/loop/tick_log.hpp>
 
 #include "message_queue.hpp"
 
@@ -182,35 +183,34 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
 }
 
 // ---------------------------------------------------------------------------------------------
-// Control node log: rows go into a ring sized up front; a writer thread appends them to the
-// file and flushes it every 0.2 s, so at most 0.2 s of rows is missing after a crash and none
-// after stop().
+// Control node log: the real-time path copies each tick's TickRecord into a ring sized up front;
+// a writer thread formats them with the tick-log writer (the rig-log formatter `pamctl track`'s
+// log is written with), appends them to the file and flushes it every 0.2 s, so at most 0.2 s
+// of rows is missing after a crash and none after stop().
 
-struct LogRow {
-  double time_s, reference_mm, length_mm, length_est_mm, command_kpa, pressure_kpa, fiber, load_n,
-      solve_ms;
-  std::uint64_t seq;
-  Status status;
-  bool commanded;
-};
+namespace {
+
+// The columns of the control node's log: `pamctl track`'s, with the sample's seq after time_s
+// and whether the tick commanded after status.
+const std::vector<TickColumn>& control_node_log_columns() {
+  static const std::vector<TickColumn> columns = {
+      TickColumn::kTime,          TickColumn::kSeq,       TickColumn::kReference,
+      TickColumn::kLength,        TickColumn::kLengthEst, TickColumn::kCommand,
+      TickColumn::kPressure,      TickColumn::kFiber,     TickColumn::kLoad,
+      TickColumn::kSolveMs,       TickColumn::kStatus,    TickColumn::kCommanded,
+      TickColumn::kEstimateStatus};
+  return columns;
+}
+
+}  // namespace
 
 class ControlNode::Log {
-  // A sensor or estimate value as the rig-log format has it (docs/rig-log.md): a number, or an
-  // empty field when not measured or not finite (a NaN or an infinity from a faulty sensor),
-  // so that the log reads back with read_rig_log() whatever the sensors sent.
-  static void number(char (&out)[32], double v) noexcept {
-    if (std::isfinite(v))
-      std::snprintf(out, sizeof out, "%.6g", v);
-    else
-      out[0] = '\0';
-  }
-
  public:
   // A file log grows in partial_path(path) and is renamed over `path` when the node stops, so
   // an earlier log at `path` survives a node that is killed or fails; `-`, a device or a FIFO
   // is written in place as the rows come (file_io.hpp).
   Log(const std::string& path, const std::vector<std::pair<std::string, std::string>>& metadata)
-      : path_(path), rows_(1 << 16) {
+      : path_(path), writer_(control_node_log_columns()), rows_(1 << 16) {
     const OutputTarget target = resolve_output(path);  // IoError names the path and the reason
     if (target.kind == OutputKind::kStream) {
       file_ = path == "-" ? stdout : std::fopen(target.resolved.c_str(), "w");
@@ -221,17 +221,17 @@ class ControlNode::Log {
     if (!file_)
       throw IoError("cannot open the control log '" + (partial_.empty() ? path : partial_) +
                     "': " + std::strerror(errno));
-    std::fprintf(file_, "# source=pamctl node control\n");
-    for (const auto& [k, v] : metadata) std::fprintf(file_, "# %s=%s\n", k.c_str(), v.c_str());
-    std::fprintf(file_,
-                 "time_s,seq,reference_mm,length_mm,length_est_mm,command_kpa,pressure_kpa,fiber,"
-                 "load_n,solve_ms,status,commanded\n");
+    std::vector<std::pair<std::string, std::string>> header = {{"source", "pamctl node control"}};
+    header.insert(header.end(), metadata.begin(), metadata.end());
+    std::string text;
+    writer_.append_header(text, header);
+    std::fwrite(text.data(), 1, text.size(), file_);
     std::fflush(file_);
-    writer_ = std::thread([this] { write_loop(); });
+    thread_ = std::thread([this] { write_loop(); });
   }
   ~Log() { close(); }
 
-  bool push(const LogRow& r) noexcept {
+  bool push(const TickRecord& r) noexcept {
     std::lock_guard<std::mutex> lock(mutex_);
     if (count_ == rows_.size()) return false;
     rows_[(head_ + count_) % rows_.size()] = r;
@@ -246,7 +246,7 @@ class ControlNode::Log {
       closing_ = true;
     }
     cv_.notify_all();
-    if (writer_.joinable()) writer_.join();
+    if (thread_.joinable()) thread_.join();
     if (file_ == stdout)
       std::fflush(file_);
     else
@@ -262,8 +262,9 @@ class ControlNode::Log {
 
  private:
   void write_loop() {
-    std::vector<LogRow> batch;
+    std::vector<TickRecord> batch;
     batch.reserve(rows_.size());
+    std::string text;
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
       cv_.wait_for(lock, std::chrono::milliseconds(200), [&] { return closing_; });
@@ -275,19 +276,9 @@ class ControlNode::Log {
       }
       const bool last = closing_;
       lock.unlock();
-      for (const auto& r : batch) {
-        char v[7][32];
-        number(v[0], r.reference_mm);
-        number(v[1], r.length_mm);
-        number(v[2], r.length_est_mm);
-        number(v[3], r.command_kpa);
-        number(v[4], r.pressure_kpa);
-        number(v[5], r.fiber);
-        number(v[6], r.load_n);
-        std::fprintf(file_, "%.6f,%llu,%s,%s,%s,%s,%s,%s,%s,%.4f,%s,%d\n", r.time_s,
-                     static_cast<unsigned long long>(r.seq), v[0], v[1], v[2], v[3], v[4], v[5],
-                     v[6], r.solve_ms, to_string(r.status), r.commanded ? 1 : 0);
-      }
+      text.clear();
+      for (const TickRecord& r : batch) writer_.append_row(text, r);
+      std::fwrite(text.data(), 1, text.size(), file_);
       std::fflush(file_);
       lock.lock();
       if (last && count_ == 0) return;
@@ -297,12 +288,13 @@ class ControlNode::Log {
   std::string path_;
   std::string partial_;  // empty for a stream
   std::FILE* file_ = nullptr;
+  const TickLogWriter writer_;
   std::mutex mutex_;
   std::condition_variable cv_;
-  std::vector<LogRow> rows_;
+  std::vector<TickRecord> rows_;
   std::size_t head_ = 0, count_ = 0;
   bool closing_ = false;
-  std::thread writer_;
+  std::thread thread_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -333,15 +325,11 @@ void ControlNodeSettings::validate() const {
 ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller& controller,
                          ControlNodeSettings settings, const ReferenceSource* reference)
     : transport_(transport),
-      estimator_(estimator),
-      controller_(controller),
       settings_((settings.validate(), std::move(settings))),
-      safe_(controller, settings_.safety),
+      step_(estimator, controller, settings_.safety, settings_.preview_ticks,
+            transport.options().period_s()),
       reference_src_(reference),
-      // at least what the controller reads (an MPC's whole horizon at the period)
-      preview_(std::max(settings_.preview_ticks,
-                        controller.preview_ticks(transport.options().period_s())),
-               kNotMeasured),
+      preroll_ticks_(std::llround(settings_.preroll_s * transport.options().rate_hz)),
       deadline_ns_(to_ns(transport.options().deadline_s())),
       reference_mm_(settings_.initial_reference_mm) {
   sensor_sub_ = transport.subscription<SensorSample>();
@@ -351,9 +339,7 @@ ControlNode::ControlNode(Transport& transport, Estimator& estimator, Controller&
   status_pub_ = transport.publisher<NodeStatus>();
   if (!settings_.log_path.empty())
     log_ = std::make_unique<Log>(settings_.log_path, settings_.log_metadata);
-  estimator_.reset();
-  safe_.reset(0.0);
-  controller_.reset(kNotMeasured);
+  step_.reset(0.0);
   set_state(NodeState::kControlWaiting, now_stamp_ns(),
             "control %s: up (estimator %.*s, controller %.*s, reference %s), waiting for sensor "
             "samples",
@@ -403,9 +389,7 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   if (!have_sample_ || returning || restarted) {
     // A new run: history from before a gap or from another run must not enter the estimate.
     if (returning && !restarted) stats_.lost += m.seq - last_seq_ - 1;
-    estimator_.reset();
-    safe_.reset(0.0);  // the rig vented: bumpless from 0 kPa, rate-limited up
-    controller_.reset(kNotMeasured);
+    step_.reset(0.0);  // the rig vented: from 0 kPa, rate-limited up
     first_seq_ = m.seq;
     last_seq_ = m.seq;
     first_stamp_ns_ = m.stamp_ns;
@@ -420,57 +404,38 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   last_sample_ns_ = now_ns;
   last_stamp_ns_ = m.stamp_ns;
 
-  // Plant time: the rig steps exactly one period per sample.
-  const double time_s = static_cast<double>(m.seq - first_seq_) * period_s - settings_.preroll_s;
+  // Plant time: the rig steps exactly one period per sample. Counted in ticks from the run's
+  // first sample, less the pre-roll's, as ClosedLoop counts them: the same time axis to the bit.
+  StepInput in;
+  in.seq = m.seq;
+  in.time_s = tick_time_s(static_cast<std::int64_t>(m.seq - first_seq_) - preroll_ticks_, period_s);
+  in.dt_s = dt_s;
+  in.sample = to_sample(m, in.time_s);
   LengthReference ref;
   while (reference_sub_->take(ref))
     if (std::isfinite(ref.length_mm)) reference_mm_ = ref.length_mm;
   if (reference_src_) {
-    reference_mm_ = reference_src_->at(std::max(time_s, 0.0));
-    if (time_s >= 0.0)
-      reference_src_->preview(time_s, period_s, preview_.size(), preview_.data());
+    reference_mm_ = reference_src_->at(std::max(in.time_s, 0.0));
+    if (in.time_s >= 0.0)
+      step_.set_preview(*reference_src_, in.time_s, period_s, step_.preview_size(), reference_mm_);
     else
-      std::fill(preview_.begin(), preview_.end(), reference_mm_);
+      step_.hold_preview(reference_mm_);
   } else {
-    std::fill(preview_.begin(), preview_.end(), reference_mm_);
+    step_.hold_preview(reference_mm_);
   }
+  in.reference_mm = reference_mm_;
 
-  const Sample sample = to_sample(m, time_s);
-  const Estimate est = estimator_.update(sample);
-  LengthEstimate le;
-  le.stamp_ns = m.stamp_ns;
-  le.seq = m.seq;
-  le.length_mm = est.length_mm;
-  le.status = est.status;
-
-  LogRow row{time_s,  reference_mm_, m.length_mm, est.length_mm, kNotMeasured, m.pressure_kpa,
-             m.fiber, m.load_n,      0.0,         m.seq,         est.status,   false};
+  TickRecord rec;
   if (std::isfinite(reference_mm_)) {
-    ControlInput in;
-    in.time_s = time_s;
-    in.dt_s = dt_s;
-    in.reference_mm = reference_mm_;
-    in.length_est_mm = est.length_mm;
-    in.pressure_kpa = m.pressure_kpa;
-    in.load_n = m.load_n;
-    in.estimate_status = est.status;
-    in.preview_mm = preview_.data();
-    in.preview_size = preview_.size();
-    const ControlOutput out = safe_.update(in);
-    // SafeController clamps and rate-limits; a non-finite command would still be a bug.
-    const double cmd = std::isfinite(out.command_kpa) ? out.command_kpa : settings_.safety.min_kpa;
+    (void)step_.update(in, rec);
     PressureCommand pc;
     pc.stamp_ns = now_stamp_ns();
     pc.seq = m.seq;
-    pc.pressure_kpa = cmd;
+    pc.pressure_kpa = rec.command_kpa;
     if (command_pub_->publish(pc) == Status::kOk)
       ++stats_.commands;
     else
       ++stats_.publish_failures;
-    row.command_kpa = cmd;
-    row.solve_ms = out.solve_ms;
-    row.status = out.status;
-    row.commanded = true;
     if (before != NodeState::kControlRunning) {
       if (before == NodeState::kControlWaiting)
         set_state(NodeState::kControlRunning, now_stamp_ns(),
@@ -481,11 +446,18 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
                   "(estimator and controller reset)",
                   rig, static_cast<unsigned long long>(m.seq));
     }
+  } else {
+    (void)step_.observe(in, rec);  // no reference yet: estimate only, no command
   }
+  LengthEstimate le;
+  le.stamp_ns = m.stamp_ns;
+  le.seq = m.seq;
+  le.length_mm = rec.length_est_mm;
+  le.status = rec.estimate_status;
   // The estimate goes out after the command: the command closes the loop, the estimate is for
   // observers, and a second DDS write before the command would add its cost to the latency.
   if (estimate_pub_->publish(le) != Status::kOk) ++stats_.publish_failures;
-  if (log_ && !log_->push(row)) ++stats_.log_rows_dropped;
+  if (log_ && !log_->push(rec)) ++stats_.log_rows_dropped;
   return status_.state != before;
 }
 

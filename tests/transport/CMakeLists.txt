@@ -52,3 +52,7 @@ endif()
 
 # Sensor faults at the control node and its log (issue 7).
 pamctl_add_test(test_node_faults SOURCES test_node_faults.cpp LIBS pamctl_transport pamctl_core)
+
+# One control step: ClosedLoop and the control node give the same log for the same seed.
+pamctl_add_test(test_node_matches_loop SOURCES test_node_matches_loop.cpp
+                LIBS pamctl_transport pamctl_core)

@@ -20,6 +20,7 @@
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/estimators/estimator.hpp>
+#include <pamctl/loop/control_step.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/transport.hpp>
 
@@ -114,11 +115,14 @@ struct ControlNodeSettings {
   double initial_reference_mm = kNotMeasured;
   /// With a ReferenceSource: time after the first sample during which the reference is held
   /// at its value at 0 (ClosedLoop's closed-loop pre-roll); loop time is negative then [s].
+  /// Counted in whole periods (rounded to the nearest), as ClosedLoop counts its pre-roll.
   double preroll_s = 0.0;
   /// Reference preview handed to the controller, <= 10000; at least
   /// Controller::preview_ticks() at the period whatever is set here.
   std::size_t preview_ticks = 20;
-  /// CSV log of every sample (empty: none). A file grows in partial_path(log_path) (flushed
+  /// Rig log of every sample (empty: none), one TickRecord per row written by the tick-log
+  /// writer of `pamctl track`'s log (pamctl/loop/tick_log.hpp): its columns with `seq` after
+  /// `time_s` and `commanded` after `status`. A file grows in partial_path(log_path) (flushed
   /// every 0.2 s) and is renamed over `log_path` when the node stops, so an earlier log there
   /// is replaced only by a complete one; `-`, a device or a FIFO is written as the rows come.
   std::string log_path;
@@ -130,9 +134,9 @@ struct ControlNodeSettings {
   void validate() const;
 };
 
-/// The controller on the rig's topics: for each SensorSample it runs the estimator, the
-/// controller behind the safety policy (SafeController, the per-tick piece ClosedLoop uses) and
-/// publishes a PressureCommand (seq = the sample's seq) and a LengthEstimate. Loop time and
+/// The controller on the rig's topics: for each SensorSample it runs the ControlStep that
+/// ClosedLoop runs (estimator, then the controller behind the safety policy) and publishes a
+/// PressureCommand (seq = the sample's seq) and a LengthEstimate. Loop time and
 /// the controller's dt_s come from the samples' seq and the rate (the rig steps its plant by
 /// exactly one period per sample), not from wall-clock stamps.
 /// When the sensor deadline passes or the rig's liveliness is lost it stops commanding (the
@@ -174,12 +178,10 @@ class ControlNode {
       __attribute__((format(printf, 4, 5)));
 
   Transport& transport_;
-  Estimator& estimator_;
-  Controller& controller_;
   ControlNodeSettings settings_;
-  SafeController safe_;
+  ControlStep step_;  // estimator -> safety -> controller -> command shaping, as ClosedLoop's
   const ReferenceSource* reference_src_;
-  std::vector<double> preview_;
+  std::int64_t preroll_ticks_;  // the pre-roll in whole periods
   std::int64_t deadline_ns_;
   std::unique_ptr<Subscription<SensorSample>> sensor_sub_;
   std::unique_ptr<Subscription<LengthReference>> reference_sub_;

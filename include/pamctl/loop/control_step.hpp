@@ -91,8 +91,6 @@ class ControlStep {
                    std::size_t from_reference, double hold_mm) noexcept;
   /// Sets every preview entry to `reference_mm` (a held or constant reference). Real-time safe.
   void hold_preview(double reference_mm) noexcept;
-  /// The preview's entries (preview_size() of them) [mm].
-  const double* preview_data() const noexcept { return preview_.data(); }
   /// Entries of the preview: at least the controller's Controller::preview_ticks().
   std::size_t preview_size() const noexcept { return preview_.size(); }
 
@@ -106,8 +104,6 @@ class ControlStep {
   /// as its status. Returns record.status. Real-time safe.
   Status observe(const StepInput& in, TickRecord& record) noexcept;
 
-  /// The safety policy around the controller (its last shaped command, its shaper).
-  const SafeController& safety() const noexcept { return safe_; }
   /// The controller behind the safety policy.
   const Controller& controller() const noexcept { return safe_.controller(); }
   /// The estimator the step updates.

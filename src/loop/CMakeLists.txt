@@ -9,5 +9,4 @@ target_include_directories(pamctl_loop PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pamctl_loop PUBLIC pamctl_core pamctl_estimators pamctl_controllers)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pamctl/loop
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pamctl)
+pamctl_install_headers(pamctl_loop DIRECTORY loop)

@@ -11,7 +11,7 @@
 #include <pamctl/error.hpp>
 #include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/rig_log.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 
 namespace pamctl {
 namespace {

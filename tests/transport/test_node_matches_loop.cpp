@@ -14,7 +14,7 @@
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/rig_log.hpp>
-#include <pamctl/simulator.hpp>
+#include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/in_process.hpp>
 #include <pamctl/transport/nodes.hpp>
 

@@ -42,13 +42,14 @@ add_subdirectory(src/sim)
 add_subdirectory(src/board)
 add_subdirectory(estimators)
 add_subdirectory(controllers)
+add_subdirectory(src/loop)
 add_subdirectory(src/transport)
 add_subdirectory(src/tool)
 
 add_library(pamctl INTERFACE)
 add_library(pamctl::pamctl ALIAS pamctl)
 target_link_libraries(pamctl INTERFACE pamctl_core pamctl_sim pamctl_board pamctl_estimators
-                                       pamctl_controllers pamctl_transport)
+                                       pamctl_controllers pamctl_loop pamctl_transport)
 set_target_properties(pamctl PROPERTIES EXPORT_NAME pamctl)
 install(TARGETS pamctl EXPORT pamctlTargets)
 

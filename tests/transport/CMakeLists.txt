@@ -47,7 +47,7 @@ endif()
 
 if(TARGET pamctl_transport_fastdds)
   pamctl_add_test(test_tracking_fastdds SOURCES test_tracking_fastdds.cpp
-                  LIBS pamctl_controllers pamctl_estimators pamctl_sim)
+                  LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_sim)
   add_dependencies(test_tracking_fastdds pamctl_tool)
 endif()
 
@@ -94,3 +94,7 @@ else()
   message(STATUS "pamctl: Cyclone DDS interoperability test skipped (needs the Fast DDS "
                  "transport and Cyclone DDS: cyclonedds-dev cyclonedds-tools)")
 endif()
+
+# One control step: ClosedLoop and the control node give the same log for the same seed.
+pamctl_add_test(test_node_matches_loop SOURCES test_node_matches_loop.cpp
+                LIBS pamctl_transport pamctl_sim)

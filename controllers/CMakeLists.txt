@@ -7,7 +7,14 @@ pamctl_add_library(pamctl_controllers controllers SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/closed_loop.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_problem.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/hysteresis_fit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/identify.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/length_fit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/nnls.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/regulator_fit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/runs.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/pid.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_file.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_model.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/reference.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/safety.cpp
@@ -23,6 +30,8 @@ install(DIRECTORY include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # dense solvers are inlined with -march=native (a GCC bug; the location is in the compiler's
 # own header, so a pragma in our file cannot silence it).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/plant_model.cpp PROPERTIES
-    COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/identify/hysteresis_fit.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/length_fit.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/nnls.cpp
+    PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 endif()

@@ -216,6 +216,7 @@ struct MpcController::Impl {
         reference(static_cast<std::size_t>(s.horizon), 100.0),
         plan(static_cast<std::size_t>(s.horizon), 0.0),
         predicted(static_cast<std::size_t>(s.horizon), 0.0),
+        observer(model.make_state(LengthHold::kFirstOrder)),
         hysteresis_mm(static_cast<std::size_t>(s.horizon), 0.0),
         plan_pressure_kpa(static_cast<std::size_t>(s.horizon), 0.0) {
     Ipopt::OptionsList& o = *app->Options();
@@ -255,28 +256,35 @@ struct MpcController::Impl {
     o.SetStringValue("warm_start_same_structure", first_solve ? "no" : "yes");
   }
 
+  // The steps of a solving tick, in update()'s order.
+  void observe(const ControlInput& in, double load_n, double elapsed_s) noexcept;
+  void shape_reference(const ControlInput& in, double load_n, double elapsed_s,
+                       long stride) noexcept;
+  Ipopt::ApplicationReturnStatus solve(const ControlInput& in, double load_n) noexcept;
+  double take_plan(ControlOutput& out) noexcept;
+  bool fall_back(Ipopt::ApplicationReturnStatus st, ControlOutput& out, double& u) noexcept;
+  ControlOutput send(double u, ControlOutput out) noexcept;
+
   MpcSettings settings;
   detail::MpcProblem problem;
   Ipopt::SmartPtr<MpcNlp> nlp;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
-  std::vector<double> past;        // u_{-1}, u_{-2}, ... (commands sent)
-  std::vector<double> reference;   // r_1..r_N
-  std::vector<double> plan;        // last good plan
-  std::vector<double> predicted;   // l_1..l_N + d of the last good plan
-  int plan_age = 0;                // ticks since the last good plan
-  bool have_solution = false;      // a previous solution exists (warm start possible)
-  double resume_mu = 0.0;          // > 0: the last solve ran out of budget at this barrier level
-  bool first_solve = true;         // OptimizeTNLP before ReOptimizeTNLP
-  bool state_init = false;         // model length and disturbance initialised
-  double model_length_mm = 100.0;  // fast length state of the model
-  double model_creep_mm = 100.0;   // creep state of the model
-  double prev_lss_mm = 100.0;      // static length at the last tick's pressure
+  std::vector<double> past;       // u_{-1}, u_{-2}, ... (commands sent)
+  std::vector<double> reference;  // r_1..r_N
+  std::vector<double> plan;       // last good plan
+  std::vector<double> predicted;  // l_1..l_N + d of the last good plan
+  int plan_age = 0;               // ticks since the last good plan
+  bool have_solution = false;     // a previous solution exists (warm start possible)
+  double resume_mu = 0.0;         // > 0: the last solve ran out of budget at this barrier level
+  bool first_solve = true;        // OptimizeTNLP before ReOptimizeTNLP
+  bool state_init = false;        // observer and disturbance initialised
+  // The observer: the model's states driven by the measured pressure, its length states with
+  // a first-order hold between ticks (as the program's length rows).
+  PlantState observer;
   double disturbance_mm = 0.0;
   double shaped_reference_mm = kNotMeasured;  // the rate-limited reference (NaN: not started)
-  // The model's hysteresis: play states now, and the term over the horizon along the last
-  // good plan's pressures (hysteresis_mm[k] belongs to l_{k+1}).
-  double play_mm[PlantModel::kMaxHysteresisElements] = {};
-  double hysteresis_now_mm = 0.0;
+  // The model's hysteresis term over the horizon along the last good plan's pressures
+  // (hysteresis_mm[k] belongs to l_{k+1}).
   std::vector<double> hysteresis_mm;
   std::vector<double> plan_pressure_kpa;  // p_1..p_N of the last good plan
   bool have_plan_pressure = false;
@@ -321,10 +329,152 @@ void MpcController::reset(double initial_command_kpa) noexcept {
   m.disturbance_mm = 0.0;
   m.shaped_reference_mm = kNotMeasured;
   m.have_plan_pressure = false;
-  m.hysteresis_now_mm = 0.0;
   m.since_solve_s = std::numeric_limits<double>::infinity();
   m.held_command_kpa = u;
   m.held_status = Status::kOk;
+}
+
+// Offset-free action: the observer's length states run on the measured pressure; the
+// disturbance is what the estimate says beyond them (hysteresis, model error), low-pass
+// filtered. The states advance by the time actually elapsed (a grid step, or more after a lost
+// sample or a reset).
+void MpcController::Impl::observe(const ControlInput& in, double load_n,
+                                  double elapsed_s) noexcept {
+  const PlantModel& model = problem.model();
+  if (!state_init) {
+    model.reset(observer, in.pressure_kpa, load_n, in.pressure_kpa);
+    disturbance_mm = in.length_est_mm - observer.static_mm - observer.hysteresis_mm;
+    state_init = true;
+    return;
+  }
+  (void)model.follow_pressure(observer, in.pressure_kpa, load_n, elapsed_s);  // both finite
+  disturbance_mm +=
+      settings.disturbance_gain * (in.length_est_mm - model.dynamic_length_mm(observer) -
+                                   observer.hysteresis_mm - disturbance_mm);
+}
+
+// The reference over the horizon, slope-limited from the last solve's shaped value (a no-op
+// with the default infinite rate). The preview comes at the loop's period: r_{k+1}, (k + 1)
+// grid steps ahead, is entry (k + 1) stride - 1.
+void MpcController::Impl::shape_reference(const ControlInput& in, double load_n, double elapsed_s,
+                                          long stride) noexcept {
+  const int N = settings.horizon;
+  const double max_step = settings.reference_rate_mm_per_s * settings.dt_s;
+  const double first_step = settings.reference_rate_mm_per_s * elapsed_s;
+  double shaped = std::isfinite(shaped_reference_mm) ? shaped_reference_mm : in.reference_mm;
+  shaped = std::clamp(in.reference_mm, shaped - first_step, shaped + first_step);
+  shaped_reference_mm = shaped;
+  for (int k = 0; k < N; ++k) {
+    const auto at = static_cast<std::size_t>((k + 1) * stride - 1);
+    double r = (in.preview_mm && at < in.preview_size)  ? in.preview_mm[at]
+               : (in.preview_mm && in.preview_size > 0) ? in.preview_mm[in.preview_size - 1]
+                                                        : in.reference_mm;
+    if (!std::isfinite(r)) r = shaped;
+    shaped = std::clamp(r, shaped - max_step, shaped + max_step);
+    reference[static_cast<std::size_t>(k)] = shaped;
+  }
+  // The hysteresis term over the horizon, along the last good plan's pressures where they now
+  // stand (a plan_age-old plan is read plan_age ticks further on; without one: held at its
+  // present value). It enters as a known offset on each predicted length, so the program aims
+  // the hysteresis-free model at r_k - h_k. A model without the term has h = 0 throughout:
+  // nothing to evaluate.
+  const PlantModel& model = problem.model();
+  if (model.hysteresis_play_mm.empty()) return;
+  detail::hysteresis_over_horizon(model, observer.play_mm.data(), observer.hysteresis_mm,
+                                  have_plan_pressure ? plan_pressure_kpa.data() : nullptr, plan_age,
+                                  load_n, N, hysteresis_mm.data());
+  for (int k = 0; k < N; ++k)
+    reference[static_cast<std::size_t>(k)] -= hysteresis_mm[static_cast<std::size_t>(k)];
+}
+
+// The program of this tick, warm-started from the last solution (shifted), from an interrupted
+// solve's iterate, or cold; solved under the wall-clock deadline.
+Ipopt::ApplicationReturnStatus MpcController::Impl::solve(const ControlInput& in,
+                                                          double load_n) noexcept {
+  detail::MpcTickData d;
+  d.p0_kpa = in.pressure_kpa;
+  d.l0_mm = observer.fast_mm;
+  d.creep0_mm = observer.creep_mm;
+  d.disturbance_mm = disturbance_mm;
+  d.load_n = load_n;
+  d.u_prev_kpa = past[0];
+  problem.set_tick(d, past.data(), reference.data());
+  const bool warm = have_solution;
+  if (warm && resume_mu > 0.0)
+    nlp->resume_warm_start();
+  else if (warm)
+    nlp->shift_warm_start();
+  else
+    nlp->cold_start();
+  info.warm = warm;
+  std::lock_guard<std::mutex> lock(ipopt_mutex());
+  set_warm_options(warm);
+  nlp->deadline_ =
+      Clock::now() + std::chrono::microseconds(static_cast<long>(settings.deadline_ms * 1000.0));
+  nlp->iterations_ = 0;
+  nlp->finalized_ = false;
+  const Ipopt::ApplicationReturnStatus st =
+      first_solve ? app->OptimizeTNLP(nlp) : app->ReOptimizeTNLP(nlp);
+  first_solve = false;
+  return st;
+}
+
+// A solve succeeded: its plan, predicted lengths and pressures are kept; returns the first
+// move and sets out.status.
+double MpcController::Impl::take_plan(ControlOutput& out) noexcept {
+  const std::vector<double>& x = nlp->x_out_;
+  for (int k = 0; k < settings.horizon; ++k) {
+    const auto j = static_cast<std::size_t>(k);
+    plan[j] = x[static_cast<std::size_t>(problem.iu(k))];
+    predicted[j] = problem.length(x.data(), k + 1) + disturbance_mm + hysteresis_mm[j];
+    plan_pressure_kpa[j] = x[static_cast<std::size_t>(problem.ip(k + 1))];
+  }
+  have_plan_pressure = true;
+  plan_age = 0;
+  have_solution = true;
+  resume_mu = 0.0;
+  info.objective = nlp->objective_;
+  const double u = plan[0];
+  const double eps = 1e-3;
+  out.status = (u <= settings.min_kpa + eps || u >= settings.max_kpa - eps) ? Status::kSaturated
+                                                                            : Status::kOk;
+  return u;
+}
+
+// A solve failed: the shifted previous plan's move in `u`, and true; once it is exhausted,
+// false with out's command NaN (nothing defined to offer). Sets out.status.
+bool MpcController::Impl::fall_back(Ipopt::ApplicationReturnStatus st, ControlOutput& out,
+                                    double& u) noexcept {
+  ++plan_age;
+  // Out of budget (deadline or max_iter): Ipopt's last iterate is interior and on its way,
+  // so the next tick continues from it (resume_warm_start), at its barrier level: a deadline
+  // shorter than one solve (a cold start takes several warm solves' time) spreads the solve
+  // over a few ticks instead of restarting cold every tick and never finishing. Any other
+  // failure: the iterate is no starting point, the next solve is cold.
+  const bool out_of_budget =
+      st == Ipopt::User_Requested_Stop || st == Ipopt::Maximum_Iterations_Exceeded;
+  have_solution = out_of_budget && nlp->finalized_ && std::isfinite(nlp->mu_) && nlp->mu_ > 0.0;
+  resume_mu = have_solution ? std::min(nlp->mu_, 0.1) : 0.0;
+  out.status = st == Ipopt::User_Requested_Stop ? Status::kDeadlineMissed : Status::kSolverFailed;
+  if (plan_age < settings.horizon) {
+    u = plan[static_cast<std::size_t>(plan_age)];
+    return true;
+  }
+  out.command_kpa = kNotMeasured;
+  held_command_kpa = kNotMeasured;
+  held_status = out.status;
+  return false;
+}
+
+// Sends the move `u` (clamped to the command range): into the past commands and the hold.
+ControlOutput MpcController::Impl::send(double u, ControlOutput out) noexcept {
+  u = std::clamp(u, settings.min_kpa, settings.max_kpa);
+  for (std::size_t j = past.size() - 1; j > 0; --j) past[j] = past[j - 1];
+  past[0] = u;
+  out.command_kpa = u;
+  held_command_kpa = u;
+  held_status = out.status;
+  return out;
 }
 
 ControlOutput MpcController::update(const ControlInput& in) noexcept {
@@ -348,153 +498,24 @@ ControlOutput MpcController::update(const ControlInput& in) noexcept {
     out.status = m.held_status;
     return out;  // solve_ms 0: nothing was solved
   }
-  // The model's states advance by the time actually elapsed (a grid step, or more after a
-  // lost sample or a reset).
   const double elapsed_s = std::isfinite(m.since_solve_s) ? m.since_solve_s : s.dt_s;
   m.since_solve_s = 0.0;
-  // The preview comes at the loop's period: r_{k+1}, (k + 1) grid steps ahead, is entry
-  // (k + 1) stride - 1.
-  const long stride = grid_stride(s, loop_dt);
   const double load = std::isfinite(in.load_n) ? in.load_n : s.nominal_load_n;
-  const PlantModel& model = m.problem.model();
-  const detail::HoldWeights hl = detail::first_order_hold(model.length_lag_s, elapsed_s);
-  const detail::HoldWeights hc = detail::first_order_hold(model.creep_time_s, elapsed_s);
-  const double cf = model.creep_fraction;
-  // Offset-free action: the model's length states run on the measured pressure; the
-  // disturbance is what the estimate says beyond them (hysteresis, model error), low-pass
-  // filtered.
-  const double lss = model.static_length_mm(in.pressure_kpa, load);
-  if (!m.state_init) std::fill(std::begin(m.play_mm), std::end(m.play_mm), lss);
-  m.hysteresis_now_mm = model.hysteresis_step_mm(m.play_mm, lss, in.pressure_kpa);
-  if (!m.state_init) {
-    m.model_length_mm = lss;
-    m.model_creep_mm = lss;
-    m.disturbance_mm = in.length_est_mm - lss - m.hysteresis_now_mm;
-    m.state_init = true;
-  } else {
-    // First-order hold between the last tick's static length and this one's (as the
-    // program's length rows).
-    m.model_length_mm = hl.a * m.model_length_mm + hl.w0 * m.prev_lss_mm + hl.w1 * lss;
-    m.model_creep_mm = hc.a * m.model_creep_mm + hc.w0 * m.prev_lss_mm + hc.w1 * lss;
-    const double model_mm = (1.0 - cf) * m.model_length_mm + cf * m.model_creep_mm;
-    m.disturbance_mm +=
-        s.disturbance_gain * (in.length_est_mm - model_mm - m.hysteresis_now_mm - m.disturbance_mm);
-  }
-  m.prev_lss_mm = lss;
-  const int N = s.horizon;
-  // The reference over the horizon, slope-limited from the last solve's shaped value (a no-op
-  // with the default infinite rate).
-  const double max_step = s.reference_rate_mm_per_s * s.dt_s;
-  const double first_step = s.reference_rate_mm_per_s * elapsed_s;
-  double shaped = std::isfinite(m.shaped_reference_mm) ? m.shaped_reference_mm : in.reference_mm;
-  shaped = std::clamp(in.reference_mm, shaped - first_step, shaped + first_step);
-  m.shaped_reference_mm = shaped;
-  for (int k = 0; k < N; ++k) {
-    const auto at = static_cast<std::size_t>((k + 1) * stride - 1);
-    double r = (in.preview_mm && at < in.preview_size)  ? in.preview_mm[at]
-               : (in.preview_mm && in.preview_size > 0) ? in.preview_mm[in.preview_size - 1]
-                                                        : in.reference_mm;
-    if (!std::isfinite(r)) r = shaped;
-    shaped = std::clamp(r, shaped - max_step, shaped + max_step);
-    m.reference[static_cast<std::size_t>(k)] = shaped;
-  }
-  // The hysteresis term over the horizon, along the last good plan's pressures where they now
-  // stand (a plan_age-old plan is read plan_age ticks further on; without one: held at its
-  // present value). It enters as a known offset on each predicted length, so the program aims
-  // the hysteresis-free model at r_k - h_k. A model without the term has h = 0 throughout:
-  // nothing to evaluate.
-  if (!model.hysteresis_play_mm.empty()) {
-    detail::hysteresis_over_horizon(model, m.play_mm, m.hysteresis_now_mm,
-                                    m.have_plan_pressure ? m.plan_pressure_kpa.data() : nullptr,
-                                    m.plan_age, load, N, m.hysteresis_mm.data());
-    for (int k = 0; k < N; ++k)
-      m.reference[static_cast<std::size_t>(k)] -= m.hysteresis_mm[static_cast<std::size_t>(k)];
-  }
-  detail::MpcTickData d;
-  d.p0_kpa = in.pressure_kpa;
-  d.l0_mm = m.model_length_mm;
-  d.creep0_mm = m.model_creep_mm;
-  d.disturbance_mm = m.disturbance_mm;
-  d.load_n = load;
-  d.u_prev_kpa = m.past[0];
-  m.problem.set_tick(d, m.past.data(), m.reference.data());
-
-  const bool warm = m.have_solution;
-  if (warm && m.resume_mu > 0.0)
-    m.nlp->resume_warm_start();
-  else if (warm)
-    m.nlp->shift_warm_start();
-  else
-    m.nlp->cold_start();
-  Ipopt::ApplicationReturnStatus st;
-  {
-    std::lock_guard<std::mutex> lock(ipopt_mutex());
-    m.set_warm_options(warm);
-    m.nlp->deadline_ =
-        Clock::now() + std::chrono::microseconds(static_cast<long>(s.deadline_ms * 1000.0));
-    m.nlp->iterations_ = 0;
-    m.nlp->finalized_ = false;
-    st = m.first_solve ? m.app->OptimizeTNLP(m.nlp) : m.app->ReOptimizeTNLP(m.nlp);
-    m.first_solve = false;
-  }
+  m.observe(in, load, elapsed_s);
+  m.shape_reference(in, load, elapsed_s, grid_stride(s, loop_dt));
+  const Ipopt::ApplicationReturnStatus st = m.solve(in, load);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   m.info.iterations = m.nlp->iterations_;
   m.info.ipopt_status = static_cast<int>(st);
   m.info.solve_ms = ms;
-  m.info.warm = warm;
   m.info.disturbance_mm = m.disturbance_mm;
   out.solve_ms = ms;
-
-  const bool ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
-  const std::vector<double>& x = m.nlp->x_out_;
   double u;
-  if (ok) {
-    for (int k = 0; k < N; ++k) {
-      m.plan[static_cast<std::size_t>(k)] = x[static_cast<std::size_t>(m.problem.iu(k))];
-      m.predicted[static_cast<std::size_t>(k)] = m.problem.length(x.data(), k + 1) +
-                                                 m.disturbance_mm +
-                                                 m.hysteresis_mm[static_cast<std::size_t>(k)];
-      m.plan_pressure_kpa[static_cast<std::size_t>(k)] =
-          x[static_cast<std::size_t>(m.problem.ip(k + 1))];
-    }
-    m.have_plan_pressure = true;
-    m.plan_age = 0;
-    m.have_solution = true;
-    m.resume_mu = 0.0;
-    u = m.plan[0];
-    m.info.objective = m.nlp->objective_;
-    const double eps = 1e-3;
-    out.status = (u <= s.min_kpa + eps || u >= s.max_kpa - eps) ? Status::kSaturated : Status::kOk;
-  } else {
-    // Fallback: the shifted previous plan; once exhausted, nothing defined to offer.
-    ++m.plan_age;
-    // Out of budget (deadline or max_iter): Ipopt's last iterate is interior and on its way,
-    // so the next tick continues from it (resume_warm_start), at its barrier level: a deadline
-    // shorter than one solve (a cold start takes several warm solves' time) spreads the solve
-    // over a few ticks instead of restarting cold every tick and never finishing. Any other
-    // failure: the iterate is no starting point, the next solve is cold.
-    const bool out_of_budget =
-        st == Ipopt::User_Requested_Stop || st == Ipopt::Maximum_Iterations_Exceeded;
-    m.have_solution =
-        out_of_budget && m.nlp->finalized_ && std::isfinite(m.nlp->mu_) && m.nlp->mu_ > 0.0;
-    m.resume_mu = m.have_solution ? std::min(m.nlp->mu_, 0.1) : 0.0;
-    out.status = st == Ipopt::User_Requested_Stop ? Status::kDeadlineMissed : Status::kSolverFailed;
-    if (m.plan_age < N) {
-      u = m.plan[static_cast<std::size_t>(m.plan_age)];
-    } else {
-      out.command_kpa = kNotMeasured;
-      m.held_command_kpa = kNotMeasured;
-      m.held_status = out.status;
-      return out;
-    }
-  }
-  u = std::clamp(u, s.min_kpa, s.max_kpa);
-  for (std::size_t j = m.past.size() - 1; j > 0; --j) m.past[j] = m.past[j - 1];
-  m.past[0] = u;
-  out.command_kpa = u;
-  m.held_command_kpa = u;
-  m.held_status = out.status;
-  return out;
+  if (st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level)
+    u = m.take_plan(out);
+  else if (!m.fall_back(st, out, u))
+    return out;
+  return m.send(u, out);
 }
 
 }  // namespace pamctl

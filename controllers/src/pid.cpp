@@ -92,8 +92,7 @@ PidController::PidController(const PidGains& gains, std::optional<PlantModel> mo
     throw ConfigError("PidGains.gain_schedule", "gain scheduling needs a plant model");
   if (model_) {
     model_->validate();
-    // The reference model's dead time in ticks of at least 1 ms: every buffer sized here.
-    ff_history_.assign(static_cast<std::size_t>(std::ceil(model_->dead_time_s / 0.001)) + 2, 0.0);
+    reference_state_ = model_->make_state(LengthHold::kZeroOrder);  // sized here, once
   }
 }
 
@@ -172,37 +171,23 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
     double p_ss;
     if (g.reference_model && g.feedforward) {  // the reference model follows the feedforward
       const double c = pm.creep_fraction;
-      if (!initialised_) {
-        model_p_kpa_ = std::isfinite(in.pressure_kpa) ? in.pressure_kpa : 0.0;
-        model_fast_mm_ = y;
-        model_creep_mm_ = y;
+      PlantState& rm = reference_state_;
+      if (!initialised_) {  // at the measured pressure, its commands too, and length
+        const double p0 = std::isfinite(in.pressure_kpa) ? in.pressure_kpa : 0.0;
+        pm.reset(rm, p0, load, p0);
+        rm.fast_mm = y;
+        rm.creep_mm = y;
       }
-      r_fb = (1.0 - c) * model_fast_mm_ + c * model_creep_mm_;
+      r_fb = pm.dynamic_length_mm(rm);
       // Static length that brings the length to the reference despite (a share of) the creep
       // still to come.
       const double r_ahead = reference_ahead(in, g.feedforward_lead_s, r, max_dr);
       const double target =
-          r_ahead + g.creep_compensation * c * (r_ahead - model_creep_mm_) / (1.0 - c);
+          r_ahead + g.creep_compensation * c * (r_ahead - rm.creep_mm) / (1.0 - c);
       p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
-      // Advance the reference model over this tick under u_ff: zero-order hold with the dead
-      // time split into m whole ticks and a fraction phi (as the MPC's regulator rows).
-      if (!initialised_) std::fill(ff_history_.begin(), ff_history_.end(), model_p_kpa_);
-      for (std::size_t j = ff_history_.size() - 1; j > 0; --j) ff_history_[j] = ff_history_[j - 1];
-      ff_history_[0] = p_ss;
-      const double delay = pm.dead_time_s / dt;
-      const auto m = static_cast<std::size_t>(std::floor(delay + 1e-9));
-      const double phi = std::max(0.0, delay - static_cast<double>(m));
-      const std::size_t last = ff_history_.size() - 1;
-      const double u_new = ff_history_[std::min(m, last)];
-      const double u_old = ff_history_[std::min(m + 1, last)];
-      // Fill and exhaust lags: u_old for the dead time's fraction of the tick, then u_new.
-      if (phi > 1e-9) model_p_kpa_ = pm.regulator_step_kpa(model_p_kpa_, u_old, phi * dt);
-      model_p_kpa_ = pm.regulator_step_kpa(model_p_kpa_, u_new, (1.0 - phi) * dt);
-      const double lss = pm.static_length_mm(model_p_kpa_, load);
-      const double af = std::exp(-dt / pm.length_lag_s);
-      const double ac = std::exp(-dt / pm.creep_time_s);
-      model_fast_mm_ = af * model_fast_mm_ + (1.0 - af) * lss;
-      model_creep_mm_ = ac * model_creep_mm_ + (1.0 - ac) * lss;
+      // Advance the reference model over this tick under u_ff (dt and p_ss are finite: the
+      // step cannot refuse them).
+      (void)pm.step(rm, p_ss, load, dt);
     } else {
       p_ss = pm.inverse_static_kpa(reference_ahead(in, g.feedforward_lead_s, r, max_dr), load,
                                    g.min_kpa, g.max_kpa);

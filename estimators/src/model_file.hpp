@@ -3,15 +3,15 @@
 // nlohmann/json stays out of the public headers.
 
 #include <cstddef>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include <pamctl/estimators/model_estimator.hpp>
+#include <pamctl/json_fields.hpp>
 
 namespace pamctl::model_file {
 
-using Json = nlohmann::ordered_json;
+using Json = json::Json;
 
 /// A named tensor of a model file, row-major.
 struct TensorData {
@@ -20,25 +20,9 @@ struct TensorData {
   std::vector<float> values;
 };
 
-/// Reads fields with errors naming the file and the JSON path of the field.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-  const std::string& file() const { return file_; }
-
-  const Json& at(const Json& j, const std::string& key, const std::string& path) const;
-  std::string string_at(const Json& j, const std::string& key, const std::string& path) const;
-  double number_at(const Json& j, const std::string& key, const std::string& path) const;
-  long long integer_at(const Json& j, const std::string& key, const std::string& path,
-                       long long min, long long max) const;
-  bool bool_at(const Json& j, const std::string& key, const std::string& path) const;
-  std::vector<double> numbers_at(const Json& j, const std::string& key,
-                                 const std::string& path) const;
-  [[noreturn]] void fail(const std::string& field, const std::string& detail) const;
-
- private:
-  std::string file_;
-};
+/// Reads fields with errors naming the file and the JSON path of the field (shared with the
+/// plant files).
+using Reader = json::FieldReader;
 
 /// Parses the text, checks format name and version and returns the document.
 Json parse_document(const std::string& text, const Reader& reader);

@@ -140,12 +140,9 @@ class PidController final : public Controller {
   double ff_kpa_ = 0.0;
   double schedule_ = 1.0;
   double r0_mm_ = 0.0;
-  double r_limited_mm_ = 0.0;  // the rate-limited reference
-  double model_p_kpa_ = 0.0;   // reference model: pressure, fast and creep length states
-  double model_fast_mm_ = 0.0;
-  double model_creep_mm_ = 0.0;
-  double r_model_mm_ = 0.0;         // reference model length of the last update
-  std::vector<double> ff_history_;  // past feedforward commands (newest first), for the dead time
+  double r_limited_mm_ = 0.0;   // the rate-limited reference
+  PlantState reference_state_;  // the reference model's plant state, driven by u_ff
+  double r_model_mm_ = 0.0;     // reference model length of the last update
   bool initialised_ = false;
   bool bumpless_ = false;
   double initial_command_kpa_ = 0.0;

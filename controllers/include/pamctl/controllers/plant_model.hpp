@@ -25,6 +25,8 @@
 ///               leaves, and the rest of the model error, the MPC's output-disturbance
 ///               estimate absorbs).
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -35,8 +37,22 @@
 #include <pamctl/dataset.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/provenance.hpp>
+#include <pamctl/status.hpp>
 
 namespace pamctl {
+
+struct PlantState;
+
+/// How a PlantState's length states take the static length l_ss over one step (the
+/// discretisation of dx/dt = (l_ss - x) / lag).
+enum class LengthHold {
+  /// l_ss at the step's end held over the whole step: x <- a x + (1 - a) l_ss(p_end),
+  /// a = exp(-dt / lag). ModelPlant (1 ms steps), the PID's reference model, identification.
+  kZeroOrder,
+  /// l_ss moving linearly from the step's start to its end: x <- a x + w0 l_ss(p_start) +
+  /// w1 l_ss(p_end) (exact for the ramp). The MPC's observer, as its program's length rows.
+  kFirstOrder,
+};
 
 /// The identified model's parameters (units in the names).
 struct PlantModel {
@@ -128,6 +144,57 @@ struct PlantModel {
   /// iterations at most).
   double inverse_static_kpa(double length_mm, double load_n, double min_kpa = 0.0,
                             double max_kpa = 300.0) const noexcept;
+
+  /// A state for this model (Model/Data split: the model is const and shared, each run keeps
+  /// its own state), its delay line sized for the dead time at steps of 1 ms or longer, at
+  /// rest at 0 kPa and 0 N. Allocates; make it before the loop.
+  PlantState make_state(LengthHold hold = LengthHold::kZeroOrder) const;
+  /// Puts `state` at rest: pressure `pressure_kpa`, every length state and play at
+  /// l_ss(pressure_kpa, load_n), no hysteresis, and every command in the delay line
+  /// `command_kpa`. Real-time safe.
+  void reset(PlantState& state, double pressure_kpa, double load_n,
+             double command_kpa) const noexcept;
+  /// The model's step over `dt_s` [s] > 0 at the command `command_kpa` [kPa] and load `load_n`
+  /// [N]: the command enters the delay line, the regulator moves the pressure over the step
+  /// at the delayed commands (the dead time split into whole steps and a fraction, the older
+  /// command for the fraction: zero-order hold), then follow_pressure(). Returns
+  /// kInvalidInput (state unchanged) unless dt_s is finite and > 0 and the command finite.
+  /// Real-time safe (noexcept, no allocation).
+  Status step(PlantState& state, double command_kpa, double load_n, double dt_s) const noexcept;
+  /// The length part of step() with the pressure given (e.g. measured): the length states move
+  /// over `dt_s` towards l_ss(pressure_kpa, load_n) as state.hold says, then the plays.
+  /// Returns kInvalidInput (state unchanged) unless dt_s is finite and > 0 and the pressure
+  /// finite. Real-time safe.
+  Status follow_pressure(PlantState& state, double pressure_kpa, double load_n,
+                         double dt_s) const noexcept;
+  /// (1 - c) x_f + c x_c: the model length without the hysteresis term [mm]. Real-time safe.
+  double dynamic_length_mm(const PlantState& state) const noexcept;
+  /// The model length with the hysteresis term [mm]. Real-time safe.
+  double length_mm(const PlantState& state) const noexcept;
+};
+
+/// The per-run state of a PlantModel, made by PlantModel::make_state() and moved by its step()
+/// and follow_pressure(). Plain data: read it freely; write it only through the model or
+/// PlantModel::reset() (the lengths may be set to start elsewhere than at rest).
+struct PlantState {
+  double pressure_kpa = 0.0;   ///< the regulator's pressure p [kPa]
+  double static_mm = 0.0;      ///< l_ss at that pressure and the last load [mm]
+  double fast_mm = 0.0;        ///< x_f [mm]
+  double creep_mm = 0.0;       ///< x_c [mm]
+  double hysteresis_mm = 0.0;  ///< h [mm] (0 without the term)
+  std::array<double, PlantModel::kMaxHysteresisElements> play_mm{};  ///< play states z_i [mm]
+  /// The commands of past steps [kPa], a ring whose newest entry is at delay_head.
+  std::vector<double> delay_kpa;
+  std::size_t delay_head = 0;
+  LengthHold hold = LengthHold::kZeroOrder;  ///< how the length states are discretised
+  /// The discretisation of the last step length (recomputed when dt_s changes).
+  struct Discretisation {
+    double dt_s = std::numeric_limits<double>::quiet_NaN();
+    double a_fast = 0.0, w0_fast = 0.0, w1_fast = 0.0;     ///< fast length: x <- a x + w0 + w1
+    double a_creep = 0.0, w0_creep = 0.0, w1_creep = 0.0;  ///< creep length
+    std::size_t delay_steps = 0;                           ///< whole steps of the dead time
+    double delay_fraction = 0.0;  ///< its fraction of a step, [0, 1) (none below 1e-9)
+  } discretisation;
 };
 
 /// Reads a plant file (docs/plant-format.md). Throws ModelError naming the file and the
@@ -220,17 +287,11 @@ class ModelPlant final : public Plant {
 
  private:
   PlantModel model_;
+  PlantState state_;  // stepped at 1 ms
   double length_noise_mm_;
   double pressure_noise_kpa_;
   LoadProfile profile_{1.2};
-  std::vector<double> delay_;  // ring buffer of commands, one per 1 ms
-  std::size_t delay_head_ = 0;
   double time_s_ = 0.0;
-  double pressure_kpa_ = 0.0;
-  double fast_mm_ = 0.0;
-  double creep_mm_ = 0.0;
-  double hysteresis_mm_ = 0.0;
-  double play_mm_[PlantModel::kMaxHysteresisElements] = {};
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -31,7 +31,8 @@ struct FitData {
   std::size_t interpolated = 0;   ///< rows bridged by interpolation
   long first_missing = -1;        ///< first row missing a value (-1: none)
   const char* first_column = "";  ///< and the column it misses
-  double p_lo, p_hi, f_lo, f_hi;  ///< pressure and load range of the kept rows
+  /// Pressure [kPa] and load [N] range of the kept rows (set by collect_runs()).
+  double p_lo = 0.0, p_hi = 0.0, f_lo = 0.0, f_hi = 0.0;
 };
 
 /// The rows of `data` the fit can use: the needed columns checked, short gaps bridged by

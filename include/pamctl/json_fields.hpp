@@ -4,7 +4,9 @@
 /// and the field's JSON path: `ModelError(file, "static_map.width_kpa", "expected a number,
 /// found string")`. Header-only and built on nlohmann/json, so it is included only by the .cpp
 /// files that read such files, never by another public header (users of the other headers
-/// need no nlohmann/json).
+/// need no nlohmann/json). Shared by the estimators' model files and the controllers' plant
+/// files, so it lives with core; not installed (pamctl_install_headers in src/core lists the
+/// installed ones), since the installed package does not promise nlohmann/json.
 
 #include <cmath>
 #include <nlohmann/json.hpp>

@@ -23,7 +23,8 @@ target_include_directories(pamctl_controllers PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Ipopt is private: no public header includes it (MpcController is a pimpl).
 target_link_libraries(pamctl_controllers PUBLIC pamctl_estimators
-                                         PRIVATE PkgConfig::IPOPT nlohmann_json::nlohmann_json)
+                                         PRIVATE PkgConfig::IPOPT nlohmann_json::nlohmann_json
+                                                 $<BUILD_INTERFACE:pamctl_internal>)
 install(DIRECTORY include/pamctl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # GCC 12 reports a false -Wmaybe-uninitialized inside its AVX-512 intrinsics when Eigen's
 # dense solvers are inlined with -march=native (a GCC bug; the location is in the compiler's

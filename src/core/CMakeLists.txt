@@ -26,3 +26,9 @@ target_compile_definitions(pamctl_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64)
 pamctl_install_headers(pamctl_core FILES
   dataset.hpp error.hpp fields.hpp file_io.hpp names.hpp plant.hpp provenance.hpp rig_log.hpp
   sample.hpp status.hpp)
+
+# Internal headers the components share (src/core/internal/): not installed and not part of the
+# API. Linked as $<BUILD_INTERFACE:pamctl_internal> so that no export names it.
+add_library(pamctl_internal INTERFACE)
+target_include_directories(pamctl_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/internal)
+target_link_libraries(pamctl_internal INTERFACE pamctl_core nlohmann_json::nlohmann_json)

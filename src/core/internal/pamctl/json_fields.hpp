@@ -2,11 +2,9 @@
 /// @file
 /// Reading the fields of a JSON file (model files, plant files) with errors that name the file
 /// and the field's JSON path: `ModelError(file, "static_map.width_kpa", "expected a number,
-/// found string")`. Header-only and built on nlohmann/json, so it is included only by the .cpp
-/// files that read such files, never by another public header (users of the other headers
-/// need no nlohmann/json). Shared by the estimators' model files and the controllers' plant
-/// files, so it lives with core; not installed (pamctl_install_headers in src/core lists the
-/// installed ones), since the installed package does not promise nlohmann/json.
+/// found string")`. Header-only and built on nlohmann/json. An internal header of the core,
+/// shared by the estimators' model files and the controllers' plant files through the
+/// pamctl_internal target (src/core/CMakeLists.txt): not installed, not part of the API.
 
 #include <cmath>
 #include <nlohmann/json.hpp>

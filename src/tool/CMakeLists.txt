@@ -2,7 +2,8 @@
 # collected here rather than written out (adding a command touches no other file).
 find_package(CLI11 REQUIRED)
 file(GLOB PAMCTL_TOOL_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(pamctl_tool main.cpp invocation.cpp input_checks.cpp ${PAMCTL_TOOL_COMMANDS})
+add_executable(pamctl_tool main.cpp invocation.cpp input_checks.cpp node_options.cpp node_inspect.cpp
+                           ${PAMCTL_TOOL_COMMANDS})
 set_target_properties(pamctl_tool PROPERTIES OUTPUT_NAME pamctl
                                              RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_definitions(pamctl_tool PRIVATE PAMCTL_VERSION="${PROJECT_VERSION}")

@@ -1,5 +1,6 @@
 // `pamctl node rig ...` and `pamctl node control ...`: the rig and control nodes over Fast DDS
-// (docs/transport.md). Without Fast DDS the command exists but says it is unavailable (exit 2).
+// (docs/transport.md); `node echo` and `node list` are in node_inspect.cpp. Without Fast DDS the
+// command exists but says it is unavailable (exit 2).
 
 #include <csignal>
 #include <memory>
@@ -7,11 +8,10 @@
 #include <utility>
 #include <vector>
 
+#include "node_options.hpp"
 #include "tool.hpp"
 
 #ifdef PAMCTL_HAVE_FASTDDS
-#include <sched.h>
-#include <sys/mman.h>
 #include <algorithm>
 #include <atomic>
 
@@ -37,79 +37,7 @@
 namespace pamctl::tool {
 namespace {
 
-struct CommonOptions {
-  int domain = 0;
-  std::string rig = "rig1";
-  double rate_hz = 10.0;
-  std::string transport = "default";
-  bool ros2 = false;
-  double duration_s = 0.0;
-  int realtime_priority = 0;
-};
-
-void add_common(CLI::App* cmd, CommonOptions& o) {
-  cmd->add_option("--domain", o.domain, "DDS domain id, 0..232")->capture_default_str();
-  cmd->add_option("--rig", o.rig, "rig name: topics pamctl/<rig>/...")->capture_default_str();
-  cmd->add_option("--rate-hz", o.rate_hz,
-                  "sensor and command rate [Hz] (both nodes must agree; each warns on stdout "
-                  "when the other runs at another rate)")
-      ->capture_default_str();
-  cmd->add_option("--transport", o.transport,
-                  "default (Fast DDS defaults) or loopback (UDPv4 on 127.0.0.1, initial "
-                  "peers, no shared memory)")
-      ->capture_default_str();
-  cmd->add_flag("--ros2", o.ros2, "ROS 2 names: rt/ topic prefix, pamctl_msgs::msg::dds_::X_");
-  cmd->add_option("--duration-s", o.duration_s, "stop after this long [s] (0: until SIGINT)")
-      ->capture_default_str();
-  cmd->add_option("--realtime-priority", o.realtime_priority,
-                  "SCHED_FIFO priority 1..99 for the node and its DDS threads, memory locked "
-                  "(0: normal scheduling)")
-      ->capture_default_str();
-}
-
 #ifdef PAMCTL_HAVE_FASTDDS
-transport::TransportOptions transport_options(const CommonOptions& o) {
-  transport::TransportOptions t;
-  t.rig = o.rig;
-  t.rate_hz = o.rate_hz;
-  t.naming = o.ros2 ? transport::Naming::kRos2 : transport::Naming::kNative;
-  validate_options([&t] { t.validate(); },
-                   {{"TransportOptions.rig", "--rig"}, {"TransportOptions.rate_hz", "--rate-hz"}});
-  return t;
-}
-
-transport::FastDdsOptions dds_options(const CommonOptions& o, const char* name) {
-  transport::FastDdsOptions d;
-  d.domain_id = o.domain;
-  if (o.transport != "default" && o.transport != "loopback")
-    refuse_name("--transport", o.transport, {"default", "loopback"});
-  d.profile = transport::parse_dds_profile(o.transport, "--transport");
-  d.participant_name = std::string("pamctl_") + name + "_" + o.rig;
-  validate_options([&d] { d.validate(); }, {{"FastDdsOptions.domain_id", "--domain"}});
-  return d;
-}
-
-// The options both nodes share, before any file is read or any participant made.
-void check_common(const CommonOptions& o) {
-  if (!(o.duration_s >= 0.0) || !std::isfinite(o.duration_s))
-    throw UsageError("--duration-s is " + std::to_string(o.duration_s) + ", expected >= 0");
-  if (o.realtime_priority < 0 || o.realtime_priority > 99)
-    throw UsageError("--realtime-priority is " + std::to_string(o.realtime_priority) +
-                     ", expected 0 (off) or 1..99");
-}
-
-// Before the participant exists, so that Fast DDS's threads inherit the policy.
-void apply_realtime(int priority) {
-  if (priority == 0) return;
-  sched_param p{};
-  p.sched_priority = priority;
-  if (sched_setscheduler(0, SCHED_FIFO, &p) != 0)
-    throw UsageError(std::string("--realtime-priority: cannot switch to SCHED_FIFO: ") +
-                     std::strerror(errno) + " (needs CAP_SYS_NICE or an rtprio limit)");
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-    std::fprintf(stderr, "pamctl node: warning: memory not locked: %s\n", std::strerror(errno));
-}
-
 // "DEVICE[,baud=N]" of --driver serial:...
 std::pair<std::string, int> parse_serial(const std::string& spec) {
   const std::size_t comma = spec.find(',');
@@ -178,8 +106,10 @@ class ConstantController final : public Controller {
 #endif
 
 void setup_node(CLI::App& app) {
-  auto* node = app.add_subcommand("node", "run a rig or control node on Fast DDS topics");
+  auto* node = app.add_subcommand(
+      "node", "run a rig or control node on Fast DDS topics, or list and echo the topics");
   node->require_subcommand(1);
+  add_node_inspection(node);
 
   static CommonOptions rig_common;
   static double load_n = 1.2;
@@ -260,8 +190,8 @@ void setup_node(CLI::App& app) {
   rig->callback([rig] {
     check_common(rig_common);
     check_option_range("--load-n", load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
-    const auto topts = transport_options(rig_common);
-    const auto dopts = dds_options(rig_common, "rig");
+    const auto topts = transport_options(rig_common, rig_common.rig, rig_common.rate_hz);
+    const auto dopts = dds_options(rig_common, "rig", rig_common.rig);
     const std::unique_ptr<Plant> plant =
         make_rig_plant(*rig, driver, rig_config, rig_common.rate_hz, load_n, seed);
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
@@ -277,8 +207,8 @@ void setup_node(CLI::App& app) {
   control->callback([control] {
     // Every option before any file is read or any participant made.
     check_common(ctl_common);
-    const auto topts = transport_options(ctl_common);
-    const auto dopts = dds_options(ctl_common, "control");
+    const auto topts = transport_options(ctl_common, ctl_common.rig, ctl_common.rate_hz);
+    const auto dopts = dds_options(ctl_common, "control", ctl_common.rig);
     if (controller_spec != "pid" && controller_spec != "mpc" && controller_spec != "constant")
       refuse_name("--controller", controller_spec, {"pid", "mpc", "constant"});
     if (controller_spec == "constant")

@@ -5,16 +5,21 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -113,6 +118,37 @@ dds::DataReaderQos reader_qos(TopicKind kind, const TransportOptions& o, DdsProf
   return q;
 }
 
+// A participant of `o` (validated here), its discovery events going to `listener` (may be
+// null). Throws TransportError when Fast DDS refuses it.
+dds::DomainParticipant* create_participant(const FastDdsOptions& o,
+                                           dds::DomainParticipantListener* listener) {
+  o.validate();
+  dds::DomainParticipantQos pqos = dds::PARTICIPANT_QOS_DEFAULT;
+  pqos.name(o.participant_name);
+  if (o.profile == DdsProfile::kLoopback) {
+    pqos.transport().use_builtin_transports = false;
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    pqos.transport().user_transports.push_back(udp);
+    // Unicast discovery to the well-known metatraffic ports of participants 0..n-1 on this
+    // host (RTPS port mapping: 7400 + 250 domain + 10 + 2 participant).
+    for (int pid = 0; pid < o.loopback_participants; ++pid) {
+      rtps::Locator_t peer;
+      rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+      peer.port = static_cast<std::uint32_t>(7400 + 250 * o.domain_id + 10 + 2 * pid);
+      pqos.wire_protocol().builtin.initialPeersList.push_back(peer);
+    }
+  }
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipant* p = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id),
+                                                          pqos, listener, dds::StatusMask::all());
+  if (!p)
+    throw TransportError("Fast DDS: cannot create a participant on domain " +
+                         std::to_string(o.domain_id) + " with the '" + to_string(o.profile) +
+                         "' profile");
+  return p;
+}
+
 template <class Msg>
 class DdsPublisher final : public Publisher<Msg>, public dds::DataWriterListener {
  public:
@@ -204,29 +240,7 @@ class FastDdsTransport final : public Transport {
   FastDdsTransport(const TransportOptions& options, const FastDdsOptions& dds_options)
       : options_(options), dds_(dds_options) {
     options_.validate();
-    dds_.validate();
-    dds::DomainParticipantQos pqos = dds::PARTICIPANT_QOS_DEFAULT;
-    pqos.name(dds_.participant_name);
-    if (dds_.profile == DdsProfile::kLoopback) {
-      pqos.transport().use_builtin_transports = false;
-      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-      udp->interfaceWhiteList.emplace_back("127.0.0.1");
-      pqos.transport().user_transports.push_back(udp);
-      // Unicast discovery to the well-known metatraffic ports of participants 0..n-1 on this
-      // host (RTPS port mapping: 7400 + 250 domain + 10 + 2 participant).
-      for (int pid = 0; pid < dds_.loopback_participants; ++pid) {
-        rtps::Locator_t peer;
-        rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-        peer.port = static_cast<std::uint32_t>(7400 + 250 * dds_.domain_id + 10 + 2 * pid);
-        pqos.wire_protocol().builtin.initialPeersList.push_back(peer);
-      }
-    }
-    auto* factory = dds::DomainParticipantFactory::get_instance();
-    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(dds_.domain_id), pqos);
-    if (!participant_)
-      throw TransportError("Fast DDS: cannot create a participant on domain " +
-                           std::to_string(dds_.domain_id) + " with the '" +
-                           to_string(dds_.profile) + "' profile");
+    participant_ = create_participant(dds_, nullptr);
     publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
     if (!publisher_ || !subscriber_) {
@@ -298,6 +312,77 @@ class FastDdsTransport final : public Transport {
 std::unique_ptr<Transport> make_fastdds_transport(const TransportOptions& options,
                                                   const FastDdsOptions& dds) {
   return std::make_unique<FastDdsTransport>(options, dds);
+}
+
+namespace {
+
+// Collects the endpoints that discovery reports, by GUID (a removed one is forgotten).
+class DiscoveryListener final : public dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(dds::DomainParticipant*,
+                                rtps::ParticipantDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    names_[info.info.m_guid.guidPrefix] = info.info.m_participantName.to_string();
+  }
+  void on_publisher_discovery(dds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+    const bool gone = info.status != rtps::WriterDiscoveryInfo::DISCOVERED_WRITER &&
+                      info.status != rtps::WriterDiscoveryInfo::CHANGED_QOS_WRITER;
+    note(info.info.guid(), info.info.topicName().to_string(), info.info.typeName().to_string(),
+         true, gone);
+  }
+  void on_subscriber_discovery(dds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+    const bool gone = info.status != rtps::ReaderDiscoveryInfo::DISCOVERED_READER &&
+                      info.status != rtps::ReaderDiscoveryInfo::CHANGED_QOS_READER;
+    note(info.info.guid(), info.info.topicName().to_string(), info.info.typeName().to_string(),
+         false, gone);
+  }
+
+  std::vector<DiscoveredEndpoint> endpoints() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<DiscoveredEndpoint> out;
+    for (const auto& [guid, e] : endpoints_) {
+      DiscoveredEndpoint d = e;
+      const auto name = names_.find(guid.guidPrefix);
+      d.participant = name != names_.end() ? name->second : "";
+      out.push_back(std::move(d));
+    }
+    std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.topic, a.participant, a.writer) <
+             std::tie(b.topic, b.participant, b.writer);
+    });
+    return out;
+  }
+
+ private:
+  void note(const rtps::GUID_t& guid, std::string topic, std::string type, bool writer, bool gone) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (gone) {
+      endpoints_.erase(guid);
+      return;
+    }
+    DiscoveredEndpoint& e = endpoints_[guid];
+    e.topic = std::move(topic);
+    e.type = std::move(type);
+    e.writer = writer;
+  }
+
+  mutable std::mutex mutex_;
+  std::map<rtps::GuidPrefix_t, std::string> names_;
+  std::map<rtps::GUID_t, DiscoveredEndpoint> endpoints_;
+};
+
+}  // namespace
+
+std::vector<DiscoveredEndpoint> discover_endpoints(const FastDdsOptions& dds, double listen_s) {
+  if (!(listen_s > 0.0 && listen_s <= 600.0))
+    throw ConfigError("listen_s", "is " + std::to_string(listen_s) + ", expected (0, 600]");
+  DiscoveryListener listener;
+  dds::DomainParticipant* p = create_participant(dds, &listener);
+  std::this_thread::sleep_for(std::chrono::duration<double>(listen_s));
+  // No more events once the participant is gone; only then is the listener read.
+  p->set_listener(nullptr);
+  dds::DomainParticipantFactory::get_instance()->delete_participant(p);
+  return listener.endpoints();
 }
 
 }  // namespace pamctl::transport

@@ -20,6 +20,9 @@ endif()
 if(TARGET pamctl_transport_fastdds)
   pamctl_add_test(test_nodes_fastdds SOURCES test_nodes_fastdds.cpp LIBS pamctl_transport_fastdds)
   add_dependencies(test_nodes_fastdds pamctl_tool)
+  # `pamctl node list` and `pamctl node echo` against real node processes.
+  pamctl_add_test(test_node_inspect SOURCES test_node_inspect.cpp LIBS nlohmann_json::nlohmann_json)
+  add_dependencies(test_node_inspect pamctl_tool)
 endif()
 
 # Interoperability: a subscriber whose type support fastddsgen generates from the IDL file that

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <pamctl/error.hpp>
 #include <pamctl/transport/transport.hpp>
@@ -46,5 +47,19 @@ class TransportError : public Error {
 /// transport deletes the participant (after its publishers and subscriptions are gone).
 std::unique_ptr<Transport> make_fastdds_transport(const TransportOptions& options,
                                                   const FastDdsOptions& dds);
+
+/// One DDS endpoint seen on a domain: a writer or a reader of a topic, and its participant.
+struct DiscoveredEndpoint {
+  std::string participant;  ///< the participant's name (ours: "pamctl_<node>_<rig>"); may be ""
+  std::string topic;        ///< e.g. "pamctl/rig1/sensor" or "rt/pamctl/rig1/sensor"
+  std::string type;         ///< e.g. "pamctl_msgs::msg::SensorSample"
+  bool writer = false;      ///< a writer (publisher); else a reader (subscription)
+};
+
+/// Every endpoint of every participant on `dds.domain_id` that discovery reports within
+/// `listen_s` seconds (0, 600], by topic: `pamctl node list`. Makes a participant of its own
+/// (no endpoints) and deletes it before returning. Throws ConfigError for invalid options,
+/// TransportError when Fast DDS refuses the participant.
+std::vector<DiscoveredEndpoint> discover_endpoints(const FastDdsOptions& dds, double listen_s);
 
 }  // namespace pamctl::transport

@@ -1,0 +1,140 @@
+// `pamctl node list` and `pamctl node echo` against real `pamctl node rig` / `node control`
+// processes on Fast DDS over 127.0.0.1: what a user types to see what is on a domain.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "child_process.hpp"
+
+using namespace std::chrono_literals;
+using pamctl::test::ChildProcess;
+
+namespace {
+
+constexpr int kDomainList = 118;
+constexpr int kDomainEcho = 119;
+
+std::vector<std::string> node(const char* kind, int domain, const char* rig,
+                              std::vector<std::string> extra) {
+  std::vector<std::string> c = {
+      PAMCTL_TOOL_PATH, "node", kind,          "--domain", std::to_string(domain), "--rig", rig,
+      "--rate-hz",      "20",   "--transport", "loopback"};
+  c.insert(c.end(), extra.begin(), extra.end());
+  return c;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+// Runs a short-lived pamctl command to its end; its exit code and output.
+std::pair<int, std::string> run_to_end(std::vector<std::string> argv) {
+  ChildProcess p(std::move(argv));
+  const auto code = p.wait_exit(60s);
+  if (!code) p.signal(SIGKILL);
+  (void)p.wait_line("\x01 (no such line: waits for the end of the output)", 10s);
+  return {code ? *code : -1, p.output()};
+}
+
+}  // namespace
+
+TEST(NodeInspect, ListShowsEachRigsTopicsWithTheNodesThatWriteAndReadThem) {
+  ChildProcess rig(node("rig", kDomainList, "left", {"--duration-s", "30"}));
+  ChildProcess control(node("control", kDomainList, "left",
+                            {"--estimator", "truth", "--controller", "constant", "--command-kpa",
+                             "100", "--reference-mm", "90", "--duration-s", "30"}));
+  ChildProcess other(node("rig", kDomainList, "right", {"--ros2", "--duration-s", "30"}));
+  ASSERT_TRUE(control.wait_line("control_running", 20s)) << control.output();
+
+  const auto [code, out] =
+      run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--domain", std::to_string(kDomainList),
+                  "--transport", "loopback", "--listen-s", "2", "--format", "json"});
+  ASSERT_EQ(code, 0) << out;
+  const auto j = nlohmann::json::parse(out);
+  std::map<std::string, nlohmann::json> rigs;
+  for (const auto& r : j["rigs"])
+    rigs[r["rig"].get<std::string>() + "/" + r["naming"].get<std::string>()] = r;
+  ASSERT_TRUE(rigs.count("left/native")) << out;
+  ASSERT_TRUE(rigs.count("right/ros2")) << out;
+  bool sensor_seen = false, command_seen = false;
+  for (const auto& t : rigs["left/native"]["topics"]) {
+    if (t["kind"] == "sensor") {
+      sensor_seen = true;
+      EXPECT_EQ(t["type"], "pamctl_msgs::msg::SensorSample");
+      EXPECT_EQ(t["writers"], nlohmann::json::array({"pamctl_rig_left"}));
+      EXPECT_EQ(t["readers"], nlohmann::json::array({"pamctl_control_left"}));
+    }
+    if (t["kind"] == "pressure_command") {
+      command_seen = true;
+      EXPECT_EQ(t["writers"], nlohmann::json::array({"pamctl_control_left"}));
+      EXPECT_EQ(t["readers"], nlohmann::json::array({"pamctl_rig_left"}));
+    }
+  }
+  EXPECT_TRUE(sensor_seen && command_seen) << out;
+  for (const auto& t : rigs["right/ros2"]["topics"])
+    if (t["kind"] == "sensor") EXPECT_EQ(t["type"], "pamctl_msgs::msg::dds_::SensorSample_");
+
+  // The text form names the same nodes.
+  const auto [text_code, text] =
+      run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--domain", std::to_string(kDomainList),
+                  "--transport", "loopback", "--listen-s", "2"});
+  ASSERT_EQ(text_code, 0) << text;
+  EXPECT_NE(text.find("left\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("right (ROS 2 names)\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("sensor           writers: pamctl_rig_left; readers: pamctl_control_left"),
+            std::string::npos)
+      << text;
+}
+
+TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {
+  ChildProcess rig(node("rig", kDomainEcho, "rig1", {"--load-n", "1.7", "--duration-s", "30"}));
+  ASSERT_TRUE(rig.wait_line("rig_waiting", 20s)) << rig.output();
+  const auto [code, out] =
+      run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "--domain", std::to_string(kDomainEcho),
+                  "--transport", "loopback", "--topic", "sensor", "--count", "6"});
+  ASSERT_EQ(code, 0) << out;
+  const std::vector<std::string> lines = lines_of(out);
+  ASSERT_EQ(lines.size(), 7u) << out;
+  EXPECT_EQ(lines[0], "stamp_ns,seq,pressure_kpa,fiber,load_n,length_mm");
+  long long last_seq = -1;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    std::vector<std::string> f;
+    std::istringstream row(lines[i]);
+    for (std::string x; std::getline(row, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 6u) << lines[i];
+    const long long seq = std::stoll(f[1]);
+    if (last_seq >= 0) EXPECT_EQ(seq, last_seq + 1) << "consecutive samples, line " << i;
+    last_seq = seq;
+    EXPECT_NEAR(std::stod(f[4]), 1.7, 0.2) << lines[i];  // the rig's load
+  }
+
+  // JSON lines, and the rig node's status (reliable, transient local: a late reader gets it).
+  const auto [scode, status] = run_to_end(
+      {PAMCTL_TOOL_PATH, "node", "echo", "--domain", std::to_string(kDomainEcho), "--transport",
+       "loopback", "--topic", "status", "--format", "json", "--count", "1"});
+  ASSERT_EQ(scode, 0) << status;
+  const auto j = nlohmann::json::parse(lines_of(status).at(0));
+  EXPECT_EQ(j["state"], "rig_waiting") << status;
+  EXPECT_NE(j["message"].get<std::string>().find("rig rig1"), std::string::npos) << status;
+}
+
+TEST(NodeInspect, BadOptionsAreRefusedBeforeJoiningTheDomain) {
+  const auto [code, out] = run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "--topic", "sensors"});
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("--topic"), std::string::npos) << out;
+  EXPECT_NE(out.find("did you mean 'sensor'"), std::string::npos) << out;
+  const auto [lcode, lout] = run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--listen-s", "0"});
+  EXPECT_EQ(lcode, 2) << lout;
+  EXPECT_NE(lout.find("--listen-s"), std::string::npos) << lout;
+}

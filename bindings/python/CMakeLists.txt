@@ -12,6 +12,11 @@ file(GLOB _binding_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c
 # NO_EXTRAS: no LTO (a slow link on a shared 2-core machine) and no stripping.
 pybind11_add_module(pamctl_python MODULE NO_EXTRAS ${_binding_sources})
 target_link_libraries(pamctl_python PRIVATE pamctl::pamctl)
+# pamctl.RigNode serves a Plant on Fast DDS when pamctl has that transport.
+if(TARGET pamctl_transport_fastdds)
+  target_link_libraries(pamctl_python PRIVATE pamctl_transport_fastdds)
+  target_compile_definitions(pamctl_python PRIVATE PAMCTL_HAVE_FASTDDS=1)
+endif()
 pamctl_configure_target(pamctl_python)
 set_target_properties(pamctl_python PROPERTIES
   OUTPUT_NAME _pamctl

@@ -123,5 +123,6 @@ PYBIND11_MODULE(_pamctl, m) {
   bind_controllers(m);
   bind_loop(m);
   bind_mpc(m);
+  bind_transport(m);
   add_field_reprs(m);
 }

@@ -251,7 +251,7 @@ void add_node_inspection(CLI::App* node) {
   echo_cmd->add_option("--rig", echo_options.rig, "rig name: topics pamctl/<rig>/...")
       ->capture_default_str();
   echo_cmd
-      ->add_option("--topic", echo_options.topic,
+      ->add_option("topic", echo_options.topic,
                    "sensor, pressure_command, length_estimate, reference or status")
       ->capture_default_str();
   echo_cmd->add_option("--format", echo_options.format, "csv or json")->capture_default_str();
@@ -292,7 +292,7 @@ void add_node_inspection(CLI::App* node) {
     static const std::vector<std::string> kTopics = {"sensor", "pressure_command",
                                                      "length_estimate", "reference", "status"};
     if (std::find(kTopics.begin(), kTopics.end(), o.topic) == kTopics.end())
-      refuse_name("--topic", o.topic,
+      refuse_name("TOPIC", o.topic,
                   {"sensor", "pressure_command", "length_estimate", "reference", "status"});
     const auto topts = transport_options(o.dds, o.rig, kListenerRateHz);
     const auto dopts = dds_options(o.dds, "echo", o.rig);

@@ -102,7 +102,7 @@ TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {
   ASSERT_TRUE(rig.wait_line("rig_waiting", 20s)) << rig.output();
   const auto [code, out] =
       run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "--domain", std::to_string(kDomainEcho),
-                  "--transport", "loopback", "--topic", "sensor", "--count", "6"});
+                  "--transport", "loopback", "sensor", "--count", "6"});
   ASSERT_EQ(code, 0) << out;
   const std::vector<std::string> lines = lines_of(out);
   ASSERT_EQ(lines.size(), 7u) << out;
@@ -122,7 +122,7 @@ TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {
   // JSON lines, and the rig node's status (reliable, transient local: a late reader gets it).
   const auto [scode, status] = run_to_end(
       {PAMCTL_TOOL_PATH, "node", "echo", "--domain", std::to_string(kDomainEcho), "--transport",
-       "loopback", "--topic", "status", "--format", "json", "--count", "1"});
+       "loopback", "status", "--format", "json", "--count", "1"});
   ASSERT_EQ(scode, 0) << status;
   const auto j = nlohmann::json::parse(lines_of(status).at(0));
   EXPECT_EQ(j["state"], "rig_waiting") << status;
@@ -130,9 +130,9 @@ TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {
 }
 
 TEST(NodeInspect, BadOptionsAreRefusedBeforeJoiningTheDomain) {
-  const auto [code, out] = run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "--topic", "sensors"});
+  const auto [code, out] = run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "sensors"});
   EXPECT_EQ(code, 2) << out;
-  EXPECT_NE(out.find("--topic"), std::string::npos) << out;
+  EXPECT_NE(out.find("TOPIC"), std::string::npos) << out;
   EXPECT_NE(out.find("did you mean 'sensor'"), std::string::npos) << out;
   const auto [lcode, lout] = run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--listen-s", "0"});
   EXPECT_EQ(lcode, 2) << lout;

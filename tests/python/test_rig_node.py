@@ -47,8 +47,10 @@ def test_a_python_plant_is_a_rig_node_that_a_control_node_drives(tmp_path):
     # the plant was stepped once per period and got the control node's 120 kPa
     dts = [dt for _, dt, _ in plant.steps if dt > 0.0]
     assert dts and all(abs(dt - 1.0 / RATE_HZ) < 1e-12 for dt in dts)
+    # (the first command is rate-limited by the control node's safety policy on its way up)
     commanded = [c for c, _, _ in plant.steps if c > 0.0]
-    assert commanded and all(c == pytest.approx(120.0) for c in commanded)
+    assert len(commanded) > 20 and all(c <= 120.0 + 1e-9 for c in commanded)
+    assert commanded[-10:] == pytest.approx([120.0] * 10)
     assert plant.p == pytest.approx(120.0, abs=1.0)
     # and the control node saw the Python plant's samples
     with open(log) as f:

@@ -83,7 +83,9 @@ TEST(NodeInspect, ListShowsEachRigsTopicsWithTheNodesThatWriteAndReadThem) {
   }
   EXPECT_TRUE(sensor_seen && command_seen) << out;
   for (const auto& t : rigs["right/ros2"]["topics"])
-    if (t["kind"] == "sensor") EXPECT_EQ(t["type"], "pamctl_msgs::msg::dds_::SensorSample_");
+    if (t["kind"] == "sensor") {
+      EXPECT_EQ(t["type"], "pamctl_msgs::msg::dds_::SensorSample_");
+    }
 
   // The text form names the same nodes.
   const auto [text_code, text] =
@@ -114,7 +116,9 @@ TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {
     for (std::string x; std::getline(row, x, ',');) f.push_back(x);
     ASSERT_EQ(f.size(), 6u) << lines[i];
     const long long seq = std::stoll(f[1]);
-    if (last_seq >= 0) EXPECT_EQ(seq, last_seq + 1) << "consecutive samples, line " << i;
+    if (last_seq >= 0) {
+      EXPECT_EQ(seq, last_seq + 1) << "consecutive samples, line " << i;
+    }
     last_seq = seq;
     EXPECT_NEAR(std::stod(f[4]), 1.7, 0.2) << lines[i];  // the rig's load
   }

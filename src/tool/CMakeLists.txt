@@ -8,7 +8,7 @@ set_target_properties(pamctl_tool PROPERTIES OUTPUT_NAME pamctl
                                              RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_compile_definitions(pamctl_tool PRIVATE PAMCTL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pamctl_tool PRIVATE pamctl_core pamctl_sim pamctl_board pamctl_estimators
-                                          pamctl_controllers pamctl_loop CLI11::CLI11
+                                          pamctl_controllers pamctl_loop pamctl_transport CLI11::CLI11
                                           nlohmann_json::nlohmann_json Threads::Threads)
 if(TARGET pamctl_transport_fastdds)
   target_link_libraries(pamctl_tool PRIVATE pamctl_transport_fastdds)

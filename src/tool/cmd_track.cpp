@@ -1,7 +1,8 @@
-// `pamctl track`: close the loop (simulator -> estimator -> controller -> simulator) on a
-// reference, write the per-tick log and print the summary. SIGINT / SIGTERM stop the loop
-// after the current tick: the partial log is written (atomically) and the summary so far
-// printed, then the process exits 128 + signal (130 / 143), as `pamctl train` does.
+// `pamctl track`: close the loop (rig -> estimator -> controller -> rig) on a reference, write
+// the per-tick log and print the summary. The rig is the simulator, or a rig node on Fast DDS
+// (`--rig dds:NAME`: a simulated, serial or Python rig; transport::RemotePlant). SIGINT / SIGTERM
+// stop the loop after the current tick: the partial log is written (atomically) and the summary so
+// far printed, then the process exits 128 + signal (130 / 143), as `pamctl train` does.
 #include <algorithm>
 #include <cmath>
 #include <csignal>
@@ -29,8 +30,15 @@
 #include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/sim/simulator.hpp>
+#include <pamctl/transport/transport.hpp>
 
+#include "node_options.hpp"
 #include "tool.hpp"
+
+#ifdef PAMCTL_HAVE_FASTDDS
+#include <pamctl/transport/fastdds.hpp>
+#include <pamctl/transport/remote_plant.hpp>
+#endif
 
 namespace pamctl::tool {
 namespace {
@@ -55,7 +63,36 @@ struct TrackArgs {
   double frozen_resolution = SensorCheckSettings{}.frozen_resolution;
   std::vector<std::string> frozen_inputs;  // empty: the default
   bool checks_given = false;
+  std::string rig = "sim";  // sim or dds:NAME
+  DdsOptions dds;
 };
+
+// The rig name of `--rig dds:NAME`; empty for the simulator. Refuses anything else.
+std::string dds_rig_name(const std::string& spec) {
+  if (spec == "sim") return "";
+  if (spec.rfind("dds:", 0) == 0 && spec.size() > 4) return spec.substr(4);
+  throw UsageError(
+      "--rig: expected sim or dds:NAME (a rig node on Fast DDS, e.g. dds:rig1), "
+      "found '" +
+      spec + "'");
+}
+
+// The plant of the loop: the simulator, or the rig node `rig_name` on Fast DDS (its transport
+// kept in `bus`, which must outlive the plant).
+std::unique_ptr<Plant> make_track_plant(const TrackArgs& a, const std::string& rig_name,
+                                        std::unique_ptr<transport::Transport>& bus) {
+  if (rig_name.empty()) return std::make_unique<RigSimulator>(SimulatorParams::paper(), a.seed);
+#ifdef PAMCTL_HAVE_FASTDDS
+  bus = transport::make_fastdds_transport(transport_options(a.dds, rig_name, a.rate_hz),
+                                          dds_options(a.dds, "track", rig_name));
+  return std::make_unique<transport::RemotePlant>(*bus);
+#else
+  (void)bus;
+  throw UsageError("--rig dds:" + rig_name +
+                   ": this pamctl was built without Fast DDS (configure with "
+                   "-DPAMCTL_WITH_FASTDDS=ON and Fast DDS 2.x installed)");
+#endif
+}
 
 std::unique_ptr<Estimator> make_estimator(const std::string& spec) {
   if (spec == "truth") return std::make_unique<TruthEstimator>();
@@ -121,7 +158,21 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   if (a.controller != "pid" && a.controller != "mpc")
     refuse_name("--controller", a.controller, {"pid", "mpc"});
   if (a.format != "text" && a.format != "json") refuse_name("--format", a.format, {"text", "json"});
-  check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
+  const std::string rig_name = dds_rig_name(a.rig);
+  if (rig_name.empty()) {
+    if (cmd.count("--load-n") == 0)
+      throw UsageError("--load-n is required: the load on the simulated muscle [N]");
+    for (const char* option : {"--domain", "--transport", "--ros2"})
+      if (cmd.count(option) > 0)
+        throw UsageError(std::string(option) + ": only with --rig dds:NAME");
+  } else if (cmd.count("--load-n") > 0) {
+    throw UsageError(
+        "--load-n: a rig on DDS has its own load (the hung weight, or `pamctl node "
+        "rig --load-n` where it runs); its samples report it");
+  }
+  const double load_n = rig_name.empty() ? a.load_n : kNotMeasured;
+  if (rig_name.empty())
+    check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
   ClosedLoopSettings settings;
   settings.rate_hz = a.rate_hz;
   settings.duration_s = a.duration_s;
@@ -182,7 +233,7 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   }
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
-  if (!a.plant.empty()) warn_outside_fit(a.plant, model, a.load_n);
+  if (!a.plant.empty() && rig_name.empty()) warn_outside_fit(a.plant, model, a.load_n);
 
   std::unique_ptr<Controller> controller;
   if (a.controller == "pid")
@@ -190,13 +241,14 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   else
     controller = std::make_unique<MpcController>(model, ms);  // sizes the loop's preview
 
-  RigSimulator sim(SimulatorParams::paper(), a.seed);
+  std::unique_ptr<transport::Transport> bus;
+  const std::unique_ptr<Plant> plant = make_track_plant(a, rig_name, bus);
   const auto ticks = static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz));
-  ClosedLoop loop(sim, *estimator, *controller, *reference, settings);
+  ClosedLoop loop(*plant, *estimator, *controller, *reference, settings);
   // The first SIGINT / SIGTERM stops the loop after the current tick; a second one ends the
   // process at once.
   StopSignals stop_signals({SIGINT, SIGTERM});
-  loop.reset(a.seed, LoadProfile(a.load_n));
+  loop.reset(a.seed, LoadProfile(rig_name.empty() ? a.load_n : 0.0));  // a DDS rig ignores it
   // Progress on stderr as train and simulate show it; a short run ends before the first line.
   Progress progress("track", ticks);
   for (std::size_t k = 0; k < ticks && !stop_signals.stop_requested(); ++k) {
@@ -207,7 +259,10 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   const bool stopped = stop_signals.stop_requested();
   const LoopSummary s = loop.summary();
   Dataset log = loop.log_dataset();  // with estimate_status: why a tick was held or vented
-  log.metadata.emplace_back("load_n", std::to_string(a.load_n));
+  if (rig_name.empty())
+    log.metadata.emplace_back("load_n", std::to_string(a.load_n));
+  else
+    log.metadata.emplace_back("rig", a.rig);
   log.metadata.emplace_back("seed", std::to_string(a.seed));
   if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
   set_provenance_metadata(log.metadata, provenance(describe_inputs(track_input_paths(a))));
@@ -235,7 +290,8 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
     j["controller"] = a.controller;
     j["estimator"] = std::string(estimator->kind());
     j["reference"] = std::string(reference->kind());
-    j["load_n"] = a.load_n;
+    j["rig"] = a.rig;
+    j["load_n"] = json_number(load_n);  // null: a DDS rig's own load
     j["rate_hz"] = a.rate_hz;
     if (std::isfinite(mpc_dt_s)) j["mpc_dt_s"] = mpc_dt_s;
     j["duration_s"] = a.duration_s;
@@ -260,10 +316,15 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
     finish();
     return;
   }
+  char where[160];  // the simulator's load, or the DDS rig
+  if (rig_name.empty())
+    std::snprintf(where, sizeof where, "load %.2f N", a.load_n);
+  else
+    std::snprintf(where, sizeof where, "rig %s (its own load)", a.rig.c_str());
   std::fprintf(summary_out,
-               "track: %s controller, %s estimator, %s reference, load %.2f N, %.0f s at %g Hz\n",
+               "track: %s controller, %s estimator, %s reference, %s, %.0f s at %g Hz\n",
                a.controller.c_str(), std::string(estimator->kind()).c_str(),
-               std::string(reference->kind()).c_str(), a.load_n, a.duration_s, a.rate_hz);
+               std::string(reference->kind()).c_str(), where, a.duration_s, a.rate_hz);
   // A value that is not a number is said in words (never "nan" in the text summary).
   const auto value = [](double v, const char* fmt, const char* words) {
     if (!std::isfinite(v)) return std::string(words);
@@ -306,7 +367,9 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
 void setup_track(CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "track", "Run the closed loop on the rig simulator: estimator + controller on a reference");
+      "track",
+      "Run the closed loop on a rig: estimator + controller on a reference; the rig is the "
+      "simulator or a rig node on Fast DDS (--rig dds:NAME)");
   cmd->add_option("--controller", a->controller, "pid or mpc")->required();
   cmd->add_option("--estimator", a->estimator,
                   "A model file (pamctl train) or 'truth' (the simulator's true length)")
@@ -317,7 +380,15 @@ void setup_track(CLI::App& app) {
          "CSV file with columns time_s,reference_mm; all inside 85-99 mm (a file row outside "
          "is refused)")
       ->required();
-  cmd->add_option("--load-n", a->load_n, "Constant load [N], 0 ... 3")->required();
+  cmd->add_option("--load-n", a->load_n,
+                  "Constant load on the simulated muscle [N], 0 ... 3 (required with --rig sim; "
+                  "a DDS rig has its own)");
+  cmd->add_option("--rig", a->rig,
+                  "sim (the rig simulator) or dds:NAME: the rig node NAME on Fast DDS (pamctl "
+                  "node rig --rig NAME: simulated, a sensor board, or pamctl.RigNode), paced "
+                  "by it at --rate-hz (the node's rate)")
+      ->capture_default_str();
+  add_dds_options(cmd, a->dds);
   cmd->add_option("--duration-s", a->duration_s, "Run length [s]")->capture_default_str();
   cmd->add_option("--rate-hz", a->rate_hz, "Loop rate [Hz], 0.1 ... 1000")->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of the simulator noise and random references")

@@ -50,7 +50,8 @@ endif()
 
 if(TARGET pamctl_transport_fastdds)
   pamctl_add_test(test_tracking_fastdds SOURCES test_tracking_fastdds.cpp
-                  LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_sim)
+                  LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_sim
+                       nlohmann_json::nlohmann_json)
   add_dependencies(test_tracking_fastdds pamctl_tool)
 endif()
 

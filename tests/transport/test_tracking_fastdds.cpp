@@ -14,6 +14,9 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+#include <nlohmann/json.hpp>
+
 #include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
@@ -85,7 +88,9 @@ void compare_tracking(const std::string& kind, int domain) {
   ASSERT_TRUE(std::isfinite(rmse_in_process));
 
   // Over DDS.
-  const std::string log = ::testing::TempDir() + "pamctl_tracking_over_dds_" + kind + ".csv";
+  // (the pid in the name: another checkout's suite may run at the same time)
+  const std::string log = ::testing::TempDir() + "pamctl_tracking_over_dds_" + kind + "_" +
+                          std::to_string(::getpid()) + ".csv";
   std::remove(log.c_str());
   const std::string d = std::to_string(domain), rate = std::to_string(kRateHz);
   ChildProcess rig({PAMCTL_TOOL_PATH, "node", "rig", "--domain", d, "--rate-hz", rate,
@@ -136,4 +141,79 @@ TEST(NodesOverFastDds, PidTrackingMatchesTheInProcessClosedLoopWithinTenPercent)
 
 TEST(NodesOverFastDds, MpcTrackingMatchesTheInProcessClosedLoopWithinTenPercent) {
   compare_tracking("mpc", 70);
+}
+
+namespace {
+
+// `pamctl track ... --format json` run to its end; its summary.
+nlohmann::json track_summary(std::vector<std::string> argv) {
+  ChildProcess p(std::move(argv));
+  const auto code = p.wait_exit(120s);
+  if (!code) p.signal(SIGKILL);
+  (void)p.wait_line("\x01 (no such line: waits for the end of the output)", 10s);
+  const std::string out = p.output();
+  EXPECT_EQ(code.value_or(-1), 0) << out;
+  const std::size_t brace = out.find('{');
+  if (brace == std::string::npos) {
+    ADD_FAILURE() << "no JSON summary in: " << out;
+    return {};
+  }
+  return nlohmann::json::parse(out.substr(brace, out.rfind('}') - brace + 1));
+}
+
+// `pamctl track --rig dds:rig1` on a `pamctl node rig` process against `pamctl track` on the
+// simulator: the same loop, command and summary, over DDS.
+void compare_track_rigs(const std::string& kind, int domain) {
+  const std::string tmp =
+      ::testing::TempDir() + "pamctl_track_rig_" + kind + "_" + std::to_string(::getpid());
+  const std::string seed = std::to_string(kSeed), rate = std::to_string(kRateHz),
+                    duration = std::to_string(kDurationS), d = std::to_string(domain);
+  const std::vector<std::string> common = {"track", "--controller", kind,       "--estimator",
+                                           "truth", "--reference",  "triangle", "--rate-hz",
+                                           rate,    "--duration-s", duration,   "--seed",
+                                           seed,    "--format",     "json"};
+  std::vector<std::string> here = {PAMCTL_TOOL_PATH};
+  here.insert(here.end(), common.begin(), common.end());
+  for (const char* x : {"--load-n", "1.2", "--out"}) here.push_back(x);
+  here.push_back(tmp + "_sim.csv");
+  const nlohmann::json sim = track_summary(here);
+
+  ChildProcess rig({PAMCTL_TOOL_PATH, "node", "rig", "--domain", d, "--rate-hz", rate,
+                    "--transport", "loopback", "--load-n", std::to_string(kLoadN), "--seed", seed});
+  ASSERT_TRUE(rig.wait_line("rig: rig_waiting", 15s)) << rig.output();
+  std::vector<std::string> there = {PAMCTL_TOOL_PATH};
+  there.insert(there.end(), common.begin(), common.end());
+  for (const char* x : {"--rig", "dds:rig1", "--transport", "loopback", "--domain"})
+    there.push_back(x);
+  there.push_back(d);
+  there.push_back("--out");
+  there.push_back(tmp + "_dds.csv");
+  const nlohmann::json dds = track_summary(there);
+  rig.signal(SIGINT);
+  ASSERT_EQ(rig.wait_exit(10s), 0) << rig.output();
+  ASSERT_FALSE(sim.is_null() || dds.is_null());
+  EXPECT_EQ(dds["rig"], "dds:rig1");
+  EXPECT_TRUE(dds["load_n"].is_null()) << "a DDS rig's load is its own";
+  EXPECT_EQ(dds["ticks"], sim["ticks"]);
+  // A sample the loop did not get in time would be a held (safety) tick: then the comparison
+  // would be about the host's load, not the transport. (The rig vents once, after `track`
+  // has exited: its liveliness is gone.)
+  ASSERT_EQ(dds["safety_ticks"], 0) << rig.output();
+  const double a = sim["tracking_rmse_mm"], b = dds["tracking_rmse_mm"];
+  std::printf(
+      "%s tracking RMSE: track on the simulator %.4f mm, on a DDS rig %.4f mm (ratio %.3f)\n",
+      kind.c_str(), a, b, b / a);
+  EXPECT_NEAR(b, a, 0.10 * a);
+  std::remove((tmp + "_sim.csv").c_str());
+  std::remove((tmp + "_dds.csv").c_str());
+}
+
+}  // namespace
+
+TEST(TrackOverFastDds, PidOnADdsRigTracksAsOnTheSimulatorWithinTenPercent) {
+  compare_track_rigs("pid", 113);
+}
+
+TEST(TrackOverFastDds, MpcOnADdsRigTracksAsOnTheSimulatorWithinTenPercent) {
+  compare_track_rigs("mpc", 114);
 }

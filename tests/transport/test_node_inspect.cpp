@@ -124,9 +124,9 @@ TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {
   }
 
   // JSON lines, and the rig node's status (reliable, transient local: a late reader gets it).
-  const auto [scode, status] = run_to_end(
-      {PAMCTL_TOOL_PATH, "node", "echo", "--domain", std::to_string(kDomainEcho), "--transport",
-       "loopback", "status", "--format", "json", "--count", "1"});
+  const auto [scode, status] =
+      run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "--domain", std::to_string(kDomainEcho),
+                  "--transport", "loopback", "status", "--format", "json", "--count", "1"});
   ASSERT_EQ(scode, 0) << status;
   const auto j = nlohmann::json::parse(lines_of(status).at(0));
   EXPECT_EQ(j["state"], "rig_waiting") << status;

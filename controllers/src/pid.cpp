@@ -101,6 +101,61 @@ std::size_t PidController::preview_ticks(double loop_dt_s) const noexcept {
          2;
 }
 
+double PidController::feedforward(const ControlInput& in, double r, double max_dr, double y,
+                                  double dt) noexcept {
+  const PidGains& g = gains_;
+  ff_kpa_ = 0.0;
+  schedule_ = 1.0;
+  if (!model_ || !(g.feedforward || g.gain_schedule)) return r;
+  double r_fb = r;  // what the feedback compares the estimate with
+  const double load = std::isfinite(in.load_n) ? in.load_n : g.nominal_load_n;
+  const PlantModel& pm = *model_;
+  double p_ss;
+  if (g.reference_model && g.feedforward) {  // the reference model follows the feedforward
+    const double c = pm.creep_fraction;
+    PlantState& rm = reference_state_;
+    if (!initialised_) {  // at the measured pressure, its commands too, and length
+      const double p0 = std::isfinite(in.pressure_kpa) ? in.pressure_kpa : 0.0;
+      pm.reset(rm, p0, load, p0);
+      rm.fast_mm = y;
+      rm.creep_mm = y;
+    }
+    r_fb = pm.dynamic_length_mm(rm);
+    // Static length that brings the length to the reference despite (a share of) the creep
+    // still to come.
+    const double r_ahead = reference_ahead(in, g.feedforward_lead_s, r, max_dr);
+    const double target = r_ahead + g.creep_compensation * c * (r_ahead - rm.creep_mm) / (1.0 - c);
+    p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
+    // Advance the reference model over this tick under u_ff (dt and p_ss are finite: the
+    // step cannot refuse them).
+    (void)pm.step(rm, p_ss, load, dt);
+  } else {
+    p_ss = pm.inverse_static_kpa(reference_ahead(in, g.feedforward_lead_s, r, max_dr), load,
+                                 g.min_kpa, g.max_kpa);
+  }
+  if (g.feedforward) ff_kpa_ = p_ss;
+  if (g.gain_schedule) {
+    const double slope = std::abs(pm.static_slope_mm_per_kpa(p_ss, load));
+    const double lo = g.schedule_slope_mm_per_kpa / g.schedule_max_scale;
+    schedule_ = std::clamp(g.schedule_slope_mm_per_kpa / std::max(slope, lo),
+                           1.0 / g.schedule_max_scale, g.schedule_max_scale);
+  }
+  return r_fb;
+}
+
+void PidController::integrate(double error, double u, double unlimited, double dt) noexcept {
+  const PidGains& g = gains_;
+  if (g.anti_windup == AntiWindup::kBackCalculation) {
+    integral_kpa_ +=
+        schedule_ * g.ki_kpa_per_mm_s * error * dt + (u - unlimited) * dt / g.tracking_time_s;
+  } else {
+    const bool limited = u != unlimited;
+    const bool pushing_further = (unlimited > u && error > 0.0) || (unlimited < u && error < 0.0);
+    if (!(limited && pushing_further)) integral_kpa_ += schedule_ * g.ki_kpa_per_mm_s * error * dt;
+  }
+  integral_kpa_ = std::clamp(integral_kpa_, g.integral_min_kpa, g.integral_max_kpa);
+}
+
 ControlOutput PidController::update(const ControlInput& in) noexcept {
   ControlOutput out;
   const double y = in.length_est_mm;
@@ -115,44 +170,7 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
   const double max_dr = g.reference_rate_mm_per_s * dt;
   r_limited_mm_ = std::clamp(in.reference_mm, r_limited_mm_ - max_dr, r_limited_mm_ + max_dr);
   const double r = r_limited_mm_;
-  ff_kpa_ = 0.0;
-  schedule_ = 1.0;
-  double r_fb = r;  // what the feedback compares the estimate with
-  if (model_ && (g.feedforward || g.gain_schedule)) {
-    const double load = std::isfinite(in.load_n) ? in.load_n : g.nominal_load_n;
-    const PlantModel& pm = *model_;
-    double p_ss;
-    if (g.reference_model && g.feedforward) {  // the reference model follows the feedforward
-      const double c = pm.creep_fraction;
-      PlantState& rm = reference_state_;
-      if (!initialised_) {  // at the measured pressure, its commands too, and length
-        const double p0 = std::isfinite(in.pressure_kpa) ? in.pressure_kpa : 0.0;
-        pm.reset(rm, p0, load, p0);
-        rm.fast_mm = y;
-        rm.creep_mm = y;
-      }
-      r_fb = pm.dynamic_length_mm(rm);
-      // Static length that brings the length to the reference despite (a share of) the creep
-      // still to come.
-      const double r_ahead = reference_ahead(in, g.feedforward_lead_s, r, max_dr);
-      const double target =
-          r_ahead + g.creep_compensation * c * (r_ahead - rm.creep_mm) / (1.0 - c);
-      p_ss = pm.inverse_static_kpa(target, load, g.min_kpa, g.max_kpa);
-      // Advance the reference model over this tick under u_ff (dt and p_ss are finite: the
-      // step cannot refuse them).
-      (void)pm.step(rm, p_ss, load, dt);
-    } else {
-      p_ss = pm.inverse_static_kpa(reference_ahead(in, g.feedforward_lead_s, r, max_dr), load,
-                                   g.min_kpa, g.max_kpa);
-    }
-    if (g.feedforward) ff_kpa_ = p_ss;
-    if (g.gain_schedule) {
-      const double slope = std::abs(pm.static_slope_mm_per_kpa(p_ss, load));
-      const double lo = g.schedule_slope_mm_per_kpa / g.schedule_max_scale;
-      schedule_ = std::clamp(g.schedule_slope_mm_per_kpa / std::max(slope, lo),
-                             1.0 / g.schedule_max_scale, g.schedule_max_scale);
-    }
-  }
+  const double r_fb = feedforward(in, r, max_dr, y, dt);
   r_model_mm_ = r_fb;
   if (!initialised_) r0_mm_ = r;
   const bool two_dof = g.reference_model && g.feedforward && model_.has_value();
@@ -183,21 +201,10 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
     const double max_step = g.slew_kpa_per_s * dt;
     u = std::clamp(u, prev_command_kpa_ - max_step, prev_command_kpa_ + max_step);
   }
-  const bool limited = u != unlimited;
-
-  // Integrate for the next tick.
-  if (g.anti_windup == AntiWindup::kBackCalculation) {
-    integral_kpa_ +=
-        schedule_ * g.ki_kpa_per_mm_s * error * dt + (u - unlimited) * dt / g.tracking_time_s;
-  } else {
-    const bool pushing_further = (unlimited > u && error > 0.0) || (unlimited < u && error < 0.0);
-    if (!(limited && pushing_further)) integral_kpa_ += schedule_ * g.ki_kpa_per_mm_s * error * dt;
-  }
-  integral_kpa_ = std::clamp(integral_kpa_, g.integral_min_kpa, g.integral_max_kpa);
-
+  integrate(error, u, unlimited, dt);  // for the next tick
   prev_command_kpa_ = u;
   out.command_kpa = u;
-  out.status = limited ? Status::kSaturated : Status::kOk;
+  out.status = u != unlimited ? Status::kSaturated : Status::kOk;
   return out;
 }
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include <pamctl/error.hpp>
 #include <pamctl/loop/tick_log.hpp>
@@ -22,12 +24,9 @@ double percentile(std::vector<double> v, double q) {
   return v[i] + (v[j] - v[i]) * (pos - static_cast<double>(i));
 }
 
-}  // namespace
-
-LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<double>& step_times_s,
-                      double settle_fraction, double settle_floor_mm, double step_guard_s) {
-  LoopSummary s;
-  s.ticks = log.size();
+// The whole-run figures: tracking and estimation RMSE, worst error, saturation, solve times,
+// fallback and safety ticks.
+void summarize_ticks(const std::vector<TickRecord>& log, double dt, LoopSummary& s) {
   double se_track = 0.0;
   double se_est = 0.0;
   std::size_t n_track = 0;
@@ -35,7 +34,6 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
   double max_err = 0.0;
   std::vector<double> solve;
   solve.reserve(log.size());
-  const double dt = log.size() >= 2 ? log[1].time_s - log[0].time_s : 0.0;
   for (const TickRecord& r : log) {
     if (std::isfinite(r.length_mm)) {
       const double e = r.length_mm - r.reference_mm;
@@ -62,8 +60,51 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
   if (n_est) s.estimation_rmse_mm = std::sqrt(se_est / static_cast<double>(n_est));
   s.solve_ms_median = percentile(solve, 0.5);
   s.solve_ms_p99 = percentile(solve, 0.99);
+}
 
-  // Per-step metrics: each step lasts until the next one (or the end of the log).
+// One step's window of the log: ticks [first, the first at or after end_s).
+struct StepWindow {
+  std::size_t first;
+  double end_s;
+  double dir;   // +1 for a step up in length, -1 down
+  double band;  // settling band half-width [mm]
+};
+
+// Overshoot beyond the new level and settling into the band of one length column over a step;
+// NaN for both where the column has no finite value in the step.
+void measure_step(const std::vector<TickRecord>& log, const StepWindow& w, const StepMetrics& m,
+                  double dt, double TickRecord::*length, double& overshoot, double& settling) {
+  double last_outside = m.time_s;
+  bool any = false;
+  bool settled_at_end = false;
+  double over = 0.0;
+  for (std::size_t j = w.first; j < log.size() && log[j].time_s < w.end_s; ++j) {
+    const double y = log[j].*length;
+    if (!std::isfinite(y)) continue;
+    any = true;
+    over = std::max(over, w.dir * (y - m.to_mm));
+    if (std::abs(y - m.to_mm) > w.band) {
+      last_outside = log[j].time_s;
+      settled_at_end = false;
+    } else {
+      settled_at_end = true;
+    }
+  }
+  overshoot = any ? over : kNotMeasured;
+  settling = kNotMeasured;
+  if (any && settled_at_end) {
+    // Settled from the first tick after the last one outside the band.
+    const double y0 = log[w.first].*length;
+    settling = last_outside == m.time_s && std::abs(y0 - m.to_mm) <= w.band
+                   ? 0.0
+                   : last_outside - m.time_s + dt;
+  }
+}
+
+// Per-step metrics: each step lasts until the next one (less the guard) or the end of the log.
+void summarize_steps(const std::vector<TickRecord>& log, const std::vector<double>& step_times_s,
+                     double settle_fraction, double settle_floor_mm, double step_guard_s, double dt,
+                     LoopSummary& s) {
   std::size_t i = 0;
   for (std::size_t k = 0; k < step_times_s.size(); ++k) {
     const double t0 = step_times_s[k];
@@ -77,58 +118,40 @@ LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<doub
     m.to_mm = log[i].reference_mm;
     m.from_mm = i > 0 ? log[i - 1].reference_mm : log[i].reference_mm;
     const double size = m.to_mm - m.from_mm;
-    const double dir = size >= 0.0 ? 1.0 : -1.0;
-    const double band = std::max(settle_fraction * std::abs(size), settle_floor_mm);
-    // Overshoot beyond the new level and settling into the band, of one length column; NaN
-    // for both where the column has no finite value in the step.
-    auto measure = [&](double TickRecord::*length, double& overshoot, double& settling) {
-      double last_outside = m.time_s;
-      bool any = false;
-      bool settled_at_end = false;
-      double over = 0.0;
-      for (std::size_t j = i; j < log.size() && log[j].time_s < t1; ++j) {
-        const double y = log[j].*length;
-        if (!std::isfinite(y)) continue;
-        any = true;
-        over = std::max(over, dir * (y - m.to_mm));
-        if (std::abs(y - m.to_mm) > band) {
-          last_outside = log[j].time_s;
-          settled_at_end = false;
-        } else {
-          settled_at_end = true;
-        }
-      }
-      overshoot = any ? over : kNotMeasured;
-      settling = kNotMeasured;
-      if (any && settled_at_end) {
-        // Settled from the first tick after the last one outside the band.
-        const double y0 = log[i].*length;
-        settling = last_outside == m.time_s && std::abs(y0 - m.to_mm) <= band
-                       ? 0.0
-                       : last_outside - m.time_s + dt;
-      }
-    };
-    measure(&TickRecord::length_mm, m.overshoot_mm, m.settling_s);
+    const StepWindow w{i, t1, size >= 0.0 ? 1.0 : -1.0,
+                       std::max(settle_fraction * std::abs(size), settle_floor_mm)};
+    measure_step(log, w, m, dt, &TickRecord::length_mm, m.overshoot_mm, m.settling_s);
     if (std::isnan(m.overshoot_mm)) m.overshoot_mm = 0.0;  // no true length: nothing measured
-    measure(&TickRecord::length_est_mm, m.estimate_overshoot_mm, m.estimate_settling_s);
+    measure_step(log, w, m, dt, &TickRecord::length_est_mm, m.estimate_overshoot_mm,
+                 m.estimate_settling_s);
     s.steps.push_back(m);
   }
-  if (!s.steps.empty()) {
-    s.max_overshoot_mm = 0.0;
-    s.max_settling_s = 0.0;
-    s.max_estimate_overshoot_mm = 0.0;
-    s.max_estimate_settling_s = 0.0;
-    // NaN (never settled, or not measured) in any step makes the maximum NaN.
-    auto worst = [](double& acc, double v) {
-      acc = std::isnan(v) || std::isnan(acc) ? kNotMeasured : std::max(acc, v);
-    };
-    for (const StepMetrics& m : s.steps) {
-      s.max_overshoot_mm = std::max(s.max_overshoot_mm, m.overshoot_mm);
-      worst(s.max_settling_s, m.settling_s);
-      worst(s.max_estimate_overshoot_mm, m.estimate_overshoot_mm);
-      worst(s.max_estimate_settling_s, m.estimate_settling_s);
-    }
+  if (s.steps.empty()) return;
+  s.max_overshoot_mm = 0.0;
+  s.max_settling_s = 0.0;
+  s.max_estimate_overshoot_mm = 0.0;
+  s.max_estimate_settling_s = 0.0;
+  // NaN (never settled, or not measured) in any step makes the maximum NaN.
+  auto worst = [](double& acc, double v) {
+    acc = std::isnan(v) || std::isnan(acc) ? kNotMeasured : std::max(acc, v);
+  };
+  for (const StepMetrics& m : s.steps) {
+    s.max_overshoot_mm = std::max(s.max_overshoot_mm, m.overshoot_mm);
+    worst(s.max_settling_s, m.settling_s);
+    worst(s.max_estimate_overshoot_mm, m.estimate_overshoot_mm);
+    worst(s.max_estimate_settling_s, m.estimate_settling_s);
   }
+}
+
+}  // namespace
+
+LoopSummary summarize(const std::vector<TickRecord>& log, const std::vector<double>& step_times_s,
+                      double settle_fraction, double settle_floor_mm, double step_guard_s) {
+  LoopSummary s;
+  s.ticks = log.size();
+  const double dt = log.size() >= 2 ? log[1].time_s - log[0].time_s : 0.0;
+  summarize_ticks(log, dt, s);
+  summarize_steps(log, step_times_s, settle_fraction, settle_floor_mm, step_guard_s, dt, s);
   return s;
 }
 

@@ -368,10 +368,8 @@ bool ControlNode::rate_mismatch() const noexcept {
   return std::isfinite(ratio) && (ratio < 0.8 || ratio > 1.25);
 }
 
-bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept {
-  const NodeState before = status_.state;
-  const char* rig = transport_.options().rig.c_str();
-  ++stats_.samples;
+double ControlNode::follow_sequence(const SensorSample& m, std::int64_t now_ns,
+                                    NodeState before) noexcept {
   const bool returning =
       before == NodeState::kControlSensorLost || before == NodeState::kControlRigLost;
   const bool restarted = have_sample_ && m.seq <= last_seq_;  // a new rig run counts from 0
@@ -392,6 +390,50 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   last_seq_ = m.seq;
   last_sample_ns_ = now_ns;
   last_stamp_ns_ = m.stamp_ns;
+  return dt_s;
+}
+
+void ControlNode::update_reference(double time_s, double period_s) noexcept {
+  LengthReference ref;
+  while (reference_sub_->take(ref))
+    if (std::isfinite(ref.length_mm)) reference_mm_ = ref.length_mm;
+  if (reference_src_) {
+    reference_mm_ = reference_src_->at(std::max(time_s, 0.0));
+    if (time_s >= 0.0)
+      step_.set_preview(*reference_src_, time_s, period_s, step_.preview_size(), reference_mm_);
+    else
+      step_.hold_preview(reference_mm_);
+  } else {
+    step_.hold_preview(reference_mm_);
+  }
+}
+
+void ControlNode::publish_command(const TickRecord& rec, NodeState before) noexcept {
+  PressureCommand pc;
+  pc.stamp_ns = now_stamp_ns();
+  pc.seq = rec.seq;
+  pc.pressure_kpa = rec.command_kpa;
+  if (command_pub_->publish(pc) == Status::kOk)
+    ++stats_.commands;
+  else
+    ++stats_.publish_failures;
+  if (before == NodeState::kControlRunning) return;
+  const char* rig = transport_.options().rig.c_str();
+  if (before == NodeState::kControlWaiting)
+    set_state(NodeState::kControlRunning, now_stamp_ns(),
+              "control %s: sensor samples arriving: commanding", rig);
+  else
+    set_state(NodeState::kControlRunning, now_stamp_ns(),
+              "control %s: sensor samples resumed at seq %llu: commanding again "
+              "(estimator and controller reset)",
+              rig, static_cast<unsigned long long>(rec.seq));
+}
+
+bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept {
+  const NodeState before = status_.state;
+  ++stats_.samples;
+  const double dt_s = follow_sequence(m, now_ns, before);
+  const double period_s = transport_.options().period_s();
 
   // Plant time: the rig steps exactly one period per sample. Counted in ticks from the run's
   // first sample, less the pre-roll's, as ClosedLoop counts them: the same time axis to the bit.
@@ -400,41 +442,13 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   in.time_s = tick_time_s(static_cast<std::int64_t>(m.seq - first_seq_) - preroll_ticks_, period_s);
   in.dt_s = dt_s;
   in.sample = to_sample(m, in.time_s);
-  LengthReference ref;
-  while (reference_sub_->take(ref))
-    if (std::isfinite(ref.length_mm)) reference_mm_ = ref.length_mm;
-  if (reference_src_) {
-    reference_mm_ = reference_src_->at(std::max(in.time_s, 0.0));
-    if (in.time_s >= 0.0)
-      step_.set_preview(*reference_src_, in.time_s, period_s, step_.preview_size(), reference_mm_);
-    else
-      step_.hold_preview(reference_mm_);
-  } else {
-    step_.hold_preview(reference_mm_);
-  }
+  update_reference(in.time_s, period_s);
   in.reference_mm = reference_mm_;
 
   TickRecord rec;
   if (std::isfinite(reference_mm_)) {
     (void)step_.update(in, rec);
-    PressureCommand pc;
-    pc.stamp_ns = now_stamp_ns();
-    pc.seq = m.seq;
-    pc.pressure_kpa = rec.command_kpa;
-    if (command_pub_->publish(pc) == Status::kOk)
-      ++stats_.commands;
-    else
-      ++stats_.publish_failures;
-    if (before != NodeState::kControlRunning) {
-      if (before == NodeState::kControlWaiting)
-        set_state(NodeState::kControlRunning, now_stamp_ns(),
-                  "control %s: sensor samples arriving: commanding", rig);
-      else
-        set_state(NodeState::kControlRunning, now_stamp_ns(),
-                  "control %s: sensor samples resumed at seq %llu: commanding again "
-                  "(estimator and controller reset)",
-                  rig, static_cast<unsigned long long>(m.seq));
-    }
+    publish_command(rec, before);
   } else {
     (void)step_.observe(in, rec);  // no reference yet: estimate only, no command
   }

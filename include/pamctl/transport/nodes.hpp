@@ -202,6 +202,12 @@ class ControlNode {
   class Log;
   void set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept
       __attribute__((format(printf, 4, 5)));
+  // on_sample()'s steps: the sample's place in its run (a new run resets the step; returns the
+  // plant time step), the reference of the tick (and the controller's preview), and the
+  // command's publication with the state it puts the node in.
+  double follow_sequence(const SensorSample& m, std::int64_t now_ns, NodeState before) noexcept;
+  void update_reference(double time_s, double period_s) noexcept;
+  void publish_command(const TickRecord& rec, NodeState before) noexcept;
 
   Transport& transport_;
   ControlNodeSettings settings_;

@@ -183,6 +183,12 @@ class PidController final : public Controller {
   double reference_model_mm() const noexcept { return r_model_mm_; }
 
  private:
+  // update()'s steps: the model's feedforward and gain schedule for the (rate-limited)
+  // reference `r` (sets ff_kpa_ and schedule_, advances the reference model; returns what the
+  // feedback compares the estimate with), and the integral's update for the next tick.
+  double feedforward(const ControlInput& in, double r, double max_dr, double y, double dt) noexcept;
+  void integrate(double error, double u, double unlimited, double dt) noexcept;
+
   PidGains gains_;
   std::optional<PlantModel> model_;
   double integral_kpa_ = 0.0;

@@ -9,24 +9,11 @@
 namespace pamctl::transport {
 namespace {
 
-void check_range(const char* field, double v, double lo, bool lo_open, double hi) {
-  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-  if (!ok)
-    throw ConfigError(field, "is " + std::to_string(v) + ", expected " + (lo_open ? "(" : "[") +
-                                 std::to_string(lo) + ", " + std::to_string(hi) + "]");
-}
-
 std::chrono::nanoseconds to_duration(double s) {
   return std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(s * 1e9)));
 }
 
 }  // namespace
-
-void RemotePlantSettings::validate() const {
-  check_range("RemotePlantSettings.connect_timeout_s", connect_timeout_s, 0.0, true, 600.0);
-  check_range("RemotePlantSettings.sample_timeout_periods", sample_timeout_periods, 1.0, false,
-              100.0);
-}
 
 RemotePlant::RemotePlant(Transport& transport, const RemotePlantSettings& settings)
     : transport_(transport),

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 
+#include <pamctl/fields.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/transport/transport.hpp>
 
@@ -19,8 +20,21 @@ struct RemotePlantSettings {
   /// nothing measured and reports the rig lost [periods], [1, 100].
   double sample_timeout_periods = 3.0;
 
+  /// The fields, their ranges and help (validate()).
+  [[nodiscard]] static auto fields() {
+    using S = RemotePlantSettings;
+    return field_list<S>("RemotePlantSettings", RangeNotation::kInterval,
+                         field("connect_timeout_s", &S::connect_timeout_s, "s",
+                               "how long reset() waits for the rig node's first sample")
+                             .above(0.0)
+                             .max(600.0),
+                         field("sample_timeout_periods", &S::sample_timeout_periods, "periods",
+                               "how long step() waits for the next sample")
+                             .min(1.0)
+                             .max(100.0));
+  }
   /// Throws ConfigError naming the field and its allowed range.
-  void validate() const;
+  void validate() const { validate_fields(*this); }
 };
 
 /// Counters of a RemotePlant since its reset().

@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace pamctl::test {
@@ -113,6 +114,13 @@ class ChildProcess {
     return enough();
   }
 
+  // Waits until the child's output is closed (it exited and every line was read); false on
+  // timeout.
+  bool wait_eof(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] { return eof_; });
+  }
+
   std::string output() {
     std::lock_guard<std::mutex> lock(mutex_);
     std::string all;
@@ -156,6 +164,17 @@ class ChildProcess {
 };
 
 // Fast DDS files in /dev/shm (shared-memory transport segments, ports, data-sharing pools).
+// Runs `argv` to its end (killed after `timeout`): its exit code (-1 when it had to be killed)
+// and its whole output.
+inline std::pair<int, std::string> run_to_end(std::vector<std::string> argv,
+                                              std::chrono::milliseconds timeout) {
+  ChildProcess p(std::move(argv));
+  const std::optional<int> code = p.wait_exit(timeout);
+  if (!code) p.signal(SIGKILL);
+  (void)p.wait_eof(std::chrono::seconds(10));
+  return {code.value_or(-1), p.output()};
+}
+
 inline std::vector<std::string> fastdds_shm_files() {
   std::vector<std::string> out;
   if (auto* d = ::opendir("/dev/shm")) {

@@ -38,13 +38,9 @@ std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
-// Runs a short-lived pamctl command to its end; its exit code and output.
+// A short-lived pamctl command (node list, node echo) run to its end.
 std::pair<int, std::string> run_to_end(std::vector<std::string> argv) {
-  ChildProcess p(std::move(argv));
-  const auto code = p.wait_exit(60s);
-  if (!code) p.signal(SIGKILL);
-  (void)p.wait_line("\x01 (no such line: waits for the end of the output)", 10s);
-  return {code ? *code : -1, p.output()};
+  return pamctl::test::run_to_end(std::move(argv), 60s);
 }
 
 }  // namespace

@@ -147,12 +147,8 @@ namespace {
 
 // `pamctl track ... --format json` run to its end; its summary.
 nlohmann::json track_summary(std::vector<std::string> argv) {
-  ChildProcess p(std::move(argv));
-  const auto code = p.wait_exit(120s);
-  if (!code) p.signal(SIGKILL);
-  (void)p.wait_line("\x01 (no such line: waits for the end of the output)", 10s);
-  const std::string out = p.output();
-  EXPECT_EQ(code.value_or(-1), 0) << out;
+  const auto [code, out] = pamctl::test::run_to_end(std::move(argv), 120s);
+  EXPECT_EQ(code, 0) << out;
   const std::size_t brace = out.find('{');
   if (brace == std::string::npos) {
     ADD_FAILURE() << "no JSON summary in: " << out;

@@ -18,6 +18,8 @@
 #include <memory>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include <pamctl/transport/fastdds.hpp>
 #include <pamctl/transport/transport.hpp>
 #endif
@@ -34,26 +36,17 @@ constexpr double kListenerRateHz = 0.01;
 
 enum class Format { kCsv, kJson };
 
-// A number as the rig log writes it (NaN: empty in CSV, null in JSON).
-void put_number(std::FILE* out, double v, Format f) {
-  if (std::isfinite(v))
-    std::fprintf(out, "%.10g", v);
-  else if (f == Format::kJson)
-    std::fputs("null", out);
+// A number as the rig log writes it: NaN is an empty field.
+void put_number(std::FILE* out, double v) {
+  if (std::isfinite(v)) std::fprintf(out, "%.10g", v);
 }
 
-// A text field: quoted for CSV (RFC 4180) and JSON.
-void put_text(std::FILE* out, std::string_view s, Format f) {
+// A text field, quoted (RFC 4180).
+void put_text(std::FILE* out, std::string_view s) {
   std::fputc('"', out);
   for (char c : s) {
-    if (f == Format::kCsv && c == '"')
-      std::fputs("\"\"", out);
-    else if (f == Format::kJson && (c == '"' || c == '\\'))
-      std::fprintf(out, "\\%c", c);
-    else if (f == Format::kJson && static_cast<unsigned char>(c) < 0x20)
-      std::fprintf(out, "\\u%04x", c);
-    else
-      std::fputc(c, out);
+    if (c == '"') std::fputc('"', out);
+    std::fputc(c, out);
   }
   std::fputc('"', out);
 }
@@ -72,21 +65,33 @@ Field integer(const char* name, long long v) { return {name, Field::Kind::kInteg
 Field number(const char* name, double v) { return {name, Field::Kind::kNumber, 0, v}; }
 Field text(const char* name, std::string_view v) { return {name, Field::Kind::kText, 0, 0.0, v}; }
 
-// One message as a CSV row or a JSON object.
+// One message as a CSV row or a JSON object (NaN: an empty field, or null).
 void put_row(std::FILE* out, const std::vector<Field>& fields, Format f) {
-  if (f == Format::kJson) std::fputc('{', out);
+  if (f == Format::kJson) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const Field& x : fields) {
+      if (x.kind == Field::Kind::kInteger)
+        j[x.name] = x.integer;
+      else if (x.kind == Field::Kind::kText)
+        j[x.name] = std::string(x.text);
+      else
+        j[x.name] = std::isfinite(x.number) ? nlohmann::json(x.number) : nlohmann::json();
+    }
+    std::fprintf(out, "%s\n",
+                 j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+    return;
+  }
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const Field& x = fields[i];
     if (i > 0) std::fputc(',', out);
-    if (f == Format::kJson) std::fprintf(out, "\"%s\":", x.name);
     if (x.kind == Field::Kind::kInteger)
       std::fprintf(out, "%lld", x.integer);
     else if (x.kind == Field::Kind::kText)
-      put_text(out, x.text, f);
+      put_text(out, x.text);
     else
-      put_number(out, x.number, f);
+      put_number(out, x.number);
   }
-  std::fputs(f == Format::kJson ? "}\n" : "\n", out);
+  std::fputc('\n', out);
 }
 
 std::vector<Field> fields_of(const pt::SensorSample& m) {
@@ -172,6 +177,7 @@ std::string join(const std::vector<std::string>& v) {
 }
 
 void print_list(const std::vector<pt::DiscoveredEndpoint>& endpoints, Format f) {
+  static const std::string kRos2Suffix = " (ROS 2 names)";
   struct Topic {
     std::string type;
     std::vector<std::string> writers, readers;
@@ -186,40 +192,24 @@ void print_list(const std::vector<pt::DiscoveredEndpoint>& endpoints, Format f) 
       ++other;
       continue;
     }
-    Topic& t = rigs[rig + (ros2 ? " (ROS 2 names)" : "")][kind];
+    Topic& t = rigs[ros2 ? rig + kRos2Suffix : rig][kind];
     t.type = e.type;
     (e.writer ? t.writers : t.readers).push_back(e.participant);
   }
   if (f == Format::kJson) {
-    std::printf("{\"rigs\":[");
-    bool first_rig = true;
+    nlohmann::json list = nlohmann::json::array();
     for (const auto& [rig, topics] : rigs) {
-      const bool ros2 = rig.find(" (ROS 2") != std::string::npos;
-      std::printf("%s{\"rig\":", first_rig ? "" : ",");
-      put_text(stdout, rig.substr(0, rig.find(' ')), Format::kJson);
-      std::printf(",\"naming\":\"%s\",\"topics\":[", ros2 ? "ros2" : "native");
-      bool first = true;
-      for (const auto& [kind, t] : topics) {
-        std::printf("%s{\"kind\":", first ? "" : ",");
-        put_text(stdout, kind, Format::kJson);
-        std::printf(",\"type\":");
-        put_text(stdout, t.type, Format::kJson);
-        for (const auto* side : {"writers", "readers"}) {
-          const auto& names = side[0] == 'w' ? t.writers : t.readers;
-          std::printf(",\"%s\":[", side);
-          for (std::size_t i = 0; i < names.size(); ++i) {
-            if (i > 0) std::printf(",");
-            put_text(stdout, names[i], Format::kJson);
-          }
-          std::printf("]");
-        }
-        std::printf("}");
-        first = false;
-      }
-      std::printf("]}");
-      first_rig = false;
+      const std::size_t ros2 = rig.find(kRos2Suffix);
+      nlohmann::json r = {{"rig", rig.substr(0, ros2)},
+                          {"naming", ros2 == std::string::npos ? "native" : "ros2"},
+                          {"topics", nlohmann::json::array()}};
+      for (const auto& [kind, t] : topics)
+        r["topics"].push_back(
+            {{"kind", kind}, {"type", t.type}, {"writers", t.writers}, {"readers", t.readers}});
+      list.push_back(std::move(r));
     }
-    std::printf("],\"other_topics\":%zu}\n", other);
+    const nlohmann::json j = {{"rigs", std::move(list)}, {"other_topics", other}};
+    std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     return;
   }
   if (rigs.empty()) std::printf("no pamctl rig on this domain\n");

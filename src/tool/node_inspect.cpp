@@ -222,10 +222,10 @@ void print_list(const std::vector<pt::DiscoveredEndpoint>& endpoints, Format f) 
   if (other > 0) std::printf("(and %zu endpoints on other topics)\n", other);
 }
 
+// `s` must be one of `names` (echo: csv, json; list: text, json).
 Format parse_format(const std::string& s, std::initializer_list<std::string> names) {
-  if (s == "json") return Format::kJson;
-  if (s == "csv" || s == "text") return Format::kCsv;
-  refuse_name("--format", s, names);
+  if (std::find(names.begin(), names.end(), s) == names.end()) refuse_name("--format", s, names);
+  return s == "json" ? Format::kJson : Format::kCsv;
 }
 #endif
 

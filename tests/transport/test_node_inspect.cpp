@@ -134,6 +134,12 @@ TEST(NodeInspect, BadOptionsAreRefusedBeforeJoiningTheDomain) {
   EXPECT_EQ(code, 2) << out;
   EXPECT_NE(out.find("TOPIC"), std::string::npos) << out;
   EXPECT_NE(out.find("did you mean 'sensor'"), std::string::npos) << out;
+  // Each command's own formats only: echo has no "text", list no "csv".
+  const auto [fcode, fout] = run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "--format", "text"});
+  EXPECT_EQ(fcode, 2) << fout;
+  EXPECT_NE(fout.find("--format"), std::string::npos) << fout;
+  const auto [gcode, gout] = run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--format", "csv"});
+  EXPECT_EQ(gcode, 2) << gout;
   const auto [lcode, lout] = run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--listen-s", "0"});
   EXPECT_EQ(lcode, 2) << lout;
   EXPECT_NE(lout.find("--listen-s"), std::string::npos) << lout;

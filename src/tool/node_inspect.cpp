@@ -277,8 +277,7 @@ void add_node_inspection(CLI::App* node) {
     const EchoOptions& o = echo_options;
     const Format f = parse_format(o.format, {"csv", "json"});
     if (o.count < 0) throw UsageError("--count is " + std::to_string(o.count) + ", expected >= 0");
-    if (!(o.duration_s >= 0.0) || !std::isfinite(o.duration_s))
-      throw UsageError("--duration-s is " + std::to_string(o.duration_s) + ", expected >= 0");
+    check_duration_s(o.duration_s);
     static const std::vector<std::string> kTopics = {"sensor", "pressure_command",
                                                      "length_estimate", "reference", "status"};
     if (std::find(kTopics.begin(), kTopics.end(), o.topic) == kTopics.end())

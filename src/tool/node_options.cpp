@@ -36,9 +36,13 @@ void add_common(CLI::App* cmd, CommonOptions& o) {
       ->capture_default_str();
 }
 
+void check_duration_s(double duration_s) {
+  if (!(duration_s >= 0.0) || !std::isfinite(duration_s))
+    throw UsageError("--duration-s is " + std::to_string(duration_s) + ", expected >= 0");
+}
+
 void check_common(const CommonOptions& o) {
-  if (!(o.duration_s >= 0.0) || !std::isfinite(o.duration_s))
-    throw UsageError("--duration-s is " + std::to_string(o.duration_s) + ", expected >= 0");
+  check_duration_s(o.duration_s);
   if (o.realtime_priority < 0 || o.realtime_priority > 99)
     throw UsageError("--realtime-priority is " + std::to_string(o.realtime_priority) +
                      ", expected 0 (off) or 1..99");

@@ -33,6 +33,8 @@ void add_dds_options(CLI::App* cmd, DdsOptions& o);
 /// Adds the DDS options and --rig, --rate-hz, --duration-s and --realtime-priority.
 void add_common(CLI::App* cmd, CommonOptions& o);
 
+/// --duration-s: finite and >= 0 (0: until a signal); a UsageError otherwise.
+void check_duration_s(double duration_s);
 /// The options both nodes share, before any file is read or any participant made.
 void check_common(const CommonOptions& o);
 /// SCHED_FIFO at `priority` and locked memory (0: nothing). Before the participant exists, so

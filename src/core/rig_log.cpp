@@ -186,9 +186,23 @@ class Parser {
   const char* scan_field(const char* p, const char* le, Field& f, std::size_t j) const;
   void check_text(const Field& f, std::size_t j) const;
   void comment(const char* p, const char* le);
+  struct HeaderScan {
+    bool all_numbers = true;   // every header field parses as a number
+    bool some_number = false;  // some header field does
+  };
   void header(const char* p, const char* le);
+  HeaderScan header_names(const char* p, const char* le);
+  void check_required(const std::string& r, std::string_view header_line, bool some_number) const;
+  void classify_columns(const std::vector<std::string>& needed);
   void row(const char* p, const char* le);
+  void reserve_columns(std::size_t first_row_bytes);
+  void row_fields(const char* p, const char* le);
+  void check_row_order();
   void store(std::size_t j, const Field& f);
+  void store_number(Column& c, std::size_t j, const Field& f) const;
+  void store_run_id(Column& c, std::size_t j, const Field& f);
+  void store_text(Column& c, std::size_t j, const Field& f) const;
+  void store_auto(Column& c, std::size_t j, const Field& f) const;
 
   const std::string& name_;
   const RigLogReadOptions& options_;
@@ -284,7 +298,21 @@ void Parser::comment(const char* p, const char* le) {
 
 void Parser::header(const char* p, const char* le) {
   const std::string_view header_line(p, static_cast<std::size_t>(le - p));
-  bool all_numbers = true, some_number = false;
+  const HeaderScan scan = header_names(p, le);
+  if (scan.all_numbers)
+    fail("", "missing header: the first line that is not a comment holds only numbers, found " +
+                 shown(header_line) +
+                 "; expected a header line naming the columns, e.g. "
+                 "'time_s,pressure_kpa,fiber'");
+  std::vector<std::string> needed = {col::kTime};
+  needed.insert(needed.end(), options_.required.begin(), options_.required.end());
+  for (const auto& r : needed) check_required(r, header_line, scan.some_number);
+  classify_columns(needed);
+}
+
+/// The header's column names into cols_, each checked (non-empty, UTF-8, not repeated).
+Parser::HeaderScan Parser::header_names(const char* p, const char* le) {
+  HeaderScan scan;
   std::unordered_map<std::string, std::size_t> seen;  // name -> field index
   for (std::size_t j = 0;; ++j) {
     Field f;
@@ -305,41 +333,39 @@ void Parser::header(const char* p, const char* le) {
                        "; expected each column name once");
     double v;
     const bool number = !f.quoted && parse_double(f.b, f.e, v) != ParseResult::kNotANumber;
-    all_numbers = all_numbers && number;
-    some_number = some_number || number;
+    scan.all_numbers = scan.all_numbers && number;
+    scan.some_number = scan.some_number || number;
     cols_.push_back(std::move(c));
     if (p == le) break;
     ++p;
   }
-  if (all_numbers)
-    fail("", "missing header: the first line that is not a comment holds only numbers, found " +
-                 shown(header_line) +
-                 "; expected a header line naming the columns, e.g. "
-                 "'time_s,pressure_kpa,fiber'");
+  return scan;
+}
 
-  std::vector<std::string> needed = {col::kTime};
-  needed.insert(needed.end(), options_.required.begin(), options_.required.end());
-  // Every column found, each name shown whole on its own, so the list is complete.
+/// Fails unless the header has the column `r`, listing every column found, each name whole,
+/// so the list is complete.
+void Parser::check_required(const std::string& r, std::string_view header_line,
+                            bool some_number) const {
+  if (std::any_of(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == r; })) return;
   std::string found;
   std::vector<std::string> names;
   for (const auto& c : cols_) {
     found += (found.empty() ? "" : ", ") + shown(c.name, kShowNameMax);
     names.push_back(c.name);
   }
-  for (const auto& r : needed) {
-    if (std::any_of(cols_.begin(), cols_.end(), [&](const Column& c) { return c.name == r; }))
-      continue;
-    // A near name in the file ("fibre") is most likely the one meant; a line split by another
-    // separator has one long name, which the separator hint explains instead.
-    const std::string hint = csv_separator_hint(header_line);
-    const std::string near = hint.empty() ? nearest_name(r, names) : std::string();
-    fail(r, "required column is missing from the header, found the column" +
-                std::string(cols_.size() == 1 ? " " : "s ") + found +
-                "; expected a column named '" + r + "'" +
-                (near.empty() ? "" : " (found '" + near + "': did you mean '" + r + "'?)") + hint +
-                (some_number ? " (a name that is a number: is the header line missing?)" : ""));
-  }
+  // A near name in the file ("fibre") is most likely the one meant; a line split by another
+  // separator has one long name, which the separator hint explains instead.
+  const std::string hint = csv_separator_hint(header_line);
+  const std::string near = hint.empty() ? nearest_name(r, names) : std::string();
+  fail(r, "required column is missing from the header, found the column" +
+              std::string(cols_.size() == 1 ? " " : "s ") + found + "; expected a column named '" +
+              r + "'" + (near.empty() ? "" : " (found '" + near + "': did you mean '" + r + "'?)") +
+              hint +
+              (some_number ? " (a name that is a number: is the header line missing?)" : ""));
+}
 
+/// What each column holds: required or standard numbers, the run id, pattern labels or auto.
+void Parser::classify_columns(const std::vector<std::string>& needed) {
   for (std::size_t j = 0; j < cols_.size(); ++j) {
     Column& c = cols_[j];
     c.required = std::find(needed.begin(), needed.end(), c.name) != needed.end();
@@ -359,73 +385,82 @@ void Parser::header(const char* p, const char* le) {
 void Parser::store(std::size_t j, const Field& f) {
   Column& c = cols_[j];
   switch (c.kind) {
-    case Kind::kNumber: {
-      double v = kNotMeasured;
-      if (f.b == f.e) {
-        if (c.required)
-          fail(c.name, "expected a finite number (the column is required), found an empty field" +
-                           field_of(j));
-      } else {
-        const ParseResult r = parse_double(f.b, f.e, v);
-        if (r == ParseResult::kNotANumber)
-          fail(c.name, "expected a number, found " + shown(f.view()) + field_of(j) +
-                           csv_separator_hint(f.view()));
-        if (r == ParseResult::kOutOfRange)
-          fail(c.name,
-               "number out of the range of a double, found " + shown(f.view()) + field_of(j));
-        if (!std::isfinite(v)) {
-          if (c.required)
-            fail(c.name, "expected a finite number (the column is required), found " +
-                             shown(f.view()) + field_of(j));
-          // An optional column may say "nan" for not measured, but never infinity.
-          if (std::isinf(v))
-            fail(c.name, "expected a finite number or an empty field (not measured), found " +
-                             shown(f.view()) + field_of(j));
-        }
-      }
-      c.num.push_back(v);
-      return;
-    }
-    case Kind::kRunId: {
-      std::int64_t id = 0;
-      if (!parse_int64(f.b, f.e, id) || id > kMaxRunId || id < -kMaxRunId)
-        fail(c.name, "expected an integer run id (at most 2^53 in magnitude), found " +
-                         (f.b == f.e ? std::string("an empty field") : shown(f.view())) +
-                         field_of(j));
-      run_id_ = id;
-      c.num.push_back(static_cast<double>(id));
-      return;
-    }
+    case Kind::kNumber:
+      return store_number(c, j, f);
+    case Kind::kRunId:
+      return store_run_id(c, j, f);
     case Kind::kText:
-      if (c.required && f.b == f.e)
-        fail(c.name,
-             "expected a label (the column is required), found an empty field" + field_of(j));
-      check_text(f, j);
-      c.text.push_back(unescape(f));
-      return;
+      return store_text(c, j, f);
     case Kind::kAuto:
-      append_unescaped(c.arena, f);
-      c.ends.push_back(c.arena.size());
-      if (c.is_text) {
-        check_text(f, j);
-        return;
-      }
-      if (f.b == f.e) {
-        c.num.push_back(kNotMeasured);
-        return;
-      }
-      double v;
-      if (!f.quoted && parse_double(f.b, f.e, v) == ParseResult::kOk) {
-        c.num.push_back(v);
-        return;
-      }
-      // The first value that is not a number makes the column text (earlier values were
-      // numbers, hence ASCII, and are kept as their original text).
-      c.is_text = true;
-      c.num = std::vector<double>();
-      check_text(f, j);
-      return;
+      return store_auto(c, j, f);
   }
+}
+
+void Parser::store_number(Column& c, std::size_t j, const Field& f) const {
+  double v = kNotMeasured;
+  if (f.b == f.e) {
+    if (c.required)
+      fail(c.name,
+           "expected a finite number (the column is required), found an empty field" + field_of(j));
+    c.num.push_back(v);
+    return;
+  }
+  const ParseResult r = parse_double(f.b, f.e, v);
+  if (r == ParseResult::kNotANumber)
+    fail(c.name, "expected a number, found " + shown(f.view()) + field_of(j) +
+                     csv_separator_hint(f.view()));
+  if (r == ParseResult::kOutOfRange)
+    fail(c.name, "number out of the range of a double, found " + shown(f.view()) + field_of(j));
+  if (!std::isfinite(v)) {
+    if (c.required)
+      fail(c.name, "expected a finite number (the column is required), found " + shown(f.view()) +
+                       field_of(j));
+    // An optional column may say "nan" for not measured, but never infinity.
+    if (std::isinf(v))
+      fail(c.name, "expected a finite number or an empty field (not measured), found " +
+                       shown(f.view()) + field_of(j));
+  }
+  c.num.push_back(v);
+}
+
+void Parser::store_run_id(Column& c, std::size_t j, const Field& f) {
+  std::int64_t id = 0;
+  if (!parse_int64(f.b, f.e, id) || id > kMaxRunId || id < -kMaxRunId)
+    fail(c.name, "expected an integer run id (at most 2^53 in magnitude), found " +
+                     (f.b == f.e ? std::string("an empty field") : shown(f.view())) + field_of(j));
+  run_id_ = id;
+  c.num.push_back(static_cast<double>(id));
+}
+
+void Parser::store_text(Column& c, std::size_t j, const Field& f) const {
+  if (c.required && f.b == f.e)
+    fail(c.name, "expected a label (the column is required), found an empty field" + field_of(j));
+  check_text(f, j);
+  c.text.push_back(unescape(f));
+}
+
+/// An unknown column: numeric while every value parses, then text.
+void Parser::store_auto(Column& c, std::size_t j, const Field& f) const {
+  append_unescaped(c.arena, f);
+  c.ends.push_back(c.arena.size());
+  if (c.is_text) {
+    check_text(f, j);
+    return;
+  }
+  if (f.b == f.e) {
+    c.num.push_back(kNotMeasured);
+    return;
+  }
+  double v;
+  if (!f.quoted && parse_double(f.b, f.e, v) == ParseResult::kOk) {
+    c.num.push_back(v);
+    return;
+  }
+  // The first value that is not a number makes the column text (earlier values were
+  // numbers, hence ASCII, and are kept as their original text).
+  c.is_text = true;
+  c.num = std::vector<double>();
+  check_text(f, j);
 }
 
 void Parser::row(const char* p, const char* le) {
@@ -433,32 +468,38 @@ void Parser::row(const char* p, const char* le) {
     fail(column_name(0), "a '#' line after the header, found " +
                              shown(std::string_view(p, static_cast<std::size_t>(le - p))) +
                              "; comments and metadata belong before the header line");
-  if (!reserved_) {
-    // Size the columns once from the first row's length; they still grow if rows get shorter.
-    // The cap keeps the reservation within 4x the file size whatever the first row looks like.
-    reserved_ = true;
-    const std::size_t rest = size_hint_ > bytes_seen_ ? size_hint_ - bytes_seen_ : 0;
-    const std::size_t rows =
-        std::min(rest / (static_cast<std::size_t>(le - p) + 1), rest / (2 * cols_.size())) + 16;
-    for (auto& c : cols_) {
-      if (c.kind == Kind::kText) c.text.reserve(rows);
-      if (c.kind == Kind::kAuto) c.ends.reserve(rows);
-      if (c.kind != Kind::kText) c.num.reserve(rows);
-    }
+  if (!reserved_) reserve_columns(static_cast<std::size_t>(le - p));
+  row_fields(p, le);
+  ++rows_;
+  check_row_order();
+}
+
+/// Sizes the columns once from the first row's length; they still grow if rows get shorter.
+/// The cap keeps the reservation within 4x the file size whatever the first row looks like.
+void Parser::reserve_columns(std::size_t first_row_bytes) {
+  reserved_ = true;
+  const std::size_t rest = size_hint_ > bytes_seen_ ? size_hint_ - bytes_seen_ : 0;
+  const std::size_t rows = std::min(rest / (first_row_bytes + 1), rest / (2 * cols_.size())) + 16;
+  for (auto& c : cols_) {
+    if (c.kind == Kind::kText) c.text.reserve(rows);
+    if (c.kind == Kind::kAuto) c.ends.reserve(rows);
+    if (c.kind != Kind::kText) c.num.reserve(rows);
   }
+}
+
+/// Stores the row's fields, one per header column, failing on too few or too many.
+void Parser::row_fields(const char* p, const char* le) {
   const std::size_t n = cols_.size();
-  const char* const row_start = p;
+  const std::string_view whole(p, static_cast<std::size_t>(le - p));
   for (std::size_t j = 0; j < n; ++j) {
     Field f;
     p = scan_field(p, le, f, j);
     store(j, f);
     if (j + 1 < n) {
       if (p == le)
-        fail(cols_[j + 1].name, "expected " + std::to_string(n) +
-                                    " fields (one per header column), found " +
-                                    std::to_string(j + 1) + "; no value for this column" +
-                                    csv_separator_hint(std::string_view(
-                                        row_start, static_cast<std::size_t>(le - row_start))));
+        fail(cols_[j + 1].name,
+             "expected " + std::to_string(n) + " fields (one per header column), found " +
+                 std::to_string(j + 1) + "; no value for this column" + csv_separator_hint(whole));
       ++p;
     } else if (p != le) {
       std::size_t count = n;
@@ -471,12 +512,13 @@ void Parser::row(const char* p, const char* le) {
                std::to_string(count) + ": " +
                shown(std::string_view(p + 1, static_cast<std::size_t>(le - p - 1))) +
                " follows the last column (quote text that contains commas; decimals use '.')" +
-               csv_separator_hint(
-                   std::string_view(row_start, static_cast<std::size_t>(le - row_start))));
+               csv_separator_hint(whole));
     }
   }
-  ++rows_;
+}
 
+/// Time increases strictly within a run; the rows of a run are contiguous.
+void Parser::check_row_order() {
   const double t = cols_[time_col_].num.back();
   if (rows_ > 1 && run_id_ == prev_run_id_) {
     if (!(t > prev_time_s_))
@@ -588,26 +630,27 @@ Dataset parse_rig_log(const std::string& text, const std::string& name,
   return parser.finish();
 }
 
-Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) {
-  options.validate();
-  auto fail = [&](const std::string& what, int err) {
-    throw DataError(path, 0, "", what + ": " + std::strerror(err));
-  };
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) fail("cannot open the rig log for reading", errno);
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    fail("cannot read the rig log", errno);
+namespace {
+
+[[noreturn]] void fail_reading(const std::string& path, const std::string& what, int err) {
+  throw DataError(path, 0, "", what + ": " + std::strerror(err));
+}
+
+/// Owns an open file descriptor.
+struct FileDescriptor {
+  int fd = -1;
+  FileDescriptor() = default;
+  FileDescriptor(const FileDescriptor&) = delete;
+  FileDescriptor& operator=(const FileDescriptor&) = delete;
+  ~FileDescriptor() {
+    if (fd >= 0) ::close(fd);
   }
-  if (S_ISDIR(st.st_mode)) fail("cannot read the rig log", EISDIR);
-  // Read in blocks and parse complete lines as they come: the file is never held whole, and
-  // the block stays in cache while it is parsed.
-  Parser parser(path, options, S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0);
-  const std::size_t max_block = options.max_line_bytes + 2;  // a longest line with its CRLF
+};
+
+/// Reads the file in blocks and feeds complete lines to the parser as they come: the file is
+/// never held whole, and the block stays in cache while it is parsed.
+void feed_blocks(const std::string& path, int fd, std::size_t max_line_bytes, Parser& parser) {
+  const std::size_t max_block = max_line_bytes + 2;  // a longest line with its CRLF
   std::size_t cap = std::min<std::size_t>(std::size_t{1} << 20, max_block);
   std::unique_ptr<char[]> buf(new char[cap]);
   std::size_t have = 0;
@@ -616,7 +659,7 @@ Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) 
     while (have < cap) {
       const ssize_t n = ::read(fd, buf.get() + have, cap - have);
       if (n < 0 && errno == EINTR) continue;
-      if (n < 0) fail("cannot read the rig log", errno);
+      if (n < 0) fail_reading(path, "cannot read the rig log", errno);
       if (n == 0) {
         eof = true;
         break;
@@ -652,6 +695,20 @@ Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) 
       buf = std::move(bigger);
     }
   }
+}
+
+}  // namespace
+
+Dataset read_rig_log(const std::string& path, const RigLogReadOptions& options) {
+  options.validate();
+  FileDescriptor file;
+  file.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (file.fd < 0) fail_reading(path, "cannot open the rig log for reading", errno);
+  struct stat st {};
+  if (::fstat(file.fd, &st) != 0) fail_reading(path, "cannot read the rig log", errno);
+  if (S_ISDIR(st.st_mode)) fail_reading(path, "cannot read the rig log", EISDIR);
+  Parser parser(path, options, S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0);
+  feed_blocks(path, file.fd, options.max_line_bytes, parser);
   return parser.finish();
 }
 
@@ -675,46 +732,48 @@ void append_quoted(std::string& out, std::string_view s) {
   out += '"';
 }
 
-}  // namespace
+/// Everything format_rig_log() checks before it writes: what is written reads back (with only
+/// `time_s` required) to the same dataset.
+class WriteCheck {
+ public:
+  WriteCheck(const Dataset& data, const std::string& path) : data_(data), path_(path) {}
 
-std::string format_rig_log(const Dataset& data, const std::string& name) {
-  const std::string& path = name;
-  // Everything is checked first: what is written reads back (with only `time_s` required) to
-  // the same dataset.
-  auto refuse = [&](const std::string& column, const std::string& detail) {
-    throw DataError(path, 0, column, "cannot write: " + detail);
-  };
-  for (const auto& [k, v] : data.metadata) {
-    if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
-        invalid_utf8_at(k) != std::string::npos)
-      refuse("", "metadata key " + shown(k) + " must be one word without '='");
-    if (v.find('\n') != std::string::npos || trim(v).size() != v.size() ||
-        invalid_utf8_at(v) != std::string::npos)
-      refuse("", "metadata value " + shown(v) + " of key '" + k +
-                     "' has a line break, leading/trailing blanks or is not UTF-8");
+  void metadata() const {
+    for (const auto& [k, v] : data_.metadata) {
+      if (k.empty() || k.find_first_of("= \t\r\n") != std::string::npos ||
+          invalid_utf8_at(k) != std::string::npos)
+        refuse("", "metadata key " + shown(k) + " must be one word without '='");
+      if (v.find('\n') != std::string::npos || trim(v).size() != v.size() ||
+          invalid_utf8_at(v) != std::string::npos)
+        refuse("", "metadata value " + shown(v) + " of key '" + k +
+                       "' has a line break, leading/trailing blanks or is not UTF-8");
+    }
   }
-  const auto names = data.column_names();
-  if (!data.has_numeric(col::kTime)) refuse(col::kTime, "the numeric column is missing");
-  for (const auto& n : names) {
-    if (n.empty() || n.find('\n') != std::string::npos || invalid_utf8_at(n) != std::string::npos)
-      refuse(n, "column name " + shown(n) + " must be non-empty UTF-8 without line breaks");
-    if (data.has_text(n) && (is_standard_numeric(n) || n == col::kRun))
-      refuse(n, "the column is text; the rig-log format holds numbers in it");
-    if (data.has_numeric(n) && n == col::kPattern)
-      refuse(n, "the column is numeric; the rig-log format holds text labels in it");
+
+  void column_names(const std::vector<std::string>& names) const {
+    if (!data_.has_numeric(col::kTime)) refuse(col::kTime, "the numeric column is missing");
+    for (const auto& n : names) {
+      if (n.empty() || n.find('\n') != std::string::npos || invalid_utf8_at(n) != std::string::npos)
+        refuse(n, "column name " + shown(n) + " must be non-empty UTF-8 without line breaks");
+      if (data_.has_text(n) && (is_standard_numeric(n) || n == col::kRun))
+        refuse(n, "the column is text; the rig-log format holds numbers in it");
+      if (data_.has_numeric(n) && n == col::kPattern)
+        refuse(n, "the column is numeric; the rig-log format holds text labels in it");
+    }
   }
-  const std::size_t rows = data.rows();
-  for (const auto& n : names) {
-    if (data.has_text(n)) {
-      const auto& t = data.text(n);
+
+  void values(const std::string& n) const {
+    const std::size_t rows = data_.rows();
+    if (data_.has_text(n)) {
+      const auto& t = data_.text(n);
       for (std::size_t i = 0; i < rows; ++i)
         if (t[i].find('\n') != std::string::npos || invalid_utf8_at(t[i]) != std::string::npos)
           refuse(n, "row " + std::to_string(i) + ": text " + shown(t[i]) +
                         " has a line break or is not UTF-8");
-      continue;
+      return;
     }
-    if (!is_standard_numeric(n) && n != col::kRun) continue;
-    const auto& v = data.numeric(n);
+    if (!is_standard_numeric(n) && n != col::kRun) return;
+    const auto& v = data_.numeric(n);
     for (std::size_t i = 0; i < rows; ++i) {
       if (std::isinf(v[i]) || (n == col::kTime && std::isnan(v[i])))
         refuse(n,
@@ -724,18 +783,41 @@ std::string format_rig_log(const Dataset& data, const std::string& name) {
                       " is not an integer of at most 2^53 in magnitude");
     }
   }
-  const auto& time_s = data.numeric(col::kTime);
-  std::unordered_set<std::int64_t> seen;
-  for (const auto& r : data.runs()) {
-    if (!seen.insert(r.run).second)
-      refuse(col::kRun, "run " + std::to_string(r.run) + " is split (rows " +
-                            std::to_string(r.begin) + "...); the rows of a run must be contiguous");
-    for (std::size_t i = r.begin + 1; i < r.end; ++i)
-      if (!(time_s[i] > time_s[i - 1]))
-        refuse(col::kTime, "row " + std::to_string(i) + ": time " + format_number(time_s[i]) +
-                               " does not increase after " + format_number(time_s[i - 1]) +
-                               " within run " + std::to_string(r.run));
+
+  void runs() const {
+    const auto& time_s = data_.numeric(col::kTime);
+    std::unordered_set<std::int64_t> seen;
+    for (const auto& r : data_.runs()) {
+      if (!seen.insert(r.run).second)
+        refuse(col::kRun, "run " + std::to_string(r.run) + " is split (rows " +
+                              std::to_string(r.begin) +
+                              "...); the rows of a run must be contiguous");
+      for (std::size_t i = r.begin + 1; i < r.end; ++i)
+        if (!(time_s[i] > time_s[i - 1]))
+          refuse(col::kTime, "row " + std::to_string(i) + ": time " + format_number(time_s[i]) +
+                                 " does not increase after " + format_number(time_s[i - 1]) +
+                                 " within run " + std::to_string(r.run));
+    }
   }
+
+ private:
+  [[noreturn]] void refuse(const std::string& column, const std::string& detail) const {
+    throw DataError(path_, 0, column, "cannot write: " + detail);
+  }
+
+  const Dataset& data_;
+  const std::string& path_;
+};
+
+}  // namespace
+
+std::string format_rig_log(const Dataset& data, const std::string& name) {
+  const auto names = data.column_names();
+  const WriteCheck check(data, name);
+  check.metadata();
+  check.column_names(names);
+  for (const auto& n : names) check.values(n);
+  check.runs();
 
   std::vector<RigLogColumn> columns;
   std::vector<const std::vector<double>*> num(names.size(), nullptr);
@@ -748,6 +830,7 @@ std::string format_rig_log(const Dataset& data, const std::string& name) {
       num[j] = &data.numeric(names[j]);
   }
   const RigLogFormatter format(std::move(columns));
+  const std::size_t rows = data.rows();
   std::string out;
   out.reserve(rows * names.size() * 12 + 256);
   format.append_header(out, data.metadata);

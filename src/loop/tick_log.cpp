@@ -46,6 +46,9 @@ double number(const TickRecord& r, TickColumn c) noexcept {
     case TickColumn::kCommanded:
       v = std::isfinite(r.command_kpa) ? 1.0 : 0.0;
       break;
+    case TickColumn::kRun:
+      v = static_cast<double>(r.run);
+      break;
     case TickColumn::kStatus:
     case TickColumn::kEstimateStatus:
       break;
@@ -93,6 +96,8 @@ const char* column_name(TickColumn c) noexcept {
       return "commanded";
     case TickColumn::kEstimateStatus:
       return "estimate_status";
+    case TickColumn::kRun:
+      return "run";
   }
   return "";
 }

@@ -190,15 +190,15 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
 
 namespace {
 
-// The columns of the control node's log: `pamctl track`'s, with the sample's seq after time_s
-// and whether the tick commanded after status.
+// The columns of the control node's log: `pamctl track`'s, with the sample's seq after time_s,
+// whether the tick commanded after status, and the run last (time restarts with each run).
 const std::vector<TickColumn>& control_node_log_columns() {
   static const std::vector<TickColumn> columns = {
-      TickColumn::kTime,          TickColumn::kSeq,       TickColumn::kReference,
-      TickColumn::kLength,        TickColumn::kLengthEst, TickColumn::kCommand,
-      TickColumn::kPressure,      TickColumn::kFiber,     TickColumn::kLoad,
-      TickColumn::kSolveMs,       TickColumn::kStatus,    TickColumn::kCommanded,
-      TickColumn::kEstimateStatus};
+      TickColumn::kTime,           TickColumn::kSeq,       TickColumn::kReference,
+      TickColumn::kLength,         TickColumn::kLengthEst, TickColumn::kCommand,
+      TickColumn::kPressure,       TickColumn::kFiber,     TickColumn::kLoad,
+      TickColumn::kSolveMs,        TickColumn::kStatus,    TickColumn::kCommanded,
+      TickColumn::kEstimateStatus, TickColumn::kRun};
   return columns;
 }
 
@@ -376,7 +376,8 @@ double ControlNode::follow_sequence(const SensorSample& m, std::int64_t now_ns,
   if (!have_sample_ || returning || restarted) {
     // A new run: history from before a gap or from another run must not enter the estimate.
     if (returning && !restarted) stats_.lost += m.seq - last_seq_ - 1;
-    step_.reset(0.0);  // the rig vented: from 0 kPa, rate-limited up
+    if (have_sample_) ++run_;  // time restarts: a new run in the log
+    step_.reset(0.0);          // the rig vented: from 0 kPa, rate-limited up
     first_seq_ = m.seq;
     last_seq_ = m.seq;
     first_stamp_ns_ = m.stamp_ns;
@@ -460,6 +461,7 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   // The estimate goes out after the command: the command closes the loop, the estimate is for
   // observers, and a second DDS write before the command would add its cost to the latency.
   if (estimate_pub_->publish(le) != Status::kOk) ++stats_.publish_failures;
+  rec.run = run_;
   if (log_ && !log_->push(rec)) ++stats_.log_rows_dropped;
   return status_.state != before;
 }

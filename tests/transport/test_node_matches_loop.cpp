@@ -93,16 +93,18 @@ TEST(NodeAndLoop, SameSeedSameLogBitForBit) {
   ASSERT_EQ(from_node.rows(), samples);
   EXPECT_EQ(from_node.meta("source"), "pamctl node control");
 
-  // The node logs its pre-roll too, and the sample's seq; ClosedLoop counts its samples the
-  // same way (TickRecord::seq).
+  // The node logs its pre-roll too, the sample's seq and the run; ClosedLoop counts its samples
+  // the same way (TickRecord::seq).
   from_node = from_node.slice(preroll_ticks, samples);
   const auto& seq = from_node.numeric("seq");
   for (std::size_t k = 0; k < from_node.rows(); ++k)
     ASSERT_EQ(seq[k], static_cast<double>(loop.log()[k].seq)) << k;
   const auto& commanded = from_node.numeric("commanded");
   for (double c : commanded) ASSERT_EQ(c, 1.0);
+  for (double r : from_node.numeric("run")) ASSERT_EQ(r, 0.0);  // one run, no restart
   ASSERT_TRUE(from_node.remove("seq"));
   ASSERT_TRUE(from_node.remove("commanded"));
+  ASSERT_TRUE(from_node.remove("run"));
   from_node.metadata.clear();
   from_loop.metadata.clear();
   ASSERT_EQ(from_node.column_names(), from_loop.column_names());

@@ -278,3 +278,53 @@ TEST(ControlNode, LogMetadataComesBeforeTheHeader) {
   EXPECT_EQ(d.rows(), 1u);
   std::remove(log.c_str());
 }
+
+// Time restarts with every run of samples (after a gap, or when a restarted rig counts from 0
+// again); the log's `run` column keeps the file one valid rig log (time increases within each
+// run), so read_rig_log reads it back and sees each run (it refused such a log before).
+TEST(ControlNode, LogAcrossAGapAndARigRestartReadsBackAsOneRunEach) {
+  const std::string log = ::testing::TempDir() + "pamctl_node_runs_" +
+                          std::to_string(reinterpret_cast<std::uintptr_t>(&log)) + ".csv";
+  pt::ControlNodeSettings s;
+  s.initial_reference_mm = 90.0;
+  s.log_path = log;
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport t(bus, {});
+  pamctl::TruthEstimator est;
+  FixedController ctl;
+  std::int64_t now = 1'000'000'000;
+  {
+    pt::ControlNode node(t, est, ctl, s);
+    pt::SensorSample sample;
+    sample.pressure_kpa = 100.0;
+    sample.fiber = 2.0;
+    sample.load_n = 1.2;
+    sample.length_mm = 95.0;
+    const auto feed = [&](std::uint64_t first_seq, int n) {
+      for (int k = 0; k < n; ++k) {
+        sample.seq = first_seq + static_cast<std::uint64_t>(k);
+        sample.stamp_ns = now;
+        node.on_sample(sample, now);
+        now += kPeriodNs;
+      }
+    };
+    feed(0, 5);                         // run 0: seq 0-4
+    now += 10 * kPeriodNs;              // the samples stop ...
+    EXPECT_TRUE(node.check_peer(now));  // ... and are reported lost
+    feed(15, 4);                        // run 1: they resume at seq 15
+    feed(0, 3);                         // run 2: the rig restarted, counting from 0
+    node.stop(now);
+  }
+  const pamctl::Dataset d = pamctl::read_rig_log(log, pamctl::RigLogReadOptions::requiring({}));
+  std::remove(log.c_str());
+  ASSERT_EQ(d.rows(), 12u);
+  const auto runs = d.runs();
+  ASSERT_EQ(runs.size(), 3u);
+  const std::size_t rows[] = {5, 4, 3};
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    EXPECT_EQ(runs[r].run, static_cast<std::int64_t>(r));
+    EXPECT_EQ(runs[r].end - runs[r].begin, rows[r]) << "run " << r;
+    EXPECT_EQ(d.numeric("time_s")[runs[r].begin], 0.0) << "run " << r;  // time restarts
+  }
+  EXPECT_EQ(d.column_names().back(), "run");
+}

@@ -302,7 +302,8 @@ void bind_loop(py::module_& m) {
       .def_readonly("status", &TickRecord::status)
       .def_readonly("estimate_status", &TickRecord::estimate_status)
       .def_readonly("saturated", &TickRecord::saturated)
-      .def_readonly("seq", &TickRecord::seq);
+      .def_readonly("seq", &TickRecord::seq)
+      .def_readonly("run", &TickRecord::run);
 
   py::class_<LoopSummary>(m, "LoopSummary", "Summary metrics of a run (see to_dict()).")
       .def_readonly("ticks", &LoopSummary::ticks)

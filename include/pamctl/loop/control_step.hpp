@@ -49,6 +49,9 @@ struct TickRecord {
   /// Number of the tick's sample in the run, from 0: SensorSample::seq in the control node,
   /// the plant samples since ClosedLoop::reset() in the closed loop (pre-roll included).
   std::uint64_t seq = 0;
+  /// The run the tick belongs to, from 0: always 0 in the closed loop; the control node starts
+  /// a new run (and a new time axis) whenever the samples restart after a gap or a rig restart.
+  std::uint64_t run = 0;
 };
 
 /// What a ControlStep needs for one tick besides the reference preview.

@@ -37,6 +37,7 @@ enum class TickColumn {
   kStatus,          ///< status (text)
   kCommanded,       ///< commanded: 1 when the tick commanded (finite command_kpa), else 0
   kEstimateStatus,  ///< estimate_status (text)
+  kRun,             ///< run: TickRecord::run, the run of the rig the sample belongs to
 };
 
 /// The column's name in a rig log ("time_s", "seq", ...).

@@ -228,6 +228,7 @@ class ControlNode {
   bool had_writer_ = false;
   std::uint64_t last_seq_ = 0;
   std::uint64_t first_seq_ = 0;
+  std::uint64_t run_ = 0;            // runs started since the first sample (TickRecord::run)
   std::int64_t last_sample_ns_ = 0;  // steady clock
   std::int64_t first_stamp_ns_ = 0;  // stamp of the run's first sample (rate_mismatch)
   std::int64_t last_stamp_ns_ = 0;

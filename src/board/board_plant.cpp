@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/file_io.hpp>
 
 namespace pamctl::board {
 namespace {
@@ -161,6 +162,29 @@ RigConfig load_rig_config(const std::string& path) {
     throw ModelError(path, e.field(), e.what());
   }
   return c;
+}
+
+std::string format_rig_config(const RigConfig& c) {
+  c.validate();
+  const auto channel = [](const ChannelMap& m) {
+    return nlohmann::ordered_json{{"channel", m.channel}, {"scale", m.scale}, {"offset", m.offset}};
+  };
+  // Ordered as the docs show it; nlohmann writes doubles in their shortest round-trip form.
+  nlohmann::ordered_json j;
+  j["format"] = "pamctl-rig";
+  j["rate_hz"] = c.rate_hz;
+  j["watchdog_ms"] = c.watchdog_ms;
+  j["baud"] = c.baud;
+  j["channels"] = {{"pressure_kpa", channel(c.pressure_kpa)},
+                   {"fiber", channel(c.fiber)},
+                   {"load_n", channel(c.load_n)},
+                   {"length_mm", channel(c.length_mm)}};
+  j["regulator"] = {{"kpa_per_count", c.regulator_kpa_per_count}, {"max_kpa", c.max_kpa}};
+  return j.dump(2) + "\n";
+}
+
+void save_rig_config(const std::string& path, const RigConfig& config) {
+  write_output(path, format_rig_config(config));
 }
 
 // The serial line: a tty (or pty) in raw mode.
@@ -321,6 +345,7 @@ bool BoardPlant::read_frames(int timeout_ms) noexcept {
 }
 
 void BoardPlant::reset(std::uint64_t) {
+  setpoint_counts_ = 0;
   send_setpoint(0);
   time_s_ = 0.0;
   have_sample_ = false;
@@ -343,7 +368,8 @@ Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
     send_config();
     reconfigure_ = false;
   }
-  send_setpoint(static_cast<std::uint16_t>(counts));
+  setpoint_counts_ = static_cast<std::uint16_t>(counts);
+  send_setpoint(setpoint_counts_);
   // The newest sample: what is there now, else wait for the next one.
   const std::uint64_t before = status_.samples;
   (void)read_frames(0);

@@ -44,6 +44,16 @@ struct RigConfig {
 /// finite number, found \"x\"".
 RigConfig load_rig_config(const std::string& path);
 
+/// The rig config as the JSON text load_rig_config() reads (every field written, numbers in the
+/// shortest form that reads back bit-exactly): `load_rig_config` of it gives `config` again.
+/// Throws ConfigError (config.validate()) for a config the loader would refuse.
+std::string format_rig_config(const RigConfig& config);
+
+/// Writes format_rig_config(config) to `path` through write_output() (<pamctl/file_io.hpp>:
+/// atomically, never a partial file). Throws ConfigError before the disk is touched, IoError
+/// naming the path when it cannot be written.
+void save_rig_config(const std::string& path, const RigConfig& config);
+
 /// What a BoardPlant saw of its board.
 struct BoardStatus {
   Hello hello;                  ///< the last HELLO
@@ -82,6 +92,12 @@ class BoardPlant final : public Plant {
 
   const BoardStatus& status() const noexcept { return status_; }
   const RigConfig& config() const noexcept { return config_; }
+  /// The raw board sample the last step() returned (counts in status().hello.channels order;
+  /// all zero before the first sample; unchanged by a step without a sample). Real-time safe.
+  const SampleFrame& last_frame() const noexcept { return last_; }
+  /// The regulator setpoint [counts] the last step() sent (0 before the first step and after
+  /// reset()). Real-time safe.
+  std::uint16_t last_setpoint_counts() const noexcept { return setpoint_counts_; }
 
  private:
   struct Line;
@@ -110,6 +126,7 @@ class BoardPlant final : public Plant {
   std::uint64_t faults_ = 0;
   bool was_ok_ = true;
   std::uint16_t seq_ = 0;
+  std::uint16_t setpoint_counts_ = 0;
   double time_s_ = 0.0;
 };
 

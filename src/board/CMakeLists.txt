@@ -5,6 +5,8 @@
 pamctl_add_library(pamctl_board board SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/protocol.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/board_plant.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/rig_recording.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/calibration.cpp
 )
 target_link_libraries(pamctl_board PUBLIC pamctl_core PRIVATE nlohmann_json::nlohmann_json)
 pamctl_install_headers(pamctl_board DIRECTORY board)

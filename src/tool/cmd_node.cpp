@@ -38,26 +38,6 @@ namespace pamctl::tool {
 namespace {
 
 #ifdef PAMCTL_HAVE_FASTDDS
-// "DEVICE[,baud=N]" of --driver serial:...
-std::pair<std::string, int> parse_serial(const std::string& spec) {
-  const std::size_t comma = spec.find(',');
-  const std::string device = spec.substr(0, comma);
-  if (device.empty())
-    throw UsageError(
-        "--driver serial:DEVICE[,baud=N]: the device is missing (e.g. serial:/dev/ttyACM0)");
-  if (comma == std::string::npos) return {device, 0};
-  const std::string option = spec.substr(comma + 1);
-  if (option.rfind("baud=", 0) != 0)
-    throw UsageError("--driver serial:" + spec + ": expected ',baud=N' after the device, found '" +
-                     option + "'");
-  char* end = nullptr;
-  const long baud = std::strtol(option.c_str() + 5, &end, 10);
-  if (end == option.c_str() + 5 || *end != '\0' || baud <= 0 || baud > 4000000)
-    throw UsageError("--driver serial:" + spec + ": baud must be a whole number of bit/s, found '" +
-                     option.substr(5) + "'");
-  return {device, static_cast<int>(baud)};
-}
-
 // The plant behind `pamctl node rig`: the simulator, or a sensor board on a serial line.
 std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& driver,
                                       const std::string& rig_config, double rate_hz, double load_n,
@@ -73,7 +53,7 @@ std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& dr
     throw UsageError("--driver: expected sim or serial:DEVICE[,baud=N], found '" + driver + "'");
   if (cmd.count("--load-n") + cmd.count("--seed") > 0)
     throw UsageError("--load-n, --seed: only with --driver sim (a real rig measures its load)");
-  const auto [device, baud] = parse_serial(driver.substr(7));
+  const auto [device, baud] = parse_serial_driver(driver.substr(7));
   board::RigConfig config =
       rig_config.empty() ? board::RigConfig{} : board::load_rig_config(rig_config);
   if (baud != 0) config.baud = baud;

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include <pamctl/names.hpp>
@@ -27,6 +28,25 @@ const CLI::Validator& whole_number() {
       },
       "");
   return v;
+}
+
+std::pair<std::string, int> parse_serial_driver(const std::string& spec) {
+  const std::size_t comma = spec.find(',');
+  const std::string device = spec.substr(0, comma);
+  if (device.empty())
+    throw UsageError(
+        "--driver serial:DEVICE[,baud=N]: the device is missing (e.g. serial:/dev/ttyACM0)");
+  if (comma == std::string::npos) return {device, 0};
+  const std::string option = spec.substr(comma + 1);
+  if (option.rfind("baud=", 0) != 0)
+    throw UsageError("--driver serial:" + spec + ": expected ',baud=N' after the device, found '" +
+                     option + "'");
+  char* end = nullptr;
+  const long baud = std::strtol(option.c_str() + 5, &end, 10);
+  if (end == option.c_str() + 5 || *end != '\0' || baud <= 0 || baud > 4000000)
+    throw UsageError("--driver serial:" + spec + ": baud must be a whole number of bit/s, found '" +
+                     option.substr(5) + "'");
+  return {device, static_cast<int>(baud)};
 }
 
 void check_input_file(const char* option, const std::string& path) {

@@ -134,6 +134,11 @@ constexpr double kMaxLoadN = 3.0;
 /// "<option> '<spec>': no such file; expected step, ... or a CSV file (time_s,reference_mm)".
 void check_reference_option(const char* option, const std::string& spec);
 
+/// The device and baud rate of `--driver serial:DEVICE[,baud=N]`, from the text after
+/// "serial:" (baud 0 when not given). Throws UsageError naming the option for a missing
+/// device, another option than baud, or a baud that is not a whole number of bit/s.
+std::pair<std::string, int> parse_serial_driver(const std::string& spec);
+
 /// The one check of an input file (model, plant, reference, rig log) before any work: throws
 /// UsageError "<option> '<path>': no such file" (or ": is a folder; expected a file", ": cannot
 /// be read: <reason>") unless `path` is a readable file.

@@ -37,6 +37,12 @@ else()
   add_dependencies(test_board_faults pamctl_firmware)
   target_compile_definitions(test_board_faults PRIVATE
     PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+  # Calibration end to end: `pamctl rig record` on the firmware, `pamctl rig calibrate` on it.
+  pamctl_add_test(test_rig_record SOURCES test_rig_record.cpp board_sim.cpp
+                  LIBS pamctl_board pamctl_sim PkgConfig::SIMAVR)
+  add_dependencies(test_rig_record pamctl_firmware pamctl_tool)
+  target_compile_definitions(test_rig_record PRIVATE
+    PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
   # The whole chain as processes: control node, DDS, rig node on the serial line, firmware.
   if(TARGET pamctl_transport_fastdds)
     pamctl_add_test(test_serial_node SOURCES test_serial_node.cpp board_sim.cpp

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <vector>
 
 #include <pamctl/sim/simulator.hpp>
 
@@ -31,7 +32,32 @@ class WiredRig {
     b.set_adc_mv(1, mv(s.fiber));
     b.set_adc_mv(2, mv(s.load_n));
     std::lock_guard<std::mutex> lock(mutex_);
+    if (load_changed_) {
+      rig_.set_load(load_n_);
+      load_changed_ = false;
+    }
     truth_ = s;
+    if (keep_history_) {
+      Sample at = s;
+      at.time_s = b.time_s();  // the board's simulated time when its pins took these values
+      history_.push_back(at);
+    }
+  }
+  /// Hangs another weight [N] (from the next millisecond on).
+  void set_load(double load_n) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    load_n_ = load_n;
+    load_changed_ = true;
+  }
+  /// Keeps every millisecond's truth from now on (history()), for references of a recording.
+  void keep_history() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    keep_history_ = true;
+  }
+  /// The truth of every millisecond since keep_history(), time_s the board's simulated time.
+  std::vector<Sample> history() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return history_;
   }
   Sample truth() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -42,6 +68,10 @@ class WiredRig {
   RigSimulator rig_;
   std::mutex mutex_;
   Sample truth_;
+  double load_n_ = 1.5;
+  bool load_changed_ = false;
+  bool keep_history_ = false;
+  std::vector<Sample> history_;
 };
 
 }  // namespace pamctl::test

@@ -46,3 +46,8 @@ add_dependencies(test_input_checks pamctl_tool)
 if(TARGET pamctl_transport_fastdds)
   target_compile_definitions(test_input_checks PRIVATE PAMCTL_TEST_FASTDDS=1)
 endif()
+
+# `pamctl rig calibrate` on synthetic recordings with an exact answer: fits, refusals, --out rules.
+pamctl_add_test(test_rig_calibrate SOURCES test_rig_calibrate.cpp
+                LIBS pamctl_board nlohmann_json::nlohmann_json)
+add_dependencies(test_rig_calibrate pamctl_tool)

@@ -174,15 +174,6 @@ LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y, boo
   return f;
 }
 
-void CalibrationSettings::validate() const {
-  if (!(max_rms_fraction >= 1e-6 && max_rms_fraction <= 1.0))
-    throw ConfigError("CalibrationSettings.max_rms_fraction",
-                      "is " + number_text(max_rms_fraction) + ", expected 1e-06 ... 1");
-  if (!(settle_s >= 0.0 && settle_s <= 600.0))
-    throw ConfigError("CalibrationSettings.settle_s",
-                      "is " + number_text(settle_s) + " s, expected 0 ... 600 s");
-}
-
 std::string counts_column_of(const std::string& channel) {
   const ChannelInfo* c = find_channel(channel);
   return c == nullptr ? std::string() : c->counts;

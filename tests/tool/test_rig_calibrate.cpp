@@ -188,6 +188,29 @@ TEST_F(RigCalibrate, FitLineAgreesWithTheClosedFormOnCountsNearFullScale) {
   EXPECT_NEAR(f.rms, 1e-7, 1e-12);
 }
 
+TEST_F(RigCalibrate, CalibrationSettingsAreCheckedAtBothEndsOfEachRange) {
+  const auto refused = [](double fraction, double settle_s, const char* field) {
+    board::CalibrationSettings s;
+    s.max_rms_fraction = fraction;
+    s.settle_s = settle_s;
+    try {
+      s.validate();
+      ADD_FAILURE() << field << " accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+    }
+  };
+  refused(0.9e-6, 1.0, "CalibrationSettings.max_rms_fraction");
+  refused(1.01, 1.0, "CalibrationSettings.max_rms_fraction");
+  refused(std::nan(""), 1.0, "CalibrationSettings.max_rms_fraction");
+  refused(0.01, -0.01, "CalibrationSettings.settle_s");
+  refused(0.01, 600.5, "CalibrationSettings.settle_s");
+  board::CalibrationSettings edges;
+  edges.max_rms_fraction = 1e-6;
+  edges.settle_s = 600.0;
+  EXPECT_NO_THROW(edges.validate());
+}
+
 TEST_F(RigCalibrate, BadRecordingsAreRefusedNamingFileLineColumnAndExpectation) {
   const std::string out = " --out " + p("rig.json");
   // a missing known column: the reader names the header line and lists the columns

@@ -14,6 +14,7 @@
 
 #include <pamctl/board/board_plant.hpp>
 #include <pamctl/dataset.hpp>
+#include <pamctl/fields.hpp>
 
 namespace pamctl::board {
 
@@ -48,9 +49,23 @@ struct CalibrationSettings {
   /// The regulator fit leaves out the rows this long after each setpoint change [s] (the
   /// pressure is still moving there). 0 ... 600.
   double settle_s = 1.0;
+
+  /// The fields and their ranges (<pamctl/fields.hpp>): the one list validate() checks.
+  [[nodiscard]] static auto fields() {
+    using S = CalibrationSettings;
+    return field_list<S>("CalibrationSettings", RangeNotation::kEllipsis,
+                         field("max_rms_fraction", &S::max_rms_fraction, "",
+                               "Largest residual RMS, a fraction of the known values' span.")
+                             .min(1e-6)
+                             .max(1.0),
+                         field("settle_s", &S::settle_s, "s",
+                               "Rows left out of the regulator fit after each setpoint change.")
+                             .min(0.0)
+                             .max(600.0));
+  }
   /// Throws ConfigError naming the field ("CalibrationSettings.max_rms_fraction", ...) and
   /// the allowed range.
-  void validate() const;
+  void validate() const { validate_fields(*this); }
 };
 
 /// A channel to fit and its reference: `channel` is a rig-config channel (`pressure_kpa`,

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <set>
 
+#include <pamctl/board/rig_recording.hpp>
 #include <pamctl/error.hpp>
 
 namespace pamctl::board {
@@ -16,19 +17,19 @@ std::string number_text(double v) {
   return buf;
 }
 
+// The rig-config channels; their counts columns are the recording's (counts_column()).
 struct ChannelInfo {
   const char* channel;
-  const char* counts;
   const char* unit;
   ChannelMap RigConfig::*map;
   std::uint8_t wire_id;
 };
 
 constexpr ChannelInfo kChannels[] = {
-    {"pressure_kpa", "pressure_counts", "kPa", &RigConfig::pressure_kpa, PAMCTL_WIRE_CH_PRESSURE},
-    {"fiber", "fiber_counts", "V", &RigConfig::fiber, PAMCTL_WIRE_CH_FIBER},
-    {"load_n", "load_counts", "N", &RigConfig::load_n, PAMCTL_WIRE_CH_LOAD},
-    {"length_mm", "laser_counts", "mm", &RigConfig::length_mm, PAMCTL_WIRE_CH_LASER},
+    {"pressure_kpa", "kPa", &RigConfig::pressure_kpa, PAMCTL_WIRE_CH_PRESSURE},
+    {"fiber", "V", &RigConfig::fiber, PAMCTL_WIRE_CH_FIBER},
+    {"load_n", "N", &RigConfig::load_n, PAMCTL_WIRE_CH_LOAD},
+    {"length_mm", "mm", &RigConfig::length_mm, PAMCTL_WIRE_CH_LASER},
 };
 
 const ChannelInfo* find_channel(const std::string& name) {
@@ -176,7 +177,7 @@ LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y, boo
 
 std::string counts_column_of(const std::string& channel) {
   const ChannelInfo* c = find_channel(channel);
-  return c == nullptr ? std::string() : c->counts;
+  return c == nullptr ? std::string() : counts_column(c->wire_id);
 }
 
 RigCalibration calibrate_rig(const Dataset& recording, const std::string& name,
@@ -197,12 +198,13 @@ RigCalibration calibrate_rig(const Dataset& recording, const std::string& name,
     for (std::size_t j = 0; j < i; ++j)
       if (known[j].channel == k.channel)
         throw ConfigError(field, "channel '" + k.channel + "' is given twice; expected each once");
-    const auto& x = column(recording, name, info->counts,
-                           std::string("the counts of channel ") + info->channel);
+    const std::string counts = counts_column(info->wire_id);
+    const auto& x =
+        column(recording, name, counts, std::string("the counts of channel ") + info->channel);
     const auto& y = column(recording, name, k.column, "the known values of channel " + k.channel);
     ChannelCalibration c;
     c.channel = info->channel;
-    c.counts_column = info->counts;
+    c.counts_column = counts;
     c.known_column = k.column;
     c.unit = info->unit;
     c.fit = fit_line(x, y);

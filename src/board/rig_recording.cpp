@@ -2,11 +2,16 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include <pamctl/error.hpp>
 
 namespace pamctl::board {
 namespace {
+
+// BoardPlant::health()'s reason for a step without a sample.
+constexpr const char* kSilentReason = "no sample from the board (silent or unplugged)";
+constexpr double kMaxSilenceS = 0.5;
 
 std::string number_text(double v) {
   char buf[32];
@@ -67,16 +72,30 @@ Dataset record_staircase(BoardPlant& plant, const StaircaseSettings& settings,
   for (auto& v : counts) v.reserve(rows);
 
   plant.reset(0);  // vented, the clock from 0
+  double silent_s = 0.0;
+  std::uint64_t missed = 0;
   for (const double level : settings.levels_kpa) {
     for (std::size_t k = 0; k < per_level; ++k) {
       if (stop != nullptr && stop->load()) break;
+      const std::uint64_t timeouts = plant.status().timeouts;
       (void)plant.step(level, dt_s);
       const PlantHealth h = plant.health();
-      if (!h.ok) {
+      // A step without a sample (a late board, a busy PC) loses one row, not the recording;
+      // a board silent for longer than kMaxSilenceS, a vanished line, a CRC storm or a
+      // restart (the board vented) end it.
+      const bool silent =
+          plant.status().timeouts != timeouts && std::strcmp(h.reason, kSilentReason) == 0;
+      silent_s = silent ? silent_s + dt_s : 0.0;
+      if (!h.ok && !(silent && silent_s < kMaxSilenceS)) {
+        const double at_s = plant.time_s();
         plant.reset(0);
         throw IoError(std::string("the board faulted during the recording at ") +
-                      number_text(level) + " kPa, " + number_text(plant.time_s()) +
-                      " s in: " + h.reason + "; nothing was recorded");
+                      number_text(level) + " kPa, " + number_text(at_s) + " s in: " + h.reason +
+                      "; nothing was recorded");
+      }
+      if (silent) {
+        ++missed;
+        continue;
       }
       const SampleFrame& f = plant.last_frame();
       time_s.push_back(plant.time_s());
@@ -108,7 +127,8 @@ Dataset record_staircase(BoardPlant& plant, const StaircaseSettings& settings,
                 {"rate_hz", std::to_string(hello.rate_hz)},
                 {"adc_bits", std::to_string(hello.adc_bits)},
                 {"setpoint_max", std::to_string(hello.setpoint_max)},
-                {"hold_s", number_text(settings.hold_s)}};
+                {"hold_s", number_text(settings.hold_s)},
+                {"missed_samples", std::to_string(missed)}};
   return d;
 }
 

@@ -100,8 +100,9 @@ void run_record(const CLI::App& cmd, const RecordArgs& a) {
   if (!a.rig_config.empty()) inputs.push_back(describe_input(a.rig_config, "rig"));
   set_provenance_metadata(rec.metadata, provenance(inputs));
   write_rig_log(a.out, rec);
-  std::fprintf(report, "rig record: %zu samples over %.1f s written to %s\n", rec.rows(),
-               rec.rows() > 0 ? rec.numeric(col::kTime).back() : 0.0, a.out.c_str());
+  std::fprintf(report, "rig record: %zu samples over %.1f s (%s missed) written to %s\n",
+               rec.rows(), rec.rows() > 0 ? rec.numeric(col::kTime).back() : 0.0,
+               rec.meta("missed_samples", "0").c_str(), a.out.c_str());
 }
 
 void setup_record(CLI::App& rig) {

@@ -9,9 +9,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <pamctl/board/board_plant.hpp>
@@ -19,6 +22,7 @@
 #include <pamctl/rig_log.hpp>
 
 #include "../tool/tool_runner.hpp"
+#include "../transport/child_process.hpp"
 #include "board_sim.hpp"
 #include "wired_rig.hpp"
 
@@ -136,6 +140,53 @@ TEST_F(RigRecord, RecordedOnTheFirmwareAndCalibratedItFitsTheWiredTransferCurves
   // The regulator's pressure settles with a 0.3 s lag (SimulatorParams): 1.5 s into each
   // 2 s step it is within 0.5 % of the command.
   EXPECT_NEAR(c.regulator_kpa_per_count, kRegulatorKpaPerCount, 0.005 * kRegulatorKpaPerCount);
+}
+
+// Constant sensor voltages: the faults, not the physics, are under test.
+void still_rig(BoardSim& b, double) {
+  b.set_adc_mv(0, 1500);
+  b.set_adc_mv(1, 1800);
+  b.set_adc_mv(2, 1500);
+}
+
+TEST_F(RigRecord, ABoardFaultDuringTheRecordingIsRefusedAndNothingIsWritten) {
+  using namespace std::chrono_literals;
+  PtyBoard board(PAMCTL_FIRMWARE_ELF, still_rig);
+  ChildProcess rec({PAMCTL_TOOL_PATH, "rig", "record", "--driver", "serial:" + board.device(),
+                    "--levels-kpa", "0,50,100", "--hold-s", "3", "--out", p("rec.csv")});
+  ASSERT_TRUE(rec.wait_line("rig record: 3 levels", 20s)) << rec.output();
+  std::this_thread::sleep_for(1s);
+  board.set_unplugged(true);  // the cable pulled mid-recording
+  EXPECT_EQ(rec.wait_exit(20s), 2) << rec.output();
+  const std::string out = rec.output();
+  EXPECT_NE(out.find("pamctl: rig record: " + board.device() +
+                     ": the board faulted during the recording at "),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("no sample from the board (silent or unplugged); nothing was recorded"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(p("rec.csv")));
+}
+
+TEST_F(RigRecord, SigintVentsAndWritesNothing) {
+  using namespace std::chrono_literals;
+  PtyBoard board(PAMCTL_FIRMWARE_ELF, still_rig);
+  write_text(p("old.csv"), "an earlier recording\n");
+  ChildProcess rec({PAMCTL_TOOL_PATH, "rig", "record", "--driver", "serial:" + board.device(),
+                    "--levels-kpa", "100,200", "--hold-s", "5", "--force", "--out", p("old.csv")});
+  ASSERT_TRUE(rec.wait_line("rig record: 2 levels", 20s)) << rec.output();
+  std::this_thread::sleep_for(1s);
+  std::uint16_t pwm = 0;
+  board.with_board([&](BoardSim& b) { pwm = b.pwm_counts(); });
+  EXPECT_GT(pwm, 150) << "the first level is not applied";
+  rec.signal(SIGINT);
+  EXPECT_EQ(rec.wait_exit(10s), 128 + SIGINT) << rec.output();
+  EXPECT_NE(rec.output().find("rig record: stopped by SIGINT after"), std::string::npos)
+      << rec.output();
+  board.with_board([&](BoardSim& b) { pwm = b.pwm_counts(); });
+  EXPECT_EQ(pwm, 0) << "not vented when stopped";
+  EXPECT_EQ(slurp(p("old.csv")), "an earlier recording\n");
 }
 
 }  // namespace

@@ -42,9 +42,11 @@ struct StaircaseSettings {
 /// first sample), `board_time_us`, `flags` (PAMCTL_WIRE_FLAG_*), `setpoint_counts` (the
 /// setpoint sent with the step), `command_kpa` (the staircase level), then one counts column
 /// per board channel (counts_column(), in the board's order). Metadata: `firmware`,
-/// `rate_hz`, `adc_bits`, `setpoint_max`, `hold_s`. Vents (setpoint 0) at the end.
-/// Throws IoError with the health's reason, the level and the time when the board faults
-/// (silent, gone, CRC storm, restarted): a recording with a fault in it calibrates nothing. When
+/// `rate_hz`, `adc_bits`, `setpoint_max`, `hold_s`, `missed_samples`. Vents (setpoint 0) at
+/// the end. A step that got no sample adds no row (counted in `missed_samples`); throws IoError
+/// with the health's reason, the level and the time when the board faults otherwise: silent for
+/// more than 0.5 s, the line gone, a CRC storm, a restart (a recording with a fault in it
+/// calibrates nothing). When
 /// `stop` becomes true the recording ends early (vented) and what was recorded so far is returned.
 Dataset record_staircase(BoardPlant& plant, const StaircaseSettings& settings,
                          const std::atomic<bool>* stop = nullptr);

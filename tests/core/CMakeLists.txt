@@ -13,4 +13,4 @@ pamctl_add_test(test_write_signals SOURCES test_write_signals.cpp LIBS pamctl_co
 # The settings structs' field lists against their validate() (include/pamctl/fields.hpp). The
 # structs live in the components above core, so this test links them.
 pamctl_add_test(test_fields SOURCES test_fields.cpp
-                LIBS pamctl_controllers pamctl_estimators pamctl_transport pamctl_sim)
+                LIBS pamctl_controllers pamctl_estimators pamctl_transport pamctl_sim pamctl_board)

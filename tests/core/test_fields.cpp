@@ -9,6 +9,7 @@
 #include <string>
 #include <type_traits>
 
+#include <pamctl/board/calibration.hpp>
 #include <pamctl/controllers/closed_loop.hpp>
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
@@ -178,6 +179,7 @@ TEST(Fields, EveryListedRangeIsEnforcedByValidateAtBothEnds) {
   expect_list_enforced_by_validate<SimulateOptions>();
   expect_list_enforced_by_validate<transport::ControlNodeSettings>();
   expect_list_enforced_by_validate<nn::TrainOptions>();
+  expect_list_enforced_by_validate<board::CalibrationSettings>();
 }
 
 // TrainSettings reaches the network's trainer through the fields the two lists share by name:

@@ -144,6 +144,25 @@ TEST_F(RigCalibrate, TheBaseConfigsOtherFieldsAreKept) {
   EXPECT_NEAR(c.load_n.scale, kLoadScale, 1e-12);
 }
 
+TEST_F(RigCalibrate, ALaserFittedOnABaseWithoutOneIsWiredToChannelFour) {
+  // A laser on ADC3: 0.08 mm per count from 60 mm, read against a ruler at four lengths.
+  std::string text = "time_s,laser_counts,ref_mm\n";
+  const int counts[] = {200, 400, 600, 800};
+  for (int i = 0; i < 8; ++i)
+    text += std::to_string(0.1 * i) + "," + std::to_string(counts[i / 2]) + "," +
+            std::to_string(60.0 + 0.08 * counts[i / 2] + (i % 2 == 0 ? 0.01 : -0.01)) + "\n";
+  write_text(p("laser.csv"), text);
+  const ToolResult r =
+      run("rig calibrate " + p("laser.csv") + " --known length_mm=ref_mm --out " + p("rig.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const board::RigConfig c = board::load_rig_config(p("rig.json"));
+  EXPECT_EQ(c.length_mm.channel, 4);  // PAMCTL_WIRE_CH_LASER
+  EXPECT_NEAR(c.length_mm.scale, 0.08, 1e-9);
+  EXPECT_NEAR(c.length_mm.offset, 60.0, 1e-6);
+  EXPECT_NE(r.out.find("length_mm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" mm "), std::string::npos) << r.out;
+}
+
 TEST_F(RigCalibrate, SaveRigConfigRoundTripsThroughTheLoader) {
   board::RigConfig c;
   c.rate_hz = 333.25;

@@ -6,10 +6,13 @@
 #   - Fast DDS participants in separate processes (FastDdsTransport.*, NodesOverFastDds.*: the
 #     `pamctl node` tool and the peers are TSan builds too, and a report makes them exit 66),
 #   - the closed loop across processes: rig node + control node (PID) over DDS, stopped by
-#     SIGINT/SIGTERM at many moments (Signals.Nodes*). NodesOverFastDds.TrackingMatches* runs
-#     the same loop but asserts tracking accuracy within 10 % of the in-process loop, which
-#     TSan's slowdown (5-15x, on a loaded machine) breaks by timing alone: it is left out here
-#     and runs in the default and ASan builds.
+#     SIGINT/SIGTERM at many moments (Signals.Nodes*). NodesOverFastDds.TrackingMatches* and
+#     TrackOverFastDds.* run the same loop but assert tracking accuracy within 10 % of the
+#     in-process loop, which TSan's slowdown (5-15x, on a loaded machine) breaks by timing
+#     alone: they are left out here and run in the default and ASan builds,
+#   - RemotePlant (a rig node in its own thread behind the plant `track --rig dds:` drives),
+#   - `pamctl node list` / `node echo` against node processes (NodeInspect.*), and the nodes
+#     talking to a Cyclone DDS program (CycloneInterop.*, where Cyclone DDS is installed).
 # The rest of the suite is single-threaded (the in-process ClosedLoop and the MPC included: no
 # threads, the MPC deadline is a wall-clock check inside Ipopt's callback) and runs under
 # ASan+UBSan (scripts/test.sh asan). Keeping to these tests keeps the TSan stage of .ci/run
@@ -21,8 +24,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 targets=(pamctl_tool transport_peer test_nn test_transport_core test_nodes test_transport_fastdds
-         test_nodes_fastdds test_node_faults test_signals)
-tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.|ControlNodeFaults\.|Signals\.Nodes)'
+         test_nodes_fastdds test_node_faults test_signals test_remote_plant test_node_inspect
+         test_cyclone_interop)
+tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.|ControlNodeFaults\.|Signals\.Nodes|RemotePlant\.|NodeInspect\.|CycloneInterop\.)'
 skip='TrackingMatchesTheInProcessClosedLoop'
 
 mkdir -p build && cmake --preset tsan >build/tsan.configure.log 2>&1 || { cat build/tsan.configure.log; exit 1; }

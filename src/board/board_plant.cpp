@@ -290,6 +290,9 @@ bool BoardPlant::read_frames(int timeout_ms) noexcept {
       break;
     }
     if (n < 0) break;
+    const std::int64_t read_ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+            .count();
     const std::size_t k = decoder_.feed(buf, static_cast<std::size_t>(n), frames, 32);
     for (std::size_t i = 0; i < k; ++i) {
       if (frames[i].kind == Frame::Kind::kHello) {
@@ -313,6 +316,7 @@ bool BoardPlant::read_frames(int timeout_ms) noexcept {
         have_sample_ = true;
         sample = true;
         ++status_.samples;
+        status_.sample_read_ns = read_ns;
       }
     }
   }

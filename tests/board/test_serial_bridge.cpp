@@ -59,6 +59,26 @@ TEST_F(SerialBridge, CommandsReachTheRegulatorAndTheSensorsComeBackInTheirUnits)
   EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED);
 }
 
+// BoardStatus::sample_read_ns, where bench_bridge's latency starts: set when the sample's bytes
+// were read, so within the step that returned it.
+TEST_F(SerialBridge, TheSampleReadTimeFallsInsideTheStepThatReturnedIt) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  const auto ns = [] {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  };
+  for (int k = 0; k < 20; ++k) {
+    const std::int64_t before = ns();
+    const std::uint64_t samples = plant.status().samples;
+    (void)plant.step(100.0, 0.01);
+    const std::int64_t after = ns();
+    ASSERT_GT(plant.status().samples, samples);
+    EXPECT_GE(plant.status().sample_read_ns, before);
+    EXPECT_LE(plant.status().sample_read_ns, after);
+  }
+}
+
 TEST_F(SerialBridge, ThePcGoingSilentIsVentedByTheBoard) {
   board::BoardPlant plant(board.device(), board::RigConfig{});
   for (int k = 0; k < 50; ++k) (void)plant.step(200.0, 0.01);

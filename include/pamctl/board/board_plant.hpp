@@ -52,6 +52,10 @@ struct BoardStatus {
   std::uint64_t resets = 0;     ///< samples flagged FRESH_BOOT after the handshake: restarts
   std::uint8_t last_flags = 0;  ///< flags of the last sample (PAMCTL_WIRE_FLAG_*)
   LinkStats link;               ///< frames accepted and dropped on the line
+  /// When the bytes that completed the last sample were read from the line: steady-clock time
+  /// since its epoch [ns], 0 before the first sample. The start of the PC's sensor -> command
+  /// latency (docs/board-protocol.md, "Measured").
+  std::int64_t sample_read_ns = 0;
 };
 
 /// The rig behind a serial sensor board. The constructor opens the line, sends a CONFIG with

@@ -6,7 +6,8 @@ target_include_directories(pamctl_wire_c PRIVATE ${PROJECT_SOURCE_DIR}/include)
 set_target_properties(pamctl_wire_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                                                C_EXTENSIONS OFF)
 target_compile_options(pamctl_wire_c PRIVATE -Wall -Wextra -Wpedantic -Werror)
-pamctl_add_test(test_board_protocol SOURCES test_protocol.cpp LIBS pamctl_board pamctl_wire_c)
+pamctl_add_test(test_board_protocol SOURCES test_protocol.cpp frame_corruption.cpp
+                LIBS pamctl_board pamctl_wire_c)
 
 # The firmware (examples/firmware) in the AVR simulator: needs the firmware built (gcc-avr)
 # and simavr (Debian: simavr libsimavr-dev libelf-dev).

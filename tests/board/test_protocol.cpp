@@ -11,6 +11,8 @@
 
 #include <pamctl/board/protocol.hpp>
 
+#include "frame_corruption.hpp"
+
 extern "C" size_t pamctl_test_c_sample_frame(uint16_t seq, uint32_t time_us, uint8_t flags,
                                              const uint16_t* counts, uint8_t channels,
                                              uint8_t* frame);
@@ -284,6 +286,24 @@ TEST(FrameDecoder, NoCorruptedFrameIsEverActedOn) {
   }
   std::printf("corruption sweep: %llu corrupted frames, none accepted\n",
               static_cast<unsigned long long>(tried));
+}
+
+// The seeded sweep of bench_frames (docs/board-protocol.md, "Measured"), short: 10^4
+// corrupted frames over every corruption kind and frame kind, none acted on by the decoder or
+// passed by the C build of wire.h, and no intact frame lost next to a corrupted one.
+TEST(FrameDecoder, ASeededCorruptionSweepOfEveryKindIsNeverActedOn) {
+  const test::SweepResult r = test::run_corruption_sweep(19, 10000);
+  for (std::size_t k = 0; k < r.kinds.size(); ++k) {
+    const test::CorruptionCounts& c = r.kinds[k];
+    const char* kind = test::to_string(static_cast<test::Corruption>(k));
+    EXPECT_GT(c.streams, 0u) << kind;
+    EXPECT_EQ(c.acted_on, 0u) << kind;
+    EXPECT_EQ(c.good_dropped, 0u) << kind;
+    EXPECT_EQ(c.c_acted_on, 0u) << kind;
+    EXPECT_EQ(c.c_good_dropped, 0u) << kind;
+  }
+  EXPECT_GE(r.total().corrupted, 10000u);
+  EXPECT_GT(r.total().accepted, 0u) << "the intact frames around the corrupted ones come through";
 }
 
 // Frames written by an independent implementation (the Python lines that made the fuzz seed

@@ -1,5 +1,6 @@
 /* wire.h compiled as C99 (as the firmware compiles it), for test_protocol.cpp to compare with
- * the C++ encoders: a SAMPLE frame built here, the way the firmware builds it. */
+ * the C++ encoders (a SAMPLE frame built here, the way the firmware builds it) and for the
+ * corruption sweep (a frame body checked here, the way the firmware checks it). */
 #include <pamctl/board/wire.h>
 
 size_t pamctl_test_c_sample_frame(uint16_t seq, uint32_t time_us, uint8_t flags,
@@ -16,4 +17,17 @@ size_t pamctl_test_c_sample_frame(uint16_t seq, uint32_t time_us, uint8_t flags,
   for (c = 0; c < channels; ++c) pamctl_wire_put16(payload + PAMCTL_WIRE_SAMPLE_FIXED + 2u * c, counts[c]);
   return pamctl_wire_frame(PAMCTL_WIRE_SAMPLE, seq, payload,
                            PAMCTL_WIRE_SAMPLE_FIXED + 2u * channels, frame);
+}
+
+/* The check the firmware runs on each frame body it receives (the bytes between two
+ * delimiters): PAMCTL_WIRE_OK or why it is dropped. For the corruption sweep
+ * (frame_corruption.cpp). */
+int pamctl_test_c_unpack(const uint8_t* cobs, size_t n);
+
+int pamctl_test_c_unpack(const uint8_t* cobs, size_t n) {
+  uint8_t packet[PAMCTL_WIRE_MAX_PACKET];
+  uint8_t type;
+  uint16_t seq;
+  size_t plen;
+  return pamctl_wire_unpack(cobs, n, packet, &type, &seq, &plen);
 }

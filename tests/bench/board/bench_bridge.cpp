@@ -15,14 +15,16 @@
 //   t_cmd[k] = now; s = plant.step(u, dt); t_sample[k] = when the sample became available to
 //   the driver; u = step.update(s)
 //
-// Latency of tick k = t_cmd[k+1] - t_sample[k]: from the moment the driver has the sample
-// (bridge: the read() from the pty that completed the SAMPLE frame, BoardStatus::sample_read_ns;
-// baseline: RigSimulator::step returned) until the command is handed back to the driver
-// (the next step() call, whose first act is writing the SETPOINT / applying the command).
-// It covers what the PC adds between sensor and command: decoding, the conversion to units,
-// the driver's bookkeeping, the estimator, the controller; not the line (UART time) nor DDS
-// (bench_transport measures the DDS hop). Prints a plain table and exits non-zero when a
-// frame was lost or dropped on the line.
+// Latency of tick k = t_cmd[k+1] - t_sample[k], over the ticks whose step got a new sample:
+// from the moment the driver has the sample (bridge: the read() from the pty that completed
+// the SAMPLE frame, BoardStatus::sample_read_ns; baseline: RigSimulator::step returned) until
+// the command is handed back to the driver (the next step() call, whose first act is writing
+// the SETPOINT / applying the command). It covers what the PC adds between sensor and
+// command: decoding, the conversion to units, the driver's bookkeeping, the estimator, the
+// controller; not the line (UART time) nor DDS (bench_transport measures the DDS hop).
+// Prints a plain table (`behind`: periods the loop fell behind the wall clock, wall time x
+// rate - ticks) and exits non-zero when a frame was lost or dropped on the line or a step got
+// no sample.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -110,12 +112,14 @@ Run run_loop(pamctl::Plant& plant, SampleNs sample_ns, pamctl::ControlStep& step
   pamctl::TickRecord rec;
   double command_kpa = 0.0;
   std::int64_t last_sample_ns = 0;
+  bool fresh = false;  // the last step returned a new sample
   const std::int64_t start = now_ns();
   for (std::size_t k = 0; k < n; ++k) {
     const std::int64_t cmd_ns = now_ns();
-    if (last_sample_ns != 0)
-      r.latency_us.push_back(1e-3 * static_cast<double>(cmd_ns - last_sample_ns));
+    if (fresh) r.latency_us.push_back(1e-3 * static_cast<double>(cmd_ns - last_sample_ns));
     const Sample s = plant.step(command_kpa, dt_s);
+    // A step that got no new sample (BoardStatus::timeouts) has no sensor -> command latency.
+    fresh = sample_ns() != last_sample_ns;
     last_sample_ns = sample_ns();
     pamctl::StepInput in;
     in.sample = s;
@@ -208,12 +212,17 @@ int main(int argc, char** argv) {
   const double s50 = percentile(bridge.latency_us, 0.50), s99 = percentile(bridge.latency_us, 0.99),
                smax = percentile(bridge.latency_us, 1.0);
   std::printf("\nsensor -> command latency at %.0f Hz, %.0f s per driver\n", rate_hz, duration_s);
-  std::printf("%-34s %9s %9s %9s %8s %8s\n", "driver", "p50_us", "p99_us", "max_us", "ticks",
-              "wall_s");
-  std::printf("%-34s %9.1f %9.1f %9.1f %8llu %8.1f\n", "simulator (baseline)", b50, b99, bmax,
-              static_cast<unsigned long long>(base.ticks), base.wall_s);
-  std::printf("%-34s %9.1f %9.1f %9.1f %8llu %8.1f\n", "serial bridge (simavr firmware)", s50, s99,
-              smax, static_cast<unsigned long long>(bridge.ticks), bridge.wall_s);
+  // Periods the loop fell behind by: the wall time in periods minus the ticks it took.
+  const auto behind = [rate_hz](const Run& r) {
+    return std::max(0.0, std::round(r.wall_s * rate_hz) - static_cast<double>(r.ticks));
+  };
+  std::printf("%-34s %9s %9s %9s %8s %8s %8s\n", "driver", "p50_us", "p99_us", "max_us", "ticks",
+              "wall_s", "behind");
+  std::printf("%-34s %9.1f %9.1f %9.1f %8llu %8.1f %8.0f\n", "simulator (baseline)", b50, b99, bmax,
+              static_cast<unsigned long long>(base.ticks), base.wall_s, behind(base));
+  std::printf("%-34s %9.1f %9.1f %9.1f %8llu %8.1f %8.0f\n", "serial bridge (simavr firmware)", s50,
+              s99, smax, static_cast<unsigned long long>(bridge.ticks), bridge.wall_s,
+              behind(bridge));
   std::printf("ratio bridge/simulator: p50 %.2f, p99 %.2f (target p99 <= 1.5 and <= 2000 us)\n",
               s50 / b50, s99 / b99);
   std::printf("\nline and deadlines (bridge run)\n");
@@ -231,6 +240,6 @@ int main(int argc, char** argv) {
   std::printf("%-44s %llu\n", "baseline periods missed (a whole period late)",
               static_cast<unsigned long long>(sim.missed()));
   const bool ok = lost == 0 && dropped == 0 && timeouts == 0;
-  std::printf("%s\n", ok ? "no frame lost" : "FRAMES LOST OR DROPPED");
+  std::printf("%s\n", ok ? "no frame lost" : "FRAMES LOST OR DROPPED, OR STEPS WITHOUT A SAMPLE");
   return ok ? 0 : 1;
 }

@@ -38,7 +38,7 @@ void FrameDecoder::reset() noexcept {
   len_ = 0;
   synced_ = false;
   too_long_ = false;
-  have_seq_ = false;
+  seq_ = pamctl_wire_seq{};
 }
 
 bool FrameDecoder::finish_frame(Frame& frame) noexcept {
@@ -123,23 +123,29 @@ bool FrameDecoder::finish_frame(Frame& frame) noexcept {
 
 bool FrameDecoder::check_sequence(const Frame& frame) noexcept {
   // A Hello starts a board's life (or answers a Config): the count starts again from it.
-  if (frame.kind == Frame::Kind::kHello || !have_seq_) {
-    have_seq_ = true;
-    last_seq_ = frame.seq;
+  if (frame.kind == Frame::Kind::kHello) {
+    pamctl_wire_seq_restart(&seq_, frame.seq);
     ++stats_.frames;
     return true;
   }
-  const auto ahead = static_cast<std::uint16_t>(frame.seq - last_seq_);
-  if (ahead == 0) {
-    ++stats_.duplicates;
-    return false;
+  std::uint16_t lost = 0;
+  switch (pamctl_wire_seq_check(&seq_, frame.seq, &lost)) {
+    case PAMCTL_WIRE_SEQ_DUPLICATE:
+      ++stats_.duplicates;
+      return false;
+    case PAMCTL_WIRE_SEQ_BEHIND:
+      ++stats_.reordered;
+      return false;
+    case PAMCTL_WIRE_SEQ_AHEAD:
+      ++stats_.out_of_window;
+      return false;
+    case PAMCTL_WIRE_SEQ_RESYNC:
+      ++stats_.resyncs;
+      break;
+    default:  // PAMCTL_WIRE_SEQ_NEXT
+      break;
   }
-  if (ahead >= 0x8000u) {  // behind the last one (modulo 2^16)
-    ++stats_.reordered;
-    return false;
-  }
-  stats_.lost += ahead - 1u;
-  last_seq_ = frame.seq;
+  stats_.lost += lost;
   ++stats_.frames;
   return true;
 }

@@ -183,17 +183,25 @@ Bytes encoded(const Frame& f) {
 
 // The oracle, independent of the decoder: the frames a receiver may act on, in order. A body
 // between two delimiters may be acted on only if it is byte for byte a frame that was sent,
-// and then only if its sequence number is ahead of the last accepted one by 1 ... 2^15 - 1
-// (modulo 2^16), or it is a HELLO, or nothing was accepted yet (docs/board-protocol.md).
+// and then only by the sequence rules of docs/board-protocol.md ("What a receiver drops"),
+// written here from the document: a HELLO, or the first frame, always; a frame 1 ... 64 ahead
+// of the last accepted one (modulo 2^16); and a frame further ahead or behind only when the
+// frame right before it (the last body that was a frame) was out of the window and this one
+// is that frame's number + 1. The sequence state follows only the frames that were sent, so a
+// corrupted frame whose CRC still matched shows as `acted_on` and every intact frame it makes
+// the decoder drop as `good_dropped`.
 struct Oracle {
   std::vector<Bytes> allowed;
   std::uint64_t c_acted_on = 0, c_good_dropped = 0;
 };
 
 Oracle judge(const Bytes& stream, const std::vector<Sent>& sent) {
+  constexpr std::uint16_t kWindow = 64;  // docs/board-protocol.md
   Oracle o;
   bool have = false;
   std::uint16_t last = 0;
+  bool out_before = false;  // the frame before was out of the window
+  std::uint16_t out_seq = 0;
   std::size_t from = 1;  // the stream starts with a delimiter
   for (std::size_t at = 1; at < stream.size(); ++at) {
     if (stream[at] != 0) continue;
@@ -213,7 +221,11 @@ Oracle judge(const Bytes& stream, const std::vector<Sent>& sent) {
     if (!c_ok && match != nullptr) ++o.c_good_dropped;
     if (match == nullptr) continue;
     const auto ahead = static_cast<std::uint16_t>(match->seq - last);
-    if (match->hello || !have || (ahead >= 1 && ahead < 0x8000)) {
+    const bool in_window = ahead >= 1 && ahead <= kWindow;
+    const bool resync = out_before && match->seq == static_cast<std::uint16_t>(out_seq + 1);
+    out_before = have && !match->hello && ahead != 0 && !in_window && !resync;
+    out_seq = match->seq;
+    if (match->hello || !have || in_window || (ahead != 0 && resync)) {
       have = true;
       last = match->seq;
       o.allowed.push_back(match->bytes);

@@ -198,6 +198,87 @@ TEST(FrameDecoder, DuplicatedReorderedAndLostFramesAreCounted) {
   EXPECT_EQ(w.stats().dropped() + w.stats().lost, 0u);
 }
 
+// A frame whose sequence number is wrong but whose CRC still matches (CRC-16 lets about 1 in
+// 2^16 corrupted frames through) must not cut a healthy line: far ahead of the last accepted
+// one it is not acted on, and the intact frames after it are (docs/board-protocol.md, "What a
+// receiver drops"). Before the forward window every one of them was dropped as reordered.
+TEST(FrameDecoder, AFarAheadFrameWithAValidCrcCostsOnlyItself) {
+  for (const std::uint16_t jump : {65u, 1000u, 30000u, 32767u, 40000u, 65535u}) {
+    FrameDecoder d;
+    Bytes s;
+    std::vector<std::uint16_t> intact;
+    for (std::uint16_t seq = 1; seq <= 5; ++seq) intact.push_back(seq);
+    const Bytes bad = sample_frame(static_cast<std::uint16_t>(5 + jump));
+    for (std::uint16_t seq = 6; seq <= 40; ++seq) intact.push_back(seq);
+    for (const std::uint16_t seq : intact) {
+      const Bytes f = sample_frame(seq);
+      s.insert(s.end(), f.begin(), f.end());
+      if (seq == 5) s.insert(s.end(), bad.begin(), bad.end());
+    }
+    std::vector<std::uint16_t> seqs;
+    for (const auto& f : decode(d, s)) seqs.push_back(f.seq);
+    EXPECT_EQ(seqs, intact) << "a frame " << jump << " ahead";
+    EXPECT_EQ(d.stats().lost, 0u) << "a frame " << jump << " ahead";
+    EXPECT_EQ(d.stats().out_of_window + d.stats().reordered, 1u) << "a frame " << jump << " ahead";
+    EXPECT_EQ(d.stats().resyncs, 0u) << "a frame " << jump << " ahead";
+  }
+}
+
+// Sequence numbers fed to a fresh decoder as SAMPLEs: the ones it accepts.
+std::vector<std::uint16_t> accepted_seqs(FrameDecoder& d, const std::vector<std::uint16_t>& in) {
+  Bytes s;
+  for (const std::uint16_t seq : in) {
+    const Bytes f = sample_frame(seq);
+    s.insert(s.end(), f.begin(), f.end());
+  }
+  std::vector<std::uint16_t> seqs;
+  std::vector<Frame> out(in.size() + 1);
+  out.resize(d.feed(s.data(), s.size(), out.data(), out.size()));
+  for (const auto& f : out) seqs.push_back(f.seq);
+  return seqs;
+}
+
+TEST(FrameDecoder, GapsUpToTheWindowAreLostFramesBeyondItAResync) {
+  FrameDecoder d;
+  EXPECT_EQ(accepted_seqs(d, {10, 10 + PAMCTL_WIRE_SEQ_WINDOW}),
+            (std::vector<std::uint16_t>{10, 10 + PAMCTL_WIRE_SEQ_WINDOW}));
+  EXPECT_EQ(d.stats().lost, PAMCTL_WIRE_SEQ_WINDOW - 1u);
+  EXPECT_EQ(d.stats().dropped(), 0u);
+  // A cable pulled for 1000 frames: the first frame after it is not acted on, the second is.
+  FrameDecoder o;
+  std::vector<std::uint16_t> sent, expected;
+  for (unsigned k = 0; k < 10; ++k) sent.push_back(static_cast<std::uint16_t>(65000 + k));
+  for (unsigned k = 0; k < 10; ++k)  // wraps at 2^16 on the way
+    sent.push_back(static_cast<std::uint16_t>(65010 + 1000 + k));
+  expected = sent;
+  expected.erase(expected.begin() + 10);
+  EXPECT_EQ(accepted_seqs(o, sent), expected);
+  EXPECT_EQ(o.stats().out_of_window, 1u);
+  EXPECT_EQ(o.stats().resyncs, 1u);
+  EXPECT_EQ(o.stats().lost, 1000u) << "the frames that never arrived, not the one dropped";
+  EXPECT_EQ(o.stats().dropped(), 1u);
+}
+
+TEST(FrameDecoder, ASenderThatRestartsItsCountWithoutAHelloIsFollowedAfterOneFrame) {
+  FrameDecoder d;
+  EXPECT_EQ(accepted_seqs(d, {5000, 5001, 5002, 0, 1, 2, 3}),
+            (std::vector<std::uint16_t>{5000, 5001, 5002, 1, 2, 3}));
+  EXPECT_EQ(d.stats().reordered, 1u);
+  EXPECT_EQ(d.stats().resyncs, 1u);
+  EXPECT_EQ(d.stats().lost, 0u) << "going back, how many were lost is unknown";
+}
+
+// A corrupted frame whose CRC still matches and whose sequence number lands inside the window
+// is acted on (CRC-16's limit, docs/board-protocol.md "Measured"); the intact frames are then
+// behind it, and the receiver follows them again after one.
+TEST(FrameDecoder, ACorruptedFrameInsideTheWindowCostsAtMostOneIntactFrame) {
+  FrameDecoder d;
+  EXPECT_EQ(accepted_seqs(d, {1, 2, 3, 3 + 40, 4, 5, 6, 7}),
+            (std::vector<std::uint16_t>{1, 2, 3, 43, 5, 6, 7}));
+  EXPECT_EQ(d.stats().reordered, 1u);
+  EXPECT_EQ(d.stats().resyncs, 1u);
+}
+
 TEST(FrameDecoder, AHelloRestartsTheSequenceAfterABoardReset) {
   FrameDecoder d;
   Bytes s;

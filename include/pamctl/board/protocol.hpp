@@ -73,17 +73,26 @@ struct LinkStats {
   std::uint64_t bad_length = 0;   ///< a payload length its type does not have
   std::uint64_t duplicates = 0;   ///< the sequence number of the last accepted frame again
   std::uint64_t reordered = 0;    ///< a sequence number behind the last accepted one
-  std::uint64_t lost = 0;         ///< sequence numbers skipped (frames that never arrived)
+  /// More than PAMCTL_WIRE_SEQ_WINDOW ahead of the last accepted one (not acted on; the frame
+  /// after it decides whether the sender's count moved on: `resyncs`).
+  std::uint64_t out_of_window = 0;
+  /// Frames accepted because they continued an out-of-window or behind frame (a sender that
+  /// restarted its count, an outage longer than the window); counted in `frames` too.
+  std::uint64_t resyncs = 0;
+  std::uint64_t lost = 0;  ///< sequence numbers skipped (frames that never arrived)
   /// Frames dropped for any reason.
   std::uint64_t dropped() const noexcept {
     return bad_cobs + too_short + too_long + bad_crc + bad_version + bad_type + bad_length +
-           duplicates + reordered;
+           duplicates + reordered + out_of_window;
   }
 };
 
 /// Finds and checks frames in a byte stream. Feed it whatever the line gives (any split of
 /// the bytes); it hands out each valid frame once, in order, and drops the rest (LinkStats).
-/// A Hello restarts the sequence check (the board was reset and counts from 0 again).
+/// Sequence numbers are checked by pamctl_wire_seq_check() (wire.h, as on the board): a frame
+/// 1 ... PAMCTL_WIRE_SEQ_WINDOW ahead is accepted, one further ahead or behind only when the
+/// next frame continues it. A Hello restarts the sequence check (the board was reset and
+/// counts from 0 again).
 class FrameDecoder {
  public:
   /// Decodes `n` bytes; writes up to `max_frames` accepted frames to `out` and returns how many.
@@ -108,8 +117,7 @@ class FrameDecoder {
   std::size_t len_ = 0;
   bool synced_ = false;    // a delimiter was seen: bytes now belong to frames
   bool too_long_ = false;  // the frame being collected overflowed the buffer
-  bool have_seq_ = false;
-  std::uint16_t last_seq_ = 0;
+  pamctl_wire_seq seq_{};
   LinkStats stats_;
   std::uint64_t overflow_ = 0;
 };

@@ -198,4 +198,66 @@ static inline int pamctl_wire_unpack(const uint8_t* cobs, size_t n, uint8_t* pac
   return PAMCTL_WIRE_OK;
 }
 
+/* ---- a sender's sequence numbers (docs/board-protocol.md, "What a receiver drops") ------
+ * A receiver acts on a frame 1 ... PAMCTL_WIRE_SEQ_WINDOW ahead of the last one it accepted
+ * (modulo 2^16), counting the skipped numbers as lost. A frame further ahead, or behind, is
+ * not acted on but remembered as a candidate; when the next frame that passes the checks is
+ * the candidate + 1, the receiver follows it (a resync: the sender restarted its count, or the
+ * line was out for more than the window). So a frame whose sequence number was corrupted (and
+ * whose CRC still matched) costs at most one intact frame, never a lockout, and a real outage
+ * of any length costs one frame more than it lost. A HELLO, and on the board a CONFIG,
+ * restarts the check (pamctl_wire_seq_restart). */
+#define PAMCTL_WIRE_SEQ_WINDOW 64u
+
+/* The receiver's state: 6 bytes, zero-initialised = nothing accepted yet. */
+struct pamctl_wire_seq {
+  uint16_t last;          /* the last accepted sequence number */
+  uint16_t candidate;     /* the out-of-window frame before, when have_candidate */
+  uint8_t have_last;      /* something was accepted */
+  uint8_t have_candidate; /* the frame before this one was out of the window */
+};
+
+/* Verdicts of pamctl_wire_seq_check(): act on the frame only for NEXT and RESYNC. */
+#define PAMCTL_WIRE_SEQ_NEXT 0      /* 1 ... WINDOW ahead (or the first frame): accepted */
+#define PAMCTL_WIRE_SEQ_RESYNC 1    /* continues the out-of-window frame before it: accepted */
+#define PAMCTL_WIRE_SEQ_DUPLICATE 2 /* the last accepted number again: dropped */
+#define PAMCTL_WIRE_SEQ_BEHIND 3    /* behind the last accepted one: dropped, a candidate */
+#define PAMCTL_WIRE_SEQ_AHEAD 4     /* more than WINDOW ahead: dropped, a candidate */
+
+/* Starts the check again at `seq`, which is accepted (a HELLO; a CONFIG on the board). */
+static inline void pamctl_wire_seq_restart(struct pamctl_wire_seq* s, uint16_t seq) {
+  s->last = seq;
+  s->have_last = 1u;
+  s->have_candidate = 0u;
+}
+
+/* Checks `seq` of a frame that passed pamctl_wire_unpack(); returns a PAMCTL_WIRE_SEQ_*
+ * verdict and sets *lost to the sequence numbers that never arrived (0 unless accepted; 0 for
+ * a resync backwards, where the number is unknown). */
+static inline int pamctl_wire_seq_check(struct pamctl_wire_seq* s, uint16_t seq, uint16_t* lost) {
+  const uint16_t ahead = (uint16_t)(seq - s->last);
+  const uint8_t continues = s->have_candidate && seq == (uint16_t)(s->candidate + 1u);
+  *lost = 0u;
+  s->have_candidate = 0u;
+  if (!s->have_last) {
+    pamctl_wire_seq_restart(s, seq);
+    return PAMCTL_WIRE_SEQ_NEXT;
+  }
+  if (ahead == 0u) return PAMCTL_WIRE_SEQ_DUPLICATE;
+  if (ahead <= PAMCTL_WIRE_SEQ_WINDOW) {
+    *lost = (uint16_t)(ahead - 1u);
+    s->last = seq;
+    return PAMCTL_WIRE_SEQ_NEXT;
+  }
+  if (continues) {
+    /* The candidate arrived (counted as dropped), the numbers between it and `last` did not. */
+    if (ahead < 0x8000u) *lost = (uint16_t)(ahead - 2u);
+    s->last = seq;
+    return PAMCTL_WIRE_SEQ_RESYNC;
+  }
+  s->candidate = seq;
+  s->have_candidate = 1u;
+  return ahead < 0x8000u ? PAMCTL_WIRE_SEQ_AHEAD : PAMCTL_WIRE_SEQ_BEHIND;
+}
+
 #endif /* PAMCTL_BOARD_WIRE_H */

@@ -13,7 +13,8 @@
  * divisor of 1000 Hz); the last valid SETPOINT drives the PWM; no valid SETPOINT for the
  * watchdog time vents (PWM 0) and sets the VENTED flag: the last line of safety is here. A
  * CONFIG sets rate and watchdog, restarts the check of the PC's sequence numbers and is
- * answered by a HELLO. Bad frames are dropped and flagged (RX_ERRORS in the next sample). */
+ * answered by a HELLO; a setpoint far out of sequence is acted on only when the next one
+ * continues it (wire.h, pamctl_wire_seq_check). Bad frames are dropped and flagged (RX_ERRORS in the next sample). */
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <stdint.h>
@@ -141,8 +142,7 @@ static uint16_t g_period_ms = DEFAULT_PERIOD_MS;
 static uint16_t g_watchdog_ms = DEFAULT_WATCHDOG_MS;
 static uint8_t g_vented = 1;    /* no valid setpoint yet */
 static uint8_t g_rx_errors;     /* a bad frame since the last sample */
-static uint8_t g_have_pc_seq;
-static uint16_t g_pc_seq;
+static struct pamctl_wire_seq g_pc_seq; /* the PC's sequence numbers (wire.h's rule) */
 static uint32_t g_last_setpoint_ms;
 
 static void send(uint8_t type, const uint8_t* payload, uint8_t n) {
@@ -176,12 +176,13 @@ static void send_sample(uint32_t t_ms, uint8_t flags) {
   send(PAMCTL_WIRE_SAMPLE, p, sizeof p);
 }
 
-/* The PC's sequence: a frame that repeats or goes behind the last accepted one is dropped. */
+/* The PC's sequence (wire.h, as the PC checks the board's): a setpoint 1 ... 64 ahead of the
+ * last accepted one is fresh; one that repeats, goes behind or jumps further ahead is not,
+ * until the next one continues it (a PC that restarted without a CONFIG: one setpoint lost). */
 static int fresh_pc_seq(uint16_t seq) {
-  if (g_have_pc_seq && (uint16_t)(seq - g_pc_seq) - 1u >= 0x7FFFu) return 0;
-  g_have_pc_seq = 1;
-  g_pc_seq = seq;
-  return 1;
+  uint16_t lost;
+  const int verdict = pamctl_wire_seq_check(&g_pc_seq, seq, &lost);
+  return verdict == PAMCTL_WIRE_SEQ_NEXT || verdict == PAMCTL_WIRE_SEQ_RESYNC;
 }
 
 static void handle_frame(const uint8_t* cobs, uint8_t n) {
@@ -201,8 +202,7 @@ static void handle_frame(const uint8_t* cobs, uint8_t n) {
       if (g_period_ms == 0) g_period_ms = 1;
     }
     if (watchdog >= 1u) g_watchdog_ms = watchdog;
-    g_have_pc_seq = 0; /* a (re)started PC counts from its first frame */
-    (void)fresh_pc_seq(seq);
+    pamctl_wire_seq_restart(&g_pc_seq, seq); /* a (re)started PC counts from its CONFIG */
     send_hello();
     return;
   }

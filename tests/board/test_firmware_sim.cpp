@@ -141,6 +141,38 @@ TEST_F(FirmwareSim, BadRepeatedAndOutOfRangeSetpointsAreNeverActedOn) {
   EXPECT_EQ(sim.pwm_counts(), 400);
 }
 
+// The PC's sequence numbers on the board (docs/board-protocol.md, "What a receiver drops"): a
+// setpoint far ahead (a corrupted sequence number whose CRC still matched) is not acted on and
+// the setpoints that follow it in sequence are; a PC that restarts without a CONFIG (a fresh
+// count) loses one setpoint, then drives the board again.
+TEST_F(FirmwareSim, AFarAheadSetpointIsNotActedOnAndAFreshCountResyncsAfterOne) {
+  (void)run(0.05);
+  setpoint(300);
+  (void)run(0.02);
+  ASSERT_EQ(sim.pwm_counts(), 300);
+  std::uint8_t f[board::kMaxFrameBytes];
+  sim.send(f, board::encode_setpoint(static_cast<std::uint16_t>(pc_seq + 20000), 900, f));
+  (void)run(0.02);
+  EXPECT_EQ(sim.pwm_counts(), 300) << "a setpoint 20000 ahead was acted on";
+  for (const std::uint16_t counts : {310, 320, 330}) {
+    setpoint(counts);
+    (void)run(0.02);
+    EXPECT_EQ(sim.pwm_counts(), counts) << "an in-sequence setpoint after it was dropped";
+  }
+  // The PC restarts and counts from 0 without a CONFIG: the first setpoint is behind, the
+  // second continues it.
+  pc_seq = 0;
+  setpoint(500);
+  (void)run(0.02);
+  EXPECT_EQ(sim.pwm_counts(), 330);
+  setpoint(510);
+  (void)run(0.02);
+  EXPECT_EQ(sim.pwm_counts(), 510) << "not resynchronised after one setpoint";
+  setpoint(520);
+  (void)run(0.02);
+  EXPECT_EQ(sim.pwm_counts(), 520);
+}
+
 TEST_F(FirmwareSim, ConfigSetsTheRateAndWatchdogAndIsAnsweredWithHello) {
   (void)run(0.05);
   config(1000, 50);

@@ -11,8 +11,12 @@
 #     in-process loop, which TSan's slowdown (5-15x, on a loaded machine) breaks by timing
 #     alone: they are left out here and run in the default and ASan builds,
 #   - RemotePlant (a rig node in its own thread behind the plant `track --rig dds:` drives),
-#   - `pamctl node list` / `node echo` against node processes (NodeInspect.*), and the nodes
-#     talking to a Cyclone DDS program (CycloneInterop.*, where Cyclone DDS is installed).
+#   - `pamctl node echo` against node processes (NodeInspect.*). NodeInspect.List* is left out:
+#     under TSan's slowdown `node list --listen-s 2` ends before discovery has found the nodes
+#     (3 of 3 runs found none; no report). CycloneInterop.* is left out too: its Cyclone DDS
+#     peer, built with -fsanitize=thread against Debian's uninstrumented libddsc, reports
+#     libddsc's reuse of its own receive buffers (recvmsg vs memcpy, both inside libddsc) as a
+#     race and exits 66; the pamctl nodes of those tests are the ones NodesOverFastDds runs.
 # The rest of the suite is single-threaded (the in-process ClosedLoop and the MPC included: no
 # threads, the MPC deadline is a wall-clock check inside Ipopt's callback) and runs under
 # ASan+UBSan (scripts/test.sh asan). Keeping to these tests keeps the TSan stage of .ci/run
@@ -24,10 +28,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 targets=(pamctl_tool transport_peer test_nn test_transport_core test_nodes test_transport_fastdds
-         test_nodes_fastdds test_node_faults test_signals test_remote_plant test_node_inspect
-         test_cyclone_interop)
-tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.|ControlNodeFaults\.|Signals\.Nodes|RemotePlant\.|NodeInspect\.|CycloneInterop\.)'
-skip='TrackingMatchesTheInProcessClosedLoop'
+         test_nodes_fastdds test_node_faults test_signals test_remote_plant test_node_inspect)
+tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.|ControlNodeFaults\.|Signals\.Nodes|RemotePlant\.|NodeInspect\.)'
+skip='TrackingMatchesTheInProcessClosedLoop|NodeInspect\.List'
 
 mkdir -p build && cmake --preset tsan >build/tsan.configure.log 2>&1 || { cat build/tsan.configure.log; exit 1; }
 # Targets that this configuration lacks (no Fast DDS) are skipped, not an error.

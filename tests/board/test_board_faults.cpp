@@ -59,7 +59,15 @@ TEST(BoardFaults, ACrcStormIsReportedAndEndsWithIt) {
   board::BoardPlant plant(board.device(), board::RigConfig{});
   EXPECT_TRUE(step_until(plant, true).ok);
   board.set_corruption(3);  // a bit of every third byte: nearly every frame fails its CRC
-  const PlantHealth h = step_until(plant, false);
+  // The first corrupted steps can end without a sample before 8 bad frames have come (the
+  // storm's threshold): silence is reported first, then the storm, within 2 s.
+  PlantHealth h = step_until(plant, false);
+  for (int k = 0; k < 200 && !h.ok && std::string(h.reason).find("CRC storm") == std::string::npos;
+       ++k) {
+    EXPECT_STREQ(h.reason, "no sample from the board (silent or unplugged)");
+    (void)plant.step(50.0, 0.01);
+    h = plant.health();
+  }
   EXPECT_FALSE(h.ok);
   EXPECT_NE(std::string(h.reason).find("CRC storm"), std::string::npos) << h.reason;
   EXPECT_GE(plant.status().link.bad_crc + plant.status().link.bad_cobs, 8u);

@@ -153,7 +153,11 @@ TEST(RemotePlant, ClosesTheSameLoopAsTheSimulator) {
   auto bus = pt::InProcessBus::create();
   RigThread rig(bus, 6, 1.7);
   pt::InProcessTransport side(bus, options());
-  pt::RemotePlant remote(side);
+  // Every step waits for its sample: on a loaded machine (or under TSan) a sample can come
+  // more than the default 3 periods late, which is a timeout tick, not a different loop.
+  pt::RemotePlantSettings settings;
+  settings.sample_timeout_periods = 25.0;
+  pt::RemotePlant remote(side, settings);
   const pamctl::LoopSummary there = run(remote);
   EXPECT_EQ(remote.stats().timeouts, 0u);
   ASSERT_TRUE(std::isfinite(there.tracking_rmse_mm));

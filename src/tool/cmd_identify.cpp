@@ -11,6 +11,7 @@
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/rig_log.hpp>
 
+#include "field_options.hpp"
 #include "tool.hpp"
 
 namespace pamctl::tool {
@@ -19,17 +20,9 @@ namespace {
 struct IdentifyArgs {
   std::string data;
   std::string out;
-  int basis = 9;
-  double max_dead_time_s = 1.0;
-  bool no_creep = false;
-  bool symmetric_lag = false;
-  bool no_rate_limit = false;
-  bool no_hysteresis = false;
-  double lag_blend_kpa = 2.0;
-  double prediction_horizon_s = 4.0;
-  double hold_band_kpa = 2.0;
-  double max_gap_s = IdentifySettings{}.max_gap_s;
   std::string regulator_from;
+  IdentifySettings settings;  // the options write into it (field_options.hpp)
+  FieldOptions opts;
 };
 
 // The controllers command 0-300 kPa (SafetySettings) and track runs at 0-3 N: a model fitted on
@@ -59,25 +52,9 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
   // is not a number is still refused by the reader, naming line and column. command_kpa is
   // needed to fit the regulator; identify_plant says so if it is missing.
   ro.required = {};
-  IdentifySettings s;
-  s.basis_size = a.basis;
-  s.max_dead_time_s = a.max_dead_time_s;
-  s.fit_creep = !a.no_creep;
-  s.fit_asymmetric_lag = !a.symmetric_lag;
-  s.lag_blend_kpa = a.lag_blend_kpa;
-  s.fit_rate_limit = !a.no_rate_limit;
-  s.fit_hysteresis = !a.no_hysteresis;
-  s.prediction_horizon_s = a.prediction_horizon_s;
-  s.hold_band_kpa = a.hold_band_kpa;
-  s.max_gap_s = a.max_gap_s;
+  IdentifySettings s = a.settings;
   // Every option before any file is read (the regulator file is validated with it below).
-  validate_options([&s] { s.validate(); },
-                   {{"IdentifySettings.basis_size", "--basis"},
-                    {"IdentifySettings.max_dead_time_s", "--max-dead-time-s"},
-                    {"IdentifySettings.lag_blend_kpa", "--lag-blend-kpa"},
-                    {"IdentifySettings.prediction_horizon_s", "--prediction-horizon-s"},
-                    {"IdentifySettings.hold_band_kpa", "--hold-band-kpa"},
-                    {"IdentifySettings.max_gap_s", "--max-gap-s"}});
+  a.opts.validate(s);
   check_input_file("--data", a.data);
   const bool regulator_given = cmd.count("--regulator-from") > 0;
   if (regulator_given)  // a given "" is refused, not taken for none
@@ -103,7 +80,7 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
                  "runs split there (gaps over --max-gap-s %g s)\n",
                  a.data.c_str(), m.fit_rows_interpolated + m.fit_rows_skipped,
                  m.fit_first_missing_row + 1, m.fit_first_missing_column.c_str(),
-                 m.fit_rows_interpolated, m.fit_rows_skipped, a.max_gap_s);
+                 m.fit_rows_interpolated, m.fit_rows_skipped, s.max_gap_s);
   std::fprintf(summary, "  regulator   dead time %.3f s, fill lag %.3f s, exhaust lag %.3f s ",
                m.dead_time_s, m.pressure_lag_s, m.exhaust_lag_s);
   if (std::isfinite(m.fit_pressure_rmse_kpa))
@@ -125,7 +102,7 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
                m.static_length_mm(0.0, 0.0), m.static_length_mm(300.0, m.load_ref_n), m.load_ref_n);
   if (m.hysteresis_play_mm.empty()) {
     std::fprintf(summary, "  hysteresis  none (%s)\n",
-                 a.no_hysteresis ? "--no-hysteresis" : "no clear gain");
+                 !s.fit_hysteresis ? "--no-hysteresis" : "no clear gain");
   } else {
     double offset = 0.0;  // the term's largest size, both branches apart, at high pressure
     for (std::size_t i = 0; i < m.hysteresis_play_mm.size(); ++i)
@@ -151,35 +128,28 @@ void setup_identify(CLI::App& app) {
                   "Plant file to write (docs/plant-format.md; '-': standard output, the summary "
                   "then goes to stderr)")
       ->required();
-  cmd->add_option("--basis", a->basis, "Number of logistic basis functions of the static map")
-      ->capture_default_str();
-  cmd->add_option("--max-dead-time-s", a->max_dead_time_s, "Dead-time search range [s]")
-      ->capture_default_str();
-  cmd->add_flag("--no-creep", a->no_creep, "Fit first-order length dynamics only (no creep term)");
-  cmd->add_flag("--symmetric-lag", a->symmetric_lag,
-                "Fit one regulator lag for filling and exhausting");
-  cmd->add_flag("--no-rate-limit", a->no_rate_limit, "Fit no slew-rate limit of the regulator");
-  cmd->add_flag("--no-hysteresis", a->no_hysteresis,
-                "Fit no hysteresis term (the MPC's disturbance estimate then absorbs it)");
-  cmd->add_option("--prediction-horizon-s", a->prediction_horizon_s,
-                  "Choose the length dynamics by the error of the change predicted over this "
-                  "horizon [s] (0: by the free-run error)")
-      ->capture_default_str();
-  cmd->add_option("--hold-band-kpa", a->hold_band_kpa,
-                  "With --prediction-horizon-s: only windows with the pressure held within this "
-                  "band [kPa] (0: all)")
-      ->capture_default_str();
-  cmd->add_option("--max-gap-s", a->max_gap_s,
-                  "Rows with an empty needed value are interpolated when the good rows around "
-                  "them are at most this far apart [s]; a longer gap splits its run (0: always)")
-      ->capture_default_str();
+  using S = IdentifySettings;
+  S& s = a->settings;
+  a->opts.add(cmd, "--basis", s, &S::basis_size, "of the static map");
+  a->opts.add(cmd, "--max-dead-time-s", s, &S::max_dead_time_s);
+  a->opts.add_flag(cmd, "--no-creep", s, &S::fit_creep, false,
+                   "Fit first-order length dynamics only (no creep term)");
+  a->opts.add_flag(cmd, "--symmetric-lag", s, &S::fit_asymmetric_lag, false,
+                   "Fit one regulator lag for filling and exhausting");
+  a->opts.add_flag(cmd, "--no-rate-limit", s, &S::fit_rate_limit, false,
+                   "Fit no slew-rate limit of the regulator");
+  a->opts.add_flag(cmd, "--no-hysteresis", s, &S::fit_hysteresis, false,
+                   "Fit no hysteresis term (the MPC's disturbance estimate then absorbs it)");
+  a->opts.add(cmd, "--prediction-horizon-s", s, &S::prediction_horizon_s);
+  a->opts.add(cmd, "--hold-band-kpa", s, &S::hold_band_kpa, "with --prediction-horizon-s");
+  a->opts.add(cmd, "--max-gap-s", s, &S::max_gap_s,
+              "a longer gap splits its run (0: always split)");
   cmd->add_option("--regulator-from", a->regulator_from,
                   "Take the regulator (dead time, lags, slew-rate limit) from this plant file "
                   "instead of fitting it; the log then needs no command_kpa (e.g. a hand-turned "
                   "regulator)");
-  cmd->add_option("--lag-blend-kpa", a->lag_blend_kpa,
-                  "Width of the smooth switch between the fill and exhaust lags [kPa]")
-      ->capture_default_str();
+  a->opts.add(cmd, "--lag-blend-kpa", s, &S::lag_blend_kpa,
+              "the width of the smooth switch between the fill and exhaust lags");
   cmd->callback([a, cmd] { run_identify(*a, *cmd); });
 }
 

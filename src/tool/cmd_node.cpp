@@ -8,6 +8,10 @@
 #include <utility>
 #include <vector>
 
+#include <pamctl/controllers/mpc.hpp>
+#include <pamctl/transport/nodes.hpp>
+
+#include "field_options.hpp"
 #include "node_options.hpp"
 #include "tool.hpp"
 
@@ -131,14 +135,14 @@ void setup_node(CLI::App& app) {
                   "(docs/board-protocol.md; default: the reference wiring)");
 
   static CommonOptions ctl_common;
-  static std::string estimator_spec, controller_spec, reference_spec, log_path, plant_path;
-  static double reference_mm = std::nan("");
+  static std::string estimator_spec, controller_spec, reference_spec, plant_path;
   static double command_kpa = 0.0;
-  static double preroll_s = 0.0;
-  static int horizon = 20;
   static double mpc_dt_s = std::nan("");
-  static double deadline_ms = std::nan("");
   static std::uint64_t reference_seed = 1;
+  // The settings the options write into (field_options.hpp).
+  static MpcSettings ctl_mpc = MpcSettings::simulated_rig();
+  static transport::ControlNodeSettings ctl_settings;
+  static FieldOptions ctl_opts;
   auto* control =
       node->add_subcommand("control",
                            "estimator and controller on the rig's topics: SensorSample in, "
@@ -149,34 +153,32 @@ void setup_node(CLI::App& app) {
       ->add_option("--controller", controller_spec,
                    "pid, mpc, or constant (open loop at --command-kpa)")
       ->required();
-  control->add_option("--horizon", horizon, "MPC horizon [grid steps]")->capture_default_str();
+  ctl_opts.add(control, "--horizon", ctl_mpc, &MpcSettings::horizon, "MPC only");
   control->add_option("--mpc-dt-s", mpc_dt_s,
                       "MPC prediction grid step [s], a whole multiple of the period; a faster "
                       "node holds each solved move over the step (default: the multiple "
                       "nearest 0.1 s)");
-  control->add_option("--deadline-ms", deadline_ms,
-                      "MPC wall-clock budget per solve [ms] (default: the preset's, at most "
-                      "half the period)");
+  ctl_opts.add(control, "--deadline-ms", ctl_mpc, &MpcSettings::deadline_ms,
+               "MPC only; not given: the preset's, at most half the period");
   control->add_option("--reference", reference_spec,
                       "step, triangle, sine, random, smooth-random or FILE.csv "
                       "(time_s,reference_mm); without it and --reference-mm the reference "
                       "topic is followed");
-  control->add_option("--reference-mm", reference_mm, "constant reference [mm]");
+  ctl_opts.add(control, "--reference-mm", ctl_settings,
+               &transport::ControlNodeSettings::initial_reference_mm, "a constant reference");
   control->add_option("--reference-seed", reference_seed, "seed of the random references")
       ->capture_default_str()
       ->check(whole_number());
-  control
-      ->add_option("--preroll-s", preroll_s,
-                   "with --reference: hold its starting value this long first [s]")
-      ->capture_default_str();
+  ctl_opts.add(control, "--preroll-s", ctl_settings, &transport::ControlNodeSettings::preroll_s,
+               "with --reference");
   control->add_option("--plant", plant_path,
                       "PLANT.json from `pamctl identify` for the PID's feedforward and gain "
                       "schedule (default: the simulated rig's)");
   control->add_option("--command-kpa", command_kpa, "pressure of --controller constant [kPa]");
-  control->add_option("--log", log_path,
-                      "CSV log of every sample: it grows in LOG.partial.csv (flushed every 0.2 s) "
-                      "and takes its name when the node stops, so an earlier LOG survives a "
-                      "killed node; '-': standard output (state lines then go to stderr)");
+  ctl_opts.add(control, "--log", ctl_settings, &transport::ControlNodeSettings::log_path,
+               "it grows in LOG.partial.csv (flushed every 0.2 s) and takes its name when the "
+               "node stops, so an earlier LOG survives a killed node; '-': standard output "
+               "(state lines then go to stderr)");
 
 #ifndef PAMCTL_HAVE_FASTDDS
   auto unavailable = [] {
@@ -221,18 +223,15 @@ void setup_node(CLI::App& app) {
         if (control->count(option) > 0)
           throw UsageError(std::string(option) + ": only used by --controller mpc (given " +
                            controller_spec + ")");
-    MpcSettings ms = MpcSettings::simulated_rig();
+    MpcSettings ms = ctl_mpc;
     if (controller_spec == "mpc") {
-      ms.horizon = horizon;
       if (control->count("--mpc-dt-s") > 0 && std::isnan(mpc_dt_s))
         throw UsageError("--mpc-dt-s: expected a whole multiple of the period, found nan");
       ms.dt_s = mpc_grid_step_s("--mpc-dt-s", ctl_common.rate_hz, mpc_dt_s);
       // a solve must leave the node time to publish within the period
-      ms.deadline_ms = control->count("--deadline-ms") > 0
-                           ? deadline_ms
-                           : std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
-      validate_options([&ms] { ms.validate(); }, {{"MpcSettings.horizon", "--horizon"},
-                                                  {"MpcSettings.deadline_ms", "--deadline-ms"}});
+      if (control->count("--deadline-ms") == 0)
+        ms.deadline_ms = std::min(ms.deadline_ms, 500.0 / ctl_common.rate_hz);
+      ctl_opts.validate(ms);
     }
     if (control->count("--reference") > 0 && control->count("--reference-mm") > 0)
       throw UsageError("--reference and --reference-mm exclude each other");
@@ -240,16 +239,12 @@ void setup_node(CLI::App& app) {
       throw UsageError("--preroll-s: only used with --reference");
     if (control->count("--reference-mm") > 0) {
       const ReferenceSettings range;
-      check_option_range("--reference-mm", reference_mm, range.min_mm, range.max_mm,
-                         "mm (the lengths the loop can reach)");
+      check_option_range("--reference-mm", ctl_settings.initial_reference_mm, range.min_mm,
+                         range.max_mm, "mm (the lengths the loop can reach)");
     }
-    transport::ControlNodeSettings settings;
-    settings.initial_reference_mm = reference_mm;
-    settings.preroll_s = preroll_s;
-    settings.log_path = log_path;
-    validate_options([&settings] { settings.validate(); },
-                     {{"ControlNodeSettings.initial_reference_mm", "--reference-mm"},
-                      {"ControlNodeSettings.preroll_s", "--preroll-s"}});
+    transport::ControlNodeSettings settings = ctl_settings;
+    ctl_opts.validate(settings);
+    const std::string& log_path = settings.log_path;
     // a given "" is refused, not taken for "not given"
     if (control->count("--reference") > 0) check_reference_option("--reference", reference_spec);
     if (estimator_spec != "truth") check_input_file("--estimator", estimator_spec);

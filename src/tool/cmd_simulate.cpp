@@ -7,6 +7,7 @@
 #include <pamctl/rig_log.hpp>
 #include <pamctl/sim/protocols.hpp>
 
+#include "field_options.hpp"
 #include "tool.hpp"
 
 namespace pamctl::tool {
@@ -14,9 +15,9 @@ namespace {
 
 struct SimulateArgs {
   std::string protocol;
-  std::uint64_t seed = 1;
-  double rate_hz = 10.0;
   std::string out;
+  SimulateOptions options;  // the options write into it (field_options.hpp)
+  FieldOptions opts;
 };
 
 void run_simulate(const SimulateArgs& args) {
@@ -24,10 +25,8 @@ void run_simulate(const SimulateArgs& args) {
     refuse_name("--protocol", args.protocol, {"train", "test", "manual"});
   check_outputs({{"--out", args.out}}, {});  // before any work: a bad --out wastes none
   const ProtocolSet set = protocol_set_from_string(args.protocol);
-  SimulateOptions options;
-  options.seed = args.seed;
-  options.rate_hz = args.rate_hz;
-  validate_options([&options] { options.validate(); }, {{"SimulateOptions.rate_hz", "--rate-hz"}});
+  const SimulateOptions& options = args.options;
+  args.opts.validate(options);
   const std::size_t runs = protocol_runs(set).size();
   Progress progress("simulate " + args.protocol, runs);
   progress.update(0);
@@ -46,11 +45,9 @@ void setup_simulate(CLI::App& app) {
                   "Data set: train (3 patterns x 1.2/1.7/2.1/2.6 N), test (3 patterns x "
                   "1.4/1.9/2.4 N) or manual (hand-turned regulator, 2 min at 1.5 N)")
       ->required();
-  cmd->add_option("--seed", args->seed, "Seed of noise and random patterns (deterministic)")
-      ->capture_default_str()
+  args->opts.add(cmd, "--seed", args->options, &SimulateOptions::seed, "deterministic")
       ->check(whole_number());
-  cmd->add_option("--rate-hz", args->rate_hz, "Output sample rate [Hz], (0, 1000]")
-      ->capture_default_str();
+  args->opts.add(cmd, "--rate-hz", args->options, &SimulateOptions::rate_hz);
   cmd->add_option("--out", args->out, "Output rig-log CSV file ('-': standard output)")->required();
   cmd->callback([args] { run_simulate(*args); });
 }

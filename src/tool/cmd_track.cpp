@@ -32,6 +32,7 @@
 #include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/transport.hpp>
 
+#include "field_options.hpp"
 #include "node_options.hpp"
 #include "tool.hpp"
 
@@ -48,21 +49,18 @@ struct TrackArgs {
   std::string estimator;
   std::string reference;
   double load_n = 1.7;
-  double duration_s = 60.0;
-  double rate_hz = 10.0;
   std::uint64_t seed = 1;
   std::string plant;
   std::string format = "text";
   std::string out;
-  double deadline_ms = std::nan("");                                // not given: the preset's
-  double reference_rate = std::numeric_limits<double>::infinity();  // not given: no limit
-  int horizon = 20;
   double mpc_dt_s = std::nan("");  // not given: mpc_grid_step_s's default
-  bool no_range_check = false;
-  double frozen_after_s = SensorCheckSettings{}.frozen_after_s;
-  double frozen_resolution = SensorCheckSettings{}.frozen_resolution;
-  std::vector<std::string> frozen_inputs;  // empty: the default
   bool checks_given = false;
+  // The settings the options write into (field_options.hpp), from their defaults and presets.
+  ClosedLoopSettings loop;
+  SensorCheckSettings checks;
+  PidGains gains = PidGains::simulated_rig();
+  MpcSettings ms = MpcSettings::simulated_rig();
+  FieldOptions opts;
   std::string rig = "sim";  // sim or dds:NAME
   DdsOptions dds;
 };
@@ -83,7 +81,7 @@ std::unique_ptr<Plant> make_track_plant(const TrackArgs& a, const std::string& r
                                         std::unique_ptr<transport::Transport>& bus) {
   if (rig_name.empty()) return std::make_unique<RigSimulator>(SimulatorParams::paper(), a.seed);
 #ifdef PAMCTL_HAVE_FASTDDS
-  bus = transport::make_fastdds_transport(transport_options(a.dds, rig_name, a.rate_hz),
+  bus = transport::make_fastdds_transport(transport_options(a.dds, rig_name, a.loop.rate_hz),
                                           dds_options(a.dds, "track", rig_name));
   return std::make_unique<transport::RemotePlant>(*bus);
 #else
@@ -173,42 +171,24 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   const double load_n = rig_name.empty() ? a.load_n : kNotMeasured;
   if (rig_name.empty())
     check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
-  ClosedLoopSettings settings;
-  settings.rate_hz = a.rate_hz;
-  settings.duration_s = a.duration_s;
-  validate_options([&settings] { settings.validate(); },
-                   {{"ClosedLoopSettings.rate_hz", "--rate-hz"},
-                    {"ClosedLoopSettings.duration_s", "--duration-s"}});
-  SensorCheckSettings checks;
-  checks.check_range = !a.no_range_check;
-  checks.frozen_after_s = a.frozen_after_s;
-  checks.frozen_resolution = a.frozen_resolution;
-  if (!a.frozen_inputs.empty()) checks.frozen_inputs = a.frozen_inputs;
-  validate_options([&checks] { checks.validate(); },
-                   {{"SensorCheckSettings.frozen_after_s", "--frozen-after-s"},
-                    {"SensorCheckSettings.frozen_resolution", "--frozen-resolution"},
-                    {"SensorCheckSettings.frozen_inputs", "--frozen-inputs"}});
-  PidGains gains = PidGains::simulated_rig();
-  MpcSettings ms = MpcSettings::simulated_rig();
+  const ClosedLoopSettings& settings = a.loop;
+  a.opts.validate(settings);
+  const SensorCheckSettings& checks = a.checks;
+  a.opts.validate(checks);
+  PidGains gains = a.gains;
+  MpcSettings ms = a.ms;
   double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
   if (a.controller == "pid") {
     for (const char* option : {"--horizon", "--mpc-dt-s", "--deadline-ms"})
       if (cmd.count(option) > 0)
         throw UsageError(std::string(option) + ": only used by --controller mpc (given pid)");
-    gains.reference_rate_mm_per_s = a.reference_rate;
-    validate_options([&gains] { gains.validate(); },
-                     {{"PidGains.reference_rate_mm_per_s", "--reference-rate-mm-s"}});
+    gains.reference_rate_mm_per_s = ms.reference_rate_mm_per_s;  // one option sets both
+    a.opts.validate(gains);
   } else {
-    ms.horizon = a.horizon;
     if (cmd.count("--mpc-dt-s") > 0 && std::isnan(a.mpc_dt_s))
       throw UsageError("--mpc-dt-s: expected a whole multiple of the loop period, found nan");
-    ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", a.rate_hz, a.mpc_dt_s);
-    if (cmd.count("--deadline-ms") > 0) ms.deadline_ms = a.deadline_ms;
-    ms.reference_rate_mm_per_s = a.reference_rate;
-    validate_options([&ms] { ms.validate(); },
-                     {{"MpcSettings.horizon", "--horizon"},
-                      {"MpcSettings.deadline_ms", "--deadline-ms"},
-                      {"MpcSettings.reference_rate_mm_per_s", "--reference-rate-mm-s"}});
+    ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", settings.rate_hz, a.mpc_dt_s);
+    a.opts.validate(ms);
   }
   check_reference_option("--reference", a.reference);
   if (a.estimator != "truth") check_input_file("--estimator", a.estimator);
@@ -222,10 +202,9 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
   std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
   std::unique_ptr<Estimator> estimator = make_estimator(a.estimator);
   if (auto* model = dynamic_cast<ModelEstimator*>(estimator.get())) {
-    validate_options([&] { model->set_sensor_checks(checks); },
-                     {{"SensorCheckSettings.frozen_inputs", "--frozen-inputs"}});
+    a.opts.validate_with([&] { model->set_sensor_checks(checks); });
     // A faster loop is decimated to the model's rate; a slower one cannot be.
-    warn_slower_than_trained("track", a.estimator, *model, 1.0 / a.rate_hz, "the loop");
+    warn_slower_than_trained("track", a.estimator, *model, 1.0 / settings.rate_hz, "the loop");
   } else if (a.checks_given) {
     throw UsageError(
         "--no-range-check, --frozen-*: the sensor checks belong to a trained model; '" +
@@ -292,9 +271,9 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
     j["reference"] = std::string(reference->kind());
     j["rig"] = a.rig;
     j["load_n"] = json_number(load_n);  // null: a DDS rig's own load
-    j["rate_hz"] = a.rate_hz;
+    j["rate_hz"] = settings.rate_hz;
     if (std::isfinite(mpc_dt_s)) j["mpc_dt_s"] = mpc_dt_s;
-    j["duration_s"] = a.duration_s;
+    j["duration_s"] = settings.duration_s;
     j["seed"] = a.seed;
     const auto put = [](nlohmann::json& o, const char* name, auto v) {
       if constexpr (std::is_floating_point_v<decltype(v)>)
@@ -321,10 +300,10 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
     std::snprintf(where, sizeof where, "load %.2f N", a.load_n);
   else
     std::snprintf(where, sizeof where, "rig %s (its own load)", a.rig.c_str());
-  std::fprintf(summary_out,
-               "track: %s controller, %s estimator, %s reference, %s, %.0f s at %g Hz\n",
-               a.controller.c_str(), std::string(estimator->kind()).c_str(),
-               std::string(reference->kind()).c_str(), where, a.duration_s, a.rate_hz);
+  std::fprintf(
+      summary_out, "track: %s controller, %s estimator, %s reference, %s, %.0f s at %g Hz\n",
+      a.controller.c_str(), std::string(estimator->kind()).c_str(),
+      std::string(reference->kind()).c_str(), where, settings.duration_s, settings.rate_hz);
   // A value that is not a number is said in words (never "nan" in the text summary).
   const auto value = [](double v, const char* fmt, const char* words) {
     if (!std::isfinite(v)) return std::string(words);
@@ -343,7 +322,7 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
                value(s.solve_ms_median, "%.3f ms", "none").c_str(),
                value(s.solve_ms_p99, "%.3f ms", "none").c_str(),
                value(s.solve_ms_max, "%.3f ms", "none").c_str());
-  if (std::isfinite(mpc_dt_s) && mpc_dt_s * a.rate_hz > 1.5)
+  if (std::isfinite(mpc_dt_s) && mpc_dt_s * settings.rate_hz > 1.5)
     std::fprintf(summary_out, " (one solve per %g s grid step)", mpc_dt_s);
   std::fprintf(summary_out, "\n");
   if (s.fallback_ticks || s.safety_ticks)
@@ -360,7 +339,8 @@ void run_track(const TrackArgs& a, const CLI::App& cmd) {
         value(s.max_estimate_settling_s, "%.2f s", "not settled").c_str());
   }
   std::fprintf(summary_out, "  log              %s\n", log_path.c_str());
-  if (stopped) std::fprintf(summary_out, "  interrupted      after %.1f s\n", s.ticks / a.rate_hz);
+  if (stopped)
+    std::fprintf(summary_out, "  interrupted      after %.1f s\n", s.ticks / settings.rate_hz);
   finish();
 }
 
@@ -389,39 +369,33 @@ void setup_track(CLI::App& app) {
                   "by it at --rate-hz (the node's rate)")
       ->capture_default_str();
   add_dds_options(cmd, a->dds);
-  cmd->add_option("--duration-s", a->duration_s, "Run length [s]")->capture_default_str();
-  cmd->add_option("--rate-hz", a->rate_hz, "Loop rate [Hz], 0.1 ... 1000")->capture_default_str();
+  a->opts.add(cmd, "--duration-s", a->loop, &ClosedLoopSettings::duration_s);
+  a->opts.add(cmd, "--rate-hz", a->loop, &ClosedLoopSettings::rate_hz);
   cmd->add_option("--seed", a->seed, "Seed of the simulator noise and random references")
       ->capture_default_str()
       ->check(whole_number());
   cmd->add_option("--plant", a->plant,
                   "Prediction model (pamctl identify); default: the built-in model identified "
                   "on the simulator");
-  cmd->add_option("--horizon", a->horizon, "MPC horizon [grid steps]")->capture_default_str();
+  a->opts.add(cmd, "--horizon", a->ms, &MpcSettings::horizon, "MPC only");
   cmd->add_option("--mpc-dt-s", a->mpc_dt_s,
                   "MPC prediction grid step [s], a whole multiple of the loop period; a faster "
                   "loop holds each solved move over the step (default: the multiple nearest "
                   "0.1 s)");
-  cmd->add_option("--deadline-ms", a->deadline_ms,
-                  "MPC wall-clock deadline per solve [ms] (default: the preset's)");
-  cmd->add_option("--reference-rate-mm-s", a->reference_rate,
-                  "Slope limit of the reference the controller tracks [mm/s] (default: none); a "
-                  "step becomes a ramp, metrics still use the step");
+  a->opts.add(cmd, "--deadline-ms", a->ms, &MpcSettings::deadline_ms, "MPC only");
+  a->opts.add(cmd, "--reference-rate-mm-s", a->ms, &MpcSettings::reference_rate_mm_per_s,
+              "the slope limit of the reference the controller tracks: a step becomes a ramp, "
+              "metrics still use the step");
+  a->opts.also("--reference-rate-mm-s", &PidGains::reference_rate_mm_per_s);
   cmd->add_option("--format", a->format, "Summary format: text or json")->capture_default_str();
   auto* g = cmd->add_option_group("Sensor checks", "Plausibility checks of a trained model");
-  g->add_flag("--no-range-check", a->no_range_check,
-              "Use inputs outside the plausible range stored in the model (default: such a "
-              "sample is out_of_range and the loop holds, then vents)");
-  g->add_option("--frozen-after-s", a->frozen_after_s,
-                "A watched input repeating its value longer than this is sensor_frozen [s]; "
-                "0 = off")
-      ->capture_default_str();
-  g->add_option("--frozen-resolution", a->frozen_resolution,
-                "Largest change that counts as the same value [input units]")
-      ->capture_default_str();
-  g->add_option("--frozen-inputs", a->frozen_inputs,
-                "Inputs the frozen check watches (default: fiber; pressure reads 0 kPa at rest)")
-      ->delimiter(',');
+  a->opts.add_flag(g, "--no-range-check", a->checks, &SensorCheckSettings::check_range, false,
+                   "Use inputs outside the plausible range stored in the model (default: such a "
+                   "sample is out_of_range and the loop holds, then vents)");
+  a->opts.add(g, "--frozen-after-s", a->checks, &SensorCheckSettings::frozen_after_s);
+  a->opts.add(g, "--frozen-resolution", a->checks, &SensorCheckSettings::frozen_resolution);
+  a->opts.add(g, "--frozen-inputs", a->checks, &SensorCheckSettings::frozen_inputs,
+              "default: fiber; pressure reads 0 kPa at rest");
   cmd->add_option("--out", a->out,
                   "Per-tick log (CSV; '-': standard output, the summary then goes to stderr)")
       ->required();

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "field_options.hpp"
 #include "tool.hpp"
 
 namespace pamctl::tool {
@@ -26,21 +27,15 @@ struct TrainArgs {
   std::vector<std::string> data;
   std::string out;
   std::string preset = "paper";
-  // Each value is used only when its option was given (`given`), and then whatever it is:
-  // validate() names the option, the value and the range.
-  int epochs = 0;
-  int batch = 0;
-  double lr = 0.0;
+  // Each value is used only when its option was given, and then whatever it is: validate()
+  // names the option, the value and the range. The settings fields are read into `given`
+  // (field_options.hpp) and copied onto the preset (FieldOptions::apply_given).
+  TrainSettings given = TrainSettings::paper();
+  FieldOptions opts;
   int hidden = 0;
   int layers = 0;
   int lookback = 0;
   int filter = 0;
-  double val_split = 0.0;
-  int patience = 0;
-  long long seed = 0;
-  int threads = 0;
-  std::vector<std::string> inputs;
-  std::vector<std::string> targets;
   std::string log;
   std::string init;
 };
@@ -74,19 +69,15 @@ void check_init_compatible(const TrainArgs& a, const TrainSettings& s) {
     s.validate();
   } catch (const ConfigError& e) {
     if (!s.init) throw;
-    static const std::pair<const char*, const char*> kOptions[] = {
-        {"TrainSettings.inputs", "--inputs"},
-        {"TrainSettings.targets", "--target"},
-        {"TrainSettings.hidden", "--hidden / --layers"},
-        {"TrainSettings.lookback", "--lookback"},
-        {"TrainSettings.filter_window", "--filter"},
-        {"TrainSettings.init", "--init"}};
-    for (const auto& [field, option] : kOptions)
-      if (e.field() == field) {
+    // The settings the --init model fixes: its architecture and columns, and the model itself.
+    static const char* const kFixedByInit[] = {"inputs",   "targets",       "hidden",
+                                               "lookback", "filter_window", "init"};
+    for (const char* name : kFixedByInit)
+      if (e.field() == std::string("TrainSettings.") + name) {
         std::string detail = e.what();
         const std::string prefix = "setting '" + e.field() + "': ";
         if (detail.rfind(prefix, 0) == 0) detail = detail.substr(prefix.size());
-        throw UsageError(std::string(option) + ": " + detail + " (--init " + a.init + ")");
+        throw UsageError(*a.opts.option_of(e.field()) + ": " + detail + " (--init " + a.init + ")");
       }
     throw;
   }
@@ -123,12 +114,13 @@ Dataset read_training_data(const TrainArgs& a, const std::vector<std::string>& n
   try {
     return read_rig_logs(a.data, needed, rows_per_file);
   } catch (const DataError& e) {
-    const auto named_in = [&e](const std::vector<std::string>& v) {
-      return std::find(v.begin(), v.end(), e.column()) != v.end();
+    // the columns the user named (not the preset's)
+    const auto named_in = [&e, &a](const char* option, const std::vector<std::string>& v) {
+      return a.opts.given(option) && std::find(v.begin(), v.end(), e.column()) != v.end();
     };
-    const char* option = named_in(a.inputs)    ? "--inputs"
-                         : named_in(a.targets) ? "--target"
-                                               : nullptr;
+    const char* option = named_in("--inputs", a.given.inputs)    ? "--inputs"
+                         : named_in("--target", a.given.targets) ? "--target"
+                                                                 : nullptr;
     const std::string what = e.what();
     if (option == nullptr || what.find("required column is missing") == std::string::npos) throw;
     const std::string near = nearest_found_column(what);
@@ -156,49 +148,24 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   if (given("--init")) check_input_file("--init", a.init);
   std::shared_ptr<const ModelEstimator> init;
   if (!a.init.empty()) init = load_init(a, kind, s);
-  if (!a.inputs.empty()) s.inputs = a.inputs;
-  if (!a.targets.empty()) s.targets = a.targets;
+  a.opts.apply_given(s);  // --inputs, --target, --epochs, --batch, --lr, ..., --threads
+  // the schedule's floor follows a smaller given rate (a NaN or negative rate is refused)
+  if (given("--lr") && s.lr > 0.0 && s.lr_min > s.lr) s.lr_min = s.lr;
   // size-typed settings: a negative count cannot be represented, refuse it here
   const auto count = [](int v, const char* option) {
     if (v < 0)
       throw UsageError(std::string(option) + ": expected a count >= 1, found " + std::to_string(v));
     return static_cast<std::size_t>(v);
   };
-  if (given("--epochs")) s.epochs = a.epochs;
-  if (given("--batch")) s.batch = a.batch;
-  if (given("--lr")) {
-    s.lr = a.lr;
-    // the schedule's floor follows a smaller given rate (a NaN or negative rate is refused)
-    if (s.lr > 0.0 && s.lr_min > s.lr) s.lr_min = s.lr;
-  }
   if (given("--layers")) s.hidden.resize(count(a.layers, "--layers"), s.hidden.back());
   if (given("--hidden"))
     for (int& h : s.hidden) h = a.hidden;
   if (given("--lookback")) s.lookback = count(a.lookback, "--lookback");
   if (given("--filter")) s.filter_window = count(a.filter, "--filter");
-  if (given("--val-split")) s.val_split = a.val_split;
-  if (given("--patience")) s.patience = a.patience;
-  if (given("--seed")) {
-    if (a.seed < 0)
-      throw UsageError("--seed: expected an integer >= 0, found " + std::to_string(a.seed));
-    s.seed = static_cast<std::uint64_t>(a.seed);
-  }
-  if (given("--threads")) s.threads = a.threads;
   s.init = init;
-  // check_init_compatible() names a setting the --init model fixes; validate_options() the rest.
-  validate_options([&] { check_init_compatible(a, s); },
-                   {{"TrainSettings.epochs", "--epochs"},
-                    {"TrainSettings.batch", "--batch"},
-                    {"TrainSettings.lr", "--lr"},
-                    {"TrainSettings.lr_min", "--lr"},
-                    {"TrainSettings.hidden", "--hidden/--layers"},
-                    {"TrainSettings.lookback", "--lookback"},
-                    {"TrainSettings.filter_window", "--filter"},
-                    {"TrainSettings.val_split", "--val-split"},
-                    {"TrainSettings.patience", "--patience"},
-                    {"TrainSettings.threads", "--threads"},
-                    {"TrainSettings.inputs", "--inputs"},
-                    {"TrainSettings.targets", "--target"}});
+  // check_init_compatible() names a setting the --init model fixes; opts.validate_with() the
+  // rest.
+  a.opts.validate_with([&] { check_init_compatible(a, s); });
   // Then every input exists and no output replaces one, before any data is read or epoch runs.
   for (const std::string& path : a.data) check_input_file("--data", path);
   {
@@ -305,20 +272,26 @@ void setup_train(CLI::App& app) {
   c->add_option("--data", a->data, "rig log(s) to train on (repeat for more)")->required();
   c->add_option("--out", a->out, "model file to write (JSON; '-': standard output)")->required();
   c->add_option("--preset", a->preset, "paper (Table 1, default) or fast");
-  c->add_option("--epochs", a->epochs, "training epochs");
-  c->add_option("--batch", a->batch, "minibatch size");
-  c->add_option("--lr", a->lr, "Adam learning rate");
+  using S = TrainSettings;
+  S& g = a->given;  // shown defaults: the paper preset's
+  a->opts.add(c, "--epochs", g, &S::epochs);
+  a->opts.add(c, "--batch", g, &S::batch, "the minibatch size");
+  a->opts.add(c, "--lr", g, &S::lr);
+  a->opts.also("--lr", &S::lr_min);  // follows a smaller --lr
   c->add_option("--hidden", a->hidden, "units per hidden layer");
   c->add_option("--layers", a->layers, "number of hidden layers");
   c->add_option("--lookback", a->lookback, "LSTM lookback window [samples]");
   c->add_option("--filter", a->filter, "moving-average window on the inputs [samples]");
-  c->add_option("--val-split", a->val_split, "fraction of windows held out for validation");
-  c->add_option("--patience", a->patience, "early stopping after N epochs without gain (0 off)");
-  c->add_option("--seed", a->seed, "random seed")->check(whole_number());
-  c->add_option("--threads", a->threads, "worker threads");
-  c->add_option("--inputs", a->inputs, "input columns (default pressure_kpa,fiber)")
-      ->delimiter(',');
-  c->add_option("--target", a->targets, "target columns (default length_mm)")->delimiter(',');
+  a->opts.also("--hidden/--layers", &S::hidden);  // converted in run_train
+  a->opts.also("--lookback", &S::lookback);
+  a->opts.also("--filter", &S::filter_window);
+  a->opts.add(c, "--val-split", g, &S::val_split);
+  a->opts.add(c, "--patience", g, &S::patience);
+  a->opts.add(c, "--seed", g, &S::seed)->check(whole_number());
+  a->opts.add(c, "--threads", g, &S::threads);
+  a->opts.add(c, "--inputs", g, &S::inputs, "default pressure_kpa,fiber");
+  a->opts.add(c, "--target", g, &S::targets, "default length_mm");
+  a->opts.also("--init", "TrainSettings.init");  // a model, not a listed field
   c->add_option("--init", a->init,
                 "fine-tune this mlp / lstm model file: same kind, inputs, targets and "
                 "architecture (taken from it); its normalisation is kept")
@@ -327,6 +300,7 @@ void setup_train(CLI::App& app) {
                 "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best); "
                 "while training it is L.partial.csv, complete after every epoch");
   c->footer(
+      "Defaults shown are the paper preset's; --preset fast has its own (TrainSettings::fast).\n"
       "Ctrl-C (SIGINT) or SIGTERM stops mlp / lstm training after the current batch: the\n"
       "model (best weights so far) and the log are written, exit 130 / 143. An existing --out\n"
       "(or --log) is kept: the interrupted model then goes beside it, M.interrupted.json (stderr\n"

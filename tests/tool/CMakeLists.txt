@@ -46,3 +46,12 @@ add_dependencies(test_input_checks pamctl_tool)
 if(TARGET pamctl_transport_fastdds)
   target_compile_definitions(test_input_checks PRIVATE PAMCTL_TEST_FASTDDS=1)
 endif()
+
+# The options that set settings fields come from the field lists (src/tool/field_options.hpp):
+# help, unit, range, default, and errors named by option; each one in --help with its unit.
+find_package(CLI11 REQUIRED)
+pamctl_add_test(test_field_options SOURCES test_field_options.cpp
+                LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_sim pamctl_transport
+                     CLI11::CLI11)
+target_include_directories(test_field_options PRIVATE ${PROJECT_SOURCE_DIR}/src/tool)
+add_dependencies(test_field_options pamctl_tool)

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -69,6 +70,22 @@ TEST(PlantModel, JsonRoundTrip) {
   const PlantModel none = parse_plant_model(to_json(PlantModel::nominal()), "none.json");
   EXPECT_TRUE(none.hysteresis_play_mm.empty());
   EXPECT_EQ(to_json(PlantModel::nominal()).find("hysteresis"), std::string::npos);
+}
+
+// The bytes of a plant file are its format (docs/plant-format.md): users' files and scripts
+// depend on them. tests/data/golden/plant_simulated_rig.json is to_json() of the built-in model
+// as written before the settings field lists (issue 18 item 5); a change to the writer that
+// changes a byte fails here.
+TEST(PlantModel, WrittenFileIsByteIdenticalToTheGolden) {
+  std::ifstream in(std::string(PAMCTL_TEST_DATA_DIR) + "/golden/plant_simulated_rig.json",
+                   std::ios::binary);
+  ASSERT_TRUE(in) << "golden file missing";
+  std::ostringstream golden;
+  golden << in.rdbuf();
+  EXPECT_EQ(to_json(PlantModel::simulated_rig()), golden.str());
+  const PlantModel back = parse_plant_model(golden.str(), "simulated_rig");
+  // read and written again: the same bytes (a loaded model's source is the name it was read as)
+  EXPECT_EQ(to_json(back), golden.str());
 }
 
 // The hysteresis term by hand: one play of half-width 1 mm, weight 0.5, half the friction at

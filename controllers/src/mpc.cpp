@@ -268,6 +268,9 @@ MpcController::MpcController(const PlantModel& model, const MpcSettings& setting
 MpcController::~MpcController() = default;
 
 const MpcSettings& MpcController::settings() const noexcept { return impl_->settings; }
+CommandRange MpcController::command_range() const noexcept {
+  return {impl_->settings.min_kpa, impl_->settings.max_kpa, "MpcSettings"};
+}
 std::size_t MpcController::preview_ticks(double loop_dt_s) const noexcept {
   const MpcSettings& s = impl_->settings;
   return static_cast<std::size_t>(s.horizon) * static_cast<std::size_t>(grid_stride(s, loop_dt_s));

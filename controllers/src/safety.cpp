@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <pamctl/error.hpp>
@@ -55,8 +56,38 @@ ShapedCommand CommandShaper::shape(double requested_kpa, bool request_valid, dou
   return out;
 }
 
+namespace {
+
+std::string kpa_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g kPa", v);
+  return buf;
+}
+
+// The controller's command range inside the policy's, or a ConfigError naming the
+// controller's field: a controller planning for pressures the policy clamps away would wind
+// up (PID) or plan moves it cannot make (MPC), and the clamp would hide it as saturation.
+void check_command_range(const Controller& controller, const SafetySettings& safety) {
+  const CommandRange r = controller.command_range();
+  if (r.settings == nullptr) return;
+  if (r.min_kpa < safety.min_kpa)
+    throw ConfigError(std::string(r.settings) + ".min_kpa",
+                      "the controller commands down to " + kpa_text(r.min_kpa) +
+                          ", below the safety policy's min_kpa " + kpa_text(safety.min_kpa) +
+                          ": raise the controller's min_kpa to at least it");
+  if (r.max_kpa > safety.max_kpa)
+    throw ConfigError(std::string(r.settings) + ".max_kpa",
+                      "the controller commands up to " + kpa_text(r.max_kpa) +
+                          ", above the safety policy's max_kpa " + kpa_text(safety.max_kpa) +
+                          ": lower the controller's max_kpa to at most it");
+}
+
+}  // namespace
+
 SafeController::SafeController(Controller& controller, const SafetySettings& settings)
-    : controller_(controller), shaper_(settings) {}
+    : controller_(controller), shaper_(settings) {
+  check_command_range(controller_, settings);
+}
 
 void SafeController::reset(double initial_command_kpa, Start start) noexcept {
   shaper_.reset(initial_command_kpa);

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
+#include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/error.hpp>
@@ -11,6 +13,67 @@ namespace pamctl {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// The command limits have one owner (command_limits.hpp): the same name, unit and help in
+// every struct that bounds a command; each keeps its own default.
+template <class S>
+std::string describe(const char* name) {
+  std::string d;
+  S::fields().for_each([&](const auto& f) {
+    if (std::string(f.name) == name) d = std::string(f.unit) + " | " + f.help;
+  });
+  return d;
+}
+
+TEST(CommandLimits, OneDefinitionForEveryStructThatBoundsACommand) {
+  for (const char* name : {"min_kpa", "max_kpa"}) {
+    EXPECT_FALSE(describe<SafetySettings>(name).empty()) << name;
+    EXPECT_EQ(describe<PidGains>(name), describe<SafetySettings>(name)) << name;
+    EXPECT_EQ(describe<MpcSettings>(name), describe<SafetySettings>(name)) << name;
+  }
+  EXPECT_EQ(describe<PidGains>("slew_kpa_per_s"), describe<SafetySettings>("rate_kpa_per_s"));
+  EXPECT_EQ(describe<MpcSettings>("rate_kpa_per_s"), describe<SafetySettings>("rate_kpa_per_s"));
+  EXPECT_EQ(describe<MpcSettings>("reference_rate_mm_per_s"),
+            describe<PidGains>("reference_rate_mm_per_s"));
+  // The defaults are the structs' own (the figures depend on them).
+  EXPECT_EQ(SafetySettings{}.rate_kpa_per_s, 2000.0);
+  EXPECT_EQ(MpcSettings{}.rate_kpa_per_s, 500.0);
+  EXPECT_TRUE(std::isinf(PidGains{}.slew_kpa_per_s));
+}
+
+// A controller whose command range leaves the safety policy's is refused where the loop is
+// built, naming the controller's field; inside it (the presets) it passes.
+PidGains model_free_gains() {  // no feedforward or schedule: no plant model needed
+  PidGains g;
+  g.feedforward = false;
+  g.gain_schedule = false;
+  return g;
+}
+
+TEST(SafeController, RefusesAControllerRangeOutsideThePolicys) {
+  PidController pid(model_free_gains());
+  SafetySettings narrow;
+  narrow.max_kpa = 200.0;
+  try {
+    SafeController safe(pid, narrow);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "PidGains.max_kpa");
+    EXPECT_NE(std::string(e.what()).find("above the safety policy's max_kpa 200 kPa"),
+              std::string::npos)
+        << e.what();
+  }
+  PidGains low = model_free_gains();
+  low.min_kpa = -10.0;
+  PidController below(low);
+  EXPECT_THROW(SafeController(below, SafetySettings{}), ConfigError);
+  EXPECT_NO_THROW(SafeController(pid, SafetySettings{}));
+  PidGains inside = model_free_gains();
+  inside.min_kpa = 20.0;
+  inside.max_kpa = 150.0;
+  PidController narrow_pid(inside);
+  EXPECT_NO_THROW(SafeController(narrow_pid, narrow));
+}
 
 TEST(SafetySettings, ValidateNamesTheField) {
   SafetySettings s;

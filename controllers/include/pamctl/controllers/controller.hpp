@@ -36,6 +36,15 @@ struct ControlOutput {
   double solve_ms = 0.0;  ///< time spent computing the command [ms] (0 for PID)
 };
 
+/// The range a controller keeps its commands in [kPa]: its settings' min_kpa and max_kpa
+/// (command_limits.hpp). SafeController refuses a controller whose range is not inside the
+/// safety policy's.
+struct CommandRange {
+  double min_kpa = 0.0;            ///< lowest command [kPa]
+  double max_kpa = 0.0;            ///< highest command [kPa]
+  const char* settings = nullptr;  ///< the struct that sets it ("PidGains"); null: none stated
+};
+
 /// A length controller. A muscle shortens as pressure rises: more pressure, less length.
 class Controller {
  public:
@@ -55,6 +64,9 @@ class Controller {
     (void)loop_dt_s;
     return 0;
   }
+  /// The range its commands stay in; `settings` null (the default): it states none (an
+  /// open-loop or Python controller), and only the safety policy bounds its commands.
+  virtual CommandRange command_range() const noexcept { return {}; }
 };
 
 }  // namespace pamctl

@@ -42,6 +42,7 @@
 #include <string_view>
 #include <vector>
 
+#include <pamctl/controllers/command_limits.hpp>
 #include <pamctl/controllers/controller.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/fields.hpp>
@@ -97,11 +98,9 @@ struct MpcSettings {
             .min(0.0),
         field("weight_slack_l1", &S::weight_slack_l1, "", "rho1 [1/mm]").min(0.0),
         field("weight_slack_l2", &S::weight_slack_l2, "", "rho2 [1/mm^2]").above(0.0),
-        field("min_kpa", &S::min_kpa, "kPa", "hard lower command bound"),
-        field("max_kpa", &S::max_kpa, "kPa", "hard upper command bound")
-            .above([](const S& s) { return s.min_kpa; }, "min_kpa")
-            .max(kMaxCommandKpa),
-        field("rate_kpa_per_s", &S::rate_kpa_per_s, "kPa/s", "hard |du|/dt bound").above(0.0),
+        // command_limits.hpp; hard constraints of the program, so the rate limit is finite
+        min_command_field(&S::min_kpa), max_command_field(&S::max_kpa),
+        command_rate_field("rate_kpa_per_s", &S::rate_kpa_per_s),
         field("length_min_mm", &S::length_min_mm, "mm", "soft lower length bound"),
         field("length_max_mm", &S::length_max_mm, "mm", "soft upper length bound")
             .above([](const S& s) { return s.length_min_mm; }, "length_min_mm"),
@@ -116,10 +115,7 @@ struct MpcSettings {
         field("warm_mu_init", &S::warm_mu_init, "", "barrier parameter a warm solve starts from")
             .above(0.0)
             .max(1.0),
-        field("reference_rate_mm_per_s", &S::reference_rate_mm_per_s, "mm/s",
-              "reference rate limit")
-            .above(0.0)
-            .infinity_allowed());
+        reference_rate_field(&S::reference_rate_mm_per_s));
   }
   /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
   /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,
@@ -162,6 +158,8 @@ class MpcController final : public Controller {
   std::string_view kind() const noexcept override { return "mpc"; }
   /// horizon x dt_s / loop_dt_s: the whole horizon at the loop's period.
   std::size_t preview_ticks(double loop_dt_s) const noexcept override;
+  /// [settings().min_kpa, settings().max_kpa], the program's hard command bounds.
+  CommandRange command_range() const noexcept override;
 
   const MpcSettings& settings() const noexcept;
   /// The planned commands of the last successful solve (N values) [kPa].

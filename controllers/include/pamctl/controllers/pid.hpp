@@ -41,6 +41,7 @@
 #include <string_view>
 #include <vector>
 
+#include <pamctl/controllers/command_limits.hpp>
 #include <pamctl/controllers/controller.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/fields.hpp>
@@ -113,23 +114,16 @@ struct PidGains {
         weight("setpoint_weight_p", &S::setpoint_weight_p,
                "b: share of the reference's change in P"),
         weight("setpoint_weight_d", &S::setpoint_weight_d, "c: same for the D term"),
-        field("min_kpa", &S::min_kpa, "kPa", "output lower limit"),
-        field("max_kpa", &S::max_kpa, "kPa", "output upper limit")
-            .above([](const S& s) { return s.min_kpa; }, "min_kpa")
-            .max(kMaxCommandKpa),
-        field("slew_kpa_per_s", &S::slew_kpa_per_s, "kPa/s", "output rate limit")
-            .above(0.0)
-            .infinity_allowed(),
+        min_command_field(&S::min_kpa),  // command_limits.hpp
+        max_command_field(&S::max_kpa),
+        command_rate_field("slew_kpa_per_s", &S::slew_kpa_per_s).infinity_allowed(),
         field("integral_min_kpa", &S::integral_min_kpa, "kPa", "integral clamp, lower").max(0.0),
         field("integral_max_kpa", &S::integral_max_kpa, "kPa", "integral clamp, upper").min(0.0),
         field("anti_windup", &S::anti_windup, "", "anti-windup scheme"),
         field("tracking_time_s", &S::tracking_time_s, "s", "back-calculation time constant")
             .above(0.0),
         field("feedforward", &S::feedforward, "", "add the inverse static map (needs a model)"),
-        field("reference_rate_mm_per_s", &S::reference_rate_mm_per_s, "mm/s",
-              "reference rate limit")
-            .above(0.0)
-            .infinity_allowed(),
+        reference_rate_field(&S::reference_rate_mm_per_s),
         field("gain_schedule", &S::gain_schedule, "", "gain scheduling (needs a model)"),
         field("schedule_slope_mm_per_kpa", &S::schedule_slope_mm_per_kpa, "",
               "plant slope for which the gains are given")
@@ -169,6 +163,10 @@ class PidController final : public Controller {
   /// The feedforward's look-ahead at this period, floor(feedforward_lead_s / loop_dt_s) + 2
   /// entries (0 without a lead).
   std::size_t preview_ticks(double loop_dt_s) const noexcept override;
+  /// [gains().min_kpa, gains().max_kpa], the output clamp.
+  CommandRange command_range() const noexcept override {
+    return {gains_.min_kpa, gains_.max_kpa, "PidGains"};
+  }
 
   const PidGains& gains() const noexcept { return gains_; }
   /// Replaces the gains (throws ConfigError if invalid); the state is kept (bumpless).

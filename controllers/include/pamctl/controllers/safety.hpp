@@ -7,6 +7,7 @@
 
 #include <limits>
 
+#include <pamctl/controllers/command_limits.hpp>
 #include <pamctl/controllers/controller.hpp>
 #include <pamctl/fields.hpp>
 #include <pamctl/status.hpp>
@@ -28,15 +29,10 @@ struct SafetySettings {
     using S = SafetySettings;
     return field_list<S>(
         "SafetySettings", RangeNotation::kInequality,
-        field("min_kpa", &S::min_kpa, "kPa", "lowest command, also the vent pressure")
-            .min(0.0)
-            .below(kMaxCommandKpa),
-        field("max_kpa", &S::max_kpa, "kPa", "highest command")
-            .above([](const S& s) { return s.min_kpa; }, "min_kpa")
-            .max(kMaxCommandKpa),
-        field("rate_kpa_per_s", &S::rate_kpa_per_s, "kPa/s", "largest command change per second")
-            .above(0.0)
-            .infinity_allowed(),
+        // command_limits.hpp; the policy vents to min_kpa, so it is a pressure >= 0
+        min_command_field(&S::min_kpa).min(0.0).below(kMaxCommandKpa),
+        max_command_field(&S::max_kpa),
+        command_rate_field("rate_kpa_per_s", &S::rate_kpa_per_s).infinity_allowed(),
         field("hold_s", &S::hold_s, "s", "hold time of the last valid command before venting")
             .min(0.0)
             .max(3600.0));
@@ -93,7 +89,10 @@ class CommandShaper {
 /// solve that ran out of budget, and its commands pass again once it succeeds.
 class SafeController {
  public:
-  /// `controller` must outlive this object. Throws ConfigError if `settings` is invalid.
+  /// `controller` must outlive this object. Throws ConfigError if `settings` is invalid, or
+  /// if the controller's command range (Controller::command_range(): a PID's or MPC's min_kpa
+  /// and max_kpa) is not inside [settings.min_kpa, settings.max_kpa], naming the controller's
+  /// field: the policy would clamp what the controller plans with (command_limits.hpp).
   SafeController(Controller& controller, const SafetySettings& settings = {});
   /// How reset() restarts the controller.
   enum class Start {

@@ -119,7 +119,7 @@ TEST(ModelFileProvenance, OldFilesLoadAndAMalformedOneNamesTheField) {
            {nlohmann::ordered_json("text"), "provenance"}}) {
     doc["provenance"] = value;
     try {
-      parse_estimator(doc.dump(), "bad.json");
+      (void)parse_estimator(doc.dump(), "bad.json");
       ADD_FAILURE() << value.dump() << " was accepted";
     } catch (const ModelError& e) {
       EXPECT_EQ(e.field(), field) << e.what();

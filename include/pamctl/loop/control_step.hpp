@@ -98,11 +98,11 @@ class ControlStep {
   /// estimate, `in.reference_mm` and the preview, and fills `record` (the sample's values,
   /// the estimate, the shaped command, its status and the estimate's). The command is finite
   /// and inside [safety.min_kpa, safety.max_kpa]. Returns record.status. Real-time safe.
-  Status update(const StepInput& in, TickRecord& record) noexcept;
+  [[nodiscard]] Status update(const StepInput& in, TickRecord& record) noexcept;
   /// A tick without a command (no reference yet, an open-loop pre-roll): only the estimator
   /// sees the sample; `record` gets command_kpa = NaN, solve_ms = 0 and the estimate's status
   /// as its status. Returns record.status. Real-time safe.
-  Status observe(const StepInput& in, TickRecord& record) noexcept;
+  [[nodiscard]] Status observe(const StepInput& in, TickRecord& record) noexcept;
 
   /// The controller behind the safety policy.
   const Controller& controller() const noexcept { return safe_.controller(); }

@@ -75,7 +75,7 @@ class RemotePlant final : public Plant {
   const RemotePlantStats& stats() const noexcept { return stats_; }
 
  private:
-  bool take_next(Sample& out) noexcept;
+  [[nodiscard]] bool take_next(Sample& out) noexcept;
 
   Transport& transport_;
   RemotePlantSettings settings_;

@@ -152,7 +152,7 @@ class MpcController final : public Controller {
   /// hold horizon * dt_s / in.dt_s entries. Statuses: kOk, kSaturated (at a hard bound),
   /// kDeadlineMissed / kSolverFailed (the shifted previous plan was used; NaN command once
   /// the plan is exhausted), kInvalidInput.
-  ControlOutput update(const ControlInput& in) noexcept override;
+  [[nodiscard]] ControlOutput update(const ControlInput& in) noexcept override;
   /// Bumpless: past commands set to `initial_command_kpa`, next solve is cold.
   void reset(double initial_command_kpa = 0.0) noexcept override;
   std::string_view kind() const noexcept override { return "mpc"; }

@@ -157,7 +157,7 @@ class PidController final : public Controller {
  public:
   /// Throws ConfigError for invalid gains, and if gains.feedforward is set without a model.
   explicit PidController(const PidGains& gains, std::optional<PlantModel> model = std::nullopt);
-  ControlOutput update(const ControlInput& in) noexcept override;
+  [[nodiscard]] ControlOutput update(const ControlInput& in) noexcept override;
   void reset(double initial_command_kpa = 0.0) noexcept override;
   std::string_view kind() const noexcept override { return "pid"; }
   /// The feedforward's look-ahead at this period, floor(feedforward_lead_s / loop_dt_s) + 2

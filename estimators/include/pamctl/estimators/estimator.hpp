@@ -71,7 +71,7 @@ class Estimator {
 /// kInvalidInput when the sample carries no finite length.
 class TruthEstimator final : public Estimator {
  public:
-  Estimate update(const Sample& sample) noexcept override;
+  [[nodiscard]] Estimate update(const Sample& sample) noexcept override;
   void reset() noexcept override { last_mm_ = kNotMeasured; }
   std::string_view kind() const noexcept override { return "truth"; }
   std::size_t lookback() const noexcept override { return 1; }
@@ -80,7 +80,7 @@ class TruthEstimator final : public Estimator {
   /// The truth estimator's one input is the ground truth itself.
   std::vector<std::string> input_names() const override { return {col::kLength}; }
   /// Feeds {length_mm}; see Estimator::update(const double*, std::size_t, double*).
-  Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
+  [[nodiscard]] Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
 
  private:
   double last_mm_ = kNotMeasured;

@@ -154,7 +154,7 @@ class InputPipeline {
   void reset() noexcept;
   /// Adds one sample (input values in model order). Returns false and changes nothing if any
   /// value is non-finite. The first sample of a run fills the filter and window.
-  bool push(const double* inputs) noexcept;
+  [[nodiscard]] bool push(const double* inputs) noexcept;
   /// The current window, lookback x inputs floats, oldest row first, normalised.
   const float* window() const noexcept { return window_.data() + (pos_ + 1) * n_in_; }
   /// Real samples pushed since reset().
@@ -218,8 +218,8 @@ class SampleDecimator {
 /// counts the rows a stream would have refused.
 class ModelEstimator : public Estimator {
  public:
-  Estimate update(const Sample& sample) noexcept override;
-  Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
+  [[nodiscard]] Estimate update(const Sample& sample) noexcept override;
+  [[nodiscard]] Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
   void reset() noexcept override;
   std::string_view kind() const noexcept override { return info_.kind; }
   std::size_t lookback() const noexcept override { return info_.lookback; }
@@ -265,7 +265,7 @@ class ModelEstimator : public Estimator {
   std::vector<double> last_;
   int threads_ = 2;
 
-  Estimate update_at(const double* inputs, std::size_t n, double* outputs, double time_s) noexcept;
+  [[nodiscard]] Estimate update_at(const double* inputs, std::size_t n, double* outputs, double time_s) noexcept;
   bool in_range(const double* inputs) const noexcept;
   // Frozen check: per input, whether it is watched, the value its current constant stretch
   // started with and when; the check's clock (sample time or counted fallback periods).

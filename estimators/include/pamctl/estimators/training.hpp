@@ -27,7 +27,7 @@ enum class EstimatorKind { kLinear, kMlp, kLstm };
 /// "linear", "mlp", "lstm".
 const char* to_string(EstimatorKind kind) noexcept;
 /// Parses "linear", "mlp" or "lstm"; throws ConfigError("model", ...) otherwise.
-EstimatorKind parse_estimator_kind(std::string_view name);
+[[nodiscard]] EstimatorKind parse_estimator_kind(std::string_view name);
 
 /// Learning-rate schedule over the epochs.
 enum class LrSchedule {
@@ -227,6 +227,6 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
 [[nodiscard]] std::unique_ptr<Estimator> load_estimator(const std::string& path);
 
 /// Parses model-file text already in memory (`name` is used in messages in place of a path).
-std::unique_ptr<Estimator> parse_estimator(const std::string& text, const std::string& name);
+[[nodiscard]] std::unique_ptr<Estimator> parse_estimator(const std::string& text, const std::string& name);
 
 }  // namespace pamctl

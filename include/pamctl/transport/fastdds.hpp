@@ -23,7 +23,8 @@ enum class DdsProfile : std::uint8_t {
 /// "default" or "loopback".
 const char* to_string(DdsProfile profile) noexcept;
 /// Parses "default" or "loopback"; throws ConfigError naming `field` otherwise.
-[[nodiscard]] DdsProfile parse_dds_profile(const std::string& text, const char* field = "transport");
+[[nodiscard]] DdsProfile parse_dds_profile(const std::string& text,
+                                           const char* field = "transport");
 
 /// Settings of one Fast DDS participant.
 struct FastDdsOptions {

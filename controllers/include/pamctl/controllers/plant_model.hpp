@@ -161,7 +161,8 @@ struct PlantModel {
   /// command for the fraction: zero-order hold), then follow_pressure(). Returns
   /// kInvalidInput (state unchanged) unless dt_s is finite and > 0 and the command finite.
   /// Real-time safe (noexcept, no allocation).
-  [[nodiscard]] Status step(PlantState& state, double command_kpa, double load_n, double dt_s) const noexcept;
+  [[nodiscard]] Status step(PlantState& state, double command_kpa, double load_n,
+                            double dt_s) const noexcept;
   /// The length part of step() with the pressure given (e.g. measured): the length states move
   /// over `dt_s` towards l_ss(pressure_kpa, load_n) as state.hold says, then the plays.
   /// Returns kInvalidInput (state unchanged) unless dt_s is finite and > 0 and the pressure

@@ -140,7 +140,7 @@ class CsvReference final : public ReferenceSource {
 /// [settings.min_mm, settings.max_mm] (85-99 mm by default). Throws ConfigError for invalid
 /// settings and for a near miss of a name that is no file ("stepp": the valid names and "did
 /// you mean 'step'?"), DataError for a bad CSV (a row out of the range names its line).
-[[nodiscard]] std::unique_ptr<ReferenceSource> make_reference(const std::string& spec,
-                                                const ReferenceSettings& settings = {});
+[[nodiscard]] std::unique_ptr<ReferenceSource> make_reference(
+    const std::string& spec, const ReferenceSettings& settings = {});
 
 }  // namespace pamctl

@@ -80,7 +80,8 @@ class TruthEstimator final : public Estimator {
   /// The truth estimator's one input is the ground truth itself.
   std::vector<std::string> input_names() const override { return {col::kLength}; }
   /// Feeds {length_mm}; see Estimator::update(const double*, std::size_t, double*).
-  [[nodiscard]] Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
+  [[nodiscard]] Estimate update(const double* inputs, std::size_t n,
+                                double* outputs) noexcept override;
 
  private:
   double last_mm_ = kNotMeasured;

@@ -219,7 +219,8 @@ class SampleDecimator {
 class ModelEstimator : public Estimator {
  public:
   [[nodiscard]] Estimate update(const Sample& sample) noexcept override;
-  [[nodiscard]] Estimate update(const double* inputs, std::size_t n, double* outputs) noexcept override;
+  [[nodiscard]] Estimate update(const double* inputs, std::size_t n,
+                                double* outputs) noexcept override;
   void reset() noexcept override;
   std::string_view kind() const noexcept override { return info_.kind; }
   std::size_t lookback() const noexcept override { return info_.lookback; }
@@ -265,7 +266,8 @@ class ModelEstimator : public Estimator {
   std::vector<double> last_;
   int threads_ = 2;
 
-  [[nodiscard]] Estimate update_at(const double* inputs, std::size_t n, double* outputs, double time_s) noexcept;
+  [[nodiscard]] Estimate update_at(const double* inputs, std::size_t n, double* outputs,
+                                   double time_s) noexcept;
   bool in_range(const double* inputs) const noexcept;
   // Frozen check: per input, whether it is watched, the value its current constant stretch
   // started with and when; the check's clock (sample time or counted fallback periods).

@@ -227,6 +227,7 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
 [[nodiscard]] std::unique_ptr<Estimator> load_estimator(const std::string& path);
 
 /// Parses model-file text already in memory (`name` is used in messages in place of a path).
-[[nodiscard]] std::unique_ptr<Estimator> parse_estimator(const std::string& text, const std::string& name);
+[[nodiscard]] std::unique_ptr<Estimator> parse_estimator(const std::string& text,
+                                                         const std::string& name);
 
 }  // namespace pamctl

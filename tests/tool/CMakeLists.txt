@@ -51,3 +51,12 @@ endif()
 pamctl_add_test(test_rig_calibrate SOURCES test_rig_calibrate.cpp
                 LIBS pamctl_board nlohmann_json::nlohmann_json)
 add_dependencies(test_rig_calibrate pamctl_tool)
+
+# The options that set settings fields come from the field lists (src/tool/field_options.hpp):
+# help, unit, range, default, and errors named by option; each one in --help with its unit.
+find_package(CLI11 REQUIRED)
+pamctl_add_test(test_field_options SOURCES test_field_options.cpp
+                LIBS pamctl_loop pamctl_controllers pamctl_estimators pamctl_sim pamctl_transport
+                     CLI11::CLI11)
+target_include_directories(test_field_options PRIVATE ${PROJECT_SOURCE_DIR}/src/tool)
+add_dependencies(test_field_options pamctl_tool)

@@ -58,6 +58,11 @@ class Plant {
   /// The hardware's state after the last step(); the default (a simulation) is always ok.
   /// Real-time safe.
   virtual PlantHealth health() const noexcept { return {}; }
+  /// When the sensors of the last step()'s sample became available to the driver, on the
+  /// steady clock [ns since its epoch] (e.g. when a board's SAMPLE frame was read from the
+  /// line); 0, the default: not known, the caller takes the moment step() returned. The rig
+  /// node's sensor -> command latency starts here. Real-time safe.
+  virtual std::int64_t sample_time_ns() const noexcept { return 0; }
 };
 
 }  // namespace pamctl

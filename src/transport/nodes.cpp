@@ -80,7 +80,41 @@ void RigNode::set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...
   va_end(args);
 }
 
+RigStats RigNode::stats() const noexcept {
+  RigStats s = stats_;
+  s.latency_count = latency_.count();
+  if (s.latency_count > 0) {
+    s.latency_p50_us = latency_.quantile_ns(0.50) * 1e-3;
+    s.latency_p99_us = latency_.quantile_ns(0.99) * 1e-3;
+    s.latency_max_us = static_cast<double>(latency_.max_ns()) * 1e-3;
+  }
+  return s;
+}
+
+void RigNode::note_sample_time(std::uint64_t seq, std::int64_t now_ns,
+                               std::int64_t entry_ns) noexcept {
+  SampleTime& slot = sample_times_[seq % kLatencyWindow];
+  slot.seq = seq;
+  const std::int64_t driver_ns = plant_.sample_time_ns();
+  if (driver_ns == 0) {  // not known: the moment step() returned, on the tick's clock
+    slot.ns = now_ns + (steady_now_ns() - entry_ns);
+    slot.valid = true;
+  } else {  // a step that got no new sample (the same time again) has no latency
+    slot.ns = driver_ns;
+    slot.valid = driver_ns != last_driver_ns_;
+    last_driver_ns_ = driver_ns;
+  }
+}
+
+void RigNode::note_command(std::uint64_t seq, std::int64_t arrival_ns) noexcept {
+  SampleTime& slot = sample_times_[seq % kLatencyWindow];
+  if (!slot.valid || slot.seq != seq) return;
+  slot.valid = false;  // one latency per sample, whatever the commands repeating its seq
+  latency_.record(arrival_ns - slot.ns);
+}
+
 bool RigNode::tick(std::int64_t now_ns) noexcept {
+  const std::int64_t entry_ns = steady_now_ns();
   PressureCommand cmd;
   const StreamHealth h = command_sub_->health();
   if (command_sub_->take_latest(cmd)) {
@@ -89,6 +123,9 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
     // has already aged most of a period.
     last_command_ns_ = h.last_receive_ns != 0 ? std::min(h.last_receive_ns, now_ns) : now_ns;
     command_kpa_ = std::isfinite(cmd.pressure_kpa) ? cmd.pressure_kpa : 0.0;
+    // The arrival time is the taken command's only if none arrived between health() and
+    // take_latest(); otherwise it is not known exactly and the latency is not counted.
+    if (command_sub_->health().received == h.received) note_command(cmd.seq, last_command_ns_);
   }
   if (h.alive_writers > 0) had_writer_ = true;
   stats_.incompatible_publishers = h.incompatible;
@@ -126,6 +163,7 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
   }
   applied_kpa_ = status_.state == NodeState::kRigRunning ? command_kpa_ : 0.0;
   const Sample s = plant_.step(applied_kpa_, period_s_);
+  note_sample_time(seq_, now_ns, entry_ns);
   ++stats_.ticks;
   if (sensor_pub_->publish(to_message(s, seq_++, now_stamp_ns())) != Status::kOk)
     ++stats_.publish_failures;
@@ -170,14 +208,18 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
   stop(steady_now_ns());
   print_state_line(out, "rig", status_);
   if (out) {
+    const RigStats st = stats();
     std::fprintf(out,
                  "rig: summary: ticks=%llu commands=%llu vent_events=%llu overruns=%llu "
-                 "publish_failures=%llu\n",
-                 static_cast<unsigned long long>(stats_.ticks),
-                 static_cast<unsigned long long>(stats_.commands),
-                 static_cast<unsigned long long>(stats_.vent_events),
-                 static_cast<unsigned long long>(stats_.overruns),
-                 static_cast<unsigned long long>(stats_.publish_failures));
+                 "publish_failures=%llu latency_count=%llu latency_p50_us=%.1f "
+                 "latency_p99_us=%.1f latency_max_us=%.1f\n",
+                 static_cast<unsigned long long>(st.ticks),
+                 static_cast<unsigned long long>(st.commands),
+                 static_cast<unsigned long long>(st.vent_events),
+                 static_cast<unsigned long long>(st.overruns),
+                 static_cast<unsigned long long>(st.publish_failures),
+                 static_cast<unsigned long long>(st.latency_count), st.latency_p50_us,
+                 st.latency_p99_us, st.latency_max_us);
     std::fflush(out);
   }
 }

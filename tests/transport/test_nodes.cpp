@@ -39,6 +39,32 @@ class FixedController final : public pamctl::Controller {
   std::string_view kind() const noexcept override { return "fixed"; }
 };
 
+// A driver that says when its sample became available (Plant::sample_time_ns()), on the
+// test's clock.
+class TimedPlant final : public pamctl::Plant {
+ public:
+  std::int64_t sample_ns = 0;
+  void reset(std::uint64_t) override {}
+  pamctl::Sample step(double command_kpa, double dt_s) noexcept override {
+    time_s_ += dt_s;
+    pamctl::Sample s;
+    s.time_s = time_s_;
+    s.command_kpa = command_kpa;
+    s.pressure_kpa = command_kpa;
+    s.length_mm = 95.0;
+    s.fiber = 2.0;
+    s.load_n = 1.2;
+    return s;
+  }
+  void set_load(double) override {}
+  void set_load_profile(const pamctl::LoadProfile&) override {}
+  double time_s() const noexcept override { return time_s_; }
+  std::int64_t sample_time_ns() const noexcept override { return sample_ns; }
+
+ private:
+  double time_s_ = 0.0;
+};
+
 std::vector<pt::NodeStatus> drain(pt::Subscription<pt::NodeStatus>& s) {
   std::vector<pt::NodeStatus> out;
   pt::NodeStatus st;
@@ -277,4 +303,121 @@ TEST(ControlNode, LogMetadataComesBeforeTheHeader) {
   EXPECT_EQ(d.meta("command"), "pamctl node control --log x.csv");
   EXPECT_EQ(d.rows(), 1u);
   std::remove(log.c_str());
+}
+
+// The rig node's sensor -> command latency (RigStats): from the driver's sample time to the
+// command's arrival, which in this test is the tick that takes it (the node takes
+// min(arrival, now), and real arrivals are later than this synthetic clock).
+TEST(RigNode, MeasuresSensorToCommandLatencyOfCommandsForItsSamples) {
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport rig_side(bus, {}), ctl_side(bus, {});
+  auto command = ctl_side.publisher<pt::PressureCommand>();
+  TimedPlant plant;
+  pt::RigNode node(rig_side, plant);
+  EXPECT_EQ(node.stats().latency_count, 0u);
+  EXPECT_TRUE(std::isnan(node.stats().latency_p50_us));
+
+  // Sample k becomes available `delay` before tick k+1, where its command arrives.
+  std::int64_t t = 1'000'000'000;
+  const auto tick_with_delay = [&](std::int64_t delay_ns) {
+    plant.sample_ns = t + kPeriodNs - delay_ns;
+    node.tick(t);
+    t += kPeriodNs;
+  };
+  const auto send = [&](std::uint64_t seq) {
+    pt::PressureCommand c;
+    c.seq = seq;
+    c.pressure_kpa = 100.0;
+    command->publish(c);
+  };
+  // A constant delay is reported exactly.
+  constexpr std::int64_t kDelayNs = 250'000;
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    tick_with_delay(kDelayNs);
+    send(k);
+  }
+  tick_with_delay(kDelayNs);  // takes the command for seq 19
+  pt::RigStats st = node.stats();
+  EXPECT_EQ(st.latency_count, 20u);
+  EXPECT_DOUBLE_EQ(st.latency_p50_us, 250.0);
+  EXPECT_DOUBLE_EQ(st.latency_p99_us, 250.0);
+  EXPECT_DOUBLE_EQ(st.latency_max_us, 250.0);
+
+  // Commands with a seq the rig did not publish, a second command for an answered sample,
+  // and a command for a step that got no new sample are not counted.
+  send(5000);                 // no such sample
+  tick_with_delay(kDelayNs);  // seq 21
+  send(0);                    // answered already
+  tick_with_delay(kDelayNs);  // seq 22
+  send(22);
+  tick_with_delay(kDelayNs);  // seq 23: counted
+  send(22);                   // again
+  tick_with_delay(kDelayNs);  // seq 24
+  st = node.stats();
+  EXPECT_EQ(st.latency_count, 21u);
+  EXPECT_DOUBLE_EQ(st.latency_max_us, 250.0);
+  plant.sample_ns = t - 5'000'000;
+  node.tick(t);  // seq 25, its sample 5 ms before the tick
+  t += kPeriodNs;
+  node.tick(t);  // seq 26, the same sample time: the driver had no new sample
+  t += kPeriodNs;
+  send(26);
+  node.tick(t);  // seq 27
+  t += kPeriodNs;
+  EXPECT_EQ(node.stats().latency_count, 21u);
+  send(25);  // late, but within the window
+  node.tick(t);
+  st = node.stats();
+  EXPECT_EQ(st.latency_count, 22u);
+  EXPECT_DOUBLE_EQ(st.latency_max_us, 5000.0 + 3e5);  // three periods after the tick of seq 25
+  EXPECT_EQ(node.stats().ticks, 29u);
+}
+
+TEST(RigNode, LatencyQuantilesOfSpreadDelays) {
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport rig_side(bus, {}), ctl_side(bus, {});
+  auto command = ctl_side.publisher<pt::PressureCommand>();
+  TimedPlant plant;
+  pt::RigNode node(rig_side, plant);
+  // Delays of 100 ... 199 us in a shuffled order: quantiles to the histogram's 1.1 %, the
+  // maximum exact.
+  std::int64_t t = 1'000'000'000;
+  for (std::uint64_t k = 0; k <= 100; ++k) {
+    const std::int64_t delay_ns = 100'000 + static_cast<std::int64_t>((k * 37) % 100) * 1000;
+    plant.sample_ns = t + kPeriodNs - delay_ns;
+    node.tick(t);
+    t += kPeriodNs;
+    pt::PressureCommand c;
+    c.seq = k;
+    if (k < 100) command->publish(c);
+  }
+  const pt::RigStats st = node.stats();
+  EXPECT_EQ(st.latency_count, 100u);
+  EXPECT_NEAR(st.latency_p50_us, 149.0, 149.0 * 0.012);
+  EXPECT_NEAR(st.latency_p99_us, 198.0, 198.0 * 0.012);
+  EXPECT_DOUBLE_EQ(st.latency_max_us, 199.0);
+}
+
+// The simulator does not say when its sample became available: the moment its step returned,
+// on the tick's clock.
+TEST(RigNode, LatencyOfTheSimulatorStartsWhenItsStepReturned) {
+  auto bus = pt::InProcessBus::create();
+  pt::InProcessTransport rig_side(bus, {}), ctl_side(bus, {});
+  auto command = ctl_side.publisher<pt::PressureCommand>();
+  pamctl::RigSimulator sim(pamctl::SimulatorParams::paper(), 5);
+  pt::RigNode node(rig_side, sim);
+  std::int64_t t = 1'000'000'000;
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    node.tick(t);
+    t += kPeriodNs;
+    pt::PressureCommand c;
+    c.seq = k;
+    command->publish(c);
+  }
+  node.tick(t);
+  const pt::RigStats st = node.stats();
+  EXPECT_EQ(st.latency_count, 10u);
+  // A period less the tick's own work up to the end of the step (well under 10 ms).
+  EXPECT_LE(st.latency_max_us, 1e5);
+  EXPECT_GT(st.latency_p50_us, 0.9e5);
 }

@@ -89,6 +89,10 @@ class PyRigNode {
     d["overruns"] = stats.overruns;
     d["publish_failures"] = stats.publish_failures;
     d["incompatible_publishers"] = stats.incompatible_publishers;
+    d["latency_count"] = stats.latency_count;
+    d["latency_p50_us"] = stats.latency_p50_us;
+    d["latency_p99_us"] = stats.latency_p99_us;
+    d["latency_max_us"] = stats.latency_max_us;
     return d;
   }
 

@@ -83,6 +83,8 @@ class BoardPlant final : public Plant {
   /// a step without a sample, while more than half of the frames of the last 16 steps were
   /// corrupted (a CRC storm), and for the step that saw the board restart.
   PlantHealth health() const noexcept override;
+  /// status().sample_read_ns: when the bytes that completed the last sample were read.
+  std::int64_t sample_time_ns() const noexcept override { return status_.sample_read_ns; }
 
   const BoardStatus& status() const noexcept { return status_; }
   const RigConfig& config() const noexcept { return config_; }

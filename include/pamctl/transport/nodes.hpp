@@ -8,6 +8,7 @@
 /// throw, allocate or print) and a host loop (run) that paces it, prints one line per state
 /// change and stops when asked.
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -24,6 +25,7 @@
 #include <pamctl/fields.hpp>
 #include <pamctl/loop/control_step.hpp>
 #include <pamctl/plant.hpp>
+#include <pamctl/transport/latency_histogram.hpp>
 #include <pamctl/transport/transport.hpp>
 
 namespace pamctl::transport {
@@ -39,15 +41,28 @@ struct RigStats {
   /// Command publishers the transport refused for incompatible QoS: on DDS a control node at
   /// another --rate-hz offers another deadline (DDS count). run() prints a warning once.
   std::uint32_t incompatible_publishers = 0;
+  /// Sensor -> command latency: for each command whose seq is that of a sample this node
+  /// published in the last RigNode::kLatencyWindow ticks, from the moment the driver had the
+  /// sample (Plant::sample_time_ns(), e.g. when the board's SAMPLE frame was read; for the
+  /// simulator the moment its step returned) to the command's arrival at this node (the
+  /// transport's receive time). Commands with another seq, or whose arrival time is not known
+  /// exactly (another command arrived while it was taken), are not counted.
+  std::uint64_t latency_count = 0;
+  double latency_p50_us = kNotMeasured;  ///< median [us] (NaN before the first)
+  double latency_p99_us = kNotMeasured;  ///< 99th percentile [us]
+  double latency_max_us = kNotMeasured;  ///< longest [us]
 };
 
 /// The simulated (or real) E/P regulator and sensor board on the rig's topics. Every period
 /// it applies the latest PressureCommand to the plant and publishes the SensorSample. When no
 /// command arrived for the stream deadline (TransportOptions::deadline_s) or the controller's
 /// liveliness is lost, it vents (commands 0 kPa) and publishes a NodeStatus saying why; it
-/// resumes with the next command.
+/// resumes with the next command. It measures its sensor -> command latency (RigStats).
 class RigNode {
  public:
+  /// Ticks a command may come after its sample and still be counted in the latency.
+  static constexpr std::size_t kLatencyWindow = 64;
+
   /// `transport` and `plant` must outlive the node. Creates the publishers and subscriptions.
   RigNode(Transport& transport, Plant& plant);
   ~RigNode();
@@ -65,13 +80,25 @@ class RigNode {
   NodeState state() const noexcept { return status_.state; }
   /// The last status published.
   const NodeStatus& status() const noexcept { return status_; }
-  const RigStats& stats() const noexcept { return stats_; }
+  /// Counters and the latency's quantiles (computed here from the histogram). Real-time safe.
+  RigStats stats() const noexcept;
   /// The command applied at the last tick [kPa] (0 while vented).
   double applied_command_kpa() const noexcept { return applied_kpa_; }
 
  private:
   void set_state(NodeState s, std::int64_t stamp_ns, const char* fmt, ...) noexcept
       __attribute__((format(printf, 4, 5)));
+  // The latency's two ends: when the driver had the sample `seq` (after the plant's step;
+  // `entry_ns` is the steady time at tick() entry, so that the simulator's sample time is on
+  // the tick's clock), and the arrival of a command for it.
+  void note_sample_time(std::uint64_t seq, std::int64_t now_ns, std::int64_t entry_ns) noexcept;
+  void note_command(std::uint64_t seq, std::int64_t arrival_ns) noexcept;
+
+  struct SampleTime {
+    std::uint64_t seq = 0;
+    std::int64_t ns = 0;
+    bool valid = false;  // a new sample not yet answered by a command
+  };
 
   Transport& transport_;
   Plant& plant_;
@@ -87,6 +114,9 @@ class RigNode {
   double applied_kpa_ = 0.0;
   std::int64_t last_command_ns_ = 0;  // steady clock; 0 = none yet
   bool had_writer_ = false;
+  std::array<SampleTime, kLatencyWindow> sample_times_{};  // by seq % kLatencyWindow
+  std::int64_t last_driver_ns_ = 0;                        // the plant's last sample_time_ns()
+  LatencyHistogram latency_;
 };
 
 /// Counters of a control node.

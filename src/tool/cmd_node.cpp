@@ -87,6 +87,18 @@ std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& dr
   return plant;
 }
 
+// The line's counters at exit, beside the rig node's summary: what the latency does not show.
+void print_board_summary(const board::BoardStatus& st) {
+  std::printf(
+      "rig: board: samples=%llu timeouts=%llu resets=%llu frames=%llu frames_lost=%llu "
+      "frames_dropped=%llu\n",
+      static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.timeouts),
+      static_cast<unsigned long long>(st.resets), static_cast<unsigned long long>(st.link.frames),
+      static_cast<unsigned long long>(st.link.lost),
+      static_cast<unsigned long long>(st.link.dropped()));
+  std::fflush(stdout);
+}
+
 // An open-loop controller: a fixed pressure whatever the length (rig bring-up, tests of the
 // transport). PID and MPC come from the controllers component.
 class ConstantController final : public Controller {
@@ -202,6 +214,8 @@ void setup_node(CLI::App& app) {
       transport::RigNode node(*bus, *plant);
       node.run(stop_signals.flag(), stdout, rig_common.duration_s);
     }
+    if (const auto* board = dynamic_cast<const board::BoardPlant*>(plant.get()))
+      print_board_summary(board->status());
     bus.reset();  // deletes the participant before exit
   });
   control->callback([control] {

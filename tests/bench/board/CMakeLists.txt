@@ -2,20 +2,25 @@
 # docs/board-protocol.md, "Measured".
 #   bench_frames  -- corrupted frames fed to the decoders: how many are acted on (must be 0)
 #   bench_bridge  -- sensor -> command latency through the serial bridge (the firmware in
-#                    simavr behind a pty) vs the same loop on the simulator driver, same run
+#                    simavr behind a pty) vs the same loop on the simulator driver, same run;
+#                    --over-dds: the same over `pamctl node rig` + `pamctl node control`
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
   pkg_check_modules(SIMAVR_BENCH QUIET IMPORTED_TARGET simavr)
 endif()
 if(TARGET pamctl_firmware AND SIMAVR_BENCH_FOUND)
-  add_executable(bench_bridge bench_bridge.cpp ${PROJECT_SOURCE_DIR}/tests/board/board_sim.cpp)
-  target_include_directories(bench_bridge PRIVATE ${PROJECT_SOURCE_DIR}/tests/board)
+  add_executable(bench_bridge bench_bridge.cpp over_dds.cpp
+                              ${PROJECT_SOURCE_DIR}/tests/board/board_sim.cpp)
+  target_include_directories(bench_bridge PRIVATE ${PROJECT_SOURCE_DIR}/tests/board
+                                                  ${PROJECT_SOURCE_DIR}/tests/transport)
   target_link_libraries(bench_bridge PRIVATE pamctl_board pamctl_sim pamctl_loop
                                              pamctl_estimators pamctl_controllers
                                              PkgConfig::SIMAVR_BENCH Threads::Threads)
-  target_compile_definitions(bench_bridge PRIVATE PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+  target_compile_definitions(bench_bridge PRIVATE PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}"
+                                                 PAMCTL_TOOL_PATH="$<TARGET_FILE:pamctl_tool>")
   pamctl_configure_target(bench_bridge)
-  add_dependencies(bench_bridge pamctl_firmware)
+  # --over-dds runs `pamctl node rig|control`
+  add_dependencies(bench_bridge pamctl_firmware pamctl_tool)
 else()
   message(STATUS "pamctl: bench_bridge skipped (needs the firmware built and simavr)")
 endif()

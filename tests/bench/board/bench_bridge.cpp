@@ -25,6 +25,15 @@
 // Prints a plain table (`behind`: periods the loop fell behind the wall clock, wall time x
 // rate - ticks) and exits non-zero when a frame was lost or dropped on the line or a step got
 // no sample.
+//
+//   bench_bridge --over-dds [--duration-s 60] [--rate-hz 1000] [--domain 126]
+//                [--estimator linear|truth] [--tool PATH-TO-pamctl] [--firmware PATH.elf]
+//
+// The loop a user runs instead (over_dds.hpp): `pamctl node rig --driver sim` then
+// `--driver serial:PTY` (this process hosts the firmware in simavr behind the pty), each with
+// `pamctl node control --controller pid` over Fast DDS (loopback), the sensor -> command
+// latency from the rig node's summary (RigStats: the driver had the sample -> the command
+// arrived at the rig node).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -45,6 +54,7 @@
 #include <pamctl/sim/simulator.hpp>
 
 #include "board_sim.hpp"
+#include "over_dds.hpp"
 #include "wired_rig.hpp"
 
 namespace {
@@ -144,7 +154,8 @@ double percentile(std::vector<double> v, double q) {
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
-               "bench_bridge: %s\nusage: bench_bridge [--duration-s S] [--rate-hz HZ] "
+               "bench_bridge: %s\nusage: bench_bridge [--over-dds [--domain D] [--estimator "
+               "linear|truth] [--tool PAMCTL]] [--duration-s S] [--rate-hz HZ] "
                "[--firmware PATH.elf]\n",
                why);
   std::exit(2);
@@ -155,10 +166,23 @@ double percentile(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   double duration_s = 60.0, rate_hz = 1000.0;
   std::string elf = PAMCTL_FIRMWARE_ELF;
+  bool over_dds = false;
+  pamctl::bench::OverDdsOptions dds;
+  dds.tool = PAMCTL_TOOL_PATH;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--over-dds") {
+      over_dds = true;
+      continue;
+    }
     if (i + 1 >= argc) usage(("missing the value of " + a).c_str());
-    if (a == "--duration-s")
+    if (a == "--domain")
+      dds.domain = std::atoi(argv[++i]);
+    else if (a == "--estimator")
+      dds.estimator = argv[++i];
+    else if (a == "--tool")
+      dds.tool = argv[++i];
+    else if (a == "--duration-s")
       duration_s = std::atof(argv[++i]);
     else if (a == "--rate-hz")
       rate_hz = std::atof(argv[++i]);
@@ -169,6 +193,14 @@ int main(int argc, char** argv) {
   }
   if (!(duration_s > 0.0 && duration_s <= 3600.0)) usage("--duration-s: expected (0, 3600]");
   if (!(rate_hz >= 1.0 && rate_hz <= 1000.0)) usage("--rate-hz: expected 1 ... 1000");
+  if (over_dds) {
+    if (dds.estimator != "linear" && dds.estimator != "truth")
+      usage("--estimator: expected linear or truth");
+    dds.duration_s = duration_s;
+    dds.rate_hz = rate_hz;
+    dds.elf = elf;
+    return pamctl::bench::run_over_dds(dds);
+  }
   const double dt_s = 1.0 / rate_hz;
 
   std::printf("training a linear estimator on the simulator's train set ...\n");

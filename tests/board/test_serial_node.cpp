@@ -68,6 +68,12 @@ TEST_F(SerialNode, ControlNodeDdsRigNodeSerialFirmwareAndMuscleCloseTheLoop) {
   rig_node.signal(SIGINT);
   EXPECT_EQ(control.wait_exit(20s), 0) << control.output();
   EXPECT_EQ(rig_node.wait_exit(20s), 0) << rig_node.output();
+  // The exit lines: the loop's latency was measured, and the line's counters follow.
+  ASSERT_TRUE(rig_node.wait_eof(5s));
+  const std::string out = rig_node.output();
+  EXPECT_NE(out.find("latency_p50_us="), std::string::npos) << out;
+  EXPECT_EQ(out.find("latency_count=0 "), std::string::npos) << out;
+  EXPECT_NE(out.find("rig: board: samples="), std::string::npos) << out;
 }
 
 }  // namespace

@@ -44,6 +44,9 @@ def test_a_python_plant_is_a_rig_node_that_a_control_node_drives(tmp_path):
     assert control.returncode == 0, out
     assert stats["state"] == "rig_stopped"
     assert stats["commands"] > 20, stats
+    # the loop's sensor -> command latency, from the moment the Python step() returned
+    assert stats["latency_count"] > 0, stats
+    assert 0.0 < stats["latency_p50_us"] <= stats["latency_p99_us"] <= stats["latency_max_us"]
     # the plant was stepped once per period and got the control node's 120 kPa
     dts = [dt for _, dt, _ in plant.steps if dt > 0.0]
     assert dts and all(abs(dt - 1.0 / RATE_HZ) < 1e-12 for dt in dts)

@@ -151,197 +151,247 @@ void warn_outside_fit(const std::string& path, const PlantModel& m, double load_
                path.c_str(), m.fit_load_min_n, m.fit_load_max_n, load_n);
 }
 
-void run_track(const TrackArgs& a, const CLI::App& cmd) {
-  // Every option is checked before any file is read (docs/errors.md, "Options").
-  if (a.controller != "pid" && a.controller != "mpc")
-    refuse_name("--controller", a.controller, {"pid", "mpc"});
-  if (a.format != "text" && a.format != "json") refuse_name("--format", a.format, {"text", "json"});
-  const std::string rig_name = dds_rig_name(a.rig);
-  if (rig_name.empty()) {
+/// What the options ask for, checked before any file is read (docs/errors.md, "Options").
+struct TrackPlan {
+  std::string rig_name;            // the DDS rig's name; empty: the simulator
+  double load_n = kNotMeasured;    // the simulator's load; NaN: a DDS rig's own
+  PidGains gains;                  // --controller pid
+  MpcSettings ms;                  // --controller mpc
+  double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
+};
+
+/// The rig options: the simulator needs --load-n, a DDS rig refuses it.
+void check_rig_options(const TrackArgs& a, const CLI::App& cmd, TrackPlan& p) {
+  p.rig_name = dds_rig_name(a.rig);
+  if (p.rig_name.empty()) {
     if (cmd.count("--load-n") == 0)
       throw UsageError("--load-n is required: the load on the simulated muscle [N]");
     for (const char* option : {"--domain", "--transport", "--ros2"})
       if (cmd.count(option) > 0)
         throw UsageError(std::string(option) + ": only with --rig dds:NAME");
+    check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
+    p.load_n = a.load_n;
   } else if (cmd.count("--load-n") > 0) {
     throw UsageError(
         "--load-n: a rig on DDS has its own load (the hung weight, or `pamctl node "
         "rig --load-n` where it runs); its samples report it");
   }
-  const double load_n = rig_name.empty() ? a.load_n : kNotMeasured;
-  if (rig_name.empty())
-    check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
-  const ClosedLoopSettings& settings = a.loop;
-  a.opts.validate(settings);
-  const SensorCheckSettings& checks = a.checks;
-  a.opts.validate(checks);
-  PidGains gains = a.gains;
-  MpcSettings ms = a.ms;
-  double mpc_dt_s = kNotMeasured;  // the MPC's grid step (NaN: PID)
+}
+
+/// The controller's options: the MPC's only with --controller mpc.
+void check_controller_options(const TrackArgs& a, const CLI::App& cmd, TrackPlan& p) {
+  p.gains = a.gains;
+  p.ms = a.ms;
   if (a.controller == "pid") {
     for (const char* option : {"--horizon", "--mpc-dt-s", "--deadline-ms"})
       if (cmd.count(option) > 0)
         throw UsageError(std::string(option) + ": only used by --controller mpc (given pid)");
-    gains.reference_rate_mm_per_s = ms.reference_rate_mm_per_s;  // one option sets both
-    a.opts.validate(gains);
+    p.gains.reference_rate_mm_per_s = p.ms.reference_rate_mm_per_s;  // one option sets both
+    a.opts.validate(p.gains);
   } else {
     if (cmd.count("--mpc-dt-s") > 0 && std::isnan(a.mpc_dt_s))
       throw UsageError("--mpc-dt-s: expected a whole multiple of the loop period, found nan");
-    ms.dt_s = mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", settings.rate_hz, a.mpc_dt_s);
-    a.opts.validate(ms);
+    p.ms.dt_s = p.mpc_dt_s = mpc_grid_step_s("--mpc-dt-s", a.loop.rate_hz, a.mpc_dt_s);
+    a.opts.validate(p.ms);
   }
+}
+
+TrackPlan check_track_options(const TrackArgs& a, const CLI::App& cmd) {
+  if (a.controller != "pid" && a.controller != "mpc")
+    refuse_name("--controller", a.controller, {"pid", "mpc"});
+  if (a.format != "text" && a.format != "json") refuse_name("--format", a.format, {"text", "json"});
+  TrackPlan p;
+  check_rig_options(a, cmd, p);
+  a.opts.validate(a.loop);
+  a.opts.validate(a.checks);
+  check_controller_options(a, cmd, p);
   check_reference_option("--reference", a.reference);
   if (a.estimator != "truth") check_input_file("--estimator", a.estimator);
   if (cmd.count("--plant") > 0) check_input_file("--plant", a.plant);  // "" too
   check_outputs({{"--out", a.out}}, track_input_paths(a));             // before any file is read
-  // With the log on standard output, the summary goes to stderr.
-  std::FILE* const summary_out = a.out == "-" ? stderr : stdout;
+  return p;
+}
 
-  ReferenceSettings rs;
-  rs.seed = a.seed;
-  std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
+/// The estimator of --estimator, with the sensor checks of a trained model.
+std::unique_ptr<Estimator> make_track_estimator(const TrackArgs& a) {
   std::unique_ptr<Estimator> estimator = make_estimator(a.estimator);
   if (auto* model = dynamic_cast<ModelEstimator*>(estimator.get())) {
-    a.opts.validate_with([&] { model->set_sensor_checks(checks); });
+    a.opts.validate_with([&] { model->set_sensor_checks(a.checks); });
     // A faster loop is decimated to the model's rate; a slower one cannot be.
-    warn_slower_than_trained("track", a.estimator, *model, 1.0 / settings.rate_hz, "the loop");
+    warn_slower_than_trained("track", a.estimator, *model, 1.0 / a.loop.rate_hz, "the loop");
   } else if (a.checks_given) {
     throw UsageError(
         "--no-range-check, --frozen-*: the sensor checks belong to a trained model; '" +
         a.estimator + "' has none");
   }
+  return estimator;
+}
+
+/// The controller of --controller on the --plant model (the simulated rig's by default).
+std::unique_ptr<Controller> make_track_controller(const TrackArgs& a, const TrackPlan& p) {
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
-  if (!a.plant.empty() && rig_name.empty()) warn_outside_fit(a.plant, model, a.load_n);
+  if (!a.plant.empty() && p.rig_name.empty()) warn_outside_fit(a.plant, model, a.load_n);
+  if (a.controller == "pid") return std::make_unique<PidController>(p.gains, model);
+  return std::make_unique<MpcController>(model, p.ms);  // sizes the loop's preview
+}
 
-  std::unique_ptr<Controller> controller;
-  if (a.controller == "pid")
-    controller = std::make_unique<PidController>(gains, model);
-  else
-    controller = std::make_unique<MpcController>(model, ms);  // sizes the loop's preview
+/// What a run left: its summary and where its log went.
+struct TrackRun {
+  LoopSummary summary;
+  std::size_t ticks = 0;  // ticks asked for
+  std::string log_path;   // --out, or beside it when the run was stopped
+  bool stopped = false;
+};
 
-  std::unique_ptr<transport::Transport> bus;
-  const std::unique_ptr<Plant> plant = make_track_plant(a, rig_name, bus);
-  const auto ticks = static_cast<std::size_t>(std::ceil(settings.duration_s * settings.rate_hz));
-  ClosedLoop loop(*plant, *estimator, *controller, *reference, settings);
-  // The first SIGINT / SIGTERM stops the loop after the current tick; a second one ends the
-  // process at once.
-  StopSignals stop_signals({SIGINT, SIGTERM});
-  loop.reset(a.seed, LoadProfile(rig_name.empty() ? a.load_n : 0.0));  // a DDS rig ignores it
+/// Runs the loop until its end or the first SIGINT / SIGTERM (`stop_signals`), then writes the
+/// log: with estimate_status, why a tick was held or vented.
+TrackRun run_and_log(const TrackArgs& a, const TrackPlan& p, ClosedLoop& loop,
+                     const StopSignals& stop_signals) {
+  TrackRun r;
+  r.ticks = static_cast<std::size_t>(std::ceil(a.loop.duration_s * a.loop.rate_hz));
+  loop.reset(a.seed, LoadProfile(p.rig_name.empty() ? a.load_n : 0.0));  // a DDS rig ignores it
   // Progress on stderr as train and simulate show it; a short run ends before the first line.
-  Progress progress("track", ticks);
-  for (std::size_t k = 0; k < ticks && !stop_signals.stop_requested(); ++k) {
+  Progress progress("track", r.ticks);
+  for (std::size_t k = 0; k < r.ticks && !stop_signals.stop_requested(); ++k) {
     (void)loop.tick();
-    if (k + 1 < ticks) progress.update(k + 1);
+    if (k + 1 < r.ticks) progress.update(k + 1);
   }
   progress.finish_if_shown();
-  const bool stopped = stop_signals.stop_requested();
-  const LoopSummary s = loop.summary();
-  Dataset log = loop.log_dataset();  // with estimate_status: why a tick was held or vented
-  if (rig_name.empty())
+  r.stopped = stop_signals.stop_requested();
+  r.summary = loop.summary();
+  Dataset log = loop.log_dataset();
+  if (p.rig_name.empty())
     log.metadata.emplace_back("load_n", std::to_string(a.load_n));
   else
     log.metadata.emplace_back("rig", a.rig);
   log.metadata.emplace_back("seed", std::to_string(a.seed));
-  if (stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
+  if (r.stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
   set_provenance_metadata(log.metadata, provenance(describe_inputs(track_input_paths(a))));
   // Stopped: an earlier log at --out stays; the partial one goes beside it.
-  const std::string log_path = stopped ? interrupted_output(a.out) : a.out;
-  write_rig_log(log_path, log);
-  // From here a signal only makes the exit status say the run was stopped.
-  const auto finish = [&] {
-    std::fflush(stdout);
-    stop_signals.restore();
-    if (stop_signals.stop_requested()) {
-      std::fprintf(stderr,
-                   "track: stopped by %s after %zu of %zu ticks; log and summary cover them\n",
-                   stop_signals.signal_name(), s.ticks, ticks);
-      if (log_path != a.out)
-        std::fprintf(stderr, "track: interrupted: %s keeps the earlier log; this run's is in %s\n",
-                     a.out.c_str(), log_path.c_str());
-      std::fflush(stderr);
-      std::exit(stop_signals.exit_code());  // the shell's status for a process ended by it
-    }
-  };
+  r.log_path = r.stopped ? interrupted_output(a.out) : a.out;
+  write_rig_log(r.log_path, log);
+  return r;
+}
 
-  if (a.format == "json") {
-    nlohmann::json j;
-    j["controller"] = a.controller;
-    j["estimator"] = std::string(estimator->kind());
-    j["reference"] = std::string(reference->kind());
-    j["rig"] = a.rig;
-    j["load_n"] = json_number(load_n);  // null: a DDS rig's own load
-    j["rate_hz"] = settings.rate_hz;
-    if (std::isfinite(mpc_dt_s)) j["mpc_dt_s"] = mpc_dt_s;
-    j["duration_s"] = settings.duration_s;
-    j["seed"] = a.seed;
-    const auto put = [](nlohmann::json& o, const char* name, auto v) {
-      if constexpr (std::is_floating_point_v<decltype(v)>)
-        o[name] = json_number(v);  // non-finite (never settled, no truth) becomes null
-      else
-        o[name] = v;
-    };
-    s.for_each_scalar([&](const char* name, auto v) { put(j, name, v); });
-    nlohmann::json steps = nlohmann::json::array();
-    for (const StepMetrics& m : s.steps) {
-      nlohmann::json step;
-      for_each_field(m, [&](const char* name, double v) { put(step, name, v); });
-      steps.push_back(step);
-    }
-    j["steps"] = steps;
-    j["log"] = log_path;
-    j["interrupted"] = stopped;
-    std::fprintf(summary_out, "%s\n", j.dump(2).c_str());
-    finish();
-    return;
+void print_json_summary(std::FILE* out, const TrackArgs& a, const TrackPlan& p,
+                        const Estimator& estimator, const ReferenceSource& reference,
+                        const TrackRun& r) {
+  nlohmann::json j;
+  j["controller"] = a.controller;
+  j["estimator"] = std::string(estimator.kind());
+  j["reference"] = std::string(reference.kind());
+  j["rig"] = a.rig;
+  j["load_n"] = json_number(p.load_n);  // null: a DDS rig's own load
+  j["rate_hz"] = a.loop.rate_hz;
+  if (std::isfinite(p.mpc_dt_s)) j["mpc_dt_s"] = p.mpc_dt_s;
+  j["duration_s"] = a.loop.duration_s;
+  j["seed"] = a.seed;
+  const auto put = [](nlohmann::json& o, const char* name, auto v) {
+    if constexpr (std::is_floating_point_v<decltype(v)>)
+      o[name] = json_number(v);  // non-finite (never settled, no truth) becomes null
+    else
+      o[name] = v;
+  };
+  r.summary.for_each_scalar([&](const char* name, auto v) { put(j, name, v); });
+  nlohmann::json steps = nlohmann::json::array();
+  for (const StepMetrics& m : r.summary.steps) {
+    nlohmann::json step;
+    for_each_field(m, [&](const char* name, double v) { put(step, name, v); });
+    steps.push_back(step);
   }
+  j["steps"] = steps;
+  j["log"] = r.log_path;
+  j["interrupted"] = r.stopped;
+  std::fprintf(out, "%s\n", j.dump(2).c_str());
+}
+
+// A value that is not a number is said in words (never "nan" in the text summary).
+std::string value(double v, const char* fmt, const char* words) {
+  if (!std::isfinite(v)) return std::string(words);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return std::string(buf);
+}
+
+/// The step metrics of the text summary, for the true length and for the estimate.
+void print_step_lines(std::FILE* out, const LoopSummary& s) {
+  if (s.steps.empty()) return;
+  std::fprintf(out, "  steps            %zu, max overshoot %s, max 2%% settling %s\n",
+               s.steps.size(), value(s.max_overshoot_mm, "%.3f mm", "not measured").c_str(),
+               value(s.max_settling_s, "%.2f s", "not settled").c_str());
+  std::fprintf(out,
+               "  estimate steps   max overshoot %s, max 2%% settling %s (what the controller "
+               "sees)\n",
+               value(s.max_estimate_overshoot_mm, "%.3f mm", "not measured").c_str(),
+               value(s.max_estimate_settling_s, "%.2f s", "not settled").c_str());
+}
+
+void print_text_summary(std::FILE* out, const TrackArgs& a, const TrackPlan& p,
+                        const Estimator& estimator, const ReferenceSource& reference,
+                        const TrackRun& r) {
   char where[160];  // the simulator's load, or the DDS rig
-  if (rig_name.empty())
+  if (p.rig_name.empty())
     std::snprintf(where, sizeof where, "load %.2f N", a.load_n);
   else
     std::snprintf(where, sizeof where, "rig %s (its own load)", a.rig.c_str());
-  std::fprintf(
-      summary_out, "track: %s controller, %s estimator, %s reference, %s, %.0f s at %g Hz\n",
-      a.controller.c_str(), std::string(estimator->kind()).c_str(),
-      std::string(reference->kind()).c_str(), where, settings.duration_s, settings.rate_hz);
-  // A value that is not a number is said in words (never "nan" in the text summary).
-  const auto value = [](double v, const char* fmt, const char* words) {
-    if (!std::isfinite(v)) return std::string(words);
-    char buf[64];
-    std::snprintf(buf, sizeof buf, fmt, v);
-    return std::string(buf);
-  };
-  std::fprintf(summary_out, "  tracking RMSE    %s (true length vs reference)\n",
+  std::fprintf(out, "track: %s controller, %s estimator, %s reference, %s, %.0f s at %g Hz\n",
+               a.controller.c_str(), std::string(estimator.kind()).c_str(),
+               std::string(reference.kind()).c_str(), where, a.loop.duration_s, a.loop.rate_hz);
+  const LoopSummary& s = r.summary;
+  std::fprintf(out, "  tracking RMSE    %s (true length vs reference)\n",
                value(s.tracking_rmse_mm, "%.3f mm", "not measured").c_str());
-  std::fprintf(summary_out, "  estimation RMSE  %s\n",
+  std::fprintf(out, "  estimation RMSE  %s\n",
                value(s.estimation_rmse_mm, "%.3f mm", "not measured (no true length)").c_str());
-  std::fprintf(summary_out, "  max error        %s\n",
+  std::fprintf(out, "  max error        %s\n",
                value(s.max_error_mm, "%.3f mm", "not measured").c_str());
-  std::fprintf(summary_out, "  saturation       %.1f s\n", s.saturation_s);
-  std::fprintf(summary_out, "  solve time       median %s, p99 %s, max %s",
+  std::fprintf(out, "  saturation       %.1f s\n", s.saturation_s);
+  std::fprintf(out, "  solve time       median %s, p99 %s, max %s",
                value(s.solve_ms_median, "%.3f ms", "none").c_str(),
                value(s.solve_ms_p99, "%.3f ms", "none").c_str(),
                value(s.solve_ms_max, "%.3f ms", "none").c_str());
-  if (std::isfinite(mpc_dt_s) && mpc_dt_s * settings.rate_hz > 1.5)
-    std::fprintf(summary_out, " (one solve per %g s grid step)", mpc_dt_s);
-  std::fprintf(summary_out, "\n");
+  if (std::isfinite(p.mpc_dt_s) && p.mpc_dt_s * a.loop.rate_hz > 1.5)
+    std::fprintf(out, " (one solve per %g s grid step)", p.mpc_dt_s);
+  std::fprintf(out, "\n");
   if (s.fallback_ticks || s.safety_ticks)
-    std::fprintf(summary_out, "  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks,
+    std::fprintf(out, "  fallback ticks   %zu, safety ticks %zu\n", s.fallback_ticks,
                  s.safety_ticks);
-  if (!s.steps.empty()) {
-    std::fprintf(summary_out, "  steps            %zu, max overshoot %s, max 2%% settling %s\n",
-                 s.steps.size(), value(s.max_overshoot_mm, "%.3f mm", "not measured").c_str(),
-                 value(s.max_settling_s, "%.2f s", "not settled").c_str());
-    std::fprintf(
-        summary_out,
-        "  estimate steps   max overshoot %s, max 2%% settling %s (what the controller sees)\n",
-        value(s.max_estimate_overshoot_mm, "%.3f mm", "not measured").c_str(),
-        value(s.max_estimate_settling_s, "%.2f s", "not settled").c_str());
-  }
-  std::fprintf(summary_out, "  log              %s\n", log_path.c_str());
-  if (stopped)
-    std::fprintf(summary_out, "  interrupted      after %.1f s\n", s.ticks / settings.rate_hz);
-  finish();
+  print_step_lines(out, s);
+  std::fprintf(out, "  log              %s\n", r.log_path.c_str());
+  if (r.stopped) std::fprintf(out, "  interrupted      after %.1f s\n", s.ticks / a.loop.rate_hz);
+}
+
+void run_track(const TrackArgs& a, const CLI::App& cmd) {
+  const TrackPlan p = check_track_options(a, cmd);
+  // With the log on standard output, the summary goes to stderr.
+  std::FILE* const summary_out = a.out == "-" ? stderr : stdout;
+  ReferenceSettings rs;
+  rs.seed = a.seed;
+  const std::unique_ptr<ReferenceSource> reference = make_reference(a.reference, rs);
+  const std::unique_ptr<Estimator> estimator = make_track_estimator(a);
+  const std::unique_ptr<Controller> controller = make_track_controller(a, p);
+  std::unique_ptr<transport::Transport> bus;
+  const std::unique_ptr<Plant> plant = make_track_plant(a, p.rig_name, bus);
+  ClosedLoop loop(*plant, *estimator, *controller, *reference, a.loop);
+  // The first SIGINT / SIGTERM stops the loop after the current tick; a second one ends the
+  // process at once.
+  StopSignals stop_signals({SIGINT, SIGTERM});
+  const TrackRun r = run_and_log(a, p, loop, stop_signals);
+  // From here a signal only makes the exit status say the run was stopped.
+  if (a.format == "json")
+    print_json_summary(summary_out, a, p, *estimator, *reference, r);
+  else
+    print_text_summary(summary_out, a, p, *estimator, *reference, r);
+  std::fflush(stdout);
+  stop_signals.restore();
+  if (!stop_signals.stop_requested()) return;
+  std::fprintf(stderr, "track: stopped by %s after %zu of %zu ticks; log and summary cover them\n",
+               stop_signals.signal_name(), r.summary.ticks, r.ticks);
+  if (r.log_path != a.out)
+    std::fprintf(stderr, "track: interrupted: %s keeps the earlier log; this run's is in %s\n",
+                 a.out.c_str(), r.log_path.c_str());
+  std::fflush(stderr);
+  std::exit(stop_signals.exit_code());  // the shell's status for a process ended by it
 }
 
 void setup_track(CLI::App& app) {

@@ -540,14 +540,57 @@ void ControlNode::stop(std::int64_t) noexcept {
   if (log_) log_->close();
 }
 
+namespace {
+
+// The control node's warnings about its rig, each said once. The two nodes must share one
+// rate: say so rather than run on a wrong clock or wait.
+struct ControlWarnings {
+  bool rate = false, incompatible = false;
+  void check(const ControlNode& node, std::FILE* out, const TransportOptions& options) {
+    const char* rig = options.rig.c_str();
+    if (!rate && node.rate_mismatch()) {
+      rate = true;
+      const double period_s = node.stats().sensor_period_s;
+      std::fprintf(out,
+                   "control: warning: rig %s: sensor samples come every %.3g s (%.3g Hz) but "
+                   "this node runs at %g Hz: loop time and the controller's dt are wrong; give "
+                   "both nodes the same --rate-hz\n",
+                   rig, period_s, 1.0 / period_s, options.rate_hz);
+      std::fflush(out);
+    }
+    if (!incompatible && node.stats().incompatible_publishers > 0) {
+      incompatible = true;
+      std::fprintf(out,
+                   "control: warning: rig %s: a sensor publisher was refused for incompatible "
+                   "QoS: is the rig node at another --rate-hz than this node's %g Hz? Give both "
+                   "nodes the same --rate-hz\n",
+                   rig, options.rate_hz);
+      std::fflush(out);
+    }
+  }
+};
+
+void print_control_summary(const ControlStats& s, std::FILE* out) {
+  std::fprintf(out,
+               "control: summary: samples=%llu lost=%llu deadline_missed=%llu "
+               "loss_events=%llu commands=%llu publish_failures=%llu log_rows_dropped=%llu\n",
+               static_cast<unsigned long long>(s.samples), static_cast<unsigned long long>(s.lost),
+               static_cast<unsigned long long>(s.deadline_missed),
+               static_cast<unsigned long long>(s.loss_events),
+               static_cast<unsigned long long>(s.commands),
+               static_cast<unsigned long long>(s.publish_failures),
+               static_cast<unsigned long long>(s.log_rows_dropped));
+  std::fflush(out);
+}
+
+}  // namespace
+
 void ControlNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s) {
   print_state_line(out, "control", status_);
   const std::int64_t start = steady_now_ns();
   const std::int64_t end = duration_s > 0.0 ? start + to_ns(duration_s) : INT64_MAX;
   SensorSample m;
-  bool warned_rate = false, warned_incompatible = false;
-  const char* rig = transport_.options().rig.c_str();
-  const double rate_hz = transport_.options().rate_hz;
+  ControlWarnings warnings;
   while (!stop_flag.load()) {
     std::int64_t now = steady_now_ns();
     if (now >= end) break;
@@ -563,42 +606,11 @@ void ControlNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double
         print_state_line(out, "control", status_);
     }
     if (check_peer(steady_now_ns())) print_state_line(out, "control", status_);
-    // The two nodes must share one rate: say so rather than run on a wrong clock or wait.
-    if (out && !warned_rate && rate_mismatch()) {
-      warned_rate = true;
-      const double period_s = stats().sensor_period_s;
-      std::fprintf(out,
-                   "control: warning: rig %s: sensor samples come every %.3g s (%.3g Hz) but "
-                   "this node runs at %g Hz: loop time and the controller's dt are wrong; give "
-                   "both nodes the same --rate-hz\n",
-                   rig, period_s, 1.0 / period_s, rate_hz);
-      std::fflush(out);
-    }
-    if (out && !warned_incompatible && stats().incompatible_publishers > 0) {
-      warned_incompatible = true;
-      std::fprintf(out,
-                   "control: warning: rig %s: a sensor publisher was refused for incompatible "
-                   "QoS: is the rig node at another --rate-hz than this node's %g Hz? Give both "
-                   "nodes the same --rate-hz\n",
-                   rig, rate_hz);
-      std::fflush(out);
-    }
+    if (out) warnings.check(*this, out, transport_.options());
   }
   stop(steady_now_ns());
   print_state_line(out, "control", status_);
-  if (out) {
-    const ControlStats s = stats();
-    std::fprintf(
-        out,
-        "control: summary: samples=%llu lost=%llu deadline_missed=%llu "
-        "loss_events=%llu commands=%llu publish_failures=%llu log_rows_dropped=%llu\n",
-        static_cast<unsigned long long>(s.samples), static_cast<unsigned long long>(s.lost),
-        static_cast<unsigned long long>(s.deadline_missed),
-        static_cast<unsigned long long>(s.loss_events), static_cast<unsigned long long>(s.commands),
-        static_cast<unsigned long long>(s.publish_failures),
-        static_cast<unsigned long long>(s.log_rows_dropped));
-    std::fflush(out);
-  }
+  if (out) print_control_summary(stats(), out);
 }
 
 }  // namespace pamctl::transport

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -113,6 +114,21 @@ RigConfig load_rig_config(const std::string& path) {
   }
   if (!j.is_object() || j.value("format", "") != "pamctl-rig")
     throw ModelError(path, "format", "expected \"pamctl-rig\" (a rig config file)");
+  // Every key is one the format has: a misspelt one ("rate_hzz") is refused, not ignored.
+  // `calibration` is the record `pamctl rig calibrate` writes beside the fields (not read).
+  const auto known_keys = [&](const nlohmann::json& o, const std::string& where,
+                              std::initializer_list<const char*> keys) {
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      if (std::any_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; }))
+        continue;
+      std::string list;
+      for (const char* k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
+      throw ModelError(path, where.empty() ? it.key() : where + "." + it.key(),
+                       "unknown field; expected one of " + list);
+    }
+  };
+  known_keys(j, "",
+             {"format", "rate_hz", "watchdog_ms", "baud", "channels", "regulator", "calibration"});
   RigConfig c;
   const auto number = [&](const nlohmann::json& o, const char* key, const std::string& field,
                           double& out) {
@@ -121,15 +137,24 @@ RigConfig load_rig_config(const std::string& path) {
       throw ModelError(path, field, "expected a number, found " + o[key].dump());
     out = o[key].get<double>();
   };
+  // A whole number in [lo, hi] (checked before it is narrowed: 300 must not become 44).
+  const auto whole = [&](const nlohmann::json& o, const char* key, const std::string& field,
+                         double lo, double hi, const char* unit, double& out) {
+    number(o, key, field, out);
+    if (out >= lo && out <= hi && std::trunc(out) == out) return;
+    char what[160];
+    std::snprintf(what, sizeof what, "expected a whole number %.10g ... %.10g%s, found %.10g", lo,
+                  hi, unit, out);
+    throw ModelError(path, field, what);
+  };
   double v = c.rate_hz;
   number(j, "rate_hz", "rate_hz", v);
   c.rate_hz = v;
   v = c.watchdog_ms;
-  number(j, "watchdog_ms", "watchdog_ms", v);
-  if (!(v >= 1 && v <= 60000)) throw ModelError(path, "watchdog_ms", "expected 1 ... 60000 ms");
+  whole(j, "watchdog_ms", "watchdog_ms", 1, 60000, " ms", v);
   c.watchdog_ms = static_cast<std::uint16_t>(v);
   v = c.baud;
-  number(j, "baud", "baud", v);
+  whole(j, "baud", "baud", 1, 1e8, " baud", v);
   c.baud = static_cast<int>(v);
   if (j.contains("channels")) {
     const auto& ch = j["channels"];
@@ -145,14 +170,17 @@ RigConfig load_rig_config(const std::string& path) {
         throw ModelError(path, field,
                          "unknown column; expected pressure_kpa, fiber, load_n or length_mm");
       if (!it->is_object()) throw ModelError(path, field, "expected an object");
+      known_keys(*it, field, {"channel", "scale", "offset"});
       double id = m->channel;
-      number(*it, "channel", field + ".channel", id);
+      whole(*it, "channel", field + ".channel", 0, PAMCTL_WIRE_MAX_CHANNELS, " (0: not wired)", id);
       m->channel = static_cast<std::uint8_t>(id);
       number(*it, "scale", field + ".scale", m->scale);
       number(*it, "offset", field + ".offset", m->offset);
     }
   }
   if (j.contains("regulator")) {
+    if (!j["regulator"].is_object()) throw ModelError(path, "regulator", "expected an object");
+    known_keys(j["regulator"], "regulator", {"kpa_per_count", "max_kpa"});
     number(j["regulator"], "kpa_per_count", "regulator.kpa_per_count", c.regulator_kpa_per_count);
     number(j["regulator"], "max_kpa", "regulator.max_kpa", c.max_kpa);
   }

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include <pamctl/board/board_plant.hpp>
 #include <pamctl/error.hpp>
@@ -127,6 +128,33 @@ TEST(RigConfigFile, LoadsAndNamesTheBadField) {
   }
   std::ofstream(path) << R"({"format": "pamctl-rig", "regulator": {"max_kpa": 900}})";
   EXPECT_THROW((void)board::load_rig_config(path), ModelError);
+
+  // A misspelt or mistyped field is refused naming it, never ignored or wrapped around.
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"format": "pamctl-rig", "rate_hzz": 200})", "rate_hzz"},
+      {R"({"format": "pamctl-rig", "channels": {"fiber": {"channel": 2, "sclae": 1}}})",
+       "channels.fiber.sclae"},
+      {R"({"format": "pamctl-rig", "regulator": 0.5})", "regulator"},
+      {R"({"format": "pamctl-rig", "regulator": {"kpa_per_cnt": 0.5}})", "regulator.kpa_per_cnt"},
+      {R"({"format": "pamctl-rig", "channels": {"pressure_kpa": {"channel": 257}}})",
+       "channels.pressure_kpa.channel"},
+      {R"({"format": "pamctl-rig", "channels": {"pressure_kpa": {"channel": 1.5}}})",
+       "channels.pressure_kpa.channel"},
+      {R"({"format": "pamctl-rig", "watchdog_ms": 250.5})", "watchdog_ms"},
+      {R"({"format": "pamctl-rig", "baud": 1e30})", "baud"},
+  };
+  for (const auto& [text, field] : bad) {
+    std::ofstream(path) << text;
+    try {
+      (void)board::load_rig_config(path);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const ModelError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+    }
+  }
+  // The record `pamctl rig calibrate` writes beside the fields is part of the format.
+  std::ofstream(path) << R"({"format": "pamctl-rig", "calibration": {"channels": []}})";
+  EXPECT_NO_THROW((void)board::load_rig_config(path));
 }
 
 TEST(BoardPlantErrors, AMissingDeviceOrASilentLineIsAnIoErrorNamingIt) {

@@ -17,6 +17,7 @@
 #include <pamctl/names.hpp>
 #include <pamctl/rig_log.hpp>
 
+#include "field_options.hpp"
 #include "tool.hpp"
 
 namespace pamctl::tool {
@@ -139,8 +140,9 @@ struct CalibrateArgs {
   std::string recording, rig_config, out;
   std::vector<std::string> known;
   bool fit_regulator = false, force = false;
-  double settle_s = 1.0;
-  double max_residual_pct = 1.0;
+  board::CalibrationSettings settings;  // --settle-s is read into it
+  double max_residual_pct = 1.0;        // settings.max_rms_fraction, in %
+  FieldOptions opts;
 };
 
 std::vector<board::KnownColumn> parse_known(const std::vector<std::string>& specs) {
@@ -210,11 +212,13 @@ void run_calibrate(const CLI::App& cmd, const CalibrateArgs& a) {
         "--known pressure_kpa=ref_kpa) and/or --fit-regulator");
   if (cmd.count("--settle-s") > 0 && !a.fit_regulator)
     throw UsageError("--settle-s: only used with --fit-regulator");
-  check_option_range("--settle-s", a.settle_s, 0.0, 600.0, "s");
-  check_option_range("--max-residual-pct", a.max_residual_pct, 1e-4, 100.0, "%");
-  board::CalibrationSettings settings;
-  settings.settle_s = a.settle_s;
+  // The option is in %, the field a fraction: its range, from the field list, said in %.
+  const auto fraction = find_field(&board::CalibrationSettings::max_rms_fraction);
+  check_option_range("--max-residual-pct", a.max_residual_pct, 100.0 * fraction.lo.value,
+                     100.0 * fraction.hi.value, "%");
+  board::CalibrationSettings settings = a.settings;
   settings.max_rms_fraction = a.max_residual_pct / 100.0;
+  a.opts.validate(settings);
   check_input_file("RECORDING", a.recording);
   if (cmd.count("--rig-config") > 0) check_input_file("--rig-config", a.rig_config);
   check_outputs({{"--out", a.out}}, {{"RECORDING", a.recording}, {"--rig-config", a.rig_config}});
@@ -280,14 +284,13 @@ void setup_calibrate(CLI::App& rig) {
   cmd->add_flag("--fit-regulator", a->fit_regulator,
                 "also fit regulator.kpa_per_count: settled pressure (through the fitted or the "
                 "base pressure map) against setpoint_counts, one point per staircase step");
-  cmd->add_option("--settle-s", a->settle_s,
-                  "with --fit-regulator: leave out the rows this long after each setpoint "
-                  "change [s], 0 ... 600")
-      ->capture_default_str();
+  a->opts.add(cmd, "--settle-s", a->settings, &board::CalibrationSettings::settle_s,
+              "with --fit-regulator");
   cmd->add_option("--max-residual-pct", a->max_residual_pct,
                   "refuse a fit whose residual RMS exceeds this % of the span of its known "
                   "values, 0.0001 ... 100")
       ->capture_default_str();
+  a->opts.also("--max-residual-pct", &board::CalibrationSettings::max_rms_fraction);
   cmd->add_option("--rig-config", a->rig_config,
                   "BASE.json: the config whose other fields the output keeps (default: the "
                   "reference wiring)");

@@ -101,6 +101,22 @@ void RigConfig::validate() const {
     throw ConfigError("RigConfig.max_kpa", "is " + std::to_string(max_kpa) + ", expected (0, 300]");
 }
 
+const std::array<RigChannel, 4>& rig_channels() noexcept {
+  static const std::array<RigChannel, 4> channels = {{
+      {"pressure_kpa", "kPa", &RigConfig::pressure_kpa, PAMCTL_WIRE_CH_PRESSURE},
+      {"fiber", "V", &RigConfig::fiber, PAMCTL_WIRE_CH_FIBER},
+      {"load_n", "N", &RigConfig::load_n, PAMCTL_WIRE_CH_LOAD},
+      {"length_mm", "mm", &RigConfig::length_mm, PAMCTL_WIRE_CH_LASER},
+  }};
+  return channels;
+}
+
+const RigChannel* find_rig_channel(const std::string& name) noexcept {
+  for (const RigChannel& c : rig_channels())
+    if (name == c.name) return &c;
+  return nullptr;
+}
+
 RigConfig load_rig_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ModelError(path, "", "cannot open the rig config for reading");
@@ -160,15 +176,12 @@ RigConfig load_rig_config(const std::string& path) {
     const auto& ch = j["channels"];
     if (!ch.is_object()) throw ModelError(path, "channels", "expected an object");
     for (auto it = ch.begin(); it != ch.end(); ++it) {
-      ChannelMap* m = it.key() == "pressure_kpa" ? &c.pressure_kpa
-                      : it.key() == "fiber"      ? &c.fiber
-                      : it.key() == "load_n"     ? &c.load_n
-                      : it.key() == "length_mm"  ? &c.length_mm
-                                                 : nullptr;
+      const RigChannel* rc = find_rig_channel(it.key());
       const std::string field = "channels." + it.key();
-      if (m == nullptr)
+      if (rc == nullptr)
         throw ModelError(path, field,
                          "unknown column; expected pressure_kpa, fiber, load_n or length_mm");
+      ChannelMap* m = &(c.*(rc->map));
       if (!it->is_object()) throw ModelError(path, field, "expected an object");
       known_keys(*it, field, {"channel", "scale", "offset"});
       double id = m->channel;
@@ -203,10 +216,7 @@ std::string format_rig_config(const RigConfig& c) {
   j["rate_hz"] = c.rate_hz;
   j["watchdog_ms"] = c.watchdog_ms;
   j["baud"] = c.baud;
-  j["channels"] = {{"pressure_kpa", channel(c.pressure_kpa)},
-                   {"fiber", channel(c.fiber)},
-                   {"load_n", channel(c.load_n)},
-                   {"length_mm", channel(c.length_mm)}};
+  for (const RigChannel& rc : rig_channels()) j["channels"][rc.name] = channel(c.*(rc.map));
   j["regulator"] = {{"kpa_per_count", c.regulator_kpa_per_count}, {"max_kpa", c.max_kpa}};
   return j.dump(2) + "\n";
 }
@@ -249,8 +259,8 @@ BoardPlant::BoardPlant(const std::string& device, const RigConfig& config)
                   std::to_string(config_.baud) + "?)");
   handshake_done_ = true;
   reconfigure_ = false;
-  for (const auto* m :
-       {&config_.pressure_kpa, &config_.fiber, &config_.load_n, &config_.length_mm}) {
+  for (const RigChannel& rc : rig_channels()) {
+    const ChannelMap* m = &(config_.*(rc.map));
     if (m->channel == 0) continue;
     const std::uint8_t* begin = status_.hello.channels.data();
     const std::uint8_t* end = begin + status_.hello.channel_count;

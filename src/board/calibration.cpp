@@ -17,27 +17,6 @@ std::string number_text(double v) {
   return buf;
 }
 
-// The rig-config channels; their counts columns are the recording's (counts_column()).
-struct ChannelInfo {
-  const char* channel;
-  const char* unit;
-  ChannelMap RigConfig::*map;
-  std::uint8_t wire_id;
-};
-
-constexpr ChannelInfo kChannels[] = {
-    {"pressure_kpa", "kPa", &RigConfig::pressure_kpa, PAMCTL_WIRE_CH_PRESSURE},
-    {"fiber", "V", &RigConfig::fiber, PAMCTL_WIRE_CH_FIBER},
-    {"load_n", "N", &RigConfig::load_n, PAMCTL_WIRE_CH_LOAD},
-    {"length_mm", "mm", &RigConfig::length_mm, PAMCTL_WIRE_CH_LASER},
-};
-
-const ChannelInfo* find_channel(const std::string& name) {
-  for (const ChannelInfo& c : kChannels)
-    if (name == c.channel) return &c;
-  return nullptr;
-}
-
 const std::vector<double>& column(const Dataset& d, const std::string& file,
                                   const std::string& name, const std::string& why) {
   if (!d.has_numeric(name)) {
@@ -176,7 +155,7 @@ LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y, boo
 }
 
 std::string counts_column_of(const std::string& channel) {
-  const ChannelInfo* c = find_channel(channel);
+  const RigChannel* c = find_rig_channel(channel);
   return c == nullptr ? std::string() : counts_column(c->wire_id);
 }
 
@@ -189,7 +168,7 @@ RigCalibration calibrate_rig(const Dataset& recording, const std::string& name,
   out.config = base;
   for (std::size_t i = 0; i < known.size(); ++i) {
     const KnownColumn& k = known[i];
-    const ChannelInfo* info = find_channel(k.channel);
+    const RigChannel* info = find_rig_channel(k.channel);
     const std::string field = "known[" + std::to_string(i) + "]";
     if (info == nullptr)
       throw ConfigError(field, "channel '" + k.channel +
@@ -200,10 +179,10 @@ RigCalibration calibrate_rig(const Dataset& recording, const std::string& name,
         throw ConfigError(field, "channel '" + k.channel + "' is given twice; expected each once");
     const std::string counts = counts_column(info->wire_id);
     const auto& x =
-        column(recording, name, counts, std::string("the counts of channel ") + info->channel);
+        column(recording, name, counts, std::string("the counts of channel ") + info->name);
     const auto& y = column(recording, name, k.column, "the known values of channel " + k.channel);
     ChannelCalibration c;
-    c.channel = info->channel;
+    c.channel = info->name;
     c.counts_column = counts;
     c.known_column = k.column;
     c.unit = info->unit;

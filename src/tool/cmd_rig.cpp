@@ -23,8 +23,6 @@
 namespace pamctl::tool {
 namespace {
 
-const std::vector<std::string> kChannelNames = {"pressure_kpa", "fiber", "load_n", "length_mm"};
-
 // The one rule of both rig commands for an output that already holds a file (docs/errors.md,
 // "Data safety"): a recording of a real rig and the config a rig runs on are not replaced
 // unless the user says so.
@@ -153,8 +151,11 @@ std::vector<board::KnownColumn> parse_known(const std::vector<std::string>& spec
       throw UsageError("--known: expected CHANNEL=COLUMN (e.g. pressure_kpa=ref_kpa), found '" +
                        spec + "'");
     board::KnownColumn k{spec.substr(0, eq), spec.substr(eq + 1)};
-    if (board::counts_column_of(k.channel).empty())
-      refuse_name("--known", k.channel, kChannelNames);
+    if (board::find_rig_channel(k.channel) == nullptr) {
+      std::vector<std::string> names;
+      for (const board::RigChannel& c : board::rig_channels()) names.emplace_back(c.name);
+      refuse_name("--known", k.channel, names);
+    }
     for (const auto& other : known)
       if (other.channel == k.channel)
         throw UsageError("--known: channel '" + k.channel + "' is given twice; expected each once");

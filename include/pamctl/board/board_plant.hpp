@@ -6,6 +6,7 @@
 /// rig node, the closed loop and every tool that drives a Plant drive the hardware the same
 /// way they drive the simulator.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -38,6 +39,22 @@ struct RigConfig {
   /// Throws ConfigError naming the field ("RigConfig.rate_hz", ...) and the allowed range.
   void validate() const;
 };
+
+/// A channel of a rig config: its name in the file, its unit, its map in RigConfig and the
+/// board channel (PAMCTL_WIRE_CH_*) the reference wiring gives it. The one list that the file
+/// reader and writer, calibration and the tool's `rig` commands walk.
+struct RigChannel {
+  const char* name;            ///< "pressure_kpa", "fiber", "load_n", "length_mm"
+  const char* unit;            ///< "kPa", "V", "N", "mm"
+  ChannelMap RigConfig::*map;  ///< where its counts -> value map lives
+  std::uint8_t wire_id;        ///< PAMCTL_WIRE_CH_*
+};
+
+/// The rig config's channels, in the file's order.
+const std::array<RigChannel, 4>& rig_channels() noexcept;
+
+/// The channel named `name`; nullptr for any other name.
+const RigChannel* find_rig_channel(const std::string& name) noexcept;
 
 /// Reads a rig config file (JSON, docs/board-protocol.md); ModelError naming the file and the
 /// field for anything wrong, e.g. "rig.json: field 'channels.pressure_kpa.scale': expected a

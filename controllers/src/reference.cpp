@@ -94,7 +94,33 @@ bool RandomReference::jumps_between(double t0_s, double t1_s) const noexcept {
   return !smooth_ && t1_s > 0.0 && segment(t1_s, s_.hold_s) != segment(t0_s, s_.hold_s);
 }
 
-CsvReference::CsvReference(std::vector<std::pair<double, double>> points, const std::string& name)
+namespace {
+// Where the steps of a piecewise-linear reference start: a jump (two rows with one time), or
+// the first of a run of segments that all move one way, each at least `slope` steep. A
+// reversal at the same instant (a spike) is one step.
+std::vector<double> csv_step_times(const std::vector<std::pair<double, double>>& p,
+                                   double slope) {
+  std::vector<double> starts;
+  int run = 0;  // direction of the steep run the previous segment belongs to (0: none)
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    const double dt = p[i].first - p[i - 1].first;
+    const double dr = p[i].second - p[i - 1].second;
+    const int dir = dr > 0.0 ? 1 : (dr < 0.0 ? -1 : 0);
+    const bool steep = dir != 0 && (dt <= 0.0 || std::abs(dr) >= slope * dt);
+    if (!steep) {
+      run = 0;
+      continue;
+    }
+    if (dir != run && (starts.empty() || starts.back() != p[i - 1].first))
+      starts.push_back(p[i - 1].first);
+    run = dir;
+  }
+  return starts;
+}
+}  // namespace
+
+CsvReference::CsvReference(std::vector<std::pair<double, double>> points, const std::string& name,
+                           double step_slope_mm_per_s)
     : points_(std::move(points)) {
   if (points_.empty()) throw DataError(name, 0, "time_s", "the reference has no rows");
   for (std::size_t i = 0; i < points_.size(); ++i) {
@@ -104,6 +130,10 @@ CsvReference::CsvReference(std::vector<std::pair<double, double>> points, const 
       throw DataError(name, i + 1, "time_s",
                       "time " + std::to_string(points_[i].first) + " is before the previous row");
   }
+  ReferenceSettings check;
+  check.step_slope_mm_per_s = step_slope_mm_per_s;
+  check.validate();
+  step_times_s_ = csv_step_times(points_, step_slope_mm_per_s);
 }
 
 namespace {
@@ -189,11 +219,12 @@ std::vector<std::pair<double, double>> read_reference_csv(const std::string& pat
 }
 }  // namespace
 
-CsvReference::CsvReference(const std::string& path)
-    : CsvReference(read_reference_csv(path, -kInfinity, kInfinity), path) {}
+CsvReference::CsvReference(const std::string& path, double step_slope_mm_per_s)
+    : CsvReference(read_reference_csv(path, -kInfinity, kInfinity), path, step_slope_mm_per_s) {}
 
-CsvReference::CsvReference(const std::string& path, double min_mm, double max_mm)
-    : CsvReference(read_reference_csv(path, min_mm, max_mm), path) {}
+CsvReference::CsvReference(const std::string& path, double min_mm, double max_mm,
+                           double step_slope_mm_per_s)
+    : CsvReference(read_reference_csv(path, min_mm, max_mm), path, step_slope_mm_per_s) {}
 
 double CsvReference::at(double time_s) const noexcept {
   if (time_s < points_.front().first) return points_.front().second;
@@ -208,11 +239,8 @@ double CsvReference::at(double time_s) const noexcept {
 }
 
 bool CsvReference::jumps_between(double t0_s, double t1_s) const noexcept {
-  for (std::size_t i = 1; i < points_.size(); ++i)
-    if (points_[i].first == points_[i - 1].first && points_[i].first > t0_s &&
-        points_[i].first <= t1_s && points_[i].second != points_[i - 1].second)
-      return true;
-  return false;
+  const auto it = std::upper_bound(step_times_s_.begin(), step_times_s_.end(), t0_s);
+  return it != step_times_s_.end() && *it <= t1_s;
 }
 
 std::unique_ptr<ReferenceSource> make_reference(const std::string& spec,
@@ -230,7 +258,8 @@ std::unique_ptr<ReferenceSource> make_reference(const std::string& spec,
                                        join_names(names, ", ") + " or a CSV file" +
                                        did_you_mean(spec, names));
   settings.validate();
-  return std::make_unique<CsvReference>(spec, settings.min_mm, settings.max_mm);
+  return std::make_unique<CsvReference>(spec, settings.min_mm, settings.max_mm,
+                                        settings.step_slope_mm_per_s);
 }
 
 }  // namespace pamctl

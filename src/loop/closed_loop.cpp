@@ -115,8 +115,18 @@ void summarize_steps(const std::vector<TickRecord>& log, const std::vector<doubl
     if (i >= log.size()) break;
     StepMetrics m;
     m.time_s = log[i].time_s;
-    m.to_mm = log[i].reference_mm;
     m.from_mm = i > 0 ? log[i - 1].reference_mm : log[i].reference_mm;
+    // The new level: where the reference stops moving the step's way (at once for a jump; at
+    // the end of the ramp for a plateau change written as a steep ramp).
+    // A ramp may start at the step's tick itself: its first move comes a tick later.
+    std::size_t end = i;
+    while (end + 1 < log.size() && log[end + 1].time_s < t1 && log[end].reference_mm == m.from_mm)
+      ++end;
+    const double way = log[end].reference_mm - m.from_mm;
+    while (end + 1 < log.size() && log[end + 1].time_s < t1 &&
+           (log[end + 1].reference_mm - log[end].reference_mm) * way > 0.0)
+      ++end;
+    m.to_mm = log[end].reference_mm;
     const double size = m.to_mm - m.from_mm;
     const StepWindow w{i, t1, size >= 0.0 ? 1.0 : -1.0,
                        std::max(settle_fraction * std::abs(size), settle_floor_mm)};

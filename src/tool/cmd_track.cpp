@@ -408,7 +408,8 @@ void setup_track(CLI::App& app) {
          "--reference", a->reference,
          "step, triangle (0.05 Hz), sine, random (steps every 6 s), smooth-random, or a "
          "CSV file with columns time_s,reference_mm; all inside 85-99 mm (a file row outside "
-         "is refused)")
+         "is refused); a file's jumps and rows changing faster than 20 mm/s are steps for the "
+         "step metrics")
       ->required();
   cmd->add_option("--load-n", a->load_n,
                   "Constant load on the simulated muscle [N], 0 ... 3 (required with --rig sim; "

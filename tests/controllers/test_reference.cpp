@@ -2,7 +2,10 @@
 
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <pamctl/controllers/reference.hpp>
 #include <pamctl/error.hpp>
@@ -87,6 +90,43 @@ TEST(Reference, CsvInterpolatesAndJumps) {
   EXPECT_TRUE(ref.jumps_between(9.95, 10.05));
   EXPECT_FALSE(ref.jumps_between(10.05, 19.0));
   EXPECT_EQ(make_reference(path)->kind(), "csv");
+}
+
+// A plateau change written as a short ramp (faster than the muscle can follow) is a step for
+// the metrics, like a jump; a slow ramp is not; a run of steep segments one way is one step.
+TEST(Reference, CsvSteepRampsAreStepsAndSlowRampsAreNot) {
+  const std::vector<std::pair<double, double>> pts = {
+      {0.0, 95.0},  {10.0, 95.0}, {10.2, 90.0},  // 25 mm/s: a step at 10 s
+      {20.0, 90.0}, {30.0, 95.0},                // 0.5 mm/s: a ramp, no step
+      {40.0, 95.0}, {40.1, 92.0}, {40.3, 86.0},  // 30 mm/s twice, one way: one step at 40 s
+      {45.0, 86.0}, {45.0, 92.0},                // a jump
+      {45.1, 86.0}};                             // steep back down at once: the same step
+  const CsvReference ref(pts, "ramps");
+  EXPECT_EQ(ref.step_times_s(), (std::vector<double>{10.0, 40.0, 45.0}));
+  EXPECT_TRUE(ref.jumps_between(9.95, 10.05));
+  EXPECT_FALSE(ref.jumps_between(10.05, 39.95));  // the slow ramp
+  EXPECT_TRUE(ref.jumps_between(39.95, 40.05));
+  EXPECT_FALSE(ref.jumps_between(40.05, 44.95));  // the second steep segment is the same step
+  EXPECT_TRUE(ref.jumps_between(44.95, 45.05));
+  EXPECT_DOUBLE_EQ(ref.at(10.1), 92.5);  // the ramp itself is still followed as written
+  // 26 mm/s as the threshold: the 25 mm/s ramp is no step; infinity: only jumps are.
+  EXPECT_EQ(CsvReference(pts, "ramps", 26.0).step_times_s(),
+            (std::vector<double>{40.0, 45.0}));
+  EXPECT_EQ(CsvReference(pts, "ramps", std::numeric_limits<double>::infinity()).step_times_s(),
+            (std::vector<double>{45.0}));
+  try {
+    (void)CsvReference(pts, "ramps", 0.0);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("step_slope_mm_per_s"), std::string::npos) << e.what();
+  }
+  // make_reference passes the settings' slope to a CSV file.
+  const std::string path =
+      write_temp("ref_ramp.csv", "time_s,reference_mm\n0,95\n10,95\n10.2,90\n20,90\n");
+  EXPECT_TRUE(make_reference(path)->jumps_between(9.95, 10.05));
+  ReferenceSettings only_jumps;
+  only_jumps.step_slope_mm_per_s = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(make_reference(path, only_jumps)->jumps_between(9.95, 10.05));
 }
 
 TEST(Reference, CsvErrorsNameFileLineAndColumn) {

@@ -5,9 +5,12 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/pid.hpp>
+#include <pamctl/controllers/reference.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/loop/closed_loop.hpp>
 #include <pamctl/rig_log.hpp>
@@ -184,6 +187,53 @@ TEST(ClosedLoop, SummaryMetricsOnAHandMadeLog) {
   const LoopSummary blind = summarize(log, {1.0});
   EXPECT_TRUE(std::isnan(blind.steps[0].settling_s));
   EXPECT_NEAR(blind.steps[0].estimate_settling_s, 1.0, 1e-9);
+}
+
+// A plateau change written as a steep ramp is measured as a step to the plateau: the step's
+// size is the change over the whole ramp, not the first tick's part of it.
+TEST(ClosedLoop, SummaryMeasuresASteepRampToItsPlateau) {
+  std::vector<TickRecord> log;
+  for (int k = 0; k < 40; ++k) {
+    TickRecord r;
+    r.time_s = 0.1 * k;
+    r.reference_mm = k < 10 ? 90.0 : (k < 13 ? 90.0 + 5.0 * (k - 9) / 4.0 : 95.0);
+    r.length_mm = k < 20 ? 90.0 : 95.0;
+    r.length_est_mm = r.length_mm;
+    log.push_back(r);
+  }
+  const LoopSummary s = summarize(log, {1.0});
+  ASSERT_EQ(s.steps.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.steps[0].from_mm, 90.0);
+  EXPECT_DOUBLE_EQ(s.steps[0].to_mm, 95.0);
+  EXPECT_NEAR(s.steps[0].settling_s, 1.0, 1e-9);  // inside the band from k = 20 (2.0 s) on
+}
+
+// The same plateau change written as a jump and as a 0.2 s ramp (25 mm/s): both are one step
+// of the run's metrics, from and to the same levels.
+TEST(ClosedLoop, ACsvReferenceWithShortRampsHasStepMetrics) {
+  const auto run = [](std::vector<std::pair<double, double>> pts) {
+    RigSimulator sim(SimulatorParams::paper(), 1);
+    TruthEstimator truth;
+    PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+    const CsvReference ref(std::move(pts), "plateaus");
+    ClosedLoopSettings cs;
+    cs.duration_s = 20.0;
+    ClosedLoop loop(sim, truth, pid, ref, cs);
+    return loop.run(1, LoadProfile(1.7));
+  };
+  const LoopSummary jump = run({{0.0, 95.0}, {10.0, 95.0}, {10.0, 90.0}, {20.0, 90.0}});
+  const LoopSummary ramp = run({{0.0, 95.0}, {10.0, 95.0}, {10.2, 90.0}, {20.0, 90.0}});
+  ASSERT_EQ(jump.steps.size(), 1u);
+  ASSERT_EQ(ramp.steps.size(), 1u);
+  EXPECT_DOUBLE_EQ(ramp.steps[0].time_s, 10.0);
+  EXPECT_DOUBLE_EQ(ramp.steps[0].from_mm, 95.0);
+  EXPECT_DOUBLE_EQ(ramp.steps[0].to_mm, 90.0);
+  EXPECT_DOUBLE_EQ(jump.steps[0].to_mm, 90.0);
+  ASSERT_TRUE(std::isfinite(jump.steps[0].settling_s));
+  ASSERT_TRUE(std::isfinite(ramp.steps[0].settling_s));
+  // The ramp's 0.2 s cannot shorten the settling much, nor lengthen it by more than itself.
+  EXPECT_GT(ramp.steps[0].settling_s, jump.steps[0].settling_s - 1.0);
+  EXPECT_LT(ramp.steps[0].settling_s, jump.steps[0].settling_s + 1.0);
 }
 
 TEST(ClosedLoop, LostEstimateHoldsThenVentsThenRecovers) {

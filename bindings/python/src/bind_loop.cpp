@@ -206,17 +206,19 @@ void bind_loop(py::module_& m) {
   def_fields(
       py::class_<ReferenceSettings>(m, "ReferenceSettings", "Shape of the built-in references."))
       .def(py::init([](double min_mm, double max_mm, double frequency_hz, double hold_s,
-                       std::uint64_t seed) {
+                       std::uint64_t seed, double step_slope_mm_per_s) {
              ReferenceSettings s;
              s.min_mm = min_mm;
              s.max_mm = max_mm;
              s.frequency_hz = frequency_hz;
              s.hold_s = hold_s;
              s.seed = seed;
+             s.step_slope_mm_per_s = step_slope_mm_per_s;
              return s;
            }),
            py::arg("min_mm") = 85.0, py::arg("max_mm") = 99.0, py::arg("frequency_hz") = 0.05,
-           py::arg("hold_s") = 6.0, py::arg("seed") = 1)
+           py::arg("hold_s") = 6.0, py::arg("seed") = 1,
+           py::arg("step_slope_mm_per_s") = ReferenceSettings{}.step_slope_mm_per_s)
       .def("validate", &ReferenceSettings::validate);
 
   py::class_<ReferenceSource, PyReference, std::shared_ptr<ReferenceSource>>(
@@ -259,10 +261,15 @@ void bind_loop(py::module_& m) {
            py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"),
            py::arg("smooth") = false);
   py::class_<CsvReference, ReferenceSource, std::shared_ptr<CsvReference>>(m, "CsvReference")
-      .def(py::init<const std::string&>(), py::arg("path"))
-      .def(py::init<std::vector<std::pair<double, double>>, const std::string&>(),
-           py::arg("points"), py::arg("name") = "<points>")
-      .def_property_readonly("points", &CsvReference::points);
+      .def(py::init<const std::string&, double>(), py::arg("path"),
+           py::arg("step_slope_mm_per_s") = ReferenceSettings{}.step_slope_mm_per_s)
+      .def(py::init<std::vector<std::pair<double, double>>, const std::string&, double>(),
+           py::arg("points"), py::arg("name") = "<points>",
+           py::arg("step_slope_mm_per_s") = ReferenceSettings{}.step_slope_mm_per_s,
+           "Rows changing faster than step_slope_mm_per_s [mm/s] (or jumping) make a step "
+           "for the step metrics.")
+      .def_property_readonly("points", &CsvReference::points)
+      .def_property_readonly("step_times_s", &CsvReference::step_times_s);
   m.def(
       "make_reference",
       [](const std::string& spec, const ReferenceSettings& settings) {

@@ -76,9 +76,9 @@ struct ClosedLoopSettings {
 
 /// Metrics of one step of the reference (step-like references only).
 struct StepMetrics {
-  double time_s = 0.0;        ///< when the reference jumped
+  double time_s = 0.0;        ///< when the reference jumped (or its steep ramp began)
   double from_mm = 0.0;       ///< reference before
-  double to_mm = 0.0;         ///< reference after
+  double to_mm = 0.0;         ///< reference after (at the end of a steep ramp)
   double overshoot_mm = 0.0;  ///< largest excursion of the true length beyond `to_mm` [mm]
   /// Time after the jump from which the true length stays within the settling band around
   /// `to_mm` until the next step (minus the guard) [s]; NaN if it never settles.

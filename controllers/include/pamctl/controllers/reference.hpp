@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -39,6 +40,11 @@ struct ReferenceSettings {
   double frequency_hz = 0.05;  ///< triangle and sine frequency [Hz]
   double hold_s = 6.0;         ///< step and random-step dwell time [s]
   std::uint64_t seed = 1;      ///< random and smooth-random levels
+  /// A CSV reference's rows changing faster than this make a step for the step metrics
+  /// [mm/s] (infinity: only rows with equal times, true jumps). 20 mm/s is below the
+  /// simulated muscle's top speed (29-35 mm/s on full 0 <-> 300 kPa swings, any load) and far
+  /// above what it tracks as a ramp: a plateau change written as a short ramp is a step.
+  double step_slope_mm_per_s = 20.0;
   /// The fields, their ranges and help (validate(), Python bindings).
   [[nodiscard]] static auto fields() {
     using S = ReferenceSettings;
@@ -52,10 +58,14 @@ struct ReferenceSettings {
             .above(0.0)
             .max(10.0),
         field("hold_s", &S::hold_s, "s", "step and random-step dwell time").min(0.05).max(3600.0),
-        field("seed", &S::seed, "", "random and smooth-random levels"));
+        field("seed", &S::seed, "", "random and smooth-random levels"),
+        field("step_slope_mm_per_s", &S::step_slope_mm_per_s, "mm/s",
+              "a CSV reference changing faster than this makes a step for the metrics")
+            .above(0.0)
+            .infinity_allowed());
   }
   /// Throws ConfigError naming the field: 20 <= min_mm < max_mm <= 200, 0 < frequency_hz <= 10,
-  /// 0.05 <= hold_s <= 3600.
+  /// 0.05 <= hold_s <= 3600, step_slope_mm_per_s > 0 (infinity allowed).
   void validate() const;
 };
 
@@ -115,24 +125,33 @@ class RandomReference final : public ReferenceSource {
 
 /// A reference read from a CSV with columns `time_s,reference_mm` (header required, `#` lines
 /// ignored). Times must not decrease; two rows with the same time make a jump. Linear between
-/// rows, held before the first and after the last.
+/// rows, held before the first and after the last. For the step metrics, a step starts where
+/// the reference jumps or starts a run of segments, all in one direction, each at least
+/// `step_slope_mm_per_s` steep (a plateau change written as a short ramp, faster than the
+/// muscle can follow); the run is one step, its size the change over the whole run.
 class CsvReference final : public ReferenceSource {
  public:
   /// Reads `path`. Throws DataError naming file, line, column and value for a missing file,
   /// header or column, an unparsable or non-finite value, or decreasing time.
-  explicit CsvReference(const std::string& path);
+  explicit CsvReference(const std::string& path,
+                        double step_slope_mm_per_s = ReferenceSettings{}.step_slope_mm_per_s);
   /// Reads `path` like CsvReference(path) and also refuses, naming its line, a row whose
   /// reference_mm lies outside [min_mm, max_mm] (the lengths the loop can reach).
-  CsvReference(const std::string& path, double min_mm, double max_mm);
+  CsvReference(const std::string& path, double min_mm, double max_mm,
+               double step_slope_mm_per_s = ReferenceSettings{}.step_slope_mm_per_s);
   /// Builds from points already in memory (same rules; `name` is used in errors).
-  CsvReference(std::vector<std::pair<double, double>> points, const std::string& name);
+  CsvReference(std::vector<std::pair<double, double>> points, const std::string& name,
+               double step_slope_mm_per_s = ReferenceSettings{}.step_slope_mm_per_s);
   double at(double time_s) const noexcept override;
   bool jumps_between(double t0_s, double t1_s) const noexcept override;
   std::string_view kind() const noexcept override { return "csv"; }
   const std::vector<std::pair<double, double>>& points() const noexcept { return points_; }
+  /// Where the steps start [s], increasing (see the class comment).
+  const std::vector<double>& step_times_s() const noexcept { return step_times_s_; }
 
  private:
   std::vector<std::pair<double, double>> points_;
+  std::vector<double> step_times_s_;
 };
 
 /// Makes a reference from a spec: "step", "triangle", "sine", "random", "smooth-random", or a

@@ -56,6 +56,71 @@ def test_python_plant_in_the_cpp_loop_with_cpp_estimator_and_pid():
     assert set(log["status"]) <= {"ok", "saturated"}
 
 
+class NoLoadMethod(pamctl.Plant):
+    """A plant whose length is load-dependent and that implements neither load method; the
+    subclasses below implement one each and record the loads they were given."""
+
+    def __init__(self):
+        super().__init__()
+        self.t, self.load_n, self.given, self.profile = 0.0, 0.5, [], None
+
+    def reset(self, seed):
+        self.t = 0.0
+
+    def step(self, command_kpa, dt_s):
+        self.t += dt_s
+        if self.profile is not None:
+            self.load_n = self.profile.at(self.t)
+        return pamctl.Sample(time_s=self.t, pressure_kpa=command_kpa, fiber=1.0,
+                             load_n=self.load_n, length_mm=95.0 - 0.01 * command_kpa + self.load_n,
+                             command_kpa=command_kpa)
+
+    def time_s(self):
+        return self.t
+
+
+class OnlySetLoad(NoLoadMethod):
+    def set_load(self, load_n):
+        self.given.append(("set_load", load_n))
+        self.load_n = load_n
+
+
+class OnlySetLoadProfile(NoLoadMethod):
+    def set_load_profile(self, profile):
+        self.given.append(("set_load_profile", profile.points))
+        self.profile = profile
+
+
+def closed_loop_on(plant):
+    settings = pamctl.ClosedLoopSettings(rate_hz=10.0, duration_s=2.0, preroll_s=0.0)
+    ref = pamctl.CsvReference([(0.0, 94.0), (2.0, 94.0)], "flat")
+    return pamctl.ClosedLoop(plant, pamctl.TruthEstimator(), pid_without_model(), ref, settings)
+
+
+def test_the_loops_load_reaches_a_plant_that_implements_either_load_method():
+    # Only set_load: the run's constant load reaches it (it used to keep its own 0.5 N).
+    plant = OnlySetLoad()
+    loop = closed_loop_on(plant)
+    loop.run(seed=1, load=1.7)
+    assert plant.given == [("set_load", 1.7)]
+    assert set(loop.log().to_dict()["load_n"]) == {1.7}
+    # ... and a load that changes over time is refused rather than flattened to one value.
+    with pytest.raises(pamctl.ConfigError, match="set_load_profile"):
+        loop.run(seed=1, load=pamctl.LoadProfile([(0.0, 1.0), (1.0, 2.0)]))
+    # Only set_load_profile: the loop's profile reaches it, and set_load(x) arrives as one.
+    plant = OnlySetLoadProfile()
+    loop = closed_loop_on(plant)
+    loop.run(seed=1, load=pamctl.LoadProfile([(0.0, 1.0), (1.0, 2.0)]))
+    assert plant.given == [("set_load_profile", [(0.0, 1.0), (1.0, 2.0)])]
+    loads = loop.log().to_dict()["load_n"]
+    assert loads[0] < 1.2 and loads[-1] == pytest.approx(2.0)
+    plant.set_load(0.8)
+    assert plant.given[-1] == ("set_load_profile", [(0.0, 0.8)])
+    # Neither: the loop says which methods the plant lacks.
+    with pytest.raises(TypeError, match="neither set_load_profile"):
+        closed_loop_on(NoLoadMethod()).run(seed=1, load=1.7)
+
+
 def test_exception_in_the_python_plant_surfaces_from_run():
     class Flaky(LagMuscle):
         def step(self, command_kpa, dt_s):

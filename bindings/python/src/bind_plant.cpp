@@ -5,6 +5,7 @@
 #include <pamctl/plant.hpp>
 
 #include <cmath>
+#include <string>
 
 #include "common.hpp"
 
@@ -23,13 +24,54 @@ class PyPlant : public Plant {
     return call_noexcept_override<Sample>(static_cast<const Plant*>(this), "Plant", "step",
                                           fallback, command_kpa, dt_s);
   }
-  void set_load(double load_n) override { PYBIND11_OVERRIDE_PURE(void, Plant, set_load, load_n); }
+  // The loop sets a run's load with set_load_profile(). A plant that implements only one of
+  // the two load methods gets the other through it; a time-varying profile never reaches a
+  // plant that can only take a constant load (refused, not silently turned into one value).
+  void set_load(double load_n) override {
+    py::gil_scoped_acquire gil;
+    if (py::function f = py::get_override(static_cast<const Plant*>(this), "set_load")) {
+      f(load_n);
+      return;
+    }
+    if (py::function f = py::get_override(static_cast<const Plant*>(this), "set_load_profile")) {
+      f(LoadProfile(load_n));
+      return;
+    }
+    throw py::type_error(no_load_method());
+  }
   void set_load_profile(const LoadProfile& profile) override {
-    PYBIND11_OVERRIDE_PURE(void, Plant, set_load_profile, profile);
+    py::gil_scoped_acquire gil;
+    if (py::function f = py::get_override(static_cast<const Plant*>(this), "set_load_profile")) {
+      f(profile);
+      return;
+    }
+    py::function f = py::get_override(static_cast<const Plant*>(this), "set_load");
+    if (!f) throw py::type_error(no_load_method());
+    const auto& pts = profile.points();
+    for (const auto& pt : pts)
+      if (pt.second != pts.front().second)
+        throw ConfigError("load", class_name() +
+                                      " implements set_load(load_n) only, and this run's load "
+                                      "changes over time: implement set_load_profile(profile) "
+                                      "(profile.at(time_s) is the load [N] at a plant time)");
+    f(pts.front().second);
   }
   double time_s() const noexcept override {
     return call_noexcept_override<double>(static_cast<const Plant*>(this), "Plant", "time_s",
                                           kNotMeasured);
+  }
+
+ private:
+  // The Python subclass's name (the GIL is held).
+  std::string class_name() const {
+    const py::object self = py::cast(static_cast<const Plant*>(this));
+    return py::str(py::type::handle_of(self).attr("__name__"));
+  }
+  std::string no_load_method() const {
+    return class_name() +
+           " implements neither set_load_profile(profile) nor set_load(load_n): the loop "
+           "sets each run's load through them (a rig whose load is a real weight implements "
+           "set_load_profile(self, profile) and reads or ignores profile.at(time_s))";
   }
 };
 
@@ -77,9 +119,12 @@ void bind_plant(py::module_& m) {
       m, "Plant",
       "A rig: E/P regulator, muscle and sensors. Subclass it in Python (call "
       "super().__init__()) and implement reset(seed), step(command_kpa, dt_s) -> Sample, "
-      "set_load(load_n), set_load_profile(profile) and time_s() to put your own model or "
-      "hardware driver in pamctl's C++ loops. An exception raised in step() or time_s() "
-      "stops the loop and is re-raised by the call that ran it.")
+      "set_load_profile(profile) (ClosedLoop sets each run's load through it; "
+      "profile.at(time_s) [N]) and time_s() to put your own model or hardware driver in "
+      "pamctl's C++ loops. set_load(load_n) is optional: without it a constant profile is "
+      "passed on; with it alone, a constant load reaches it and a changing one is refused "
+      "(ConfigError). An exception raised in step() or time_s() stops the loop and is "
+      "re-raised by the call that ran it.")
       .def(py::init<>())
       .def("reset", &Plant::reset, py::arg("seed"),
            "Back to the initial state; `seed` fixes every random element.")

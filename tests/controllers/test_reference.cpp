@@ -110,8 +110,7 @@ TEST(Reference, CsvSteepRampsAreStepsAndSlowRampsAreNot) {
   EXPECT_TRUE(ref.jumps_between(44.95, 45.05));
   EXPECT_DOUBLE_EQ(ref.at(10.1), 92.5);  // the ramp itself is still followed as written
   // 26 mm/s as the threshold: the 25 mm/s ramp is no step; infinity: only jumps are.
-  EXPECT_EQ(CsvReference(pts, "ramps", 26.0).step_times_s(),
-            (std::vector<double>{40.0, 45.0}));
+  EXPECT_EQ(CsvReference(pts, "ramps", 26.0).step_times_s(), (std::vector<double>{40.0, 45.0}));
   EXPECT_EQ(CsvReference(pts, "ramps", std::numeric_limits<double>::infinity()).step_times_s(),
             (std::vector<double>{45.0}));
   try {

@@ -98,8 +98,7 @@ namespace {
 // Where the steps of a piecewise-linear reference start: a jump (two rows with one time), or
 // the first of a run of segments that all move one way, each at least `slope` steep. A
 // reversal at the same instant (a spike) is one step.
-std::vector<double> csv_step_times(const std::vector<std::pair<double, double>>& p,
-                                   double slope) {
+std::vector<double> csv_step_times(const std::vector<std::pair<double, double>>& p, double slope) {
   std::vector<double> starts;
   int run = 0;  // direction of the steep run the previous segment belongs to (0: none)
   for (std::size_t i = 1; i < p.size(); ++i) {

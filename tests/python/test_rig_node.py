@@ -4,6 +4,7 @@ node and is re-raised."""
 import csv
 import os
 import subprocess
+import time
 
 import pytest
 
@@ -61,6 +62,33 @@ def test_a_python_plant_is_a_rig_node_that_a_control_node_drives(tmp_path):
     assert len(rows) > 20
     assert all(float(r["fiber"]) == pytest.approx(1.2345) for r in rows)
     assert float(rows[-1]["pressure_kpa"]) == pytest.approx(120.0, abs=1.0)
+
+
+class LateReadPlant(LagPlant):
+    """A driver whose sensors were read 30 ms before step() returned (a slow bus, say)."""
+
+    def step(self, command_kpa, dt_s):
+        self.read_ns = time.monotonic_ns() - 30_000_000
+        return super().step(command_kpa, dt_s)
+
+    def sample_time_ns(self):
+        return self.read_ns
+
+
+def test_the_latency_starts_when_the_python_plant_says_it_read_its_sensors(tmp_path):
+    plant = LateReadPlant(tau_s=0.2, load_n=1.7, length_mm=lambda p, load: 100.0 - 0.05 * p,
+                          fiber=lambda p: 1.0)
+    node = pamctl.RigNode(plant, rig="pyrig", rate_hz=RATE_HZ, domain=DOMAIN,
+                          transport="loopback")
+    control = control_node(str(tmp_path / "control.csv"), 4.0)
+    try:
+        stats = node.run(duration_s=3.0, verbose=False)
+    finally:
+        out, _ = control.communicate(timeout=60)
+    assert control.returncode == 0, out
+    assert stats["latency_count"] > 0, stats
+    # every answer came at least the 30 ms after the read that the plant reported
+    assert stats["latency_p50_us"] >= 30_000, stats
 
 
 class FailingPlant(LagPlant):

@@ -5,6 +5,7 @@
 #include <pamctl/plant.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "common.hpp"
@@ -59,6 +60,10 @@ class PyPlant : public Plant {
   double time_s() const noexcept override {
     return call_noexcept_override<double>(static_cast<const Plant*>(this), "Plant", "time_s",
                                           kNotMeasured);
+  }
+  std::int64_t sample_time_ns() const noexcept override {  // optional: 0 when not given
+    return call_noexcept_override<std::int64_t>(static_cast<const Plant*>(this), nullptr,
+                                                "sample_time_ns", std::int64_t{0});
   }
 
  private:
@@ -133,7 +138,11 @@ void bind_plant(py::module_& m) {
       .def("set_load", &Plant::set_load, py::arg("load_n"), "A constant load [N] from now on.")
       .def("set_load_profile", &Plant::set_load_profile, py::arg("profile"),
            "A load profile over plant time.")
-      .def("time_s", &Plant::time_s, "Plant time since reset [s].");
+      .def("time_s", &Plant::time_s, "Plant time since reset [s].")
+      .def("sample_time_ns", &Plant::sample_time_ns,
+           "Optional: when the last step()'s sensors were read, as time.monotonic_ns() (the "
+           "C++ steady clock); 0 (the default) for the moment step() returned. A rig node's "
+           "sensor -> command latency starts here.");
 
   m.def("run_open_loop", &run_open_loop, py::arg("plant"), py::arg("commands_kpa"), py::arg("dt_s"),
         py::arg("reset_seed") = py::none(), py::arg("run") = 0, py::arg("pattern") = "",

@@ -1,7 +1,7 @@
-// `pamctl info FILE`: what a model file, plant file or rig log is (kind, signals, training,
-// fit, columns, runs) and where it came from (its provenance), as text or JSON. The type is
-// found from the content: a JSON object whose "format" is "pamctl-model" or "pamctl-plant",
-// else a rig log.
+// `pamctl info FILE`: what a model file, plant file, rig config or rig log is (kind, signals,
+// training, fit, channels, columns, runs) and where it came from (its provenance), as text or
+// JSON. The type is found from the content: a JSON object whose "format" is "pamctl-model",
+// "pamctl-plant" or "pamctl-rig", else a rig log.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <pamctl/board/board_plant.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
 #include <pamctl/estimators/model_estimator.hpp>
@@ -413,6 +414,75 @@ void show_rig_log(const std::string& path, const Dataset& d, bool as_json) {
   print_provenance(prov);
 }
 
+// ------------------------------------------------------------------------------ rig configs
+
+// One fit of a `calibration` record (as `pamctl rig calibrate` writes it), as a line of text.
+std::string calibration_fit_text(const Json& f, const std::string& unit, const std::string& from) {
+  const auto num = [&](const char* k) {
+    return f.contains(k) && f[k].is_number() ? f[k].get<double>() : kNotMeasured;
+  };
+  return from + ": " + fmt("%.0f points", num("points")) + fmt(", %.0f levels", num("levels")) +
+         fmt("; residual RMS %.4g ", num("residual_rms")) + unit +
+         fmt(" (max %.4g ", num("residual_max")) + unit + fmt("), R^2 %.7f", num("r2"));
+}
+
+void show_rig_config(const std::string& path, const Json& doc, bool as_json) {
+  const board::RigConfig c = board::load_rig_config(path);  // the whole file checks
+  const auto cal = doc.find("calibration");
+  const bool calibrated = cal != doc.end() && cal->is_object();
+  Provenance prov;
+  if (calibrated && cal->contains("provenance"))
+    prov = provenance_from_json((*cal)["provenance"].dump(), path);
+  if (as_json) {
+    Json j = {{"file", path},         {"type", "rig-config"},         {"format", "pamctl-rig"},
+              {"rate_hz", c.rate_hz}, {"watchdog_ms", c.watchdog_ms}, {"baud", c.baud}};
+    for (const board::RigChannel& rc : board::rig_channels()) {
+      const board::ChannelMap& m = c.*(rc.map);
+      j["channels"][rc.name] = {{"channel", m.channel},
+                                {"wired", m.channel != 0},
+                                {"scale", m.scale},
+                                {"offset", m.offset},
+                                {"unit", rc.unit}};
+    }
+    j["regulator"] = {{"kpa_per_count", c.regulator_kpa_per_count}, {"max_kpa", c.max_kpa}};
+    Json record = calibrated ? *cal : Json(nullptr);
+    if (calibrated) record.erase("provenance");
+    j["calibration"] = record;
+    j["provenance"] = provenance_json(prov);
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::printf("%s: rig config (pamctl-rig)\n", path.c_str());
+  line("board", fmt("%g Hz", c.rate_hz) + ", watchdog " + std::to_string(c.watchdog_ms) + " ms, " +
+                    std::to_string(c.baud) + " baud");
+  for (const board::RigChannel& rc : board::rig_channels()) {
+    const board::ChannelMap& m = c.*(rc.map);
+    line(rc.name, m.channel == 0
+                      ? std::string("not wired (channel 0)")
+                      : "channel " + std::to_string(m.channel) + ": " + fmt("%.9g ", m.scale) +
+                            rc.unit + " per count, offset " + fmt("%.9g ", m.offset) + rc.unit);
+  }
+  line("regulator", fmt("%.9g kPa per count", c.regulator_kpa_per_count) +
+                        fmt(", commands clamped to 0 ... %g kPa", c.max_kpa));
+  if (!calibrated) {
+    line("calibration", "none recorded (the reference wiring, or written by hand)");
+  } else {
+    if (cal->contains("channels") && (*cal)["channels"].is_object())
+      for (const auto& [name, f] : (*cal)["channels"].items()) {
+        const board::RigChannel* rc = board::find_rig_channel(name);
+        const std::string from = f.value("counts_column", std::string("?")) + " against " +
+                                 f.value("known_column", std::string("?"));
+        line("calibrated",
+             name + " from " + calibration_fit_text(f, rc != nullptr ? rc->unit : "", from));
+      }
+    if (cal->contains("regulator") && (*cal)["regulator"].is_object())
+      line("calibrated",
+           "regulator from " + calibration_fit_text((*cal)["regulator"], "kPa",
+                                                    "the settled pressure of each step"));
+  }
+  print_provenance(prov);
+}
+
 // ------------------------------------------------------------------------------- dispatch
 
 void run_info(const InfoArgs& a) {
@@ -436,18 +506,21 @@ void run_info(const InfoArgs& a) {
     const std::string format = f != doc.end() && f->is_string() ? f->get<std::string>() : "";
     if (format == kModelFormatName) return show_model(a.file, doc, text, as_json);
     if (format == "pamctl-plant") return show_plant(a.file, doc, text, as_json);
+    if (format == "pamctl-rig") return show_rig_config(a.file, doc, as_json);
     throw UsageError("info: " + a.file +
-                     ": a JSON file, but not a pamctl model file (\"format\": \"pamctl-model\") "
-                     "or plant file (\"format\": \"pamctl-plant\")" +
+                     ": a JSON file, but not a pamctl model file (\"format\": \"pamctl-model\"), "
+                     "plant file (\"format\": \"pamctl-plant\") or rig config (\"format\": "
+                     "\"pamctl-rig\")" +
                      (format.empty() ? std::string() : "; its format is \"" + format + "\""));
   }
   Dataset d;
   try {
     d = parse_rig_log(text, a.file, RigLogReadOptions::requiring({}));
   } catch (const DataError& e) {
-    throw UsageError("info: " + a.file +
-                     " is not a model file, plant file or rig log (read as a rig log: " + e.what() +
-                     ")");
+    throw UsageError(
+        "info: " + a.file +
+        " is not a model file, plant file, rig config or rig log (read as a rig log: " + e.what() +
+        ")");
   }
   show_rig_log(a.file, d, as_json);
 }
@@ -455,8 +528,9 @@ void run_info(const InfoArgs& a) {
 void setup_info(CLI::App& app) {
   auto a = std::make_shared<InfoArgs>();
   CLI::App* c = app.add_subcommand(
-      "info", "Say what a model file, plant file or rig log is and where it came from");
-  c->add_option("FILE", a->file, "model file, plant file or rig log (found from its content)")
+      "info", "Say what a model file, plant file, rig config or rig log is and where it came from");
+  c->add_option("FILE", a->file,
+                "model file, plant file, rig config or rig log (found from its content)")
       ->required()
       ->check(CLI::ExistingFile);
   c->add_option("--format", a->format, "text or json")->capture_default_str();
@@ -464,7 +538,9 @@ void setup_info(CLI::App& app) {
       "Model: kind, architecture and parameters, inputs and targets, lookback, filter, sample\n"
       "period, input range, training record and validation (or fit) RMSE. Plant: regulator,\n"
       "length dynamics, static map, hysteresis, fit figures and the pressures and loads fitted\n"
-      "on. Rig log: columns, rows, runs, patterns, loads, time span, sample period, metadata.\n"
+      "on. Rig config: board rate, watchdog and baud, each channel's map from counts, the\n"
+      "regulator, and the fits `pamctl rig calibrate` recorded. Rig log: columns, rows, runs,\n"
+      "patterns, loads, time span, sample period, metadata.\n"
       "All: the provenance (pamctl version, command line, input files) when recorded.\n"
       "Anything else exits 2 naming the file.");
   c->callback([a] { run_info(*a); });

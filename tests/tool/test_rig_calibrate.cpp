@@ -163,6 +163,46 @@ TEST_F(RigCalibrate, ALaserFittedOnABaseWithoutOneIsWiredToChannelFour) {
   EXPECT_NE(r.out.find(" mm "), std::string::npos) << r.out;
 }
 
+// `pamctl info` says what a rig config is: its channels' maps, and the fits and provenance
+// that `rig calibrate` recorded; a hand-written one says it has none; a bad one names its field.
+TEST_F(RigCalibrate, InfoShowsARigConfigAndWhatItWasCalibratedFrom) {
+  ASSERT_EQ(run("rig calibrate " + p("rec.csv") +
+                " --known pressure_kpa=ref_kpa --known load_n=ref_n --out " + p("rig.json"))
+                .code,
+            0);
+  ToolResult r = run("info " + p("rig.json") + " --format json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["type"], "rig-config");
+  EXPECT_EQ(j["rate_hz"], board::RigConfig{}.rate_hz);
+  EXPECT_NEAR(j["channels"]["pressure_kpa"]["scale"].get<double>(), kPressureScale, 1e-12);
+  EXPECT_EQ(j["channels"]["pressure_kpa"]["unit"], "kPa");
+  EXPECT_EQ(j["channels"]["length_mm"]["wired"], false);
+  EXPECT_NEAR(j["calibration"]["channels"]["load_n"]["residual_rms"].get<double>(), kNoiseN, 1e-9);
+  EXPECT_FALSE(j["calibration"].contains("provenance"));  // shown as the file's provenance
+  EXPECT_EQ(j["provenance"]["inputs"][0]["path"], p("rec.csv"));
+  r = run("info " + p("rig.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* part :
+       {": rig config (pamctl-rig)", "channel 1: 0.61", "length_mm      not wired",
+        "pressure_kpa from pressure_counts against ref_kpa: 120 points", "residual RMS 0.25 kPa",
+        "rig calibrate"})
+    EXPECT_NE(r.out.find(part), std::string::npos) << part << "\n" << r.out;
+  // The reference wiring written by hand: no calibration, no provenance.
+  write_text(p("hand.json"), R"({"format": "pamctl-rig", "rate_hz": 200})");
+  r = run("info " + p("hand.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("200 Hz"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("calibration    none recorded"), std::string::npos) << r.out;
+  // A misspelt field is refused naming the file and the field, and nothing is printed.
+  write_text(p("typo.json"), R"({"format": "pamctl-rig", "channels": {"fiber": {"sclae": 1}}})");
+  r = run("info " + p("typo.json"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.last_err_line().find(p("typo.json")), std::string::npos) << r.err;
+  EXPECT_NE(r.last_err_line().find("channels.fiber.sclae"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
 TEST_F(RigCalibrate, SaveRigConfigRoundTripsThroughTheLoader) {
   board::RigConfig c;
   c.rate_hz = 333.25;

@@ -4,8 +4,10 @@
 /// `[[nodiscard]] static auto fields()`: its name, member pointer, unit, help text and allowed
 /// range (closed or open ends, constant or taken from other fields, infinity allowed or not, or
 /// a predicate for the odd cases). That list drives the struct's validate() (validate_fields()),
-/// the Python bindings (bindings/python/src/common.hpp, def_fields()) and the tests that check
-/// every range at both ends (tests/core/test_fields.cpp). Standard library only.
+/// the Python bindings (bindings/python/src/common.hpp, def_fields()), the tests that check
+/// every range at both ends (tests/core/test_fields.cpp) and, for a struct kept in a file, its
+/// JSON: a field's key path there (`.json("regulator.fill_lag_s")`), walked by one writer and
+/// one reader (src/core/internal/pamctl/json_fields.hpp). Standard library only.
 ///
 /// @code
 /// struct Gains {
@@ -56,6 +58,19 @@ struct Bound {
   [[nodiscard]] double at(const S& s) const { return of != nullptr ? of(s) : value; }
 };
 
+/// How a field with a JSON key (Field::json()) is written to and read from a file by the
+/// generic writer and reader (src/core/internal/pamctl/json_fields.hpp). A field "holds a
+/// value" unless it is a non-finite number, a zero count or an empty string or list.
+enum class JsonUse {
+  kRequired,     ///< always written; a file must have it (in a block the file has)
+  kOptional,     ///< written when it holds a value; absent: Field::json_absent, else unchanged
+  kInformative,  ///< as kOptional, but a value of another type (or a block that is no
+                 ///< object) is ignored on reading: figures a file carries for the reader
+  kWriteOnly,    ///< written when it holds a value, never read (the reader sets it)
+  kOpensBlock,   ///< required, and its block is optional: the block is written only when this
+                 ///< field holds a value and read (every field in it required) when present
+};
+
 /// One field of a settings struct `S` of type `T`. Range builders (min, above, max, below, ...)
 /// apply to arithmetic fields; every other field (bools, enums, strings, vectors, nested
 /// structs) is listed for its name and help only, and a nested struct with a validate() of its
@@ -73,6 +88,15 @@ struct Field {
   bool infinity_ok = false;        ///< +-inf are allowed where the bounds allow them
   bool (*ok)(const S&) = nullptr;  ///< an odd-case predicate, checked instead of the range
   const char* expect = nullptr;    ///< what `ok` expects, in messages instead of the range
+  /// The field's key path in the struct's file ("regulator.fill_lag_s": key fill_lag_s of the
+  /// object regulator); null: not in the file.
+  const char* json_key = nullptr;
+  JsonUse json_use = JsonUse::kRequired;  ///< how the file holds it
+  /// Files of a version below `json_since` hold the field at `json_old` instead (null: not at
+  /// all, the member keeps its value); 0: every version holds it at json_key.
+  int json_since = 0;
+  const char* json_old = nullptr;
+  T (*json_absent)(const S&) = nullptr;  ///< kOptional and absent: this, from fields read before
 
   /// value >= v.
   [[nodiscard]] Field min(double v) const { return with_lo(Bound<S>::Kind::kClosed, v); }
@@ -113,6 +137,31 @@ struct Field {
     f.expect = what;
     return f;
   }
+  /// Written to and read from the struct's file at the key path `key` ("regulator.fill_lag_s").
+  [[nodiscard]] Field json(const char* key, JsonUse use = JsonUse::kRequired) const {
+    Field f = *this;
+    f.json_key = key;
+    f.json_use = use;
+    return f;
+  }
+  /// Files of a version below `since` hold the field at `old_key` (null: not at all).
+  [[nodiscard]] Field json_before(int since, const char* old_key) const {
+    Field f = *this;
+    f.json_since = since;
+    f.json_old = old_key;
+    return f;
+  }
+  /// A kOptional field a file does not hold is set to `absent(s)` (`s` holding the fields
+  /// listed before it).
+  [[nodiscard]] Field json_default(T (*absent)(const S&)) const {
+    Field f = *this;
+    f.json_absent = absent;
+    return f;
+  }
+  /// The key path the field has in a file of format version `version` (null: none).
+  [[nodiscard]] const char* json_key_in(int version) const {
+    return version < json_since ? json_old : json_key;
+  }
   /// True if the field has a range or a predicate to check.
   [[nodiscard]] bool checked() const {
     return ok != nullptr || lo.kind != Bound<S>::Kind::kNone || hi.kind != Bound<S>::Kind::kNone ||
@@ -137,7 +186,12 @@ struct Field {
 template <class S, class T>
 [[nodiscard]] Field<S, T> field(const char* name, T S::*member, const char* unit,
                                 const char* help) {
-  return Field<S, T>{name, member, unit, help, {}, {}, false, nullptr, nullptr};
+  Field<S, T> f{};  // every other member at its default
+  f.name = name;
+  f.member = member;
+  f.unit = unit;
+  f.help = help;
+  return f;
 }
 
 /// The fields of a settings struct, in declaration order, with the name messages give it.

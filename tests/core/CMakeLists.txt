@@ -14,3 +14,6 @@ pamctl_add_test(test_write_signals SOURCES test_write_signals.cpp LIBS pamctl_co
 # structs live in the components above core, so this test links them.
 pamctl_add_test(test_fields SOURCES test_fields.cpp
                 LIBS pamctl_controllers pamctl_estimators pamctl_transport pamctl_sim pamctl_board)
+
+# The one writer and reader of a field list's JSON keys (src/core/internal/pamctl/json_fields.hpp).
+pamctl_add_test(test_json_fields SOURCES test_json_fields.cpp LIBS pamctl_internal)

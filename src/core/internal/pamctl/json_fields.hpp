@@ -2,17 +2,24 @@
 /// @file
 /// Reading the fields of a JSON file (model files, plant files) with errors that name the file
 /// and the field's JSON path: `ModelError(file, "static_map.width_kpa", "expected a number,
-/// found string")`. Header-only and built on nlohmann/json. An internal header of the core,
-/// shared by the estimators' model files and the controllers' plant files through the
-/// pamctl_internal target (src/core/CMakeLists.txt): not installed, not part of the API.
+/// found string")`; and the one writer and one reader of the fields a struct's field list
+/// gives a JSON key (pamctl/fields.hpp, `Field::json()`): write_fields(), read_fields().
+/// Header-only and built on nlohmann/json. An internal header of the core, shared by the
+/// estimators' model files and the controllers' plant files through the pamctl_internal target
+/// (src/core/CMakeLists.txt): not installed, not part of the API.
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
 #include <pamctl/error.hpp>
+#include <pamctl/fields.hpp>
 
 namespace pamctl::json {
 
@@ -78,6 +85,14 @@ class FieldReader {
       fail(join(path, key), std::string("expected true or false, found ") + v.dump());
     return v.get<bool>();
   }
+  /// Throws unless the member `key` of the object `j` at `path` is the string `value` (a
+  /// format's fixed key: "static_map.form": "logistic-basis").
+  void expect_string(const Json& j, const std::string& key, const std::string& path,
+                     const std::string& value) const {
+    const Json& v = at(j, key, path);
+    if (!v.is_string() || v.get<std::string>() != value)
+      fail(join(path, key), "expected \"" + value + "\", got " + v.dump());
+  }
   /// An array of finite numbers.
   std::vector<double> numbers_at(const Json& j, const std::string& key,
                                  const std::string& path) const {
@@ -98,5 +113,193 @@ class FieldReader {
  private:
   std::string file_;
 };
+
+/// A key every file of a format holds with one string value ("static_map.form":
+/// "logistic-basis"). write_fields() writes it, and read_fields() checks it, when it enters the
+/// key's block for the first listed field there (not in an optional block the file lacks).
+struct FixedKey {
+  const char* path;   ///< key path, as Field::json_key
+  const char* value;  ///< the value
+};
+
+namespace fields_json_detail {
+
+/// {"a.b", "c"} for "a.b.c"; {"", "c"} for "c".
+inline std::pair<std::string, std::string> split_key(const std::string& path) {
+  const auto dot = path.rfind('.');
+  if (dot == std::string::npos) return {"", path};
+  return {path.substr(0, dot), path.substr(dot + 1)};
+}
+
+/// The types a field with a JSON key may have.
+template <class T>
+inline constexpr bool kJsonType = std::is_arithmetic_v<T> || std::is_same_v<T, std::string> ||
+                                  std::is_same_v<T, std::vector<double>>;
+
+/// False for a non-finite number, a zero count, an empty string or list (see JsonUse).
+template <class T>
+bool holds_value(const T& v) {
+  if constexpr (std::is_floating_point_v<T>)
+    return std::isfinite(v);
+  else if constexpr (std::is_same_v<T, bool>)
+    return true;
+  else if constexpr (std::is_integral_v<T>)
+    return v != 0;
+  else
+    return !v.empty();
+}
+
+/// The object at the path `block` of `doc` ("": `doc`), made on the way (null until a key is
+/// written into it).
+template <class J>
+J& block_of(J& doc, const std::string& block) {
+  J* node = &doc;
+  for (std::size_t start = 0; start < block.size();) {
+    const std::size_t end = std::min(block.find('.', start), block.size());
+    node = &(*node)[block.substr(start, end - start)];
+    start = end + 1;
+  }
+  return *node;
+}
+
+/// The object at the path `block` of `doc`. A missing part: an error if `need`, else null. A
+/// part that is no object: an error unless `lenient` (then null).
+inline const Json* find_block(const FieldReader& r, const Json& doc, const std::string& block,
+                              bool need, bool lenient) {
+  const Json* node = &doc;
+  std::string at;
+  auto object_or_fail = [&](const Json& n) {
+    if (n.is_object()) return true;
+    if (!lenient) r.fail(at, std::string("expected an object, found ") + n.type_name());
+    return false;
+  };
+  for (std::size_t start = 0; start < block.size();) {
+    const std::size_t end = std::min(block.find('.', start), block.size());
+    const std::string part = block.substr(start, end - start);
+    start = end + 1;
+    if (!object_or_fail(*node)) return nullptr;
+    const auto it = node->find(part);
+    if (it == node->end()) {
+      if (need) r.fail(FieldReader::join(at, part), "missing field");
+      return nullptr;
+    }
+    node = &*it;
+    at = FieldReader::join(at, part);
+  }
+  return object_or_fail(*node) ? node : nullptr;
+}
+
+/// Reads the member `key` of `obj` (at `path`) into `out`. `lenient`: a value of another type
+/// leaves `out` as it is.
+template <class T>
+void read_value(const FieldReader& r, const Json& obj, const std::string& path,
+                const std::string& key, bool lenient, T& out) {
+  const Json& v = obj.at(key);
+  if constexpr (std::is_same_v<T, bool>) {
+    if (!lenient || v.is_boolean()) out = r.bool_at(obj, key, path);
+  } else if constexpr (std::is_integral_v<T>) {
+    if (lenient) {
+      if (std::is_unsigned_v<T> ? v.is_number_unsigned() : v.is_number_integer()) out = v.get<T>();
+      return;
+    }
+    constexpr auto kMax = static_cast<long long>(std::min<unsigned long long>(
+        std::numeric_limits<T>::max(), std::numeric_limits<long long>::max()));
+    out = static_cast<T>(r.integer_at(obj, key, path, std::numeric_limits<T>::min(), kMax));
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!lenient)
+      out = static_cast<T>(r.number_at(obj, key, path));
+    else if (v.is_number())
+      out = v.get<T>();
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    if (!lenient || v.is_string()) out = r.string_at(obj, key, path);
+  } else {
+    if (!lenient || v.is_array()) out = r.numbers_at(obj, key, path);
+  }
+}
+
+/// True the first time `block` is seen (adds it to `seen`).
+inline bool first_time(std::vector<std::string>& seen, const std::string& block) {
+  if (std::find(seen.begin(), seen.end(), block) != seen.end()) return false;
+  seen.push_back(block);
+  return true;
+}
+
+inline bool listed(const std::vector<std::string>& blocks, const std::string& block) {
+  return std::find(blocks.begin(), blocks.end(), block) != blocks.end();
+}
+
+}  // namespace fields_json_detail
+
+/// Writes every field of `s` that its list gives a JSON key into `doc` (nlohmann::json or
+/// ordered_json), as the field's JsonUse says, with the format's fixed keys. A block is made
+/// when a field of it is listed, so a block none of whose fields holds a value is written as
+/// null (`"fit": null`; read_fields() treats it as absent for kInformative fields).
+template <class S, class J>
+void write_fields(const S& s, J& doc, const std::vector<FixedKey>& fixed = {}) {
+  namespace d = fields_json_detail;
+  std::vector<std::string> entered;
+  std::vector<std::string> left_out;  // optional blocks without a value
+  S::fields().for_each([&](const auto& f) {
+    using T = typename std::decay_t<decltype(f)>::Type;
+    if (f.json_key == nullptr) return;
+    if constexpr (!d::kJsonType<T>) {
+      throw std::logic_error(std::string(f.name) + ": this type has no JSON form");
+    } else {
+      const auto [block, key] = d::split_key(f.json_key);
+      const T& v = s.*(f.member);
+      if (f.json_use == JsonUse::kOpensBlock && !d::holds_value(v)) left_out.push_back(block);
+      if (d::listed(left_out, block)) return;
+      J& obj = d::block_of(doc, block);
+      if (d::first_time(entered, block))
+        for (const FixedKey& k : fixed)
+          if (const auto [kb, kk] = d::split_key(k.path); kb == block) obj[kk] = k.value;
+      const bool always = f.json_use == JsonUse::kRequired || f.json_use == JsonUse::kOpensBlock;
+      if (always || d::holds_value(v)) obj[key] = v;
+    }
+  });
+}
+
+/// Reads into `s` every field its list gives a JSON key, from `doc` of format version
+/// `version` (which picks each field's key, Field::json_key_in), as the field's JsonUse says,
+/// checking the format's fixed keys. Throws ModelError(file, key path, what was expected) for
+/// a missing key or block, a value of the wrong type or a non-finite number; ranges are the
+/// struct's validate(), which the caller runs.
+template <class S>
+void read_fields(const FieldReader& r, const Json& doc, S& s, int version = 0,
+                 const std::vector<FixedKey>& fixed = {}) {
+  namespace d = fields_json_detail;
+  std::vector<std::string> entered;
+  std::vector<std::string> absent;  // optional blocks the file lacks
+  S::fields().for_each([&](const auto& f) {
+    using T = typename std::decay_t<decltype(f)>::Type;
+    const char* path = f.json_key_in(version);
+    if (path == nullptr || f.json_use == JsonUse::kWriteOnly) return;
+    if constexpr (!d::kJsonType<T>) {
+      throw std::logic_error(std::string(f.name) + ": this type has no JSON form");
+    } else {
+      const auto [block, key] = d::split_key(path);
+      if (d::listed(absent, block)) return;
+      const bool lenient = f.json_use == JsonUse::kInformative;
+      const bool needed = f.json_use == JsonUse::kRequired;
+      const Json* obj = d::find_block(r, doc, block, needed, lenient);
+      if (obj == nullptr) {
+        if (f.json_use == JsonUse::kOpensBlock) absent.push_back(block);
+        return;
+      }
+      if (d::first_time(entered, block))
+        for (const FixedKey& k : fixed)
+          if (const auto [kb, kk] = d::split_key(k.path); kb == block)
+            r.expect_string(*obj, kk, block, k.value);
+      T& member = s.*(f.member);
+      if (obj->find(key) != obj->end()) {
+        d::read_value(r, *obj, block, key, lenient, member);
+      } else if (needed || f.json_use == JsonUse::kOpensBlock) {
+        r.fail(FieldReader::join(block, key), "missing field");
+      } else if (f.json_absent != nullptr) {
+        member = f.json_absent(s);
+      }
+    }
+  });
+}
 
 }  // namespace pamctl::json

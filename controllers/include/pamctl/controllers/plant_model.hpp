@@ -25,6 +25,7 @@
 ///               leaves, and the rest of the model error, the MPC's output-disturbance
 ///               estimate absorbs).
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -109,6 +110,79 @@ struct PlantModel {
   /// Where the file came from (the optional "provenance" object; docs/plant-format.md). Empty
   /// (not written) unless set, e.g. by `pamctl identify`.
   Provenance provenance;
+
+  /// The fields, with their keys in the plant file (docs/plant-format.md): the plant file's
+  /// writer and reader walk this list (version-1 files keep one lag at regulator.lag_s). Not
+  /// in it by key: the fit's [min, max] ranges (two members, one key), the provenance (its own
+  /// JSON, pamctl/provenance.hpp) and the first missing row (not kept in the file). The
+  /// ranges are validate()'s.
+  [[nodiscard]] static auto fields() {
+    using S = PlantModel;
+    using J = JsonUse;
+    return field_list<S>(
+        "PlantModel", RangeNotation::kInequality,
+        field("dead_time_s", &S::dead_time_s, "s", "regulator dead time")
+            .json("regulator.dead_time_s"),
+        field("pressure_lag_s", &S::pressure_lag_s, "s", "regulator lag while filling")
+            .json("regulator.fill_lag_s")
+            .json_before(2, "regulator.lag_s"),
+        field("exhaust_lag_s", &S::exhaust_lag_s, "s", "regulator lag while exhausting")
+            .json("regulator.exhaust_lag_s")
+            .json_before(2, "regulator.lag_s"),
+        field("lag_blend_kpa", &S::lag_blend_kpa, "kPa", "width of the switch between the lags")
+            .json("regulator.blend_kpa")
+            .json_before(2, nullptr),
+        field("pressure_rate_kpa_per_s", &S::pressure_rate_kpa_per_s, "kPa/s",
+              "regulator slew-rate limit (infinity: none)")
+            .json("regulator.rate_limit_kpa_per_s", J::kOptional)
+            .json_before(2, nullptr),
+        field("length_lag_s", &S::length_lag_s, "s", "fast length dynamics").json("length.lag_s"),
+        field("creep_fraction", &S::creep_fraction, "", "share of the length change that creeps")
+            .json("length.creep_fraction", J::kOptional),
+        field("creep_time_s", &S::creep_time_s, "s", "creep time constant")
+            .json("length.creep_time_s", J::kOptional)
+            .json_default([](const S& m) { return std::max(4.0, m.length_lag_s); }),
+        field("offset_mm", &S::offset_mm, "mm", "static length at 0 kPa and 0 N")
+            .json("static_map.offset_mm"),
+        field("load_slope_mm_per_n", &S::load_slope_mm_per_n, "mm/N", "stretch per newton")
+            .json("static_map.load_slope_mm_per_n"),
+        field("load_ref_n", &S::load_ref_n, "N", "load of the high-load weights")
+            .json("static_map.load_ref_n"),
+        field("width_kpa", &S::width_kpa, "kPa", "logistic width").json("static_map.width_kpa"),
+        field("centers_kpa", &S::centers_kpa, "kPa", "logistic centres")
+            .json("static_map.centers_kpa"),
+        field("low_load_mm", &S::low_load_mm, "mm", "weights at 0 N")
+            .json("static_map.low_load_mm"),
+        field("high_load_mm", &S::high_load_mm, "mm", "weights at load_ref_n")
+            .json("static_map.high_load_mm"),
+        field("hysteresis_play_mm", &S::hysteresis_play_mm, "mm",
+              "play half-widths (none: no term)")
+            .json("hysteresis.play_mm", J::kOpensBlock),
+        field("hysteresis_weights", &S::hysteresis_weights, "", "play weights")
+            .json("hysteresis.weights"),
+        field("hysteresis_pressure_kpa", &S::hysteresis_pressure_kpa, "kPa",
+              "pressure of half the friction")
+            .json("hysteresis.pressure_kpa"),
+        field("fit_static_rmse_mm", &S::fit_static_rmse_mm, "mm", "static-map residual")
+            .json("fit.static_rmse_mm", J::kInformative),
+        field("fit_simulation_rmse_mm", &S::fit_simulation_rmse_mm, "mm", "free-run length error")
+            .json("fit.simulation_rmse_mm", J::kInformative),
+        field("fit_pressure_rmse_kpa", &S::fit_pressure_rmse_kpa, "kPa", "one-step regulator error")
+            .json("fit.pressure_rmse_kpa", J::kInformative),
+        field("fit_rows_interpolated", &S::fit_rows_interpolated, "", "rows bridged")
+            .json("fit.rows_interpolated", J::kInformative),
+        field("fit_rows_skipped", &S::fit_rows_skipped, "", "rows left out")
+            .json("fit.rows_skipped", J::kInformative),
+        field("fit_first_missing_row", &S::fit_first_missing_row, "", "first row missing a value"),
+        field("fit_first_missing_column", &S::fit_first_missing_column, "", "its column"),
+        field("source", &S::source, "", "the data file it came from (read: the plant file)")
+            .json("fit.source", J::kWriteOnly),
+        field("fit_pressure_min_kpa", &S::fit_pressure_min_kpa, "kPa", "lowest fitted pressure"),
+        field("fit_pressure_max_kpa", &S::fit_pressure_max_kpa, "kPa", "highest fitted pressure"),
+        field("fit_load_min_n", &S::fit_load_min_n, "N", "lowest fitted load"),
+        field("fit_load_max_n", &S::fit_load_max_n, "N", "highest fitted load"),
+        field("provenance", &S::provenance, "", "where the file came from"));
+  }
 
   /// A smooth, hand-made model of a McKibben muscle like the paper's (100 mm at rest, about
   /// 83 mm at 300 kPa, Section 2.4): for tests and as a fallback before identification.

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include <pamctl/command_timing.hpp>
 #include <pamctl/error.hpp>
 
 namespace pamctl::board {
@@ -129,6 +130,7 @@ Dataset record_staircase(BoardPlant& plant, const StaircaseSettings& settings,
                 {"setpoint_max", std::to_string(hello.setpoint_max)},
                 {"hold_s", number_text(settings.hold_s)},
                 {"missed_samples", std::to_string(missed)}};
+  mark_command_timing(d.metadata);  // a row: the sample after a step at its level
   return d;
 }
 

@@ -9,6 +9,7 @@ pamctl_add_library(pamctl_core core SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/provenance.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/rig_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/file_io.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/command_timing.cpp
 )
 target_include_directories(pamctl_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -24,7 +25,7 @@ target_compile_features(pamctl_core PUBLIC cxx_std_17)
 target_compile_definitions(pamctl_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64)
 # Only the core's own headers: the subfolders belong to the other components.
 pamctl_install_headers(pamctl_core FILES
-  dataset.hpp error.hpp fields.hpp file_io.hpp names.hpp plant.hpp provenance.hpp rig_log.hpp
+  command_timing.hpp dataset.hpp error.hpp fields.hpp file_io.hpp names.hpp plant.hpp provenance.hpp rig_log.hpp
   sample.hpp status.hpp)
 
 # Internal headers the components share (src/core/internal/): not installed and not part of the

@@ -178,6 +178,7 @@ void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
   next_ = StepInput{};
   next_.dt_s = dt_s_;
   next_.sample = plant_.step(settings_.preroll_command_kpa, dt_s_);
+  next_.applied_kpa = settings_.preroll_command_kpa;
   const auto pre = static_cast<long>(std::lround(settings_.preroll_s * settings_.rate_hz));
   next_.reference_mm = reference_.at(0.0);
   for (long k = 0; k < pre; ++k) {
@@ -198,6 +199,7 @@ void ClosedLoop::reset(std::uint64_t seed, const LoadProfile& load) {
 
 void ClosedLoop::step_plant(double command_kpa) noexcept {
   next_.sample = plant_.step(command_kpa, dt_s_);
+  next_.applied_kpa = command_kpa;  // the next tick's sample is reached under it
   ++next_.seq;
 }
 

@@ -38,6 +38,7 @@ Estimate ControlStep::estimate(const StepInput& in, TickRecord& record) noexcept
   record.pressure_kpa = in.sample.pressure_kpa;
   record.fiber = in.sample.fiber;
   record.load_n = in.sample.load_n;
+  record.applied_kpa = in.applied_kpa;
   record.estimate_status = e.status;
   return e;
 }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <pamctl/command_timing.hpp>
+
 namespace pamctl {
 namespace {
 
@@ -29,7 +31,7 @@ double number(const TickRecord& r, TickColumn c) noexcept {
       v = r.length_est_mm;
       break;
     case TickColumn::kCommand:
-      v = r.command_kpa;
+      v = r.applied_kpa;  // the rig-log convention: the command the row's sample was reached under
       break;
     case TickColumn::kPressure:
       v = r.pressure_kpa;
@@ -114,6 +116,7 @@ const std::vector<TickColumn>& closed_loop_log_columns() {
 Dataset tick_log_dataset(const std::vector<TickRecord>& records,
                          const std::vector<TickColumn>& columns) {
   Dataset d;
+  mark_command_timing(d.metadata);
   for (const TickColumn c : columns) {
     if (is_text(c)) {
       std::vector<std::string> v;
@@ -135,7 +138,11 @@ TickLogWriter::TickLogWriter(std::vector<TickColumn> columns)
 
 void TickLogWriter::append_header(
     std::string& out, const std::vector<std::pair<std::string, std::string>>& metadata) const {
-  format_.append_header(out, metadata);
+  std::vector<std::pair<std::string, std::string>> marked;
+  mark_command_timing(marked);
+  for (const auto& kv : metadata)
+    if (kv.first != kCommandTimingKey) marked.push_back(kv);
+  format_.append_header(out, marked);
 }
 
 void TickLogWriter::append_row(std::string& out, const TickRecord& r) const {

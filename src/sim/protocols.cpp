@@ -6,6 +6,7 @@
 #include <random>
 #include <string>
 
+#include <pamctl/command_timing.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/names.hpp>
 
@@ -221,6 +222,7 @@ Dataset simulate_set(ProtocolSet set, const SimulateOptions& options,
   data.metadata.emplace_back("rate_hz", num(options.rate_hz));
   data.metadata.emplace_back("rest_s", num(options.rest_s));
   data.metadata.emplace_back("runs", run_list);
+  mark_command_timing(data.metadata);  // row k: the command the step to row k ran under
   return data;
 }
 

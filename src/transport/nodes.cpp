@@ -420,6 +420,7 @@ double ControlNode::follow_sequence(const SensorSample& m, std::int64_t now_ns,
     if (returning && !restarted) stats_.lost += m.seq - last_seq_ - 1;
     if (have_sample_) ++run_;  // time restarts: a new run in the log
     step_.reset(0.0);          // the rig vented: from 0 kPa, rate-limited up
+    applied_kpa_ = 0.0;
     first_seq_ = m.seq;
     last_seq_ = m.seq;
     first_stamp_ns_ = m.stamp_ns;
@@ -487,11 +488,13 @@ bool ControlNode::on_sample(const SensorSample& m, std::int64_t now_ns) noexcept
   in.sample = to_sample(m, in.time_s);
   update_reference(in.time_s, period_s);
   in.reference_mm = reference_mm_;
+  in.applied_kpa = applied_kpa_;
 
   TickRecord rec;
   if (std::isfinite(reference_mm_)) {
     (void)step_.update(in, rec);
     publish_command(rec, before);
+    applied_kpa_ = rec.command_kpa;  // the rig applies it until its next sample
   } else {
     (void)step_.observe(in, rec);  // no reference yet: estimate only, no command
   }

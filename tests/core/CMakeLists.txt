@@ -1,4 +1,5 @@
 pamctl_add_test(test_core SOURCES test_dataset.cpp test_names.cpp test_rig_log.cpp test_provenance.cpp
+                test_command_timing.cpp
                 LIBS pamctl_core)
 # The rig-log tests read the example in docs/rig-log.md, so the documented example stays valid.
 target_compile_definitions(test_core PRIVATE PAMCTL_DOCS_DIR="${PROJECT_SOURCE_DIR}/docs")

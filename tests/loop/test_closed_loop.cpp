@@ -1,6 +1,7 @@
 // Closed-loop integration tests on the rig simulator (short runs: <= 60 s of plant time).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -97,6 +98,43 @@ TEST(ClosedLoop, PidTracksATriangleOnTheSimulator) {
   RigLogReadOptions ro;
   ro.required = {"reference_mm", "length_mm", "command_kpa"};
   EXPECT_EQ(read_rig_log(path, ro).rows(), 400u);
+}
+
+// The log's command_kpa is the command each row's sample was reached under (docs/rig-log.md,
+// "Command timing"): a fresh simulator stepped with the logged commands, one row at a time,
+// gives the logged samples bit for bit, and each tick's own decision is the next row's command.
+TEST(ClosedLoop, LoggedCommandIsTheOneEachSampleWasReachedUnder) {
+  RigSimulator sim(SimulatorParams::paper(), 1);
+  TruthEstimator truth;
+  PidController pid(PidGains::simulated_rig(), PlantModel::simulated_rig());
+  const auto ref = make_reference("step");
+  ClosedLoopSettings cs;
+  cs.duration_s = 20.0;
+  cs.preroll_s = 0.0;  // the run starts at the plant's reset: nothing unlogged to replay
+  cs.preroll_command_kpa = 40.0;
+  ClosedLoop loop(sim, truth, pid, *ref, cs);
+  (void)loop.run(5, LoadProfile(1.4));
+  const Dataset d = loop.log_dataset();
+  EXPECT_EQ(d.meta("command_timing"), "ending");
+  const auto& u = d.numeric("command_kpa");
+  const auto& p = d.numeric("pressure_kpa");
+  const auto& l = d.numeric("length_mm");
+  ASSERT_EQ(d.rows(), 200u);
+  EXPECT_EQ(u[0], 40.0);  // the first sample was reached under the pre-roll's command
+  RigSimulator replay(SimulatorParams::paper(), 1);
+  replay.set_load_profile(LoadProfile(1.4));
+  replay.reset(5);
+  double moved_kpa = 0.0;
+  for (std::size_t k = 0; k < d.rows(); ++k) {
+    const Sample s = replay.step(u[k], 0.1);
+    ASSERT_EQ(s.pressure_kpa, p[k]) << k;
+    ASSERT_EQ(s.length_mm, l[k]) << k;
+    if (k > 0) {
+      ASSERT_EQ(u[k], loop.log()[k - 1].command_kpa) << k;
+      moved_kpa = std::max(moved_kpa, std::abs(u[k] - u[k - 1]));
+    }
+  }
+  EXPECT_GT(moved_kpa, 10.0);  // the commands move: a row's shift would show
 }
 
 TEST(ClosedLoop, StepMetricsAreMeasuredPerStep) {

@@ -105,6 +105,9 @@ TEST(NodeAndLoop, SameSeedSameLogBitForBit) {
   ASSERT_TRUE(from_node.remove("seq"));
   ASSERT_TRUE(from_node.remove("commanded"));
   ASSERT_TRUE(from_node.remove("run"));
+  // Both logs hold the command each sample was reached under, and say so (command_timing.hpp).
+  EXPECT_EQ(from_node.meta("command_timing"), "ending");
+  EXPECT_EQ(from_loop.meta("command_timing"), "ending");
   from_node.metadata.clear();
   from_loop.metadata.clear();
   ASSERT_EQ(from_node.column_names(), from_loop.column_names());

@@ -175,8 +175,9 @@ class ClosedLoop {
   const std::vector<TickRecord>& log() const noexcept { return log_; }
   /// The log as a dataset with the columns of closed_loop_log_columns() (tick_log.hpp):
   /// time_s, reference_mm, length_mm, length_est_mm, command_kpa, pressure_kpa, fiber, load_n,
-  /// solve_ms (numeric), status and estimate_status (text), and metadata rate_hz, reference,
-  /// estimator and controller; ready for write_rig_log().
+  /// solve_ms (numeric), status and estimate_status (text), and metadata command_timing=ending
+  /// (command_kpa is the command in force up to the row: TickRecord::applied_kpa), rate_hz,
+  /// reference, estimator and controller; ready for write_rig_log().
   Dataset log_dataset() const;
   const ClosedLoopSettings& settings() const noexcept { return settings_; }
   double dt_s() const noexcept { return dt_s_; }

@@ -25,16 +25,22 @@
 namespace pamctl {
 
 /// One tick as the loop saw it and decided it. `time_s` is loop time (0 at the end of the
-/// pre-roll); the sensors are those read at `time_s` and `command_kpa` is the command decided
-/// then and applied until the next tick (unlike a rig log, whose row carries the command
-/// applied up to the row's time).
+/// pre-roll); the sensors are those read at `time_s`, `command_kpa` is the command decided
+/// then and applied until the next tick, and `applied_kpa` the one applied up to `time_s`,
+/// which a log of the ticks writes as its `command_kpa` (a rig log's row carries the command
+/// in force up to the row's time).
 struct TickRecord {
   double time_s = 0.0;
   double reference_mm = 0.0;
   double length_mm = kNotMeasured;  ///< true length where the plant knows it
   double length_est_mm = kNotMeasured;
-  /// The command [kPa]; NaN on a tick that only estimated (ControlStep::observe()).
+  /// The command this tick decided [kPa], applied during the interval that starts at the tick;
+  /// NaN on a tick that only estimated (ControlStep::observe()).
   double command_kpa = 0.0;
+  /// The command in force during the interval that ended at this tick's sample [kPa]: the one
+  /// the sample was reached under (StepInput::applied_kpa). A log's `command_kpa` column holds
+  /// this one (docs/rig-log.md, "Command timing").
+  double applied_kpa = kNotMeasured;
   double pressure_kpa = kNotMeasured;
   double fiber = kNotMeasured;
   double load_n = kNotMeasured;
@@ -61,6 +67,9 @@ struct StepInput {
   double time_s = 0.0;                 ///< loop time [s], negative during a pre-roll
   double dt_s = 0.1;                   ///< time since the previous tick [s]
   double reference_mm = kNotMeasured;  ///< wanted length at `time_s` [mm]
+  /// The command the plant ran under during the interval that ended at the sample [kPa]
+  /// (TickRecord::applied_kpa); NaN when not known.
+  double applied_kpa = kNotMeasured;
 };
 
 /// Loop time of tick `n` (negative during a pre-roll) at period `dt_s` [s]: n * dt_s, from

@@ -6,7 +6,9 @@
 /// so numbers read back bit-exactly and every log reads back with read_rig_log(). A log
 /// chooses its columns from TickColumn; a non-finite number (a faulty sensor's inf) is logged
 /// as not measured (an empty field): the format has no infinities, and the tick's status says
-/// what happened.
+/// what happened. The `command_kpa` column is TickRecord::applied_kpa, the command in force
+/// up to the row, and every tick log says so in its metadata (`command_timing=ending`,
+/// <pamctl/command_timing.hpp>): the rig-log convention that identify and train read.
 ///
 /// None of these calls is real-time safe: a real-time loop copies its TickRecords into memory
 /// sized up front and formats them elsewhere (the control node does so in a writer thread).
@@ -24,18 +26,20 @@ namespace pamctl {
 
 /// A column of a tick log: a field of TickRecord.
 enum class TickColumn {
-  kTime,            ///< time_s
-  kSeq,             ///< seq
-  kReference,       ///< reference_mm
-  kLength,          ///< length_mm
-  kLengthEst,       ///< length_est_mm
-  kCommand,         ///< command_kpa
-  kPressure,        ///< pressure_kpa
-  kFiber,           ///< fiber
-  kLoad,            ///< load_n
-  kSolveMs,         ///< solve_ms
-  kStatus,          ///< status (text)
-  kCommanded,       ///< commanded: 1 when the tick commanded (finite command_kpa), else 0
+  kTime,       ///< time_s
+  kSeq,        ///< seq
+  kReference,  ///< reference_mm
+  kLength,     ///< length_mm
+  kLengthEst,  ///< length_est_mm
+  kCommand,    ///< command_kpa: TickRecord::applied_kpa (in force up to the row)
+  kPressure,   ///< pressure_kpa
+  kFiber,      ///< fiber
+  kLoad,       ///< load_n
+  kSolveMs,    ///< solve_ms
+  kStatus,     ///< status (text)
+  /// commanded: 1 when the tick decided a command (finite TickRecord::command_kpa, in force
+  /// from the row on), else 0
+  kCommanded,
   kEstimateStatus,  ///< estimate_status (text)
   kRun,             ///< run: TickRecord::run, the run of the rig the sample belongs to
 };
@@ -48,7 +52,8 @@ const char* column_name(TickColumn c) noexcept;
 /// status, estimate_status.
 const std::vector<TickColumn>& closed_loop_log_columns();
 
-/// `records` as a dataset with `columns` (numeric columns, status columns as text).
+/// `records` as a dataset with `columns` (numeric columns, status columns as text) and the
+/// metadata command_timing=ending.
 Dataset tick_log_dataset(const std::vector<TickRecord>& records,
                          const std::vector<TickColumn>& columns);
 
@@ -56,7 +61,8 @@ Dataset tick_log_dataset(const std::vector<TickRecord>& records,
 class TickLogWriter {
  public:
   explicit TickLogWriter(std::vector<TickColumn> columns);
-  /// Appends the metadata lines and the header line.
+  /// Appends the metadata lines (command_timing=ending first, then `metadata` without any
+  /// command_timing of its own) and the header line.
   void append_header(std::string& out,
                      const std::vector<std::pair<std::string, std::string>>& metadata) const;
   /// Appends one row (allocates only when `out` has to grow).

@@ -258,7 +258,10 @@ class ControlNode {
   bool had_writer_ = false;
   std::uint64_t last_seq_ = 0;
   std::uint64_t first_seq_ = 0;
-  std::uint64_t run_ = 0;            // runs started since the first sample (TickRecord::run)
+  std::uint64_t run_ = 0;  // runs started since the first sample (TickRecord::run)
+  // The command the rig runs under until the next sample (TickRecord::applied_kpa of the next
+  // tick): the last one sent in this run; 0 at a run's start (the rig vents before a run).
+  double applied_kpa_ = 0.0;
   std::int64_t last_sample_ns_ = 0;  // steady clock
   std::int64_t first_stamp_ns_ = 0;  // stamp of the run's first sample (rate_mismatch)
   std::int64_t last_stamp_ns_ = 0;

@@ -6,6 +6,7 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pamctl_add_library(pamctl_controllers controllers SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_problem.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/alignment.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/hysteresis_fit.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/identify.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/length_fit.cpp

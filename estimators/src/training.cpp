@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <pamctl/command_timing.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/evaluation.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
@@ -238,7 +239,8 @@ namespace pamctl {
 
 Dataset read_rig_logs(const std::vector<std::string>& paths,
                       const std::vector<std::string>& columns,
-                      std::vector<std::size_t>* rows_per_file) {
+                      std::vector<std::size_t>* rows_per_file, int command_shift_rows) {
+  const bool commands = std::find(columns.begin(), columns.end(), col::kCommand) != columns.end();
   if (paths.empty()) throw DataError("no data file given");
   if (rows_per_file != nullptr) rows_per_file->clear();
   Dataset out;
@@ -253,6 +255,7 @@ Dataset read_rig_logs(const std::vector<std::string>& paths,
     options.required = columns;
     parts.push_back(read_rig_log(path, options));
     if (rows_per_file != nullptr) rows_per_file->push_back(parts.back().rows());
+    if (commands) (void)align_commands(parts.back(), path, command_shift_rows);
     all_have_load = all_have_load && parts.back().has_numeric(col::kLoad);
     all_have_pattern = all_have_pattern && parts.back().has_text(col::kPattern);
   }

@@ -14,6 +14,7 @@
 /// `controller` key). Any other log without the key is taken to follow the convention; a log
 /// of another tool that does not is brought to it with an explicit shift (`--command-shift`).
 
+#include <cstddef>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +39,9 @@ struct CommandTiming {
   /// How that was decided, for messages ("command_timing=ending", "a pamctl track log written
   /// before command_timing", ...).
   std::string reason;
+  /// True when nothing in the metadata says (no command_timing, no known writer): the log is
+  /// taken to follow the convention, and only its data can tell otherwise.
+  bool assumed = false;
 };
 
 /// The timing of `data`'s commands, from its metadata (see the file comment). Throws DataError
@@ -55,8 +59,15 @@ void shift_commands(Dataset& data, int rows);
 void mark_command_timing(std::vector<std::pair<std::string, std::string>>& metadata);
 
 /// Brings `data`'s commands to the convention: shifts them by command_timing(data, file)
-/// .shift_rows + `extra_rows` (an explicit shift for a log whose metadata cannot say) and
-/// marks the metadata. Returns the timing applied (its shift_rows the total).
+/// .shift_rows + `extra_rows` (an explicit shift for a log whose metadata cannot say), removes
+/// the rows the shift left without a command (the first |shift| rows of each run, or the last
+/// for a negative shift; a run that short goes), and marks the metadata. Returns the timing
+/// applied (its shift_rows the total). Without a command_kpa column only the mark is set.
 CommandTiming align_commands(Dataset& data, const std::string& file, int extra_rows = 0);
+
+/// The row of the data before align_commands() (with the total `shift_rows` it returned) that
+/// became row `row` of `aligned`: for messages that name the file's rows. (Runs removed whole
+/// are not counted.)
+std::size_t row_before_alignment(const Dataset& aligned, std::size_t row, int shift_rows);
 
 }  // namespace pamctl

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include <pamctl/error.hpp>
 
@@ -54,7 +55,8 @@ CommandTiming command_timing(const Dataset& data, const std::string& file) {
             "command applied during the following interval"};
   return {0,
           "no command_timing: taken as the convention (the command in force during the "
-          "interval ending at the row)"};
+          "interval ending at the row)",
+          true};
 }
 
 void shift_commands(Dataset& data, int rows) {
@@ -79,9 +81,34 @@ void mark_command_timing(std::vector<std::pair<std::string, std::string>>& metad
 CommandTiming align_commands(Dataset& data, const std::string& file, int extra_rows) {
   CommandTiming t = command_timing(data, file);
   t.shift_rows += extra_rows;
-  shift_commands(data, t.shift_rows);
+  if (t.shift_rows != 0 && data.has_numeric(col::kCommand)) {
+    shift_commands(data, t.shift_rows);
+    // The rows the shift left without a command (a run's first rows, or its last for a
+    // negative shift) are not dropouts of the rig: they go.
+    const auto k = static_cast<std::size_t>(std::abs(t.shift_rows));
+    Dataset kept = data.slice(0, 0);
+    for (const RunRange& r : data.runs()) {
+      if (r.size() <= k) continue;
+      kept.append(t.shift_rows > 0 ? data.slice(r.begin + k, r.end)
+                                   : data.slice(r.begin, r.end - k));
+    }
+    kept.metadata = std::move(data.metadata);
+    data = std::move(kept);
+  }
   mark_command_timing(data.metadata);
   return t;
+}
+
+std::size_t row_before_alignment(const Dataset& aligned, std::size_t row, int shift_rows) {
+  const auto k = static_cast<std::size_t>(std::abs(shift_rows));
+  std::size_t runs_before = 0;  // runs of the aligned data that start at or before `row`
+  for (const RunRange& r : aligned.runs()) {
+    if (r.begin > row) break;
+    ++runs_before;
+  }
+  if (runs_before == 0 || k == 0) return row;
+  // Each run lost k rows: at its start (positive shift) or at its end (negative).
+  return row + k * (shift_rows > 0 ? runs_before : runs_before - 1);
 }
 
 }  // namespace pamctl

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include <pamctl/command_timing.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 #include <pamctl/rig_log.hpp>
 
@@ -43,6 +44,40 @@ void warn_fit_ranges(std::FILE* summary, const std::string& data, const PlantMod
                "identify: %s: fitted on loads %.2f ... %.2f N; at other loads the model "
                "extrapolates (track --plant warns when a run's load is outside)\n",
                data.c_str(), m.fit_load_min_n, m.fit_load_max_n);
+}
+
+// How the commands were aligned (docs/rig-log.md, "Command timing") and the check on the data:
+// the rows by which the pressure follows them. A log whose pressure moves before its command is
+// shifted (a warning with the shift that fixes it); one that records no timing may hold the
+// following interval's command, which no data can tell from a row more of dead time (a note).
+void report_command_timing(std::FILE* summary, const std::string& data_path, const Dataset& data,
+                           const PlantModel& m, const IdentifySettings& s, bool shift_given) {
+  if (m.fit_command_shift_rows != 0)
+    std::fprintf(summary, "  commands    delayed by %d row(s): %s%s\n", m.fit_command_shift_rows,
+                 m.fit_command_timing.c_str(), shift_given ? ", with --command-shift" : "");
+  const int delay = m.fit_command_delay_rows;
+  if (delay == PlantModel::kNoCommandDelay) return;
+  const double ts = data.sample_period_s();
+  std::fprintf(summary,
+               "  alignment   the pressure follows the commands by %d ... %d rows (%.3f ... %.3f "
+               "s; dead time fitted %.3f s)\n",
+               delay, delay + 1, delay * ts, (delay + 1) * ts, m.dead_time_s);
+  if (delay < 0) {
+    std::fprintf(stderr,
+                 "identify: warning: %s: the pressure moves up to %d row(s) before the "
+                 "command_kpa that drives it: the commands look logged %d row(s) late (the "
+                 "fitted dead time cannot be negative, so the regulator is wrong); give "
+                 "--command-shift %d\n",
+                 data_path.c_str(), -delay, -delay, s.command_shift_rows + delay);
+  } else if (delay >= 1 && !shift_given && command_timing(data, data_path).assumed) {
+    std::fprintf(stderr,
+                 "identify: note: %s records no command_timing: its command_kpa is read as the "
+                 "command in force during the interval ending at each row (docs/rig-log.md), "
+                 "and the pressure follows it by %d ... %d rows. If its rows hold the command "
+                 "applied during the following interval instead, one of those rows is the "
+                 "log's, not the regulator's: give --command-shift 1 (dead time %.3f s shorter)\n",
+                 data_path.c_str(), delay, delay + 1, ts);
+  }
 }
 
 void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
@@ -89,6 +124,7 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
     std::fprintf(summary, "(not checked: the log has no complete command_kpa)");
   if (!a.regulator_from.empty()) std::fprintf(summary, ", from %s", a.regulator_from.c_str());
   std::fprintf(summary, "\n");
+  report_command_timing(summary, a.data, data, m, s, a.opts.given("--command-shift"));
   if (std::isfinite(m.pressure_rate_kpa_per_s))
     std::fprintf(summary, "              slew-rate limit %.0f kPa/s\n", m.pressure_rate_kpa_per_s);
   else
@@ -150,6 +186,8 @@ void setup_identify(CLI::App& app) {
                   "regulator)");
   a->opts.add(cmd, "--lag-blend-kpa", s, &S::lag_blend_kpa,
               "the width of the smooth switch between the fill and exhaust lags");
+  a->opts.add(cmd, "--command-shift", s, &S::command_shift_rows,
+              "for a log of another tool (docs/rig-log.md, Command timing)");
   cmd->callback([a, cmd] { run_identify(*a, *cmd); });
 }
 

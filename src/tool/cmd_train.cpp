@@ -36,6 +36,7 @@ struct TrainArgs {
   int layers = 0;
   int lookback = 0;
   int filter = 0;
+  int command_shift = 0;  // rows, on top of each log's command_timing (read_rig_logs)
   std::string log;
   std::string init;
 };
@@ -112,7 +113,7 @@ void warn_small_data(EstimatorKind kind, const TrainSettings& s, std::size_t win
 Dataset read_training_data(const TrainArgs& a, const std::vector<std::string>& needed,
                            std::vector<std::size_t>* rows_per_file) {
   try {
-    return read_rig_logs(a.data, needed, rows_per_file);
+    return read_rig_logs(a.data, needed, rows_per_file, a.command_shift);
   } catch (const DataError& e) {
     // the columns the user named (not the preset's)
     const auto named_in = [&e, &a](const char* option, const std::vector<std::string>& v) {
@@ -167,6 +168,7 @@ void run_train(const TrainArgs& a, const CLI::App& cmd) {
   // rest.
   a.opts.validate_with([&] { check_init_compatible(a, s); });
   // Then every input exists and no output replaces one, before any data is read or epoch runs.
+  check_option_range("--command-shift", a.command_shift, -10, 10, "rows");
   for (const std::string& path : a.data) check_input_file("--data", path);
   {
     std::vector<NamedPath> inputs;
@@ -296,6 +298,11 @@ void setup_train(CLI::App& app) {
                 "fine-tune this mlp / lstm model file: same kind, inputs, targets and "
                 "architecture (taken from it); its normalisation is kept")
       ->check(CLI::ExistingFile);
+  c->add_option("--command-shift", a->command_shift,
+                "rows command_kpa (as an input) is delayed by, on top of each log's "
+                "command_timing: 1 for a log of another tool whose rows hold the command of the "
+                "following interval (docs/rig-log.md, Command timing) [rows], -10 ... 10")
+      ->capture_default_str();
   c->add_option("--log", a->log,
                 "per-epoch CSV (epoch,train_loss,val_loss,val_rmse_mm,lr,elapsed_s,best); "
                 "while training it is L.partial.csv, complete after every epoch");

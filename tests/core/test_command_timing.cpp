@@ -90,11 +90,26 @@ TEST(CommandTiming, AligningShiftsOldLogsAndMarksTheResult) {
   Dataset d = two_runs("# command=pamctl track --out a.csv\n");
   const CommandTiming t = align_commands(d, "log.csv", 1);  // its own row plus one given
   EXPECT_EQ(t.shift_rows, 2);
-  EXPECT_EQ(d.numeric("command_kpa")[2], 1.0);
+  // Each run keeps its last row, under its first command; the rows left without one go.
+  ASSERT_EQ(d.rows(), 2u);
+  EXPECT_EQ(d.numeric("command_kpa")[0], 1.0);
+  EXPECT_EQ(d.numeric("command_kpa")[1], 4.0);
+  EXPECT_EQ(d.numeric("time_s")[1], 0.2);
+  EXPECT_EQ(d.runs().size(), 2u);
   EXPECT_EQ(d.meta("command_timing"), "ending");
+  // Rows of the aligned data named as rows of the file: run 1's row was the file's sixth.
+  EXPECT_EQ(row_before_alignment(d, 0, 2), 2u);
+  EXPECT_EQ(row_before_alignment(d, 1, 2), 5u);
   // Aligned once, it is in the convention: aligning again changes nothing.
   EXPECT_EQ(align_commands(d, "log.csv").shift_rows, 0);
-  EXPECT_EQ(d.numeric("command_kpa")[2], 1.0);
+  EXPECT_EQ(d.rows(), 2u);
+  // A negative shift removes the runs' last rows instead.
+  Dataset e = two_runs("");
+  EXPECT_EQ(align_commands(e, "log.csv", -1).shift_rows, -1);
+  ASSERT_EQ(e.rows(), 4u);
+  EXPECT_EQ(e.numeric("command_kpa")[0], 2.0);
+  EXPECT_EQ(e.numeric("time_s")[2], 0.0);
+  EXPECT_EQ(row_before_alignment(e, 2, -1), 3u);
   // Written and read back, the mark stays.
   const Dataset back = parse_rig_log(format_rig_log(d), "back.csv");
   EXPECT_EQ(command_timing(back, "back.csv").shift_rows, 0);

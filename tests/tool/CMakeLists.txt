@@ -60,3 +60,10 @@ pamctl_add_test(test_field_options SOURCES test_field_options.cpp
                      CLI11::CLI11)
 target_include_directories(test_field_options PRIVATE ${PROJECT_SOURCE_DIR}/src/tool)
 add_dependencies(test_field_options pamctl_tool)
+
+# One timing convention for command_kpa: track logs identify to the simulator's dead time in
+# either convention (metadata, --command-shift), the note and warning on misaligned logs, and
+# the tracking of loops built on those models (spawns the tool).
+pamctl_add_test(test_command_timing SOURCES test_command_timing.cpp
+                LIBS pamctl_controllers pamctl_sim pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_command_timing pamctl_tool)

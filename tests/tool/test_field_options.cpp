@@ -121,6 +121,7 @@ TEST_F(FieldOptionsTool, EveryFieldOptionIsInHelpWithItsFieldsUnit) {
       listed("identify", "--hold-band-kpa", &IS::hold_band_kpa),
       listed("identify", "--max-gap-s", &IS::max_gap_s),
       listed("identify", "--lag-blend-kpa", &IS::lag_blend_kpa),
+      listed("identify", "--command-shift", &IS::command_shift_rows),
       listed("identify", "--no-creep", &IS::fit_creep),
       listed("simulate", "--seed", &SimulateOptions::seed),
       listed("simulate", "--rate-hz", &SimulateOptions::rate_hz),

@@ -295,6 +295,7 @@ void bind_loop(py::module_& m) {
       .def_readonly("length_mm", &TickRecord::length_mm)
       .def_readonly("length_est_mm", &TickRecord::length_est_mm)
       .def_readonly("command_kpa", &TickRecord::command_kpa)
+      .def_readonly("applied_kpa", &TickRecord::applied_kpa)
       .def_readonly("pressure_kpa", &TickRecord::pressure_kpa)
       .def_readonly("fiber", &TickRecord::fiber)
       .def_readonly("load_n", &TickRecord::load_n)
@@ -389,8 +390,9 @@ void bind_loop(py::module_& m) {
       .def("summary", &ClosedLoop::summary)
       .def("log", &ClosedLoop::log_dataset,
            "The log as a Dataset (time_s, reference_mm, length_mm, length_est_mm, command_kpa, "
-           "pressure_kpa, fiber, load_n, solve_ms, status, estimate_status), ready for "
-           "write_rig_log().")
+           "pressure_kpa, fiber, load_n, solve_ms, status, estimate_status; command_kpa is the "
+           "command each row's sample was reached under, metadata command_timing=ending, "
+           "docs/rig-log.md), ready for write_rig_log().")
       .def_property_readonly("settings", &ClosedLoop::settings)
       .def_property_readonly("dt_s", &ClosedLoop::dt_s);
 }

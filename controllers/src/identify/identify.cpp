@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include <pamctl/command_timing.hpp>
 #include <pamctl/error.hpp>
 
 #include "../plant_detail.hpp"
@@ -19,12 +20,25 @@ void IdentifySettings::validate() const {
 PlantModel identify_plant(const Dataset& data, const std::string& name,
                           const IdentifySettings& settings) {
   settings.validate();
-  const identify::FitData fit = identify::collect_runs(data, name, settings);
+  // The commands in the rig-log convention (the one the regulator's discretisation assumes):
+  // a log of the following interval would add a row of dead time.
+  Dataset aligned = data;
+  const CommandTiming timing = align_commands(aligned, name, settings.command_shift_rows);
+  const identify::FitData fit = identify::collect_runs(aligned, name, settings);
   PlantModel m;
+  m.fit_command_shift_rows = timing.shift_rows;
+  m.fit_command_timing = timing.reason;
+  if (fit.have_commands)
+    m.fit_command_delay_rows = identify::command_delay_rows(
+        fit, static_cast<int>(std::ceil(settings.max_dead_time_s / fit.ts)) + 1);
   m.source = name;
   m.fit_rows_interpolated = fit.interpolated;
   m.fit_rows_skipped = fit.skipped;
-  m.fit_first_missing_row = fit.first_missing;
+  m.fit_first_missing_row =
+      fit.first_missing < 0
+          ? fit.first_missing
+          : static_cast<long>(row_before_alignment(
+                aligned, static_cast<std::size_t>(fit.first_missing), timing.shift_rows));
   m.fit_first_missing_column = fit.first_column;
   m.fit_pressure_min_kpa = fit.p_lo;
   m.fit_pressure_max_kpa = fit.p_hi;

@@ -49,6 +49,12 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& G, const Eigen::VectorXd& b, int n_f
 /// slew-rate limit) from the commands to the measured pressure.
 double regulator_mse(const FitData& data, const PlantModel& m);
 
+/// The whole rows s (from -2 to max_rows) by which the measured pressure best follows the
+/// commands: the least-squares fit of p[k+1] on p[k], u[k-s] and u[k+1-s] (exact for a linear
+/// regulator whose dead time is between s and s+1 rows) with the smallest residual.
+/// PlantModel::kNoCommandDelay without commands or with too few rows.
+int command_delay_rows(const FitData& data, int max_rows);
+
 /// Fits the regulator of `m` (dead time, lags, slew-rate limit; fit_pressure_rmse_kpa) to the
 /// one-step pressure error from the commands.
 void fit_regulator(const FitData& data, const IdentifySettings& settings, PlantModel& m);

@@ -97,6 +97,19 @@ struct PlantModel {
   std::size_t fit_rows_skipped = 0;
   long fit_first_missing_row = -1;
   std::string fit_first_missing_column;
+  /// How identify() aligned the data's command_kpa with the rig-log convention (the command
+  /// in force during the interval ending at the row; docs/rig-log.md "Command timing"): the
+  /// rows the commands were delayed by (the log's command_timing plus
+  /// IdentifySettings::command_shift_rows) and how that was decided. Not saved.
+  int fit_command_shift_rows = 0;
+  std::string fit_command_timing;
+  /// The check of that alignment on the data: the whole rows `s` by which the measured
+  /// pressure best follows the aligned commands (a linear one-step fit of the pressure on the
+  /// commands of rows k-s and k-s+1, for s from -2 up): the dead time is between s and s+1
+  /// rows. Negative: the pressure moves before its command, the commands are logged late.
+  /// kNoCommandDelay when not checked (no complete commands). Not saved.
+  static constexpr int kNoCommandDelay = -1000;
+  int fit_command_delay_rows = kNoCommandDelay;
   std::string source;  ///< the data file it came from
   /// The pressures [kPa] and loads [N] of the data identify() fitted on (min and max of the
   /// rows it used; the plant file's "fit.pressure_range_kpa" and "fit.load_range_n"): the
@@ -247,6 +260,12 @@ struct IdentifySettings {
   /// [s], so the simulation runs through short dropouts; a longer gap splits its run. [0, 10];
   /// 0: every such row splits.
   double max_gap_s = 0.25;
+  /// Rows by which the data's command_kpa is delayed before the fit, on top of what the log's
+  /// command_timing metadata says (<pamctl/command_timing.hpp>, docs/rig-log.md "Command
+  /// timing"): 1 for a log of another tool whose rows hold the command applied during the
+  /// following interval (it would add a row of dead time), -1 for one logged a row late.
+  /// [-10, 10].
+  int command_shift_rows = 0;
   /// The fields, their ranges and help (validate(), Python bindings).
   [[nodiscard]] static auto fields() {
     using S = IdentifySettings;
@@ -289,7 +308,12 @@ struct IdentifySettings {
         field("max_gap_s", &S::max_gap_s, "s",
               "Longest gap of rows missing a value that is bridged by interpolation.")
             .min(0.0)
-            .max(10.0));
+            .max(10.0),
+        field("command_shift_rows", &S::command_shift_rows, "rows",
+              "rows command_kpa is delayed by, on top of the log's command_timing (1: a log "
+              "whose rows hold the command of the following interval)")
+            .min(-10)
+            .max(10));
   }
   /// Throws ConfigError unless 0 <= max_dead_time_s <= 5 and 2 <= basis_size <= 40,
   /// ridge >= 0, 0 <= asymmetry_min_gain < 1, lag_blend_kpa > 0, 0 <= hold_band_kpa <= 300;

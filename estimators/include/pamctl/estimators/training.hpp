@@ -217,9 +217,14 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
 /// columns are dropped. Run ids are renumbered so that runs of different files never merge.
 /// Throws DataError naming the file, line and column.
 /// `rows_per_file`, when given, receives the rows read from each path, in order.
+/// When `columns` has command_kpa, each file's commands are brought to the rig-log convention
+/// first (align_commands(): its command_timing, plus `command_shift_rows` for logs whose
+/// metadata cannot say; <pamctl/command_timing.hpp>), so a model with a command input sees
+/// what Plant::step() gives it in the loop.
 [[nodiscard]] Dataset read_rig_logs(const std::vector<std::string>& paths,
                                     const std::vector<std::string>& columns,
-                                    std::vector<std::size_t>* rows_per_file = nullptr);
+                                    std::vector<std::size_t>* rows_per_file = nullptr,
+                                    int command_shift_rows = 0);
 
 /// Loads any model file (linear, mlp, lstm, truth). Throws ModelError naming the file and the
 /// field for a wrong format or version, a missing field, a wrong shape, a non-finite value or

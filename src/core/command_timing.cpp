@@ -45,7 +45,8 @@ CommandTiming command_timing(const Dataset& data, const std::string& file) {
     return {1,
             "a pamctl track log without command_timing: its rows hold "
             "the command applied during the following interval"};
-  if (written_by(data, "node control"))
+  // The node's log also says `source=pamctl node control`, which predict carries through.
+  if (written_by(data, "node control") || data.meta("source") == "pamctl node control")
     return {1,
             "a pamctl node control log without command_timing: its rows "
             "hold the command applied during the following interval"};

@@ -30,7 +30,8 @@ TEST(CommandTiming, TheMetadataSaysIt) {
   EXPECT_EQ(command_timing(two_runs(""), "log.csv").shift_rows, 0);
   for (const char* old : {"# command=pamctl track --controller pid --out a.csv\n",
                           "# command=pamctl node control --rig r --log a.csv\n",
-                          "# estimator=truth\n# controller=pid\n"}) {
+                          "# estimator=truth\n# controller=pid\n",
+                          "# source=pamctl node control\n# command=pamctl predict --out a.csv\n"}) {
     const CommandTiming t = command_timing(two_runs(old), "log.csv");
     EXPECT_EQ(t.shift_rows, 1) << old;
     EXPECT_NE(t.reason.find("following interval"), std::string::npos) << t.reason;

@@ -124,11 +124,11 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
     std::fprintf(summary, "(not checked: the log has no complete command_kpa)");
   if (!a.regulator_from.empty()) std::fprintf(summary, ", from %s", a.regulator_from.c_str());
   std::fprintf(summary, "\n");
-  report_command_timing(summary, a.data, data, m, s, a.opts.given("--command-shift"));
   if (std::isfinite(m.pressure_rate_kpa_per_s))
     std::fprintf(summary, "              slew-rate limit %.0f kPa/s\n", m.pressure_rate_kpa_per_s);
   else
     std::fprintf(summary, "              no slew-rate limit\n");
+  report_command_timing(summary, a.data, data, m, s, a.opts.given("--command-shift"));
   std::fprintf(summary,
                "  length      lag %.3f s, creep %.2f with %.2f s; static map RMSE %.3f mm, "
                "free-run RMSE %.3f mm\n",

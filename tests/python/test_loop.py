@@ -294,3 +294,17 @@ def test_mpc_in_the_cpp_loop_on_a_python_plant():
     assert mpc.last_solve().iterations > 0
     # the model is not this plant's, but the disturbance observer still brings it close
     assert abs(log["length_mm"][-1] - 94.0) < 1.0
+
+
+def test_tune_pid_tunes_the_four_and_keeps_the_rest():
+    settings = pamctl.PidTuningSettings()
+    settings.iterations = 3
+    start = pamctl.PidGains.simulated_rig()
+    t = pamctl.tune_pid(pamctl.PlantModel.simulated_rig(), start, settings)
+    assert 0.0 < t.score_mm <= t.start_score_mm
+    assert t.runs >= 8 * 4  # the start and at least its simplex, eight loops each
+    assert t.gains.creep_compensation == start.creep_compensation
+    assert t.gains.reference_model and t.gains.feedforward
+    settings.rate_hz = 0.0
+    with pytest.raises(pamctl.ConfigError, match="PidTuningSettings.rate_hz"):
+        pamctl.tune_pid(pamctl.PlantModel.simulated_rig(), start, settings)

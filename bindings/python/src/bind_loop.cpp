@@ -6,6 +6,7 @@
 #include <pamctl/controllers/safety.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/loop/closed_loop.hpp>
+#include <pamctl/loop/pid_tuning.hpp>
 
 #include <cmath>
 #include <memory>
@@ -171,6 +172,26 @@ void bind_loop(py::module_& m) {
       py::arg_v("settings", IdentifySettings{}, "IdentifySettings()"),
       "Fits a PlantModel to rig data (command_kpa, pressure_kpa, length_mm, load_n); GIL "
       "released.");
+
+  def_fields(
+      py::class_<PidTuningSettings>(m, "PidTuningSettings", "How tune_pid() scores and searches."))
+      .def(py::init<>())
+      .def("validate", &PidTuningSettings::validate);
+  py::class_<PidTuning>(m, "PidTuning", "What tune_pid() found.")
+      .def_readonly("gains", &PidTuning::gains)
+      .def_readonly("score_mm", &PidTuning::score_mm)
+      .def_readonly("start_score_mm", &PidTuning::start_score_mm)
+      .def_readonly("runs", &PidTuning::runs);
+  m.def(
+      "tune_pid",
+      [](const PlantModel& model, const PidGains& start, const PidTuningSettings& settings) {
+        py::gil_scoped_release release;
+        return tune_pid(model, start, settings);
+      },
+      py::arg("model"), py::arg_v("start", PidGains::simulated_rig(), "PidGains.simulated_rig()"),
+      py::arg_v("settings", PidTuningSettings{}, "PidTuningSettings()"),
+      "Tunes kp, ki, kd and the feedforward lead of `start` for a plant model by closed loops "
+      "around it and three variants (as `pamctl identify`); GIL released. Returns a PidTuning.");
 
   py::class_<ModelPlant, Plant, std::shared_ptr<ModelPlant>>(
       m, "ModelPlant", "A Plant that simulates a PlantModel (for MPC-vs-model checks).")

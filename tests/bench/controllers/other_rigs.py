@@ -3,7 +3,7 @@
 
     cmake --build --preset default --target pamctl_python
     /usr/bin/python3 tests/bench/controllers/other_rigs.py [--rigs paper slow sticky fast]
-                     [--creep-compensation A]
+                     [--creep-compensation A] [--tuned]
 
 Each rig is SimulatorParams.paper() with some fields changed (see RIGS). It is identified from
 its own training set at 100 Hz (pamctl.identify_plant, as `pamctl identify`), and then closed
@@ -11,7 +11,9 @@ on the truth with the PID preset (feedforward from that model) and the MPC prese
 60 s per run, triangle, smooth random and steps (ramped at 10 mm/s), 1.2 and 2.6 N, seed 1.
 It prints the identified regulator and length dynamics, and per run the tracking RMSE, the
 step overshoot, the steps settled within 3 s and the MPC's fallback ticks. About 3 minutes on
-two cores.
+two cores. With --tuned, the PID column is run twice, with the preset's gains and with those
+pamctl.tune_pid() finds for the rig's identified model (as `pamctl identify` writes them), and
+the ratio tuned / preset is printed.
 """
 import argparse
 import os
@@ -50,9 +52,11 @@ def rig_params(name):
     return p
 
 
-def run(params, model, controller, reference, load, creep_compensation):
+def run(params, model, controller, reference, load, creep_compensation, gains=None):
     if controller == "pid":
         g = pamctl.PidGains.simulated_rig()
+        for name, value in (gains or {}).items():  # the tuned fields
+            setattr(g, name, value)
         if creep_compensation is not None:
             g.creep_compensation = creep_compensation
         if reference == "step":
@@ -68,6 +72,7 @@ def run(params, model, controller, reference, load, creep_compensation):
                              pamctl.make_reference(reference, pamctl.ReferenceSettings()),
                              pamctl.ClosedLoopSettings())
     summary = loop.run(seed=1, load=load)
+    run.last_rmse = summary.tracking_rmse_mm
     cell = "%.3f" % summary.tracking_rmse_mm
     if reference == "step":
         settled = sum(1 for st in summary.steps
@@ -83,6 +88,8 @@ def main():
     ap.add_argument("--rigs", nargs="+", default=list(RIGS), choices=list(RIGS))
     ap.add_argument("--creep-compensation", type=float, default=None,
                     help="PidGains.creep_compensation (default: the preset's)")
+    ap.add_argument("--tuned", action="store_true",
+                    help="also run the PID with the gains tune_pid() finds for the model")
     a = ap.parse_args()
     for name in a.rigs:
         params = rig_params(name)
@@ -95,12 +102,23 @@ def main():
               (name, model.dead_time_s, model.pressure_lag_s, model.exhaust_lag_s,
                model.creep_fraction, model.creep_time_s, len(model.hysteresis_play_mm),
                model.fit_static_rmse_mm), flush=True)
+        tuned = None
+        if a.tuned:
+            g = pamctl.tune_pid(model).gains
+            tuned = {f: getattr(g, f) for f in ("kp_kpa_per_mm", "ki_kpa_per_mm_s",
+                                                "kd_kpa_s_per_mm", "feedforward_lead_s")}
+            print("  tuned PID: kp %.1f kPa/mm, ki %.1f kPa/(mm s), kd %.2f kPa s/mm, lead %.2f s"
+                  % tuple(tuned.values()), flush=True)
         for reference in ("triangle", "smooth-random", "step"):
             for load in (1.2, 2.6):
-                cells = [c + " " + run(params, model, c, reference, load, a.creep_compensation)
-                         for c in ("pid", "mpc")]
+                cells = ["pid " + run(params, model, "pid", reference, load, a.creep_compensation)]
+                if tuned is not None:
+                    preset = run.last_rmse
+                    cell = run(params, model, "pid", reference, load, a.creep_compensation, tuned)
+                    cells.append("tuned %s (x%.2f)" % (cell, run.last_rmse / preset))
+                cells.append("mpc " + run(params, model, "mpc", reference, load,
+                                          a.creep_compensation))
                 print("  %-13s %.1f N: %s" % (reference, load, " | ".join(cells)), flush=True)
-
 
 if __name__ == "__main__":
     main()

@@ -36,6 +36,15 @@ PidGains PidGains::simulated_rig() {
   return g;
 }
 
+PidGains PidGains::for_plant(const PlantModel& model, PidGains g) {
+  if (!std::isfinite(model.pid_kp_kpa_per_mm)) return g;
+  g.kp_kpa_per_mm = model.pid_kp_kpa_per_mm;
+  g.ki_kpa_per_mm_s = model.pid_ki_kpa_per_mm_s;
+  g.kd_kpa_s_per_mm = model.pid_kd_kpa_s_per_mm;
+  g.feedforward_lead_s = model.pid_feedforward_lead_s;
+  return g;
+}
+
 PidController::PidController(const PidGains& gains, std::optional<PlantModel> model)
     : gains_(gains), model_(std::move(model)) {
   gains_.validate();

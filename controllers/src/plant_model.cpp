@@ -185,6 +185,22 @@ void PlantModel::validate() const {
     fail("static_map.width_kpa", "got " + num(width_kpa) + ", expected > 0 kPa");
   validate_static_map(*this);
   validate_hysteresis(*this);
+  // The tuned PID block: all of it or none.
+  if (std::isfinite(pid_kp_kpa_per_mm) || std::isfinite(pid_ki_kpa_per_mm_s) ||
+      std::isfinite(pid_kd_kpa_s_per_mm) || std::isfinite(pid_feedforward_lead_s)) {
+    const auto gain = [&](double v, const char* field) {
+      if (!std::isfinite(v) || v < 0.0)
+        fail(field, "got " + num(v) + ", expected a finite gain >= 0");
+    };
+    gain(pid_kp_kpa_per_mm, "pid.kp_kpa_per_mm");
+    gain(pid_ki_kpa_per_mm_s, "pid.ki_kpa_per_mm_s");
+    gain(pid_kd_kpa_s_per_mm, "pid.kd_kpa_s_per_mm");
+    if (!(pid_feedforward_lead_s >= 0.0 && pid_feedforward_lead_s <= 10.0))
+      fail("pid.feedforward_lead_s",
+           "got " + num(pid_feedforward_lead_s) + ", expected 0 <= value <= 10 s");
+    if (!(pid_rate_hz > 0.0 && pid_rate_hz <= 1000.0))
+      fail("pid.rate_hz", "got " + num(pid_rate_hz) + ", expected 0 < value <= 1000 Hz");
+  }
 }
 
 double PlantModel::hysteresis_step_mm(double* z_mm, double static_mm,

@@ -9,7 +9,9 @@
 #include <vector>
 
 #include <pamctl/command_timing.hpp>
+#include <pamctl/controllers/pid.hpp>
 #include <pamctl/controllers/plant_model.hpp>
+#include <pamctl/loop/pid_tuning.hpp>
 #include <pamctl/rig_log.hpp>
 
 #include "field_options.hpp"
@@ -23,6 +25,8 @@ struct IdentifyArgs {
   std::string out;
   std::string regulator_from;
   IdentifySettings settings;  // the options write into it (field_options.hpp)
+  bool tune_pid = false;
+  PidTuningSettings tuning;
   FieldOptions opts;
 };
 
@@ -90,6 +94,9 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
   IdentifySettings s = a.settings;
   // Every option before any file is read (the regulator file is validated with it below).
   a.opts.validate(s);
+  if (cmd.count("--pid-rate-hz") > 0 && !a.tune_pid)
+    throw UsageError("--pid-rate-hz: only used with --tune-pid");
+  a.opts.validate(a.tuning);
   check_input_file("--data", a.data);
   const bool regulator_given = cmd.count("--regulator-from") > 0;
   if (regulator_given)  // a given "" is refused, not taken for none
@@ -105,6 +112,16 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
       describe_input(a.data, "data", static_cast<long long>(data.rows()))};
   if (!a.regulator_from.empty()) inputs.push_back(describe_input(a.regulator_from, "regulator"));
   m.provenance = provenance(std::move(inputs));
+  if (a.tune_pid) {
+    const PidTuning t = tune_pid(m, PidGains::simulated_rig(), a.tuning);
+    m.pid_kp_kpa_per_mm = t.gains.kp_kpa_per_mm;
+    m.pid_ki_kpa_per_mm_s = t.gains.ki_kpa_per_mm_s;
+    m.pid_kd_kpa_s_per_mm = t.gains.kd_kpa_s_per_mm;
+    m.pid_feedforward_lead_s = t.gains.feedforward_lead_s;
+    m.pid_rate_hz = a.tuning.rate_hz;
+    m.pid_score_mm = t.score_mm;
+    m.pid_preset_score_mm = t.start_score_mm;
+  }
   save_plant_model(m, a.out);
   std::fprintf(summary, "identify: %zu rows from %s\n", data.rows(), a.data.c_str());
   warn_fit_ranges(summary, a.data, m);
@@ -149,6 +166,12 @@ void run_identify(const IdentifyArgs& a, const CLI::App& cmd) {
                  m.hysteresis_play_mm.size(), m.hysteresis_play_mm.front(),
                  m.hysteresis_play_mm.back(), m.hysteresis_pressure_kpa, offset);
   }
+  if (a.tune_pid)
+    std::fprintf(summary,
+                 "  PID         kp %.3g kPa/mm, ki %.3g kPa/(mm s), kd %.3g kPa s/mm, lead %.3g s "
+                 "at %g Hz (score %.3f mm, the preset's %.3f mm, on the model and 3 variants)\n",
+                 m.pid_kp_kpa_per_mm, m.pid_ki_kpa_per_mm_s, m.pid_kd_kpa_s_per_mm,
+                 m.pid_feedforward_lead_s, m.pid_rate_hz, m.pid_score_mm, m.pid_preset_score_mm);
   std::fprintf(summary, "  wrote       %s\n", a.out.c_str());
 }
 
@@ -188,6 +211,12 @@ void setup_identify(CLI::App& app) {
               "the width of the smooth switch between the fill and exhaust lags");
   a->opts.add(cmd, "--command-shift", s, &S::command_shift_rows,
               "for a log of another tool (docs/rig-log.md, Command timing)");
+  cmd->add_flag("--tune-pid", a->tune_pid,
+                "Also tune the PID preset's kp, ki, kd and feedforward lead for the model (a few "
+                "seconds of closed loops around it, docs/controllers.md); written into the "
+                "plant file, used by --plant with --controller pid");
+  a->opts.add(cmd, "--pid-rate-hz", a->tuning, &PidTuningSettings::rate_hz,
+              "the loop rate of --tune-pid");
   cmd->callback([a, cmd] { run_identify(*a, *cmd); });
 }
 

@@ -263,7 +263,7 @@ void setup_node(CLI::App& app) {
       const PlantModel model =
           plant_path.empty() ? PlantModel::simulated_rig() : load_plant_model(plant_path);
       if (controller_spec == "pid")
-        controller = std::make_unique<PidController>(PidGains::simulated_rig(), model);
+        controller = std::make_unique<PidController>(PidGains::for_plant(model), model);
       else
         controller = std::make_unique<MpcController>(model, ms);
     }

@@ -232,7 +232,17 @@ std::unique_ptr<Controller> make_track_controller(const TrackArgs& a, const Trac
   const PlantModel model =
       a.plant.empty() ? PlantModel::simulated_rig() : load_plant_model(a.plant);
   if (!a.plant.empty() && p.rig_name.empty()) warn_outside_fit(a.plant, model, a.load_n);
-  if (a.controller == "pid") return std::make_unique<PidController>(p.gains, model);
+  if (a.controller == "pid") {  // with the gains `identify --tune-pid` wrote, if it did
+    if (std::isfinite(model.pid_kp_kpa_per_mm))
+      std::fprintf(stderr,
+                   "track: PID gains tuned for %s at %g Hz: kp %.3g kPa/mm, ki %.3g kPa/(mm s), "
+                   "kd %.3g kPa s/mm, feedforward lead %.3g s%s\n",
+                   a.plant.c_str(), model.pid_rate_hz, model.pid_kp_kpa_per_mm,
+                   model.pid_ki_kpa_per_mm_s, model.pid_kd_kpa_s_per_mm,
+                   model.pid_feedforward_lead_s,
+                   model.pid_rate_hz == a.loop.rate_hz ? "" : " (this loop runs at another rate)");
+    return std::make_unique<PidController>(PidGains::for_plant(model, p.gains), model);
+  }
   return std::make_unique<MpcController>(model, p.ms);  // sizes the loop's preview
 }
 

@@ -110,7 +110,7 @@ TEST(PlantFile, EveryListedFieldRoundTripsBitForBit) {
       ADD_FAILURE() << f.name << ": a key of a type this test does not compare";
     }
   });
-  EXPECT_EQ(keyed, 23);
+  EXPECT_EQ(keyed, 30);  // 23 + the tuned PID block's 7
   // The hand-written rest of the file: the fit's ranges; the source is the name it was read as
   // and the data file's name is kept in fit.source.
   EXPECT_TRUE(same(back.fit_pressure_min_kpa, m.fit_pressure_min_kpa));
@@ -153,7 +153,7 @@ TEST(PlantFile, EachMissingOrMistypedKeyIsRefusedNamingItsPath) {
         std::is_same_v<T, std::vector<double>> ? "expected an array" : "expected a number";
     EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
   });
-  EXPECT_EQ(checked, 18);
+  EXPECT_EQ(checked, 23);  // 18 + the PID block's 5 read strictly
 }
 
 TEST(PlantFile, OutOfRangeBlocksAndFixedKeysAreRefusedNamingThePath) {

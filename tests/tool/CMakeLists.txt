@@ -67,3 +67,6 @@ add_dependencies(test_field_options pamctl_tool)
 pamctl_add_test(test_command_timing SOURCES test_command_timing.cpp
                 LIBS pamctl_controllers pamctl_sim pamctl_core nlohmann_json::nlohmann_json)
 add_dependencies(test_command_timing pamctl_tool)
+pamctl_add_test(test_tune_pid_tool SOURCES test_tune_pid_tool.cpp
+                LIBS pamctl_loop pamctl_controllers pamctl_core nlohmann_json::nlohmann_json)
+add_dependencies(test_tune_pid_tool pamctl_tool)

@@ -81,7 +81,11 @@ void bind_loop(py::module_& m) {
                            "preset tuned on the simulator."))
       .def(py::init<>())
       .def("validate", &PidGains::validate)
-      .def_static("simulated_rig", &PidGains::simulated_rig);
+      .def_static("simulated_rig", &PidGains::simulated_rig)
+      .def_static("for_plant", &PidGains::for_plant, py::arg("model"),
+                  py::arg_v("base", PidGains::simulated_rig(), "PidGains.simulated_rig()"),
+                  "`base` with the kp, ki, kd and lead tuned for `model` (identify --tune-pid), "
+                  "if it has them.");
 
   // ---------------------------------------------------------------- plant model
   py::class_<PlantModel>(m, "PlantModel",
@@ -120,6 +124,14 @@ void bind_loop(py::module_& m) {
       .def_readwrite("fit_rows_skipped", &PlantModel::fit_rows_skipped,
                      "Rows missing a needed value that identify left out (runs split there).")
       .def_readwrite("source", &PlantModel::source)
+      .def_readwrite("pid_kp_kpa_per_mm", &PlantModel::pid_kp_kpa_per_mm,
+                     "The tuned PID block (identify --tune-pid; NaN: none): kp [kPa/mm].")
+      .def_readwrite("pid_ki_kpa_per_mm_s", &PlantModel::pid_ki_kpa_per_mm_s)
+      .def_readwrite("pid_kd_kpa_s_per_mm", &PlantModel::pid_kd_kpa_s_per_mm)
+      .def_readwrite("pid_feedforward_lead_s", &PlantModel::pid_feedforward_lead_s)
+      .def_readwrite("pid_rate_hz", &PlantModel::pid_rate_hz)
+      .def_readwrite("pid_score_mm", &PlantModel::pid_score_mm)
+      .def_readwrite("pid_preset_score_mm", &PlantModel::pid_preset_score_mm)
       .def_static("nominal", &PlantModel::nominal)
       .def_static("simulated_rig", &PlantModel::simulated_rig)
       .def("validate", &PlantModel::validate)

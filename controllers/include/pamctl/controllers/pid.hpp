@@ -150,6 +150,9 @@ struct PidGains {
   /// Gains tuned on the rig simulator (SimulatorParams::paper()) at 10 Hz with feedforward
   /// from an identified model (docs/controllers.md has the tuning runs).
   static PidGains simulated_rig();
+  /// `base` (the preset by default) with the kp, ki, kd and feedforward lead tuned for `model`
+  /// when it has them (a plant file written by `pamctl identify --tune-pid`); else `base`.
+  static PidGains for_plant(const PlantModel& model, PidGains base = simulated_rig());
 };
 
 /// The PID controller. Real-time safe update(); all state is a handful of doubles.

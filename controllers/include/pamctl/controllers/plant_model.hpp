@@ -120,6 +120,17 @@ struct PlantModel {
   double fit_pressure_max_kpa = kNotMeasured;
   double fit_load_min_n = kNotMeasured;
   double fit_load_max_n = kNotMeasured;
+  /// PID gains tuned for this model (`pamctl identify --tune-pid`: tune_pid(),
+  /// <pamctl/loop/pid_tuning.hpp>), the plant file's optional "pid" block: kp, ki, kd and the
+  /// feedforward lead that PidGains::for_plant() puts into the preset, the loop rate they
+  /// were tuned for, and the tuning's score with them and with the preset [mm]. NaN: not tuned.
+  double pid_kp_kpa_per_mm = kNotMeasured;
+  double pid_ki_kpa_per_mm_s = kNotMeasured;
+  double pid_kd_kpa_s_per_mm = kNotMeasured;
+  double pid_feedforward_lead_s = kNotMeasured;
+  double pid_rate_hz = kNotMeasured;
+  double pid_score_mm = kNotMeasured;
+  double pid_preset_score_mm = kNotMeasured;
   /// Where the file came from (the optional "provenance" object; docs/plant-format.md). Empty
   /// (not written) unless set, e.g. by `pamctl identify`.
   Provenance provenance;
@@ -194,6 +205,24 @@ struct PlantModel {
         field("fit_pressure_max_kpa", &S::fit_pressure_max_kpa, "kPa", "highest fitted pressure"),
         field("fit_load_min_n", &S::fit_load_min_n, "N", "lowest fitted load"),
         field("fit_load_max_n", &S::fit_load_max_n, "N", "highest fitted load"),
+        field("pid_kp_kpa_per_mm", &S::pid_kp_kpa_per_mm, "kPa/mm", "tuned PID: proportional gain")
+            .json("pid.kp_kpa_per_mm", J::kOpensBlock),
+        field("pid_ki_kpa_per_mm_s", &S::pid_ki_kpa_per_mm_s, "kPa/(mm s)",
+              "tuned PID: integral gain")
+            .json("pid.ki_kpa_per_mm_s"),
+        field("pid_kd_kpa_s_per_mm", &S::pid_kd_kpa_s_per_mm, "kPa s/mm",
+              "tuned PID: derivative gain")
+            .json("pid.kd_kpa_s_per_mm"),
+        field("pid_feedforward_lead_s", &S::pid_feedforward_lead_s, "s",
+              "tuned PID: feedforward lead")
+            .json("pid.feedforward_lead_s"),
+        field("pid_rate_hz", &S::pid_rate_hz, "Hz", "tuned PID: the loop rate tuned for")
+            .json("pid.rate_hz"),
+        field("pid_score_mm", &S::pid_score_mm, "mm", "tuned PID: its tuning score")
+            .json("pid.score_mm", J::kInformative),
+        field("pid_preset_score_mm", &S::pid_preset_score_mm, "mm",
+              "tuned PID: the preset's score on the same runs")
+            .json("pid.preset_score_mm", J::kInformative),
         field("provenance", &S::provenance, "", "where the file came from"));
   }
 

@@ -14,7 +14,10 @@
  * watchdog time vents (PWM 0) and sets the VENTED flag: the last line of safety is here. A
  * CONFIG sets rate and watchdog, restarts the check of the PC's sequence numbers and is
  * answered by a HELLO; a setpoint far out of sequence is acted on only when the next one
- * continues it (wire.h, pamctl_wire_seq_check). Bad frames are dropped and flagged (RX_ERRORS in the next sample). */
+ * continues it (wire.h, pamctl_wire_seq_check). Bad frames are dropped and flagged (RX_ERRORS in
+ * the next sample). It speaks wire protocol version 2 (CRC-32C) and accepts only version 2
+ * frames; each SAMPLE carries the sequence number of the last SETPOINT applied before it was
+ * taken (applied_seq, flag APPLIED), so the PC knows which sample first shows a command. */
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <stdint.h>
@@ -24,7 +27,7 @@
 #ifndef F_CPU
 #define F_CPU 16000000UL
 #endif
-#define FW_MAJOR 1
+#define FW_MAJOR (PAMCTL_BOARD_WIRE_VERSION == 1 ? 1 : 2) /* 1.0.0 spoke version 1 */
 #define FW_MINOR 0
 #define FW_PATCH 0
 #define UART_BAUD 500000UL
@@ -34,6 +37,13 @@
 #define DEFAULT_PERIOD_MS 10   /* 100 Hz */
 #define DEFAULT_WATCHDOG_MS 250
 #define SETPOINT_MAX 1023u
+/* The wire protocol version spoken and accepted: 2; 1 builds the old board's firmware (CRC-16,
+ * no applied_seq), which the tests use to check that the PC still drives it. */
+#ifndef PAMCTL_BOARD_WIRE_VERSION
+#define PAMCTL_BOARD_WIRE_VERSION PAMCTL_WIRE_VERSION
+#endif
+#define WIRE_FIXED \
+  (PAMCTL_BOARD_WIRE_VERSION == 1 ? PAMCTL_WIRE_SAMPLE_FIXED_V1 : PAMCTL_WIRE_SAMPLE_FIXED_V2)
 
 static const uint8_t kChannelIds[4] = {PAMCTL_WIRE_CH_PRESSURE, PAMCTL_WIRE_CH_FIBER,
                                        PAMCTL_WIRE_CH_LOAD, PAMCTL_WIRE_CH_LASER};
@@ -144,10 +154,13 @@ static uint8_t g_vented = 1;    /* no valid setpoint yet */
 static uint8_t g_rx_errors;     /* a bad frame since the last sample */
 static struct pamctl_wire_seq g_pc_seq; /* the PC's sequence numbers (wire.h's rule) */
 static uint32_t g_last_setpoint_ms;
+static uint16_t g_applied_seq; /* the last SETPOINT applied, when g_has_applied */
+static uint8_t g_has_applied;
 
 static void send(uint8_t type, const uint8_t* payload, uint8_t n) {
   uint8_t frame[PAMCTL_WIRE_MAX_FRAME];
-  const size_t len = pamctl_wire_frame(type, g_seq++, payload, n, frame);
+  const size_t len =
+      pamctl_wire_frame_version(PAMCTL_BOARD_WIRE_VERSION, type, g_seq++, payload, n, frame);
   uart_send(frame, (uint8_t)len);
 }
 
@@ -167,12 +180,14 @@ static void send_hello(void) {
 }
 
 static void send_sample(uint32_t t_ms, uint8_t flags) {
-  uint8_t p[PAMCTL_WIRE_SAMPLE_FIXED + 2u * PAMCTL_BOARD_CHANNELS];
+  uint8_t p[WIRE_FIXED + 2u * PAMCTL_BOARD_CHANNELS];
   pamctl_wire_put32(p, t_ms * 1000u);
+  if (PAMCTL_BOARD_WIRE_VERSION >= 2 && g_has_applied) flags |= PAMCTL_WIRE_FLAG_APPLIED;
   p[4] = flags;
   p[5] = PAMCTL_BOARD_CHANNELS;
+  if (PAMCTL_BOARD_WIRE_VERSION >= 2) pamctl_wire_put16(p + 6, g_applied_seq);
   for (uint8_t c = 0; c < PAMCTL_BOARD_CHANNELS; ++c)
-    pamctl_wire_put16(p + PAMCTL_WIRE_SAMPLE_FIXED + 2u * c, adc_read(c));
+    pamctl_wire_put16(p + WIRE_FIXED + 2u * c, adc_read(c));
   send(PAMCTL_WIRE_SAMPLE, p, sizeof p);
 }
 
@@ -187,10 +202,11 @@ static int fresh_pc_seq(uint16_t seq) {
 
 static void handle_frame(const uint8_t* cobs, uint8_t n) {
   uint8_t packet[PAMCTL_WIRE_MAX_PACKET];
-  uint8_t type;
+  uint8_t version, type;
   uint16_t seq;
   size_t plen;
-  if (pamctl_wire_unpack(cobs, n, packet, &type, &seq, &plen) != PAMCTL_WIRE_OK) {
+  const uint8_t accept = (uint8_t)(1u << (PAMCTL_BOARD_WIRE_VERSION - 1u));
+  if (pamctl_wire_unpack(cobs, n, accept, packet, &version, &type, &seq, &plen) != PAMCTL_WIRE_OK) {
     g_rx_errors = 1;
     return;
   }
@@ -203,6 +219,7 @@ static void handle_frame(const uint8_t* cobs, uint8_t n) {
     }
     if (watchdog >= 1u) g_watchdog_ms = watchdog;
     pamctl_wire_seq_restart(&g_pc_seq, seq); /* a (re)started PC counts from its CONFIG */
+    g_has_applied = 0;                       /* and its setpoints from there */
     send_hello();
     return;
   }
@@ -216,6 +233,8 @@ static void handle_frame(const uint8_t* cobs, uint8_t n) {
     return;
   }
   OCR1A = counts;
+  g_applied_seq = seq;
+  g_has_applied = 1;
   g_vented = 0;
   g_last_setpoint_ms = now_ms();
 }

@@ -240,18 +240,24 @@ BoardPlant::BoardPlant(const std::string& device, const RigConfig& config)
   if (!open_line())
     throw IoError("cannot open the board's serial line '" + device + "': " + std::strerror(errno));
   // Handshake: CONFIG, until the board answers with a HELLO (it may be booting).
+  // A board that has sent nothing yet is asked in version 2, then in 1, alternately; one that
+  // has is asked again at once in its version.
   const auto give_up = Clock::now() + std::chrono::seconds(3);
   bool hello = false;
   while (!hello && Clock::now() < give_up) {
     if (!send_config())
       throw IoError("cannot write to the board's serial line '" + device +
                     "': " + std::strerror(errno));
+    const std::uint8_t asked_in = status_.wire_version;
+    const std::uint64_t heard_before = decoder_.stats().frames;
     const auto resend = Clock::now() + std::chrono::milliseconds(500);
-    while (!hello && Clock::now() < resend) {
+    while (!hello && Clock::now() < resend && status_.wire_version == asked_in) {
       (void)read_frames(50);
       // The answer to the CONFIG, not the HELLO a booting board sends by itself.
       hello = configured(status_.hello);
     }
+    if (!hello && decoder_.stats().frames == heard_before)
+      status_.wire_version = asked_in == PAMCTL_WIRE_V2 ? PAMCTL_WIRE_V1 : PAMCTL_WIRE_V2;
   }
   if (!hello)
     throw IoError("no HELLO from a board on '" + device +
@@ -324,13 +330,13 @@ bool BoardPlant::send_config() noexcept {
   cfg.rate_hz = static_cast<std::uint16_t>(std::lround(config_.rate_hz));
   cfg.watchdog_ms = config_.watchdog_ms;
   std::uint8_t f[kMaxFrameBytes];
-  const std::size_t n = encode_config(seq_++, cfg, f);
+  const std::size_t n = encode_config(seq_++, cfg, f, status_.wire_version);
   return ::write(line_->fd, f, n) >= 0 || errno == EAGAIN;
 }
 
 void BoardPlant::send_setpoint(std::uint16_t counts) noexcept {
   std::uint8_t f[kMaxFrameBytes];
-  const std::size_t n = encode_setpoint(seq_++, counts, f);
+  const std::size_t n = encode_setpoint(seq_++, counts, f, status_.wire_version);
   if (line_->fd >= 0) (void)!::write(line_->fd, f, n);  // full or gone: the board's watchdog vents
 }
 
@@ -357,6 +363,7 @@ bool BoardPlant::read_frames(int timeout_ms) noexcept {
             .count();
     const std::size_t k = decoder_.feed(buf, static_cast<std::size_t>(n), frames, 32);
     for (std::size_t i = 0; i < k; ++i) {
+      status_.wire_version = frames[i].version;  // answered in the board's version
       if (frames[i].kind == Frame::Kind::kHello) {
         status_.hello = frames[i].hello;
         // Not at the rate and watchdog asked for (a board back at its defaults): again.

@@ -52,10 +52,12 @@ bool FrameDecoder::finish_frame(Frame& frame) noexcept {
     return false;
   }
   std::uint8_t packet[PAMCTL_WIRE_MAX_PACKET];
+  std::uint8_t version = 0;
   std::uint8_t type = 0;
   std::uint16_t seq = 0;
   std::size_t plen = 0;
-  const int status = pamctl_wire_unpack(buf_.data(), len_, packet, &type, &seq, &plen);
+  const int status =
+      pamctl_wire_unpack(buf_.data(), len_, accept_, packet, &version, &type, &seq, &plen);
   if (status != PAMCTL_WIRE_OK) {
     if (!synced_) {
       stats_.noise_bytes += len_;
@@ -84,16 +86,20 @@ bool FrameDecoder::finish_frame(Frame& frame) noexcept {
     return false;
   }
   const std::uint8_t* p = packet + PAMCTL_WIRE_HEADER;
+  frame.version = version;
   frame.seq = seq;
   switch (type) {
-    case PAMCTL_WIRE_SAMPLE:
+    case PAMCTL_WIRE_SAMPLE: {
       frame.kind = Frame::Kind::kSample;
       frame.sample.board_time_us = pamctl_wire_get32(p);
       frame.sample.flags = p[4];
       frame.sample.channel_count = p[5];
+      frame.sample.applied_seq = version == PAMCTL_WIRE_V2 ? pamctl_wire_get16(p + 6) : 0;
+      const std::size_t fixed = pamctl_wire_sample_fixed(version);
       for (std::size_t c = 0; c < frame.sample.channel_count; ++c)
-        frame.sample.counts[c] = pamctl_wire_get16(p + PAMCTL_WIRE_SAMPLE_FIXED + 2 * c);
+        frame.sample.counts[c] = pamctl_wire_get16(p + fixed + 2 * c);
       break;
+    }
     case PAMCTL_WIRE_HELLO:
       frame.kind = Frame::Kind::kHello;
       frame.hello.firmware_major = p[0];
@@ -150,32 +156,38 @@ bool FrameDecoder::check_sequence(const Frame& frame) noexcept {
   return true;
 }
 
-std::size_t encode_setpoint(std::uint16_t seq, std::uint16_t counts, std::uint8_t* out) noexcept {
+std::size_t encode_setpoint(std::uint16_t seq, std::uint16_t counts, std::uint8_t* out,
+                            std::uint8_t version) noexcept {
   std::uint8_t p[PAMCTL_WIRE_SETPOINT_SIZE];
   pamctl_wire_put16(p, counts);
-  return pamctl_wire_frame(PAMCTL_WIRE_SETPOINT, seq, p, sizeof p, out);
+  return pamctl_wire_frame_version(version, PAMCTL_WIRE_SETPOINT, seq, p, sizeof p, out);
 }
 
-std::size_t encode_config(std::uint16_t seq, const Config& config, std::uint8_t* out) noexcept {
+std::size_t encode_config(std::uint16_t seq, const Config& config, std::uint8_t* out,
+                          std::uint8_t version) noexcept {
   std::uint8_t p[PAMCTL_WIRE_CONFIG_SIZE];
   pamctl_wire_put16(p, config.rate_hz);
   pamctl_wire_put16(p + 2, config.watchdog_ms);
-  return pamctl_wire_frame(PAMCTL_WIRE_CONFIG, seq, p, sizeof p, out);
+  return pamctl_wire_frame_version(version, PAMCTL_WIRE_CONFIG, seq, p, sizeof p, out);
 }
 
-std::size_t encode_sample(std::uint16_t seq, const SampleFrame& s, std::uint8_t* out) noexcept {
+std::size_t encode_sample(std::uint16_t seq, const SampleFrame& s, std::uint8_t* out,
+                          std::uint8_t version) noexcept {
   if (s.channel_count > kMaxChannels) return 0;
-  std::uint8_t p[PAMCTL_WIRE_SAMPLE_FIXED + 2 * kMaxChannels];
+  std::uint8_t p[PAMCTL_WIRE_SAMPLE_FIXED_V2 + 2 * kMaxChannels];
   pamctl_wire_put32(p, s.board_time_us);
   p[4] = s.flags;
   p[5] = s.channel_count;
+  if (version == PAMCTL_WIRE_V2) pamctl_wire_put16(p + 6, s.applied_seq);
+  const std::size_t fixed = pamctl_wire_sample_fixed(version);
   for (std::size_t c = 0; c < s.channel_count; ++c)
-    pamctl_wire_put16(p + PAMCTL_WIRE_SAMPLE_FIXED + 2 * c, s.counts[c]);
-  return pamctl_wire_frame(PAMCTL_WIRE_SAMPLE, seq, p,
-                           PAMCTL_WIRE_SAMPLE_FIXED + 2u * s.channel_count, out);
+    pamctl_wire_put16(p + fixed + 2 * c, s.counts[c]);
+  return pamctl_wire_frame_version(version, PAMCTL_WIRE_SAMPLE, seq, p,
+                                   fixed + 2u * s.channel_count, out);
 }
 
-std::size_t encode_hello(std::uint16_t seq, const Hello& h, std::uint8_t* out) noexcept {
+std::size_t encode_hello(std::uint16_t seq, const Hello& h, std::uint8_t* out,
+                         std::uint8_t version) noexcept {
   if (h.channel_count > kMaxChannels) return 0;
   std::uint8_t p[PAMCTL_WIRE_HELLO_FIXED + kMaxChannels];
   p[0] = h.firmware_major;
@@ -188,8 +200,8 @@ std::size_t encode_hello(std::uint16_t seq, const Hello& h, std::uint8_t* out) n
   p[10] = h.reserved;
   p[11] = h.channel_count;
   for (std::size_t c = 0; c < h.channel_count; ++c) p[PAMCTL_WIRE_HELLO_FIXED + c] = h.channels[c];
-  return pamctl_wire_frame(PAMCTL_WIRE_HELLO, seq, p, PAMCTL_WIRE_HELLO_FIXED + h.channel_count,
-                           out);
+  return pamctl_wire_frame_version(version, PAMCTL_WIRE_HELLO, seq, p,
+                                   PAMCTL_WIRE_HELLO_FIXED + h.channel_count, out);
 }
 
 }  // namespace pamctl::board

@@ -64,9 +64,11 @@ std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& dr
   config.rate_hz = rate_hz;  // the board samples at the node's rate
   auto plant = std::make_unique<board::BoardPlant>(device, config);
   const board::Hello& h = plant->status().hello;
-  std::printf("rig: board firmware %u.%u.%u on %s: %u channels at %u Hz, watchdog %u ms\n",
-              h.firmware_major, h.firmware_minor, h.firmware_patch, device.c_str(), h.channel_count,
-              h.rate_hz, h.watchdog_ms);
+  std::printf(
+      "rig: board firmware %u.%u.%u on %s: %u channels at %u Hz, watchdog %u ms, wire protocol "
+      "%u\n",
+      h.firmware_major, h.firmware_minor, h.firmware_patch, device.c_str(), h.channel_count,
+      h.rate_hz, h.watchdog_ms, plant->status().wire_version);
   std::fflush(stdout);
   return plant;
 }

@@ -29,9 +29,10 @@ else()
   # The PC side (BoardPlant) on a pty, the firmware behind it in real time.
   pamctl_add_test(test_serial_bridge SOURCES test_serial_bridge.cpp board_sim.cpp
                   LIBS pamctl_board pamctl_sim PkgConfig::SIMAVR)
-  add_dependencies(test_serial_bridge pamctl_firmware)
+  add_dependencies(test_serial_bridge pamctl_firmware pamctl_firmware_wire1)
   target_compile_definitions(test_serial_bridge PRIVATE
-    PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+    PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}"
+    PAMCTL_FIRMWARE_WIRE1_ELF="${PAMCTL_FIRMWARE_WIRE1_ELF}")
   # Hardware faults: silence, a vanished device, a CRC storm, a reset; and the rig node's state.
   pamctl_add_test(test_board_faults SOURCES test_board_faults.cpp board_sim.cpp
                   LIBS pamctl_transport pamctl_board pamctl_sim PkgConfig::SIMAVR)

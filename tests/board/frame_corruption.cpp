@@ -6,7 +6,7 @@
 
 #include <pamctl/board/protocol.hpp>
 
-extern "C" int pamctl_test_c_unpack(const std::uint8_t* cobs, std::size_t n);
+extern "C" int pamctl_test_c_unpack(const std::uint8_t* cobs, std::size_t n, std::uint8_t accept);
 
 namespace pamctl::test {
 namespace {
@@ -41,7 +41,7 @@ struct Sent {
   bool hello = false;
 };
 
-Sent random_frame(Rng& rng, std::uint16_t seq) {
+Sent random_frame(Rng& rng, std::uint16_t seq, std::uint8_t version) {
   Sent s;
   s.seq = seq;
   s.bytes.resize(board::kMaxFrameBytes);
@@ -59,7 +59,7 @@ Sent random_frame(Rng& rng, std::uint16_t seq) {
       h.reserved = rng.byte();
       h.channel_count = static_cast<std::uint8_t>(1 + rng.below(board::kMaxChannels));
       for (std::size_t c = 0; c < h.channel_count; ++c) h.channels[c] = rng.byte();
-      n = board::encode_hello(seq, h, s.bytes.data());
+      n = board::encode_hello(seq, h, s.bytes.data(), version);
       s.hello = true;
       break;
     }
@@ -69,18 +69,20 @@ Sent random_frame(Rng& rng, std::uint16_t seq) {
       f.flags = rng.byte();
       f.channel_count = static_cast<std::uint8_t>(1 + rng.below(board::kMaxChannels));
       for (std::size_t c = 0; c < f.channel_count; ++c) f.counts[c] = rng.u16();
-      n = board::encode_sample(seq, f, s.bytes.data());
+      // Drawn only for version 2, so that version 1 makes the streams it made before.
+      if (version == PAMCTL_WIRE_V2) f.applied_seq = rng.u16();
+      n = board::encode_sample(seq, f, s.bytes.data(), version);
       break;
     }
     case 2: {
       board::Config c;
       c.rate_hz = rng.u16();
       c.watchdog_ms = rng.u16();
-      n = board::encode_config(seq, c, s.bytes.data());
+      n = board::encode_config(seq, c, s.bytes.data(), version);
       break;
     }
     default:
-      n = board::encode_setpoint(seq, rng.u16(), s.bytes.data());
+      n = board::encode_setpoint(seq, rng.u16(), s.bytes.data(), version);
       break;
   }
   s.bytes.resize(n);
@@ -159,22 +161,22 @@ std::uint64_t corrupt(Rng& rng, Corruption kind, std::vector<Bytes>& line) {
   }
 }
 
-// The frame an accepted Frame is, re-encoded (empty if it does not encode).
+// The frame an accepted Frame is, re-encoded in its version (empty if it does not encode).
 Bytes encoded(const Frame& f) {
   Bytes b(board::kMaxFrameBytes);
   std::size_t n = 0;
   switch (f.kind) {
     case Frame::Kind::kHello:
-      n = board::encode_hello(f.seq, f.hello, b.data());
+      n = board::encode_hello(f.seq, f.hello, b.data(), f.version);
       break;
     case Frame::Kind::kSample:
-      n = board::encode_sample(f.seq, f.sample, b.data());
+      n = board::encode_sample(f.seq, f.sample, b.data(), f.version);
       break;
     case Frame::Kind::kConfig:
-      n = board::encode_config(f.seq, f.config, b.data());
+      n = board::encode_config(f.seq, f.config, b.data(), f.version);
       break;
     case Frame::Kind::kSetpoint:
-      n = board::encode_setpoint(f.seq, f.setpoint_counts, b.data());
+      n = board::encode_setpoint(f.seq, f.setpoint_counts, b.data(), f.version);
       break;
   }
   b.resize(n);
@@ -195,7 +197,8 @@ struct Oracle {
   std::uint64_t c_acted_on = 0, c_good_dropped = 0;
 };
 
-Oracle judge(const Bytes& stream, const std::vector<Sent>& sent) {
+Oracle judge(const Bytes& stream, const std::vector<Sent>& sent, std::uint8_t version) {
+  const std::uint8_t accept = static_cast<std::uint8_t>(1u << (version - 1u));
   constexpr std::uint16_t kWindow = 64;  // docs/board-protocol.md
   Oracle o;
   bool have = false;
@@ -216,7 +219,7 @@ Oracle judge(const Bytes& stream, const std::vector<Sent>& sent) {
         match = &s;
     // The firmware's receive loop drops a body longer than its frame buffer before any check.
     const bool c_ok = body.size() <= PAMCTL_WIRE_MAX_FRAME &&
-                      pamctl_test_c_unpack(body.data(), body.size()) == PAMCTL_WIRE_OK;
+                      pamctl_test_c_unpack(body.data(), body.size(), accept) == PAMCTL_WIRE_OK;
     if (c_ok && match == nullptr) ++o.c_acted_on;
     if (!c_ok && match != nullptr) ++o.c_good_dropped;
     if (match == nullptr) continue;
@@ -279,7 +282,8 @@ CorruptionCounts SweepResult::total() const noexcept {
   return t;
 }
 
-SweepResult run_corruption_sweep(std::uint64_t seed, std::uint64_t corrupted_frames) {
+SweepResult run_corruption_sweep(std::uint64_t seed, std::uint64_t corrupted_frames,
+                                 std::uint8_t version) {
   Rng rng(seed);
   SweepResult r;
   std::uint64_t done = 0;
@@ -290,7 +294,8 @@ SweepResult run_corruption_sweep(std::uint64_t seed, std::uint64_t corrupted_fra
     // 2 ... 5 valid frames from one sender, its count starting anywhere (wraps included).
     std::vector<Sent> sent;
     std::uint16_t seq = rng.u16();
-    for (std::size_t k = 2 + rng.below(4); k > 0; --k) sent.push_back(random_frame(rng, seq++));
+    for (std::size_t k = 2 + rng.below(4); k > 0; --k)
+      sent.push_back(random_frame(rng, seq++, version));
     std::vector<Bytes> line;
     for (const Sent& s : sent) line.push_back(s.bytes);
     const std::uint64_t touched = corrupt(rng, kind, line);
@@ -310,7 +315,7 @@ SweepResult run_corruption_sweep(std::uint64_t seed, std::uint64_t corrupted_fra
       at += len;
     }
     r.decode_s += std::chrono::duration<double>(feeding).count();
-    const Oracle o = judge(stream, sent);
+    const Oracle o = judge(stream, sent, version);
     // Both lists in order: what the decoder handed out must be what the oracle allows.
     std::size_t e = 0;
     for (const Bytes& g : got) {

@@ -2,11 +2,13 @@
 /// @file
 /// A seeded corruption sweep of the wire protocol (docs/board-protocol.md, "Measured"): short
 /// streams of valid frames of every kind (HELLO, SAMPLE with 1-8 channels, CONFIG, SETPOINT),
-/// each with one corruption, fed in random splits to a FrameDecoder, every frame body also to
-/// the C99 build of wire.h's unpack (what the firmware runs). An independent oracle says what
-/// a receiver may act on: a frame body that is byte for byte one of the frames sent, whose
-/// sequence number passes the documented rules; anything else accepted is "acted on".
-/// Used by bench_frames (10^6 frames, on demand) and by test_board_protocol (10^4, in CI).
+/// all of one protocol version, each stream with one corruption, fed in random splits to a
+/// FrameDecoder (which accepts both versions, as the PC's does), every frame body also to the
+/// C99 build of wire.h's unpack accepting that version (what a board of that version runs). An
+/// independent oracle says what a receiver may act on: a frame body that is byte for byte one of
+/// the frames sent, whose sequence number passes the documented rules; anything else accepted is
+/// "acted on". Used by bench_frames (10^6 frames, on demand) and by test_board_protocol (10^4, in
+/// CI).
 
 #include <array>
 #include <cstddef>
@@ -53,8 +55,10 @@ struct SweepResult {
   CorruptionCounts total() const noexcept;
 };
 
-/// Makes streams until at least `corrupted_frames` frames were corrupted, cycling through the
-/// kinds; the same `seed` gives the same streams.
-SweepResult run_corruption_sweep(std::uint64_t seed, std::uint64_t corrupted_frames);
+/// Makes streams of protocol `version` (PAMCTL_WIRE_V1 or PAMCTL_WIRE_V2) until at least
+/// `corrupted_frames` frames were corrupted, cycling through the kinds; the same `seed` and
+/// version give the same streams (and version 1 the streams of the sweep before version 2).
+SweepResult run_corruption_sweep(std::uint64_t seed, std::uint64_t corrupted_frames,
+                                 std::uint8_t version);
 
 }  // namespace pamctl::test

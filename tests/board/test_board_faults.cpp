@@ -70,7 +70,10 @@ TEST(BoardFaults, ACrcStormIsReportedAndEndsWithIt) {
   }
   EXPECT_FALSE(h.ok);
   EXPECT_NE(std::string(h.reason).find("CRC storm"), std::string::npos) << h.reason;
-  EXPECT_GE(plant.status().link.bad_crc + plant.status().link.bad_cobs, 8u);
+  // Frames failing the frame checks (a flipped version byte is read as another version, which
+  // decides the CRC, so it counts there).
+  const board::LinkStats& l = plant.status().link;
+  EXPECT_GE(l.bad_crc + l.bad_cobs + l.bad_version + l.bad_length + l.too_short + l.bad_type, 8u);
   board.set_corruption(0);
   EXPECT_TRUE(step_until(plant, true).ok);
 }

@@ -53,7 +53,8 @@ TEST_F(FirmwareSim, SaysHelloThenSamplesItsPinsAtTheDefaultRate) {
   const Received r = run(0.5);
   ASSERT_EQ(r.hellos.size(), 1u);
   const board::Hello& h = r.hellos[0].hello;
-  EXPECT_EQ(h.firmware_major, 1);
+  EXPECT_EQ(h.firmware_major, 2);
+  EXPECT_EQ(r.hellos[0].version, PAMCTL_WIRE_V2);
   EXPECT_EQ(h.rate_hz, 100);
   EXPECT_EQ(h.watchdog_ms, 250);
   EXPECT_EQ(h.setpoint_max, 1023);
@@ -73,7 +74,45 @@ TEST_F(FirmwareSim, SaysHelloThenSamplesItsPinsAtTheDefaultRate) {
   EXPECT_TRUE(r.samples.front().sample.flags & PAMCTL_WIRE_FLAG_FRESH_BOOT);
   EXPECT_FALSE(r.samples.back().sample.flags & PAMCTL_WIRE_FLAG_FRESH_BOOT);
   EXPECT_TRUE(s.flags & PAMCTL_WIRE_FLAG_VENTED) << "no setpoint yet: vented";
+  EXPECT_FALSE(s.flags & PAMCTL_WIRE_FLAG_APPLIED) << "no setpoint yet: none applied";
+  for (const auto& f : r.samples) EXPECT_EQ(f.version, PAMCTL_WIRE_V2);
   EXPECT_EQ(decoder.stats().dropped() + decoder.stats().lost, 0u);
+}
+
+// Wire protocol 2: each sample names the last setpoint applied before it was taken. The
+// samples before a setpoint's arrival carry the previous one, every sample after it this one;
+// a dropped setpoint (here: version 1, which the firmware does not accept) changes nothing.
+TEST_F(FirmwareSim, EachSampleCarriesTheSequenceOfTheLastAppliedSetpoint) {
+  (void)run(0.05);
+  setpoint(300);
+  const std::uint16_t first = static_cast<std::uint16_t>(pc_seq - 1);
+  Received r = run(0.03);
+  ASSERT_GE(r.samples.size(), 2u);
+  // A sample taken while the frame was still on the line (0.2 ms at 500 kBd) has none yet.
+  std::size_t k = 0;
+  while (k < r.samples.size() && !(r.samples[k].sample.flags & PAMCTL_WIRE_FLAG_APPLIED)) ++k;
+  EXPECT_LE(k, 1u);
+  for (; k < r.samples.size(); ++k) {
+    EXPECT_TRUE(r.samples[k].sample.flags & PAMCTL_WIRE_FLAG_APPLIED);
+    EXPECT_EQ(r.samples[k].sample.applied_seq, first);
+  }
+  setpoint(400);
+  const std::uint16_t second = static_cast<std::uint16_t>(pc_seq - 1);
+  r = run(0.03);
+  ASSERT_FALSE(r.samples.empty());
+  EXPECT_EQ(r.samples.back().sample.applied_seq, second);
+  EXPECT_EQ(sim.pwm_counts(), 400);
+  std::uint8_t f[board::kMaxFrameBytes];
+  sim.send(f, board::encode_setpoint(pc_seq++, 700, f, PAMCTL_WIRE_V1));
+  r = run(0.03);
+  EXPECT_EQ(sim.pwm_counts(), 400) << "a version 1 setpoint was acted on";
+  ASSERT_FALSE(r.samples.empty());
+  EXPECT_EQ(r.samples.back().sample.applied_seq, second);
+  // A CONFIG starts the PC's count again: no setpoint applied since.
+  config(100, 250);
+  r = run(0.05);
+  ASSERT_FALSE(r.samples.empty());
+  EXPECT_FALSE(r.samples.back().sample.flags & PAMCTL_WIRE_FLAG_APPLIED);
 }
 
 TEST_F(FirmwareSim, ValidSetpointsDriveThePwmAndSilenceVentsWithinTheWatchdog) {

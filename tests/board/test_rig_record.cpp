@@ -79,7 +79,7 @@ TEST_F(RigRecord, RecordedOnTheFirmwareAndCalibratedItFitsTheWiredTransferCurves
                                              {"board_time_us", "setpoint_counts", "flags",
                                               "pressure_counts", "fiber_counts", "load_counts"}));
   ASSERT_GE(d.rows(), 6u * 190u) << "100 Hz for 6 x 2 s";
-  EXPECT_EQ(d.meta("firmware"), "1.0.0");
+  EXPECT_EQ(d.meta("firmware"), "2.0.0");
   EXPECT_EQ(d.numeric("setpoint_counts").back(), std::round(250.0 / kRegulatorKpaPerCount));
 
   // The reference instruments: the truth of the sampled millisecond. The board's clock and the

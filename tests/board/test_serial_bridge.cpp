@@ -60,6 +60,38 @@ TEST_F(SerialBridge, CommandsReachTheRegulatorAndTheSensorsComeBackInTheirUnits)
   EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED);
 }
 
+// The reference firmware speaks wire protocol 2 (CRC-32C); a board with the old firmware
+// (version 1, CRC-16) still works: the PC hears its version and answers in it.
+TEST_F(SerialBridge, TheBoardSpeaksVersionTwoAndTheHelloSaysSo) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  EXPECT_EQ(plant.status().wire_version, PAMCTL_WIRE_V2);
+  EXPECT_EQ(plant.status().hello.firmware_major, 2);
+  for (int k = 0; k < 50; ++k) (void)plant.step(100.0, 0.01);
+  EXPECT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
+  EXPECT_EQ(plant.status().link.dropped(), 0u);
+}
+
+TEST(SerialBridgeOldFirmware, ABoardSpeakingVersionOneIsStillDriven) {
+  WiredRig rig;
+  PtyBoard board{PAMCTL_FIRMWARE_WIRE1_ELF, [&rig](BoardSim& b, double dt) { rig(b, dt); }};
+  board::RigConfig c;
+  c.rate_hz = 50;
+  board::BoardPlant plant(board.device(), c);
+  EXPECT_EQ(plant.status().wire_version, PAMCTL_WIRE_V1);
+  EXPECT_EQ(plant.status().hello.firmware_major, 1);
+  EXPECT_EQ(plant.status().hello.rate_hz, 50);
+  Sample s;
+  for (int k = 0; k < 100; ++k) s = plant.step(150.0, 0.02);  // 2 s at 50 Hz
+  std::uint16_t pwm = 0;
+  board.with_board([&](BoardSim& b) { pwm = b.pwm_counts(); });
+  EXPECT_EQ(pwm, std::lround(150.0 / (500.0 / 1023.0)));  // its setpoints, in version 1, act
+  EXPECT_NEAR(s.pressure_kpa, 150.0, 8.0);
+  EXPECT_FALSE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);  // not in version 1
+  EXPECT_EQ(plant.status().timeouts, 0u);
+  EXPECT_EQ(plant.status().link.dropped(), 0u);
+  EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED);
+}
+
 // BoardStatus::sample_read_ns, where bench_bridge's latency starts: set when the sample's bytes
 // were read, so within the step that returned it.
 TEST_F(SerialBridge, TheSampleReadTimeFallsInsideTheStepThatReturnedIt) {

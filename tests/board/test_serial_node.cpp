@@ -33,7 +33,7 @@ TEST_F(SerialNode, ControlNodeDdsRigNodeSerialFirmwareAndMuscleCloseTheLoop) {
   const std::string domain = "83";
   ChildProcess rig_node({PAMCTL_TOOL_PATH, "node", "rig", "--driver", "serial:" + board.device(),
                          "--rate-hz", "10", "--transport", "loopback", "--domain", domain});
-  ASSERT_TRUE(rig_node.wait_line("rig: board firmware 1.0.0", 20s)) << rig_node.output();
+  ASSERT_TRUE(rig_node.wait_line("rig: board firmware 2.0.0", 20s)) << rig_node.output();
   ChildProcess control({PAMCTL_TOOL_PATH, "node", "control", "--estimator", p("lin.json"),
                         "--controller", "pid", "--reference-mm", "93", "--rate-hz", "10",
                         "--transport", "loopback", "--domain", domain});

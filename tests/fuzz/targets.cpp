@@ -162,8 +162,9 @@ void plant_file(const std::string& bytes) {
 }
 
 // The sensor-board wire protocol (docs/board-protocol.md): bytes from a serial line, fed in
-// the chunks the first byte picks. Every frame the decoder accepts must be a frame the encoders
-// write byte for byte, found as such in the input between two delimiters: no corrupted frame
+// the chunks the first byte picks (both protocol versions: the seeds hold version 1 and 2
+// frames). Every frame the decoder accepts must be a frame the encoders write, in its version,
+// byte for byte, found as such in the input between two delimiters: no corrupted frame
 // is ever acted on; and every byte is accounted for.
 void board_frames(const std::string& bytes) {
   if (bytes.empty()) return;
@@ -182,16 +183,16 @@ void board_frames(const std::string& bytes) {
       std::size_t len = 0;
       switch (f.kind) {
         case board::Frame::Kind::kSample:
-          len = board::encode_sample(f.seq, f.sample, again);
+          len = board::encode_sample(f.seq, f.sample, again, f.version);
           break;
         case board::Frame::Kind::kHello:
-          len = board::encode_hello(f.seq, f.hello, again);
+          len = board::encode_hello(f.seq, f.hello, again, f.version);
           break;
         case board::Frame::Kind::kConfig:
-          len = board::encode_config(f.seq, f.config, again);
+          len = board::encode_config(f.seq, f.config, again, f.version);
           break;
         case board::Frame::Kind::kSetpoint:
-          len = board::encode_setpoint(f.seq, f.setpoint_counts, again);
+          len = board::encode_setpoint(f.seq, f.setpoint_counts, again, f.version);
           break;
       }
       if (len == 0) finding("board: an accepted frame does not encode");

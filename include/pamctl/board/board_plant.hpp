@@ -73,7 +73,10 @@ void save_rig_config(const std::string& path, const RigConfig& config);
 
 /// What a BoardPlant saw of its board.
 struct BoardStatus {
-  Hello hello;                  ///< the last HELLO
+  Hello hello;  ///< the last HELLO
+  /// The wire protocol version the board speaks (that of its last frame, PAMCTL_WIRE_V1 or
+  /// PAMCTL_WIRE_V2); the PC writes its frames in it. PAMCTL_WIRE_VERSION until a frame came.
+  std::uint8_t wire_version = PAMCTL_WIRE_VERSION;
   std::uint64_t samples = 0;    ///< samples taken
   std::uint64_t timeouts = 0;   ///< steps that got no sample in time (sensors returned NaN)
   std::uint64_t resets = 0;     ///< samples flagged FRESH_BOOT after the handshake: restarts
@@ -88,7 +91,10 @@ struct BoardStatus {
 /// The rig behind a serial sensor board. The constructor opens the line, sends a CONFIG with
 /// the config's rate and watchdog and waits for the board's HELLO (IoError naming the device
 /// when it cannot be opened or no HELLO comes within 3 s; ConfigError when the board lacks a
-/// channel the config maps). step() is real-time safe: it never throws, allocates or prints.
+/// channel the config maps). It speaks the board's protocol version: the version of the frames
+/// the board sends (version 2, or 1 for a board with old firmware); before any frame came it
+/// sends its CONFIG in version 2, then in version 1, alternately. step() is real-time safe: it
+/// never throws, allocates or prints.
 class BoardPlant final : public Plant {
  public:
   BoardPlant(const std::string& device, const RigConfig& config);

@@ -4,7 +4,8 @@
 /// encoders, and a stream decoder that finds frames in the bytes of a serial line and drops,
 /// counting them, every frame that is malformed, corrupted, of another version, duplicated,
 /// reordered or cut short. The bytes are framed and checked by the same C code the firmware
-/// runs (<pamctl/board/wire.h>).
+/// runs (<pamctl/board/wire.h>). The decoder reads protocol versions 1 (CRC-16) and 2 (CRC-32C,
+/// the reference firmware's); the encoders write either (a board is answered in its version).
 ///
 /// Real-time safe: nothing here allocates, throws or prints; every buffer is a member.
 
@@ -28,7 +29,7 @@ struct Hello {
   std::uint16_t watchdog_ms = 0;   ///< it vents when no valid setpoint came for this long
   std::uint8_t adc_bits = 10;      ///< resolution of the counts
   std::uint16_t setpoint_max = 0;  ///< full-scale setpoint in counts
-  std::uint8_t reserved = 0;       ///< 0 in version 1; kept as received
+  std::uint8_t reserved = 0;       ///< 0 in versions 1 and 2; kept as received
   std::uint8_t channel_count = 0;
   std::array<std::uint8_t, kMaxChannels> channels{};  ///< PAMCTL_WIRE_CH_* in sample order
 };
@@ -38,6 +39,10 @@ struct SampleFrame {
   std::uint32_t board_time_us = 0;  ///< the board's clock (wraps after 71 min)
   std::uint8_t flags = 0;           ///< PAMCTL_WIRE_FLAG_*
   std::uint8_t channel_count = 0;
+  /// Version 2: the sequence number of the last SETPOINT the board applied before taking this
+  /// sample, valid when `flags` has PAMCTL_WIRE_FLAG_APPLIED (0 and not on the wire in
+  /// version 1).
+  std::uint16_t applied_seq = 0;
   std::array<std::uint16_t, kMaxChannels> counts{};
 };
 
@@ -51,6 +56,7 @@ struct Config {
 struct Frame {
   enum class Kind { kHello, kSample, kConfig, kSetpoint };
   Kind kind = Kind::kSample;
+  std::uint8_t version = PAMCTL_WIRE_VERSION;  ///< PAMCTL_WIRE_V1 or PAMCTL_WIRE_V2
   std::uint16_t seq = 0;
   Hello hello;                        ///< kHello
   SampleFrame sample;                 ///< kSample
@@ -68,7 +74,7 @@ struct LinkStats {
   std::uint64_t too_short = 0;    ///< shorter than header + CRC (e.g. cut by a reset)
   std::uint64_t too_long = 0;     ///< longer than any frame (a lost delimiter)
   std::uint64_t bad_crc = 0;      ///< CRC mismatch: corrupted on the line
-  std::uint64_t bad_version = 0;  ///< another protocol version
+  std::uint64_t bad_version = 0;  ///< a protocol version the decoder does not accept
   std::uint64_t bad_type = 0;     ///< an unknown frame type
   std::uint64_t bad_length = 0;   ///< a payload length its type does not have
   std::uint64_t duplicates = 0;   ///< the sequence number of the last accepted frame again
@@ -95,6 +101,8 @@ struct LinkStats {
 /// counts from 0 again).
 class FrameDecoder {
  public:
+  /// A decoder of the protocol versions in `accept` (PAMCTL_WIRE_ACCEPT_*; both by default).
+  explicit FrameDecoder(std::uint8_t accept = PAMCTL_WIRE_ACCEPT_ALL) noexcept : accept_(accept) {}
   /// Decodes `n` bytes; writes up to `max_frames` accepted frames to `out` and returns how many.
   /// Frames beyond `max_frames` in this call are still checked and counted, and dropped
   /// (count them with `overflow()`); a caller feeding one read at a time sizes `out` to the
@@ -118,16 +126,22 @@ class FrameDecoder {
   bool synced_ = false;    // a delimiter was seen: bytes now belong to frames
   bool too_long_ = false;  // the frame being collected overflowed the buffer
   pamctl_wire_seq seq_{};
+  std::uint8_t accept_;
   LinkStats stats_;
   std::uint64_t overflow_ = 0;
 };
 
-/// Encoders: each writes one whole frame (delimiter included) to `out`, which has room for
-/// kMaxFrameBytes, and returns its length (0 for a Hello or sample with more than kMaxChannels
-/// channels).
-std::size_t encode_setpoint(std::uint16_t seq, std::uint16_t counts, std::uint8_t* out) noexcept;
-std::size_t encode_config(std::uint16_t seq, const Config& config, std::uint8_t* out) noexcept;
-std::size_t encode_sample(std::uint16_t seq, const SampleFrame& sample, std::uint8_t* out) noexcept;
-std::size_t encode_hello(std::uint16_t seq, const Hello& hello, std::uint8_t* out) noexcept;
+/// Encoders: each writes one whole frame (delimiter included) of protocol `version`
+/// (PAMCTL_WIRE_V1 or PAMCTL_WIRE_V2) to `out`, which has room for kMaxFrameBytes, and returns
+/// its length (0 for a Hello or sample with more than kMaxChannels channels, or an unknown
+/// version). A version 1 sample carries no applied_seq.
+std::size_t encode_setpoint(std::uint16_t seq, std::uint16_t counts, std::uint8_t* out,
+                            std::uint8_t version = PAMCTL_WIRE_VERSION) noexcept;
+std::size_t encode_config(std::uint16_t seq, const Config& config, std::uint8_t* out,
+                          std::uint8_t version = PAMCTL_WIRE_VERSION) noexcept;
+std::size_t encode_sample(std::uint16_t seq, const SampleFrame& sample, std::uint8_t* out,
+                          std::uint8_t version = PAMCTL_WIRE_VERSION) noexcept;
+std::size_t encode_hello(std::uint16_t seq, const Hello& hello, std::uint8_t* out,
+                         std::uint8_t version = PAMCTL_WIRE_VERSION) noexcept;
 
 }  // namespace pamctl::board

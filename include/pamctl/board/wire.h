@@ -6,18 +6,29 @@
  * A frame on the wire is a COBS-encoded packet followed by one 0x00 delimiter. The packet is
  *
  *   version (1 byte) | type (1) | sequence (2) | payload (0 ... PAMCTL_WIRE_MAX_PAYLOAD bytes)
- *   | CRC-16/CCITT-FALSE over all the bytes before it (2)
+ *   | CRC over all the bytes before it
  *
- * Every multi-byte field is little-endian. Nothing here allocates, prints or fails silently:
- * each function returns a length (0 on a bad input) or a status code. */
+ * where the CRC is CRC-32C (4 bytes) in version 2 and CRC-16/CCITT-FALSE (2 bytes) in version
+ * 1. Version 2 also carries the applied setpoint's sequence number in a SAMPLE. Every
+ * multi-byte field is little-endian. Nothing here allocates, prints or fails silently: each
+ * function returns a length (0 on a bad input) or a status code. */
 #ifndef PAMCTL_BOARD_WIRE_H
 #define PAMCTL_BOARD_WIRE_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-/* The protocol version this header speaks; a frame of another version is dropped (counted). */
-#define PAMCTL_WIRE_VERSION 1u
+/* Protocol versions. Version 1: CRC-16. Version 2: CRC-32C, and the applied setpoint's
+ * sequence number in each SAMPLE. A receiver decodes the versions it is told to accept
+ * (pamctl_wire_unpack's mask); a frame of any other version is dropped (counted). */
+#define PAMCTL_WIRE_V1 1u
+#define PAMCTL_WIRE_V2 2u
+/* The version pamctl_wire_frame() writes and the reference firmware speaks. */
+#define PAMCTL_WIRE_VERSION PAMCTL_WIRE_V2
+/* Bits of pamctl_wire_unpack's `accept` mask: 1 << (version - 1). */
+#define PAMCTL_WIRE_ACCEPT_V1 0x01u
+#define PAMCTL_WIRE_ACCEPT_V2 0x02u
+#define PAMCTL_WIRE_ACCEPT_ALL (PAMCTL_WIRE_ACCEPT_V1 | PAMCTL_WIRE_ACCEPT_V2)
 
 /* Frame types. Board -> PC: HELLO, SAMPLE. PC -> board: CONFIG, SETPOINT. */
 #define PAMCTL_WIRE_HELLO 0x01u    /* firmware version, channels, rate, watchdog */
@@ -37,16 +48,22 @@
 #define PAMCTL_WIRE_FLAG_ADC_OVERRUN 0x02u /* a sampling period was missed before this sample */
 #define PAMCTL_WIRE_FLAG_RX_ERRORS 0x04u   /* the board dropped a bad frame since the last sample */
 #define PAMCTL_WIRE_FLAG_FRESH_BOOT 0x08u  /* first sample after a reset */
+/* Version 2: the sample's applied_seq is the sequence number of the last SETPOINT the board
+ * applied before taking it (clear: no SETPOINT applied since the boot or the last CONFIG). */
+#define PAMCTL_WIRE_FLAG_APPLIED 0x10u
 
 #define PAMCTL_WIRE_HEADER 4u /* version, type, sequence */
-#define PAMCTL_WIRE_CRC 2u
+#define PAMCTL_WIRE_CRC_V1 2u /* CRC-16/CCITT-FALSE */
+#define PAMCTL_WIRE_CRC_V2 4u /* CRC-32C */
 #define PAMCTL_WIRE_MAX_PAYLOAD 32u
-#define PAMCTL_WIRE_MAX_PACKET (PAMCTL_WIRE_HEADER + PAMCTL_WIRE_MAX_PAYLOAD + PAMCTL_WIRE_CRC)
+#define PAMCTL_WIRE_MAX_PACKET (PAMCTL_WIRE_HEADER + PAMCTL_WIRE_MAX_PAYLOAD + PAMCTL_WIRE_CRC_V2)
 /* COBS adds at most one byte per 254 and the code byte; plus the 0x00 delimiter. */
 #define PAMCTL_WIRE_MAX_FRAME (PAMCTL_WIRE_MAX_PACKET + PAMCTL_WIRE_MAX_PACKET / 254u + 2u)
 
-/* Payload sizes by type. */
-#define PAMCTL_WIRE_SAMPLE_FIXED 6u /* board_time_us (4), flags (1), channel count (1) */
+/* Payload sizes by type. SAMPLE: board_time_us (4), flags (1), channel count (1), in version 2
+ * then applied_seq (2); then 2 bytes per channel. */
+#define PAMCTL_WIRE_SAMPLE_FIXED_V1 6u
+#define PAMCTL_WIRE_SAMPLE_FIXED_V2 8u
 #define PAMCTL_WIRE_SETPOINT_SIZE 2u
 #define PAMCTL_WIRE_CONFIG_SIZE 4u /* rate_hz (2), watchdog_ms (2) */
 #define PAMCTL_WIRE_HELLO_FIXED 12u
@@ -63,6 +80,40 @@ static inline uint16_t pamctl_wire_crc16(const uint8_t* data, size_t n) {
       crc = (crc & 0x8000u) ? (uint16_t)((crc << 1) ^ 0x1021u) : (uint16_t)(crc << 1);
   }
   return crc;
+}
+
+/* CRC-32C (Castagnoli): polynomial 0x1EDC6F41 (reflected 0x82F63B78), initial value
+ * 0xFFFFFFFF, input and output reflected, final XOR 0xFFFFFFFF (check value of the ASCII bytes
+ * "123456789": 0xE3069283). Chosen over IEEE 802.3's CRC-32 for its Hamming distance at our
+ * lengths (Koopman, "32-bit cyclic redundancy codes for Internet applications", DSN 2002): it
+ * detects every error of up to 5 bits in messages of up to 5243 bits, IEEE's only up to 268
+ * bits, and a packet here is up to 42 bytes (336 bits). A nibble table of 16 entries (64
+ * bytes) keeps it cheap on an 8-bit board: two lookups per byte. */
+static const uint32_t pamctl_wire_crc32c_nibble[16] = {
+    0x00000000u, 0x105EC76Fu, 0x20BD8EDEu, 0x30E349B1u, 0x417B1DBCu, 0x5125DAD3u,
+    0x61C69362u, 0x7198540Du, 0x82F63B78u, 0x92A8FC17u, 0xA24BB5A6u, 0xB21572C9u,
+    0xC38D26C4u, 0xD3D3E1ABu, 0xE330A81Au, 0xF36E6F75u};
+
+static inline uint32_t pamctl_wire_crc32c(const uint8_t* data, size_t n) {
+  uint32_t crc = 0xFFFFFFFFu;
+  for (size_t i = 0; i < n; ++i) {
+    crc ^= data[i];
+    crc = (crc >> 4) ^ pamctl_wire_crc32c_nibble[crc & 0x0Fu];
+    crc = (crc >> 4) ^ pamctl_wire_crc32c_nibble[crc & 0x0Fu];
+  }
+  return crc ^ 0xFFFFFFFFu;
+}
+
+/* The CRC's size in bytes in a packet of `version`; 0 for a version this header does not
+ * know. */
+static inline size_t pamctl_wire_crc_size(uint8_t version) {
+  return version == PAMCTL_WIRE_V2 ? PAMCTL_WIRE_CRC_V2
+                                   : (version == PAMCTL_WIRE_V1 ? PAMCTL_WIRE_CRC_V1 : 0u);
+}
+
+/* A SAMPLE's fixed part (before the counts) in `version`. */
+static inline size_t pamctl_wire_sample_fixed(uint8_t version) {
+  return version == PAMCTL_WIRE_V1 ? PAMCTL_WIRE_SAMPLE_FIXED_V1 : PAMCTL_WIRE_SAMPLE_FIXED_V2;
 }
 
 /* COBS-encodes `n` bytes of `in` into `out` (room for n + n/254 + 1 bytes), without the 0x00
@@ -124,22 +175,33 @@ static inline uint32_t pamctl_wire_get32(const uint8_t* p) {
   return (uint32_t)pamctl_wire_get16(p) | ((uint32_t)pamctl_wire_get16(p + 2) << 16);
 }
 
-/* Builds one frame: header, `payload` (`n` bytes, at most PAMCTL_WIRE_MAX_PAYLOAD), CRC, COBS,
+/* Builds one frame of protocol `version` (PAMCTL_WIRE_V1 or PAMCTL_WIRE_V2): header,
+ * `payload` (`n` bytes, at most PAMCTL_WIRE_MAX_PAYLOAD, laid out for that version), CRC, COBS,
  * delimiter, into `frame` (room for PAMCTL_WIRE_MAX_FRAME bytes). Returns the frame length
- * including the delimiter, or 0 when the payload is too long. */
-static inline size_t pamctl_wire_frame(uint8_t type, uint16_t seq, const uint8_t* payload, size_t n,
-                                       uint8_t* frame) {
+ * including the delimiter, or 0 when the payload is too long or the version unknown. */
+static inline size_t pamctl_wire_frame_version(uint8_t version, uint8_t type, uint16_t seq,
+                                               const uint8_t* payload, size_t n, uint8_t* frame) {
   uint8_t packet[PAMCTL_WIRE_MAX_PACKET];
-  if (n > PAMCTL_WIRE_MAX_PAYLOAD) return 0;
-  packet[0] = (uint8_t)PAMCTL_WIRE_VERSION;
+  const size_t crc_size = pamctl_wire_crc_size(version);
+  if (n > PAMCTL_WIRE_MAX_PAYLOAD || crc_size == 0) return 0;
+  packet[0] = version;
   packet[1] = type;
   pamctl_wire_put16(packet + 2, seq);
   for (size_t i = 0; i < n; ++i) packet[PAMCTL_WIRE_HEADER + i] = payload[i];
   const size_t body = PAMCTL_WIRE_HEADER + n;
-  pamctl_wire_put16(packet + body, pamctl_wire_crc16(packet, body));
-  const size_t len = pamctl_wire_cobs_encode(packet, body + PAMCTL_WIRE_CRC, frame);
+  if (version == PAMCTL_WIRE_V2)
+    pamctl_wire_put32(packet + body, pamctl_wire_crc32c(packet, body));
+  else
+    pamctl_wire_put16(packet + body, pamctl_wire_crc16(packet, body));
+  const size_t len = pamctl_wire_cobs_encode(packet, body + crc_size, frame);
   frame[len] = 0;
   return len + 1;
+}
+
+/* pamctl_wire_frame_version() in PAMCTL_WIRE_VERSION (2), what the reference firmware sends. */
+static inline size_t pamctl_wire_frame(uint8_t type, uint16_t seq, const uint8_t* payload, size_t n,
+                                       uint8_t* frame) {
+  return pamctl_wire_frame_version((uint8_t)PAMCTL_WIRE_VERSION, type, seq, payload, n, frame);
 }
 
 /* Status of pamctl_wire_unpack(). */
@@ -147,23 +209,25 @@ static inline size_t pamctl_wire_frame(uint8_t type, uint16_t seq, const uint8_t
 #define PAMCTL_WIRE_BAD_COBS 1    /* not valid COBS, or longer than a packet can be */
 #define PAMCTL_WIRE_TOO_SHORT 2   /* fewer bytes than header and CRC */
 #define PAMCTL_WIRE_BAD_CRC 3     /* the CRC does not match */
-#define PAMCTL_WIRE_BAD_VERSION 4 /* another protocol version */
+#define PAMCTL_WIRE_BAD_VERSION 4 /* a protocol version the receiver does not accept */
 #define PAMCTL_WIRE_BAD_LENGTH 5  /* a payload length its type does not have */
 #define PAMCTL_WIRE_BAD_TYPE 6    /* an unknown frame type */
 
-/* The payload length a frame of `type` must have, given its first bytes (`payload`, `n`);
- * -1 when the type is unknown. SAMPLE and HELLO carry their channel count. */
-static inline int pamctl_wire_expected_payload(uint8_t type, const uint8_t* payload, size_t n) {
+/* The payload length a frame of `type` in `version` must have, given its first bytes
+ * (`payload`, `n`); -1 when the type is unknown. SAMPLE and HELLO carry their channel count. */
+static inline int pamctl_wire_expected_payload(uint8_t version, uint8_t type,
+                                               const uint8_t* payload, size_t n) {
   switch (type) {
     case PAMCTL_WIRE_SETPOINT:
       return (int)PAMCTL_WIRE_SETPOINT_SIZE;
     case PAMCTL_WIRE_CONFIG:
       return (int)PAMCTL_WIRE_CONFIG_SIZE;
     case PAMCTL_WIRE_SAMPLE: {
-      if (n < PAMCTL_WIRE_SAMPLE_FIXED) return (int)PAMCTL_WIRE_SAMPLE_FIXED;
+      const size_t fixed = pamctl_wire_sample_fixed(version);
+      if (n < fixed) return (int)fixed;
       const uint8_t channels = payload[5];
       if (channels > PAMCTL_WIRE_MAX_CHANNELS) return -2;
-      return (int)(PAMCTL_WIRE_SAMPLE_FIXED + 2u * channels);
+      return (int)(fixed + 2u * channels);
     }
     case PAMCTL_WIRE_HELLO: {
       if (n < PAMCTL_WIRE_HELLO_FIXED) return (int)PAMCTL_WIRE_HELLO_FIXED;
@@ -176,22 +240,30 @@ static inline int pamctl_wire_expected_payload(uint8_t type, const uint8_t* payl
   }
 }
 
-/* Checks and unpacks one COBS frame body (the bytes between two delimiters). On
- * PAMCTL_WIRE_OK, `packet` (room for PAMCTL_WIRE_MAX_PACKET bytes) holds the decoded packet
- * and *type, *seq, *payload_len are set; the payload starts at packet + PAMCTL_WIRE_HEADER. */
-static inline int pamctl_wire_unpack(const uint8_t* cobs, size_t n, uint8_t* packet, uint8_t* type,
-                                     uint16_t* seq, size_t* payload_len) {
+/* Checks and unpacks one COBS frame body (the bytes between two delimiters), accepting the
+ * versions in `accept` (PAMCTL_WIRE_ACCEPT_*: the PC takes both, the reference firmware only
+ * version 2). The version byte says which CRC follows the payload. On PAMCTL_WIRE_OK,
+ * `packet` (room for PAMCTL_WIRE_MAX_PACKET bytes) holds the decoded packet and *version,
+ * *type, *seq, *payload_len are set; the payload starts at packet + PAMCTL_WIRE_HEADER. */
+static inline int pamctl_wire_unpack(const uint8_t* cobs, size_t n, uint8_t accept, uint8_t* packet,
+                                     uint8_t* version, uint8_t* type, uint16_t* seq,
+                                     size_t* payload_len) {
   const size_t len = pamctl_wire_cobs_decode(cobs, n, packet, PAMCTL_WIRE_MAX_PACKET);
   if (len == 0) return PAMCTL_WIRE_BAD_COBS;
-  if (len < PAMCTL_WIRE_HEADER + PAMCTL_WIRE_CRC) return PAMCTL_WIRE_TOO_SHORT;
-  const size_t body = len - PAMCTL_WIRE_CRC;
-  if (pamctl_wire_get16(packet + body) != pamctl_wire_crc16(packet, body))
+  const uint8_t v = packet[0];
+  const size_t crc_size = pamctl_wire_crc_size(v);
+  if (crc_size == 0 || !(accept & (1u << (v - 1u)))) return PAMCTL_WIRE_BAD_VERSION;
+  if (len < PAMCTL_WIRE_HEADER + crc_size) return PAMCTL_WIRE_TOO_SHORT;
+  const size_t body = len - crc_size;
+  if (v == PAMCTL_WIRE_V2 ? pamctl_wire_get32(packet + body) != pamctl_wire_crc32c(packet, body)
+                          : pamctl_wire_get16(packet + body) != pamctl_wire_crc16(packet, body))
     return PAMCTL_WIRE_BAD_CRC;
-  if (packet[0] != PAMCTL_WIRE_VERSION) return PAMCTL_WIRE_BAD_VERSION;
   const size_t plen = body - PAMCTL_WIRE_HEADER;
-  const int expected = pamctl_wire_expected_payload(packet[1], packet + PAMCTL_WIRE_HEADER, plen);
+  const int expected =
+      pamctl_wire_expected_payload(v, packet[1], packet + PAMCTL_WIRE_HEADER, plen);
   if (expected == -1) return PAMCTL_WIRE_BAD_TYPE;
   if (expected < 0 || (size_t)expected != plen) return PAMCTL_WIRE_BAD_LENGTH;
+  *version = v;
   *type = packet[1];
   *seq = pamctl_wire_get16(packet + 2);
   *payload_len = plen;

@@ -1,8 +1,10 @@
 # The reference firmware of the sensor board (ATmega328P, docs/board-protocol.md), built with
 # Debian's gcc-avr and avr-libc into pamctl_board.elf (what the tests run under simavr) and
-# pamctl_board.hex (what a user flashes), and pamctl_board_wire1.elf: the same source speaking
+# pamctl_board.hex (what a user flashes); pamctl_board_wire1.elf: the same source speaking
 # wire protocol version 1 (-DPAMCTL_BOARD_WIRE_VERSION=1, the old board), for the tests that
-# check the PC still drives it. Skipped, with a message, without the toolchain.
+# check the PC still drives it; and pamctl_board_laser.elf (-DPAMCTL_BOARD_CHANNELS=4: the
+# laser on ADC3 as a fourth channel, for the tests that need the true length over the line).
+# Skipped, with a message, without the toolchain.
 find_program(PAMCTL_AVR_GCC avr-gcc)
 find_program(PAMCTL_AVR_OBJCOPY avr-objcopy)
 if(NOT PAMCTL_AVR_GCC OR NOT PAMCTL_AVR_OBJCOPY)
@@ -40,3 +42,8 @@ set(_fw_wire1_elf ${PROJECT_BINARY_DIR}/firmware/pamctl_board_wire1.elf)
 pamctl_board_firmware(pamctl_firmware_wire1 ${_fw_wire1_elf} -DPAMCTL_BOARD_WIRE_VERSION=1)
 set(PAMCTL_FIRMWARE_WIRE1_ELF ${_fw_wire1_elf} CACHE INTERNAL
     "the board firmware's ELF speaking wire protocol version 1")
+
+set(_fw_laser_elf ${PROJECT_BINARY_DIR}/firmware/pamctl_board_laser.elf)
+pamctl_board_firmware(pamctl_firmware_laser ${_fw_laser_elf} -DPAMCTL_BOARD_CHANNELS=4)
+set(PAMCTL_FIRMWARE_LASER_ELF ${_fw_laser_elf} CACHE INTERNAL
+    "the board firmware's ELF with the laser channel (4 channels)")

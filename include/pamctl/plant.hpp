@@ -63,6 +63,11 @@ class Plant {
   /// line); 0, the default: not known, the caller takes the moment step() returned. The rig
   /// node's sensor -> command latency starts here. Real-time safe.
   virtual std::int64_t sample_time_ns() const noexcept { return 0; }
+  /// True for a hardware plant whose step() blocks until the hardware's next sample (a sensor
+  /// board sampling at its own rate): the hardware's clock paces the caller, which must not
+  /// sleep a period on top (the rig node, docs/transport.md). False, the default: step()
+  /// returns at once (a simulation) and the caller paces. Real-time safe.
+  virtual bool paced_by_hardware() const noexcept { return false; }
 };
 
 }  // namespace pamctl

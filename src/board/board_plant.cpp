@@ -400,6 +400,27 @@ void BoardPlant::reset(std::uint64_t) {
   have_sample_ = false;
 }
 
+BoardPlant::SampleVerdict BoardPlant::after_setpoint(bool had_sample, std::uint32_t base_us,
+                                                     std::uint16_t sent_seq) const noexcept {
+  const double period_us = 1e6 / std::max<double>(1.0, status_.hello.rate_hz);
+  const double elapsed_us = static_cast<std::uint32_t>(last_.board_time_us - base_us);
+  // Version 2: the board says which setpoint it had applied (applied_seq at or after ours).
+  if (status_.wire_version >= PAMCTL_WIRE_V2) {
+    if ((last_.flags & PAMCTL_WIRE_FLAG_APPLIED) &&
+        static_cast<std::uint16_t>(last_.applied_seq - sent_seq) < 0x8000u)
+      return SampleVerdict::kApplied;
+    if (!had_sample) return SampleVerdict::kBefore;  // no base yet: this sample becomes it
+    // A whole board period after the one it could have missed it in, still not applied: the
+    // setpoint was lost or refused (the board vents by its watchdog if that goes on).
+    return elapsed_us >= 1.5 * period_us ? SampleVerdict::kAfter : SampleVerdict::kBefore;
+  }
+  // Version 1: the first sample a board period after the newest one at the send, taken after
+  // the setpoint arrived if the line's delay is under a period (docs/board-protocol.md); with
+  // nothing on the line before the send, the first one.
+  if (!had_sample) return SampleVerdict::kApplied;
+  return elapsed_us >= 0.5 * period_us ? SampleVerdict::kApplied : SampleVerdict::kBefore;
+}
+
 Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
   // A vanished device is looked for again at every step (a cable plugged back in).
   if (gone_ && open_line()) {
@@ -417,20 +438,37 @@ Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
     send_config();
     reconfigure_ = false;
   }
+  // Paced by the board: what is on the line now was taken before this command; the step
+  // returns the first sample taken after the board applied it (after_setpoint()).
+  (void)read_frames(0);
+  const bool had_sample = have_sample_;
+  const std::uint32_t base_us = last_.board_time_us;
   setpoint_counts_ = static_cast<std::uint16_t>(counts);
   send_setpoint(setpoint_counts_);
-  // The newest sample: what is there now, else wait for the next one.
+  const std::uint16_t sent_seq = static_cast<std::uint16_t>(seq_ - 1);
   const std::uint64_t before = status_.samples;
-  (void)read_frames(0);
-  if (status_.samples == before && !gone_) {
-    const int wait_ms = static_cast<int>(std::ceil(1000.0 * (2.0 * std::max(dt_s, 0.0)) + 50.0));
-    const auto give_up = Clock::now() + std::chrono::milliseconds(wait_ms);
-    while (status_.samples == before && !gone_ && Clock::now() < give_up) {
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(give_up - Clock::now());
-      (void)read_frames(static_cast<int>(std::max<long>(1, left.count())));
+  const int wait_ms = static_cast<int>(std::ceil(1000.0 * (2.0 * std::max(dt_s, 0.0)) + 50.0));
+  const auto give_up = Clock::now() + std::chrono::milliseconds(wait_ms);
+  bool shows_it = false;
+  bool had_sample_now = had_sample;
+  std::uint32_t base_now_us = base_us;
+  while (!gone_) {
+    if (status_.samples != before) {
+      const SampleVerdict v = after_setpoint(had_sample_now, base_now_us, sent_seq);
+      if (v == SampleVerdict::kBefore && !had_sample_now) {
+        had_sample_now = true;  // the first sample since a reset: the base to count from
+        base_now_us = last_.board_time_us;
+      }
+      if (v != SampleVerdict::kBefore) {
+        shows_it = v == SampleVerdict::kApplied;
+        break;
+      }
     }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(give_up - Clock::now());
+    if (left.count() <= 0) break;
+    (void)read_frames(static_cast<int>(std::max<long>(1, left.count())));
   }
+  if (!shows_it && status_.samples != before) ++status_.not_applied;
   // The health of this step: silence, and the share of corrupted frames over the last steps.
   good_[ring_] = static_cast<std::uint32_t>(decoder_.stats().frames - good_before);
   bad_[ring_] = static_cast<std::uint32_t>(decoder_.stats().dropped() - bad_before);

@@ -178,6 +178,16 @@ void RigNode::stop(std::int64_t) noexcept {
             static_cast<unsigned long long>(stats_.ticks));
 }
 
+void RigNode::wait_for_command(std::int64_t until_ns, const std::atomic<bool>& stop) noexcept {
+  // wait() also returns on peer events: wait again for the rest, in slices to see `stop`.
+  for (;;) {
+    const std::int64_t left = until_ns - steady_now_ns();
+    if (left <= 0 || stop.load()) return;
+    if (command_sub_->wait(std::chrono::nanoseconds(std::min<std::int64_t>(left, 50'000'000))))
+      return;
+  }
+}
+
 void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s) {
   print_state_line(out, "rig", status_);
   const std::int64_t period_ns = to_ns(period_s_);
@@ -185,10 +195,23 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
   const std::int64_t end = duration_s > 0.0 ? start + to_ns(duration_s) : INT64_MAX;
   std::int64_t next = start;
   bool warned_incompatible = false;
+  // A plant paced by its hardware (a sensor board: step() returns the board's next sample)
+  // sets the rate itself: sleeping a period on top would make it two. The node then waits
+  // only for the command answering the sample it published, up to half a period after the
+  // sample came (the rest leaves the setpoint time to reach the board before its next sample).
+  const bool paced = plant_.paced_by_hardware();
+  std::int64_t last_tick = start;
   while (!stop_flag.load()) {
+    if (paced && stats_.ticks > 0) {
+      const std::int64_t sample_ns = plant_.sample_time_ns();
+      wait_for_command((sample_ns != 0 ? sample_ns : steady_now_ns()) + period_ns / 2, stop_flag);
+    }
     const std::int64_t now = steady_now_ns();
     if (now >= end) break;
-    if (now - next > period_ns) {
+    if (paced) {
+      if (stats_.ticks > 0 && now - last_tick > period_ns + period_ns / 2) ++stats_.overruns;
+      last_tick = now;
+    } else if (now - next > period_ns) {
       ++stats_.overruns;
       next = now;  // do not try to catch up: one step per period of wall time
     }
@@ -202,8 +225,10 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
                    transport_.options().rig.c_str(), transport_.options().rate_hz);
       std::fflush(out);
     }
-    next += period_ns;
-    sleep_until_ns(next, stop_flag);
+    if (!paced) {
+      next += period_ns;
+      sleep_until_ns(next, stop_flag);
+    }
   }
   stop(steady_now_ns());
   print_state_line(out, "rig", status_);

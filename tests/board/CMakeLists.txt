@@ -52,5 +52,12 @@ else()
     add_dependencies(test_serial_node pamctl_firmware pamctl_tool)
     target_compile_definitions(test_serial_node PRIVATE
       PAMCTL_FIRMWARE_ELF="${PAMCTL_FIRMWARE_ELF}")
+    # Issue 19's last figure: `pamctl track` over that chain (the laser firmware, the true
+    # length on the line) against `pamctl track` on the simulator, PID and MPC.
+    pamctl_add_test(test_track_serial SOURCES test_track_serial.cpp board_sim.cpp
+                    LIBS pamctl_board pamctl_sim nlohmann_json::nlohmann_json PkgConfig::SIMAVR)
+    add_dependencies(test_track_serial pamctl_firmware_laser pamctl_tool)
+    target_compile_definitions(test_track_serial PRIVATE
+      PAMCTL_FIRMWARE_LASER_ELF="${PAMCTL_FIRMWARE_LASER_ELF}")
   endif()
 endif()

@@ -71,6 +71,28 @@ TEST_F(SerialBridge, TheBoardSpeaksVersionTwoAndTheHelloSaysSo) {
   EXPECT_EQ(plant.status().link.dropped(), 0u);
 }
 
+// A step is paced by the board (docs/board-protocol.md, "A step is paced by the board"): it
+// returns the first sample taken after its own setpoint was applied, so the applied setpoint's
+// sequence number moves on by exactly one per step, whatever was on the line before (here a
+// step taken late, with samples of older setpoints waiting).
+TEST_F(SerialBridge, EachStepReturnsTheFirstSampleTakenAfterItsSetpoint) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  (void)plant.step(50.0, 0.01);
+  ASSERT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
+  std::uint16_t applied = plant.last_frame().applied_seq;
+  for (int k = 0; k < 40; ++k) {
+    if (k % 10 == 5) std::this_thread::sleep_for(35ms);  // late: 3 samples wait on the line
+    (void)plant.step(50.0 + k, 0.01);
+    ASSERT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
+    EXPECT_EQ(static_cast<std::uint16_t>(plant.last_frame().applied_seq - applied), 1u)
+        << "step " << k;
+    applied = plant.last_frame().applied_seq;
+  }
+  EXPECT_EQ(plant.status().not_applied, 0u);
+  EXPECT_EQ(plant.status().timeouts, 0u);
+  EXPECT_TRUE(plant.paced_by_hardware());
+}
+
 TEST(SerialBridgeOldFirmware, ABoardSpeakingVersionOneIsStillDriven) {
   WiredRig rig;
   PtyBoard board{PAMCTL_FIRMWARE_WIRE1_ELF, [&rig](BoardSim& b, double dt) { rig(b, dt); }};

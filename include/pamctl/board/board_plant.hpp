@@ -1,10 +1,10 @@
 #pragma once
 /// @file
 /// A real rig as a pamctl::Plant: the sensor board on a serial line (docs/board-protocol.md).
-/// BoardPlant sends each pressure command as a SETPOINT and returns the board's next SAMPLE
-/// converted to physical units by a rig config (docs/board-protocol.md, "Rig config"), so the
-/// rig node, the closed loop and every tool that drives a Plant drive the hardware the same
-/// way they drive the simulator.
+/// BoardPlant sends each pressure command as a SETPOINT and returns the first SAMPLE the board
+/// took after applying it, converted to physical units by a rig config (docs/board-protocol.md,
+/// "Rig config"), so the rig node, the closed loop and every tool that drives a Plant drive the
+/// hardware the same way they drive the simulator: a step's sample shows its command.
 
 #include <array>
 #include <cstddef>
@@ -77,8 +77,12 @@ struct BoardStatus {
   /// The wire protocol version the board speaks (that of its last frame, PAMCTL_WIRE_V1 or
   /// PAMCTL_WIRE_V2); the PC writes its frames in it. PAMCTL_WIRE_VERSION until a frame came.
   std::uint8_t wire_version = PAMCTL_WIRE_VERSION;
-  std::uint64_t samples = 0;    ///< samples taken
-  std::uint64_t timeouts = 0;   ///< steps that got no sample in time (sensors returned NaN)
+  std::uint64_t samples = 0;   ///< samples taken
+  std::uint64_t timeouts = 0;  ///< steps that got no sample in time (sensors returned NaN)
+  /// Steps whose sample does not show their setpoint: on a version 2 board, the first sample
+  /// more than a board period after the one it could have missed it in still named an older
+  /// setpoint (the SETPOINT was lost or refused on the way); that sample is returned.
+  std::uint64_t not_applied = 0;
   std::uint64_t resets = 0;     ///< samples flagged FRESH_BOOT after the handshake: restarts
   std::uint8_t last_flags = 0;  ///< flags of the last sample (PAMCTL_WIRE_FLAG_*)
   LinkStats link;               ///< frames accepted and dropped on the line
@@ -104,10 +108,19 @@ class BoardPlant final : public Plant {
 
   /// Vents (setpoint 0) and restarts the plant clock; the seed is unused (a real rig).
   void reset(std::uint64_t seed) override;
-  /// Sends `command_kpa` (clamped to [0, max_kpa]) as a SETPOINT, then waits for the board's
-  /// samples covering `dt_s` (at most 2 dt_s + 50 ms) and returns the last one in physical
-  /// units. No sample in time: the sensor fields are NaN (counted in status().timeouts).
+  /// Sends `command_kpa` (clamped to [0, max_kpa]) as a SETPOINT and returns, in physical units,
+  /// the first sample the board took after applying it (the samples already on the line were
+  /// taken before and are skipped), so a loop at the board's rate sees each command in the next
+  /// sample, as on the simulator. Version 2 board: the first sample whose applied_seq is this
+  /// SETPOINT's (or, when none shows it a board period later than it could have, that sample,
+  /// counted in status().not_applied). Version 1 board: the first sample at least half a board
+  /// period newer than the newest one on the line at the send (right when the line's delay is
+  /// under a period). Waits at most 2 dt_s + 50 ms; no sample in time: the sensor fields are
+  /// NaN (counted in status().timeouts).
   Sample step(double command_kpa, double dt_s) noexcept override;
+  /// True: step() waits for the board's next sample, so the board's clock paces the caller
+  /// (the rig node does not sleep a period on top, docs/transport.md).
+  bool paced_by_hardware() const noexcept override { return true; }
   /// The load is what the rig's load cell measures; these record nothing on a real rig.
   void set_load(double) override {}
   void set_load_profile(const LoadProfile&) override {}
@@ -130,6 +143,11 @@ class BoardPlant final : public Plant {
 
  private:
   struct Line;
+  // Whether the newest sample (last_) shows the setpoint `sent_seq` sent when the newest
+  // sample was `base_us` (had_sample: there was one): step()'s rule.
+  enum class SampleVerdict { kBefore, kApplied, kAfter };
+  SampleVerdict after_setpoint(bool had_sample, std::uint32_t base_us,
+                               std::uint16_t sent_seq) const noexcept;
   bool read_frames(int timeout_ms) noexcept;  // true when at least one sample arrived
   bool open_line() noexcept;                  // (re)opens the device; false if it is not there
   void close_line() noexcept;

@@ -75,6 +75,11 @@ class RigNode {
   void stop(std::int64_t now_ns) noexcept;
   /// Paces tick() at the rate until `stop_flag` is set or `duration_s` (> 0) passes, printing
   /// each state change as one line on `out`, then stop(); prints a summary line at the end.
+  /// On a plant paced by its hardware (Plant::paced_by_hardware(): a sensor board, whose step
+  /// returns its next sample) the hardware sets the rate: run() does not sleep, it waits for the
+  /// command answering the last sample, at most half a period after that sample came
+  /// (Plant::sample_time_ns()), then ticks; an overrun is a tick more than 1.5 periods after the
+  /// one before.
   void run(const std::atomic<bool>& stop_flag, std::FILE* out, double duration_s = 0.0);
 
   NodeState state() const noexcept { return status_.state; }
@@ -93,6 +98,8 @@ class RigNode {
   // the tick's clock), and the arrival of a command for it.
   void note_sample_time(std::uint64_t seq, std::int64_t now_ns, std::int64_t entry_ns) noexcept;
   void note_command(std::uint64_t seq, std::int64_t arrival_ns) noexcept;
+  // Blocks until a command is queued, steady time `until_ns` or `stop`.
+  void wait_for_command(std::int64_t until_ns, const std::atomic<bool>& stop) noexcept;
 
   struct SampleTime {
     std::uint64_t seq = 0;

@@ -410,9 +410,10 @@ BoardPlant::SampleVerdict BoardPlant::after_setpoint(bool had_sample, std::uint3
         static_cast<std::uint16_t>(last_.applied_seq - sent_seq) < 0x8000u)
       return SampleVerdict::kApplied;
     if (!had_sample) return SampleVerdict::kBefore;  // no base yet: this sample becomes it
-    // A whole board period after the one it could have missed it in, still not applied: the
-    // setpoint was lost or refused (the board vents by its watchdog if that goes on).
-    return elapsed_us >= 1.5 * period_us ? SampleVerdict::kAfter : SampleVerdict::kBefore;
+    // The board's next sample does not show it: the setpoint came after that sample was taken
+    // (a line round trip longer than the period, a late step) or not at all. Returned all the
+    // same: the loop keeps the board's rate, with one period of delay for this step.
+    return elapsed_us >= 0.5 * period_us ? SampleVerdict::kLate : SampleVerdict::kBefore;
   }
   // Version 1: the first sample a board period after the newest one at the send, taken after
   // the setpoint arrived if the line's delay is under a period (docs/board-protocol.md); with
@@ -468,7 +469,7 @@ Sample BoardPlant::step(double command_kpa, double dt_s) noexcept {
     if (left.count() <= 0) break;
     (void)read_frames(static_cast<int>(std::max<long>(1, left.count())));
   }
-  if (!shows_it && status_.samples != before) ++status_.not_applied;
+  if (!shows_it && status_.samples != before) ++status_.late;
   // The health of this step: silence, and the share of corrupted frames over the last steps.
   good_[ring_] = static_cast<std::uint32_t>(decoder_.stats().frames - good_before);
   bad_[ring_] = static_cast<std::uint32_t>(decoder_.stats().dropped() - bad_before);

@@ -74,21 +74,25 @@ TEST_F(SerialBridge, TheBoardSpeaksVersionTwoAndTheHelloSaysSo) {
 // A step is paced by the board (docs/board-protocol.md, "A step is paced by the board"): it
 // returns the first sample taken after its own setpoint was applied, so the applied setpoint's
 // sequence number moves on by exactly one per step, whatever was on the line before (here a
-// step taken late, with samples of older setpoints waiting).
+// step taken late, with samples of older setpoints waiting). A step whose setpoint reached the
+// board only after its next sample (the host stalled for a board period) must say so.
 TEST_F(SerialBridge, EachStepReturnsTheFirstSampleTakenAfterItsSetpoint) {
   board::BoardPlant plant(board.device(), board::RigConfig{});
   (void)plant.step(50.0, 0.01);
   ASSERT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
-  std::uint16_t applied = plant.last_frame().applied_seq;
+  // One SETPOINT per step: step k's has the first one's number + k + 1.
+  const std::uint16_t first = plant.last_frame().applied_seq;
   for (int k = 0; k < 40; ++k) {
     if (k % 10 == 5) std::this_thread::sleep_for(35ms);  // late: 3 samples wait on the line
+    const std::uint64_t late = plant.status().late;
     (void)plant.step(50.0 + k, 0.01);
     ASSERT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
-    EXPECT_EQ(static_cast<std::uint16_t>(plant.last_frame().applied_seq - applied), 1u)
-        << "step " << k;
-    applied = plant.last_frame().applied_seq;
+    if (plant.status().late == late) {
+      EXPECT_EQ(static_cast<std::uint16_t>(plant.last_frame().applied_seq - first), k + 1)
+          << "step " << k << ": its sample does not show its setpoint";
+    }
   }
-  EXPECT_EQ(plant.status().not_applied, 0u);
+  EXPECT_LT(plant.status().late, 20u) << "at 100 Hz the line's round trip is under a period";
   EXPECT_EQ(plant.status().timeouts, 0u);
   EXPECT_TRUE(plant.paced_by_hardware());
 }

@@ -79,10 +79,11 @@ struct BoardStatus {
   std::uint8_t wire_version = PAMCTL_WIRE_VERSION;
   std::uint64_t samples = 0;   ///< samples taken
   std::uint64_t timeouts = 0;  ///< steps that got no sample in time (sensors returned NaN)
-  /// Steps whose sample does not show their setpoint: on a version 2 board, the first sample
-  /// more than a board period after the one it could have missed it in still named an older
-  /// setpoint (the SETPOINT was lost or refused on the way); that sample is returned.
-  std::uint64_t not_applied = 0;
+  /// Steps whose sample does not show their setpoint (version 2 boards; version 1 cannot
+  /// tell): the SETPOINT reached the board after its next sample was taken (a line round trip
+  /// longer than the board period, e.g. 1 kHz over a pty or USB, or a late step) or not at
+  /// all. The step returned that next sample all the same, keeping the board's rate.
+  std::uint64_t late = 0;
   std::uint64_t resets = 0;     ///< samples flagged FRESH_BOOT after the handshake: restarts
   std::uint8_t last_flags = 0;  ///< flags of the last sample (PAMCTL_WIRE_FLAG_*)
   LinkStats link;               ///< frames accepted and dropped on the line
@@ -109,14 +110,15 @@ class BoardPlant final : public Plant {
   /// Vents (setpoint 0) and restarts the plant clock; the seed is unused (a real rig).
   void reset(std::uint64_t seed) override;
   /// Sends `command_kpa` (clamped to [0, max_kpa]) as a SETPOINT and returns, in physical units,
-  /// the first sample the board took after applying it (the samples already on the line were
-  /// taken before and are skipped), so a loop at the board's rate sees each command in the next
+  /// the board's next sample: the first one taken after the send (the samples already on the
+  /// line were taken before and are skipped), which shows the command when the line's round
+  /// trip is under a board period, so a loop at the board's rate sees each command in the next
   /// sample, as on the simulator. Version 2 board: the first sample whose applied_seq is this
-  /// SETPOINT's (or, when none shows it a board period later than it could have, that sample,
-  /// counted in status().not_applied). Version 1 board: the first sample at least half a board
-  /// period newer than the newest one on the line at the send (right when the line's delay is
-  /// under a period). Waits at most 2 dt_s + 50 ms; no sample in time: the sensor fields are
-  /// NaN (counted in status().timeouts).
+  /// SETPOINT's; if the board's next sample does not show it (the setpoint came too late or
+  /// was lost), that sample, counted in status().late: the rate is kept. Version 1 board (no
+  /// applied_seq): the first sample at least half a board period newer than the newest one on
+  /// the line at the send. Waits at most 2 dt_s + 50 ms; no sample in time: the sensor fields
+  /// are NaN (counted in status().timeouts).
   Sample step(double command_kpa, double dt_s) noexcept override;
   /// True: step() waits for the board's next sample, so the board's clock paces the caller
   /// (the rig node does not sleep a period on top, docs/transport.md).
@@ -145,7 +147,7 @@ class BoardPlant final : public Plant {
   struct Line;
   // Whether the newest sample (last_) shows the setpoint `sent_seq` sent when the newest
   // sample was `base_us` (had_sample: there was one): step()'s rule.
-  enum class SampleVerdict { kBefore, kApplied, kAfter };
+  enum class SampleVerdict { kBefore, kApplied, kLate };
   SampleVerdict after_setpoint(bool had_sample, std::uint32_t base_us,
                                std::uint16_t sent_seq) const noexcept;
   bool read_frames(int timeout_ms) noexcept;  // true when at least one sample arrived

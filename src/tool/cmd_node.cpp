@@ -76,10 +76,11 @@ std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& dr
 // The line's counters at exit, beside the rig node's summary: what the latency does not show.
 void print_board_summary(const board::BoardStatus& st) {
   std::printf(
-      "rig: board: samples=%llu timeouts=%llu resets=%llu frames=%llu frames_lost=%llu "
-      "frames_dropped=%llu\n",
+      "rig: board: samples=%llu timeouts=%llu late=%llu resets=%llu frames=%llu "
+      "frames_lost=%llu frames_dropped=%llu\n",
       static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.timeouts),
-      static_cast<unsigned long long>(st.resets), static_cast<unsigned long long>(st.link.frames),
+      static_cast<unsigned long long>(st.late), static_cast<unsigned long long>(st.resets),
+      static_cast<unsigned long long>(st.link.frames),
       static_cast<unsigned long long>(st.link.lost),
       static_cast<unsigned long long>(st.link.dropped()));
   std::fflush(stdout);

@@ -6,9 +6,9 @@
 // matches because BoardPlant::step returns the first sample taken after its setpoint was
 // applied (wire protocol 2's applied_seq) and the rig node, paced by the board, steps as soon
 // as the command for the last sample arrives (docs/board-protocol.md, "A step is paced by the
-// board"). What remains is the chain's own: the command acts a sensor -> command latency later
-// than in the simulator (median 3.4 ms of the 100 ms period here, most of it the MPC solve),
-// and the 10-bit laser and PWM.
+// board"). What remains is the chain's own, mostly the 10-bit laser and pressure counts (MPC
+// about +5 %, PID under 1 %), and the command acting a sensor -> command latency later in the
+// period than in the simulator (median 3.4 ms of 100 ms).
 #include <gtest/gtest.h>
 
 #include <chrono>

@@ -64,9 +64,11 @@ std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& dr
   config.rate_hz = rate_hz;  // the board samples at the node's rate
   auto plant = std::make_unique<board::BoardPlant>(device, config);
   const board::Hello& h = plant->status().hello;
-  std::printf("rig: board firmware %u.%u.%u on %s: %u channels at %u Hz, watchdog %u ms\n",
-              h.firmware_major, h.firmware_minor, h.firmware_patch, device.c_str(), h.channel_count,
-              h.rate_hz, h.watchdog_ms);
+  std::printf(
+      "rig: board firmware %u.%u.%u on %s: %u channels at %u Hz, watchdog %u ms, wire protocol "
+      "%u\n",
+      h.firmware_major, h.firmware_minor, h.firmware_patch, device.c_str(), h.channel_count,
+      h.rate_hz, h.watchdog_ms, plant->status().wire_version);
   std::fflush(stdout);
   return plant;
 }
@@ -74,10 +76,11 @@ std::unique_ptr<Plant> make_rig_plant(const CLI::App& cmd, const std::string& dr
 // The line's counters at exit, beside the rig node's summary: what the latency does not show.
 void print_board_summary(const board::BoardStatus& st) {
   std::printf(
-      "rig: board: samples=%llu timeouts=%llu resets=%llu frames=%llu frames_lost=%llu "
-      "frames_dropped=%llu\n",
+      "rig: board: samples=%llu timeouts=%llu late=%llu resets=%llu frames=%llu "
+      "frames_lost=%llu frames_dropped=%llu\n",
       static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.timeouts),
-      static_cast<unsigned long long>(st.resets), static_cast<unsigned long long>(st.link.frames),
+      static_cast<unsigned long long>(st.late), static_cast<unsigned long long>(st.resets),
+      static_cast<unsigned long long>(st.link.frames),
       static_cast<unsigned long long>(st.link.lost),
       static_cast<unsigned long long>(st.link.dropped()));
   std::fflush(stdout);

@@ -60,6 +60,64 @@ TEST_F(SerialBridge, CommandsReachTheRegulatorAndTheSensorsComeBackInTheirUnits)
   EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED);
 }
 
+// The reference firmware speaks wire protocol 2 (CRC-32C); a board with the old firmware
+// (version 1, CRC-16) still works: the PC hears its version and answers in it.
+TEST_F(SerialBridge, TheBoardSpeaksVersionTwoAndTheHelloSaysSo) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  EXPECT_EQ(plant.status().wire_version, PAMCTL_WIRE_V2);
+  EXPECT_EQ(plant.status().hello.firmware_major, 2);
+  for (int k = 0; k < 50; ++k) (void)plant.step(100.0, 0.01);
+  EXPECT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
+  EXPECT_EQ(plant.status().link.dropped(), 0u);
+}
+
+// A step is paced by the board (docs/board-protocol.md, "A step is paced by the board"): it
+// returns the first sample taken after its own setpoint was applied, so the applied setpoint's
+// sequence number moves on by exactly one per step, whatever was on the line before (here a
+// step taken late, with samples of older setpoints waiting). A step whose setpoint reached the
+// board only after its next sample (the host stalled for a board period) must say so.
+TEST_F(SerialBridge, EachStepReturnsTheFirstSampleTakenAfterItsSetpoint) {
+  board::BoardPlant plant(board.device(), board::RigConfig{});
+  (void)plant.step(50.0, 0.01);
+  ASSERT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
+  // One SETPOINT per step: step k's has the first one's number + k + 1.
+  const std::uint16_t first = plant.last_frame().applied_seq;
+  for (int k = 0; k < 40; ++k) {
+    if (k % 10 == 5) std::this_thread::sleep_for(35ms);  // late: 3 samples wait on the line
+    const std::uint64_t late = plant.status().late;
+    (void)plant.step(50.0 + k, 0.01);
+    ASSERT_TRUE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);
+    if (plant.status().late == late) {
+      EXPECT_EQ(static_cast<std::uint16_t>(plant.last_frame().applied_seq - first), k + 1)
+          << "step " << k << ": its sample does not show its setpoint";
+    }
+  }
+  EXPECT_LT(plant.status().late, 20u) << "at 100 Hz the line's round trip is under a period";
+  EXPECT_EQ(plant.status().timeouts, 0u);
+  EXPECT_TRUE(plant.paced_by_hardware());
+}
+
+TEST(SerialBridgeOldFirmware, ABoardSpeakingVersionOneIsStillDriven) {
+  WiredRig rig;
+  PtyBoard board{PAMCTL_FIRMWARE_WIRE1_ELF, [&rig](BoardSim& b, double dt) { rig(b, dt); }};
+  board::RigConfig c;
+  c.rate_hz = 50;
+  board::BoardPlant plant(board.device(), c);
+  EXPECT_EQ(plant.status().wire_version, PAMCTL_WIRE_V1);
+  EXPECT_EQ(plant.status().hello.firmware_major, 1);
+  EXPECT_EQ(plant.status().hello.rate_hz, 50);
+  Sample s;
+  for (int k = 0; k < 100; ++k) s = plant.step(150.0, 0.02);  // 2 s at 50 Hz
+  std::uint16_t pwm = 0;
+  board.with_board([&](BoardSim& b) { pwm = b.pwm_counts(); });
+  EXPECT_EQ(pwm, std::lround(150.0 / (500.0 / 1023.0)));  // its setpoints, in version 1, act
+  EXPECT_NEAR(s.pressure_kpa, 150.0, 8.0);
+  EXPECT_FALSE(plant.last_frame().flags & PAMCTL_WIRE_FLAG_APPLIED);  // not in version 1
+  EXPECT_EQ(plant.status().timeouts, 0u);
+  EXPECT_EQ(plant.status().link.dropped(), 0u);
+  EXPECT_FALSE(plant.status().last_flags & PAMCTL_WIRE_FLAG_VENTED);
+}
+
 // BoardStatus::sample_read_ns, where bench_bridge's latency starts: set when the sample's bytes
 // were read, so within the step that returned it.
 TEST_F(SerialBridge, TheSampleReadTimeFallsInsideTheStepThatReturnedIt) {

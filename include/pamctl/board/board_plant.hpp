@@ -1,10 +1,10 @@
 #pragma once
 /// @file
 /// A real rig as a pamctl::Plant: the sensor board on a serial line (docs/board-protocol.md).
-/// BoardPlant sends each pressure command as a SETPOINT and returns the board's next SAMPLE
-/// converted to physical units by a rig config (docs/board-protocol.md, "Rig config"), so the
-/// rig node, the closed loop and every tool that drives a Plant drive the hardware the same
-/// way they drive the simulator.
+/// BoardPlant sends each pressure command as a SETPOINT and returns the first SAMPLE the board
+/// took after applying it, converted to physical units by a rig config (docs/board-protocol.md,
+/// "Rig config"), so the rig node, the closed loop and every tool that drives a Plant drive the
+/// hardware the same way they drive the simulator: a step's sample shows its command.
 
 #include <array>
 #include <cstddef>
@@ -73,9 +73,17 @@ void save_rig_config(const std::string& path, const RigConfig& config);
 
 /// What a BoardPlant saw of its board.
 struct BoardStatus {
-  Hello hello;                  ///< the last HELLO
-  std::uint64_t samples = 0;    ///< samples taken
-  std::uint64_t timeouts = 0;   ///< steps that got no sample in time (sensors returned NaN)
+  Hello hello;  ///< the last HELLO
+  /// The wire protocol version the board speaks (that of its last frame, PAMCTL_WIRE_V1 or
+  /// PAMCTL_WIRE_V2); the PC writes its frames in it. PAMCTL_WIRE_VERSION until a frame came.
+  std::uint8_t wire_version = PAMCTL_WIRE_VERSION;
+  std::uint64_t samples = 0;   ///< samples taken
+  std::uint64_t timeouts = 0;  ///< steps that got no sample in time (sensors returned NaN)
+  /// Steps whose sample does not show their setpoint (version 2 boards; version 1 cannot
+  /// tell): the SETPOINT reached the board after its next sample was taken (a line round trip
+  /// longer than the board period, e.g. 1 kHz over a pty or USB, or a late step) or not at
+  /// all. The step returned that next sample all the same, keeping the board's rate.
+  std::uint64_t late = 0;
   std::uint64_t resets = 0;     ///< samples flagged FRESH_BOOT after the handshake: restarts
   std::uint8_t last_flags = 0;  ///< flags of the last sample (PAMCTL_WIRE_FLAG_*)
   LinkStats link;               ///< frames accepted and dropped on the line
@@ -88,7 +96,10 @@ struct BoardStatus {
 /// The rig behind a serial sensor board. The constructor opens the line, sends a CONFIG with
 /// the config's rate and watchdog and waits for the board's HELLO (IoError naming the device
 /// when it cannot be opened or no HELLO comes within 3 s; ConfigError when the board lacks a
-/// channel the config maps). step() is real-time safe: it never throws, allocates or prints.
+/// channel the config maps). It speaks the board's protocol version: the version of the frames
+/// the board sends (version 2, or 1 for a board with old firmware); before any frame came it
+/// sends its CONFIG in version 2, then in version 1, alternately. step() is real-time safe: it
+/// never throws, allocates or prints.
 class BoardPlant final : public Plant {
  public:
   BoardPlant(const std::string& device, const RigConfig& config);
@@ -98,10 +109,20 @@ class BoardPlant final : public Plant {
 
   /// Vents (setpoint 0) and restarts the plant clock; the seed is unused (a real rig).
   void reset(std::uint64_t seed) override;
-  /// Sends `command_kpa` (clamped to [0, max_kpa]) as a SETPOINT, then waits for the board's
-  /// samples covering `dt_s` (at most 2 dt_s + 50 ms) and returns the last one in physical
-  /// units. No sample in time: the sensor fields are NaN (counted in status().timeouts).
+  /// Sends `command_kpa` (clamped to [0, max_kpa]) as a SETPOINT and returns, in physical units,
+  /// the board's next sample: the first one taken after the send (the samples already on the
+  /// line were taken before and are skipped), which shows the command when the line's round
+  /// trip is under a board period, so a loop at the board's rate sees each command in the next
+  /// sample, as on the simulator. Version 2 board: the first sample whose applied_seq is this
+  /// SETPOINT's; if the board's next sample does not show it (the setpoint came too late or
+  /// was lost), that sample, counted in status().late: the rate is kept. Version 1 board (no
+  /// applied_seq): the first sample at least half a board period newer than the newest one on
+  /// the line at the send. Waits at most 2 dt_s + 50 ms; no sample in time: the sensor fields
+  /// are NaN (counted in status().timeouts).
   Sample step(double command_kpa, double dt_s) noexcept override;
+  /// True: step() waits for the board's next sample, so the board's clock paces the caller
+  /// (the rig node does not sleep a period on top, docs/transport.md).
+  bool paced_by_hardware() const noexcept override { return true; }
   /// The load is what the rig's load cell measures; these record nothing on a real rig.
   void set_load(double) override {}
   void set_load_profile(const LoadProfile&) override {}
@@ -124,6 +145,11 @@ class BoardPlant final : public Plant {
 
  private:
   struct Line;
+  // Whether the newest sample (last_) shows the setpoint `sent_seq` sent when the newest
+  // sample was `base_us` (had_sample: there was one): step()'s rule.
+  enum class SampleVerdict { kBefore, kApplied, kLate };
+  SampleVerdict after_setpoint(bool had_sample, std::uint32_t base_us,
+                               std::uint16_t sent_seq) const noexcept;
   bool read_frames(int timeout_ms) noexcept;  // true when at least one sample arrived
   bool open_line() noexcept;                  // (re)opens the device; false if it is not there
   void close_line() noexcept;

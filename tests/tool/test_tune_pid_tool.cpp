@@ -41,8 +41,9 @@ TEST_F(TunePidTool, IdentifyWritesTheTunedGainsAndTrackUsesThem) {
   EXPECT_EQ(g.creep_compensation, PidGains::simulated_rig().creep_compensation);
   EXPECT_EQ(PidGains::for_plant(plain).kp_kpa_per_mm, PidGains::simulated_rig().kp_kpa_per_mm);
   // track --plant closes the PID with them, and says so; without the block, the preset.
-  const std::string track = "track --controller pid --estimator truth --reference triangle "
-                            "--load-n 1.2 --duration-s 20 --format json --plant ";
+  const std::string track =
+      "track --controller pid --estimator truth --reference triangle "
+      "--load-n 1.2 --duration-s 20 --format json --plant ";
   r = run(track + p("tuned.json") + " --out " + p("t.csv"));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("PID gains tuned for " + p("tuned.json") + " at 10 Hz"), std::string::npos)
@@ -57,8 +58,10 @@ TEST_F(TunePidTool, IdentifyWritesTheTunedGainsAndTrackUsesThem) {
 
 TEST_F(TunePidTool, BadPidBlocksAndOptionsAreRefusedNamingTheField) {
   auto j = nlohmann::json::parse(to_json(PlantModel::simulated_rig()));
-  j["pid"] = {{"kp_kpa_per_mm", 20.0}, {"kd_kpa_s_per_mm", 1.0},
-              {"feedforward_lead_s", 0.4}, {"rate_hz", 10.0}};
+  j["pid"] = {{"kp_kpa_per_mm", 20.0},
+              {"kd_kpa_s_per_mm", 1.0},
+              {"feedforward_lead_s", 0.4},
+              {"rate_hz", 10.0}};
   try {
     (void)parse_plant_model(j.dump(), "p.json");
     FAIL() << "expected ModelError";

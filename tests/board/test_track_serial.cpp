@@ -108,6 +108,12 @@ TEST_F(TrackOverSerialChain, PidOnTheFirmwareTracksAsOnTheSimulatorWithinTenPerc
 }
 
 TEST_F(TrackOverSerialChain, MpcOnTheFirmwareTracksAsOnTheSimulatorWithinFifteenPercent) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // The chain runs in real time: under a sanitizer's slowdown the MPC's solves and the
+  // firmware's simulation miss the period, and the comparison measures the build, not the
+  // chain (2.5x under ASan+UBSan on 2 cores). The PID, a few microseconds a tick, still runs.
+  GTEST_SKIP() << "a real-time comparison; the sanitizer build is too slow for the MPC's period";
+#endif
   compare("mpc", 133, 0.15);
 }
 

@@ -25,6 +25,7 @@
 
 #include "../tool/tool_runner.hpp"
 #include "../transport/child_process.hpp"
+#include "../transport/track_summary.hpp"
 #include "board_sim.hpp"
 #include "wired_rig.hpp"
 
@@ -38,18 +39,6 @@ constexpr double kLoadN = 1.5;
 
 class TrackOverSerialChain : public ToolTest {
  protected:
-  /// `pamctl track ... --format json` run to its end; its summary.
-  nlohmann::json track_summary(std::vector<std::string> argv) {
-    const auto [code, out] = run_to_end(std::move(argv), 120s);
-    EXPECT_EQ(code, 0) << out;
-    const std::size_t brace = out.find('{');
-    if (brace == std::string::npos) {
-      ADD_FAILURE() << "no JSON summary in: " << out;
-      return {};
-    }
-    return nlohmann::json::parse(out.substr(brace, out.rfind('}') - brace + 1));
-  }
-
   /// The reference wiring's pressure, fiber and load maps and the laser of WiredRig on
   /// channel 4: length_mm = kLaserMinMm + kLaserMmPerCount * (counts + 0.5).
   std::string write_rig_config() {

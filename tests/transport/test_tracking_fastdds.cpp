@@ -27,6 +27,7 @@
 #include <pamctl/sim/simulator.hpp>
 
 #include "child_process.hpp"
+#include "track_summary.hpp"
 
 using namespace std::chrono_literals;
 using pamctl::test::ChildProcess;
@@ -145,17 +146,7 @@ TEST(NodesOverFastDds, MpcTrackingMatchesTheInProcessClosedLoopWithinTenPercent)
 
 namespace {
 
-// `pamctl track ... --format json` run to its end; its summary.
-nlohmann::json track_summary(std::vector<std::string> argv) {
-  const auto [code, out] = pamctl::test::run_to_end(std::move(argv), 120s);
-  EXPECT_EQ(code, 0) << out;
-  const std::size_t brace = out.find('{');
-  if (brace == std::string::npos) {
-    ADD_FAILURE() << "no JSON summary in: " << out;
-    return {};
-  }
-  return nlohmann::json::parse(out.substr(brace, out.rfind('}') - brace + 1));
-}
+using pamctl::test::track_summary;
 
 // `pamctl track --rig dds:rig1` on a `pamctl node rig` process against `pamctl track` on the
 // simulator: the same loop, command and summary, over DDS.

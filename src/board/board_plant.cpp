@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/file_io.hpp>
+#include <pamctl/names.hpp>
 
 namespace pamctl::board {
 namespace {
@@ -117,6 +118,12 @@ const RigChannel* find_rig_channel(const std::string& name) noexcept {
   return nullptr;
 }
 
+std::vector<std::string> rig_channel_names() {
+  std::vector<std::string> names;
+  for (const RigChannel& c : rig_channels()) names.emplace_back(c.name);
+  return names;
+}
+
 RigConfig load_rig_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ModelError(path, "", "cannot open the rig config for reading");
@@ -180,7 +187,7 @@ RigConfig load_rig_config(const std::string& path) {
       const std::string field = "channels." + it.key();
       if (rc == nullptr)
         throw ModelError(path, field,
-                         "unknown column; expected pressure_kpa, fiber, load_n or length_mm");
+                         "unknown column; expected " + join_names(rig_channel_names()));
       ChannelMap* m = &(c.*(rc->map));
       if (!it->is_object()) throw ModelError(path, field, "expected an object");
       known_keys(*it, field, {"channel", "scale", "offset"});

@@ -7,6 +7,7 @@
 
 #include <pamctl/board/rig_recording.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/names.hpp>
 
 namespace pamctl::board {
 namespace {
@@ -172,8 +173,8 @@ RigCalibration calibrate_rig(const Dataset& recording, const std::string& name,
     const std::string field = "known[" + std::to_string(i) + "]";
     if (info == nullptr)
       throw ConfigError(field, "channel '" + k.channel +
-                                   "' is not a rig-config channel; expected pressure_kpa, fiber, "
-                                   "load_n or length_mm");
+                                   "' is not a rig-config channel; expected " +
+                                   join_names(rig_channel_names()));
     for (std::size_t j = 0; j < i; ++j)
       if (known[j].channel == k.channel)
         throw ConfigError(field, "channel '" + k.channel + "' is given twice; expected each once");

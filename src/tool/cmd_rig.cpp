@@ -151,11 +151,8 @@ std::vector<board::KnownColumn> parse_known(const std::vector<std::string>& spec
       throw UsageError("--known: expected CHANNEL=COLUMN (e.g. pressure_kpa=ref_kpa), found '" +
                        spec + "'");
     board::KnownColumn k{spec.substr(0, eq), spec.substr(eq + 1)};
-    if (board::find_rig_channel(k.channel) == nullptr) {
-      std::vector<std::string> names;
-      for (const board::RigChannel& c : board::rig_channels()) names.emplace_back(c.name);
-      refuse_name("--known", k.channel, names);
-    }
+    if (board::find_rig_channel(k.channel) == nullptr)
+      refuse_name("--known", k.channel, board::rig_channel_names());
     for (const auto& other : known)
       if (other.channel == k.channel)
         throw UsageError("--known: channel '" + k.channel + "' is given twice; expected each once");

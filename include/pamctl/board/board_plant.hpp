@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <pamctl/board/protocol.hpp>
 #include <pamctl/plant.hpp>
@@ -55,6 +56,9 @@ const std::array<RigChannel, 4>& rig_channels() noexcept;
 
 /// The channel named `name`; nullptr for any other name.
 const RigChannel* find_rig_channel(const std::string& name) noexcept;
+
+/// The channels' names, in the file's order (for messages that list them).
+std::vector<std::string> rig_channel_names();
 
 /// Reads a rig config file (JSON, docs/board-protocol.md); ModelError naming the file and the
 /// field for anything wrong, e.g. "rig.json: field 'channels.pressure_kpa.scale': expected a

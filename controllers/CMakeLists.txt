@@ -5,7 +5,9 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 pamctl_add_library(pamctl_controllers controllers SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_condensed.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_problem.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/mpc_program.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/alignment.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/hysteresis_fit.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/identify.cpp
@@ -19,6 +21,12 @@ pamctl_add_library(pamctl_controllers controllers SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/reference.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/safety.cpp
 )
+# Ipopt's task clocks without a system call each (controllers/src/ipopt_clock.cpp says what
+# changes for other Ipopt users in the process).
+option(PAMCTL_IPOPT_STEADY_CLOCK "Ipopt's CpuTime/SysTime on a steady clock (no getrusage)" ON)
+if(PAMCTL_IPOPT_STEADY_CLOCK)
+  target_sources(pamctl_controllers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/ipopt_clock.cpp)
+endif()
 target_include_directories(pamctl_controllers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -11,8 +11,8 @@
 
 #include <pamctl/error.hpp>
 
+#include "mpc_condensed.hpp"
 #include "mpc_problem.hpp"
-#include "regulator_stage.hpp"
 
 namespace pamctl {
 namespace {
@@ -33,15 +33,16 @@ long grid_stride(const MpcSettings& s, double loop_dt_s) noexcept {
   return std::lround(std::clamp(ratio, 1.0, 1e4));
 }
 
-// Shifts a per-tick block one step forward in time, repeating the last entry.
-void shift_block(double* v, int n) noexcept {
-  for (int k = 0; k + 1 < n; ++k) v[k] = v[k + 1];
+// The program MpcSettings::condensed selects.
+std::unique_ptr<detail::MpcProgram> make_program(const PlantModel& model, const MpcSettings& s) {
+  if (s.condensed) return std::make_unique<detail::MpcCondensedProblem>(model, s);
+  return std::make_unique<detail::MpcProblem>(model, s);
 }
 
-// The Ipopt view of MpcProblem, with the warm-start storage.
+// The Ipopt view of a program, with the warm-start storage.
 class MpcNlp final : public Ipopt::TNLP {
  public:
-  explicit MpcNlp(detail::MpcProblem& problem)
+  explicit MpcNlp(detail::MpcProgram& problem)
       : p_(problem),
         x_(static_cast<std::size_t>(problem.n())),
         z_l_(static_cast<std::size_t>(problem.n())),
@@ -130,13 +131,7 @@ class MpcNlp final : public Ipopt::TNLP {
   // Warm start from the previous solution, shifted one tick: its first move was applied.
   void shift_warm_start() noexcept {
     x_ = x_out_;
-    const int N = p_.horizon();
-    for (int b = 0; b < 5; ++b) {
-      shift_block(x_.data() + b * N, N);
-      shift_block(z_l_.data() + b * N, N);
-      shift_block(z_u_.data() + b * N, N);
-    }
-    for (int b = 0; b < 6; ++b) shift_block(lambda_.data() + b * N, N);
+    p_.shift(x_.data(), z_l_.data(), z_u_.data(), lambda_.data());
   }
   // Warm start from an interrupted solve's iterate, which was never applied (the fallback
   // was): not shifted, since the rig did not move along it, and moved to the nearest feasible
@@ -154,7 +149,7 @@ class MpcNlp final : public Ipopt::TNLP {
     std::fill(lambda_.begin(), lambda_.end(), 0.0);
   }
 
-  detail::MpcProblem& p_;
+  detail::MpcProgram& p_;
   std::vector<double> x_, z_l_, z_u_, lambda_;  // starting point of the next solve
   std::vector<double> x_out_;                   // last solution
   double objective_ = 0.0;
@@ -173,7 +168,8 @@ MpcSettings MpcSettings::simulated_rig() { return MpcSettings{}; }
 struct MpcController::Impl {
   Impl(const PlantModel& model, const MpcSettings& s)
       : settings(s),
-        problem(model, s),
+        program(make_program(model, s)),
+        problem(*program),
         nlp(new MpcNlp(problem)),
         app(IpoptApplicationFactory()),
         past(static_cast<std::size_t>(problem.past_needed()), 0.0),
@@ -230,7 +226,8 @@ struct MpcController::Impl {
   ControlOutput send(double u, ControlOutput out) noexcept;
 
   MpcSettings settings;
-  detail::MpcProblem problem;
+  std::unique_ptr<detail::MpcProgram> program;
+  detail::MpcProgram& problem;
   Ipopt::SmartPtr<MpcNlp> nlp;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   std::vector<double> past;       // u_{-1}, u_{-2}, ... (commands sent)
@@ -389,13 +386,9 @@ Ipopt::ApplicationReturnStatus MpcController::Impl::solve(const ControlInput& in
 // A solve succeeded: its plan, predicted lengths and pressures are kept; returns the first
 // move and sets out.status.
 double MpcController::Impl::take_plan(ControlOutput& out) noexcept {
-  const std::vector<double>& x = nlp->x_out_;
-  for (int k = 0; k < settings.horizon; ++k) {
-    const auto j = static_cast<std::size_t>(k);
-    plan[j] = x[static_cast<std::size_t>(problem.iu(k))];
-    predicted[j] = problem.length(x.data(), k + 1) + disturbance_mm + hysteresis_mm[j];
-    plan_pressure_kpa[j] = x[static_cast<std::size_t>(problem.ip(k + 1))];
-  }
+  problem.plan(nlp->x_out_.data(), plan.data(), plan_pressure_kpa.data(), predicted.data());
+  for (std::size_t j = 0; j < predicted.size(); ++j)
+    predicted[j] += disturbance_mm + hysteresis_mm[j];
   have_plan_pressure = true;
   plan_age = 0;
   have_solution = true;

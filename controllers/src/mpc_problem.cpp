@@ -6,38 +6,14 @@
 #include <map>
 #include <utility>
 
-#include "regulator_stage.hpp"
-
 namespace pamctl::detail {
 namespace {
 constexpr double kInf = 1e20;  // Ipopt's default nlp_upper_bound_inf is 1e19
 }
 
-MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
-    : model_(model), s_(s), n_(s.horizon) {
-  s_.validate();
-  model_.validate();
-  k_fill_ = 1.0 / model_.pressure_lag_s;
-  k_exhaust_ = 1.0 / model_.exhaust_lag_s;
-  blend_kpa_ = model_.lag_blend_kpa;
-  const HoldWeights hl = first_order_hold(model_.length_lag_s, s_.dt_s);
-  const HoldWeights hc = first_order_hold(model_.creep_time_s, s_.dt_s);
-  b_l_ = hl.a;
-  w0_l_ = hl.w0;
-  w1_l_ = hl.w1;
-  b_c_ = hc.a;
-  w0_c_ = hc.w0;
-  w1_c_ = hc.w1;
-  cf_ = model_.creep_fraction;
-  const double delay = model_.dead_time_s / s_.dt_s;
-  delay_m_ = static_cast<int>(std::floor(delay + 1e-9));
-  const double phi = std::max(0.0, delay - delay_m_);
-  split_ = phi > 1e-9;
-  h_old_s_ = split_ ? phi * s_.dt_s : 0.0;
-  h_new_s_ = split_ ? (1.0 - phi) * s_.dt_s : s_.dt_s;
-  past_.assign(static_cast<std::size_t>(delay_m_ + 1), 0.0);
-  ref_.assign(static_cast<std::size_t>(n_), 100.0);
-  u_ss_.assign(static_cast<std::size_t>(n_), 0.0);
+MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s) : MpcProgram(model, s) {
+  const int delay_m = grid_.delay_m;
+  const bool split = grid_.split;
 
   auto add = [&](int row, int col) {
     jac_row_.push_back(row);
@@ -47,8 +23,8 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
   for (int k = 0; k < N; ++k) {  // regulator rows 0..N-1: g = p_{k+1} - P(p_k, u_old, u_new)
     add(k, ip(k + 1));
     if (k >= 1) add(k, ip(k));
-    if (split_ && k - delay_m_ - 1 >= 0) add(k, iu(k - delay_m_ - 1));
-    if (k - delay_m_ >= 0) add(k, iu(k - delay_m_));
+    if (split && k - delay_m - 1 >= 0) add(k, iu(k - delay_m - 1));
+    if (k - delay_m >= 0) add(k, iu(k - delay_m));
   }
   for (int k = 0; k < N; ++k) {  // fast rows N..2N-1: g = l_{k+1} - b l_k - (1-b) l_ss(p_{k+1})
     add(N + k, il(k + 1));
@@ -98,8 +74,8 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
   // RegulatorRow's second derivatives pp, po, pn, oo, on, nn; -1 where one is not a variable.
   auto regulator_pairs = [&](int k) {
     const int vp = k >= 1 ? ip(k) : -1;
-    const int vo = (split_ && k - delay_m_ - 1 >= 0) ? iu(k - delay_m_ - 1) : -1;
-    const int vn = k - delay_m_ >= 0 ? iu(k - delay_m_) : -1;
+    const int vo = (split && k - delay_m - 1 >= 0) ? iu(k - delay_m - 1) : -1;
+    const int vn = k - delay_m >= 0 ? iu(k - delay_m) : -1;
     return std::array<std::array<int, 2>, 6>{
         {{vp, vp}, {vp, vo}, {vp, vn}, {vo, vo}, {vo, vn}, {vn, vn}}};
   };
@@ -127,56 +103,10 @@ MpcProblem::MpcProblem(const PlantModel& model, const MpcSettings& s)
   }
 }
 
-MpcProblem::RegulatorRow MpcProblem::regulator_row(double p, double u_old,
-                                                   double u_new) const noexcept {
-  RegulatorRow r{};
-  if (!split_) {
-    const RegulatorStage st = regulator_stage(p, u_new, h_new_s_, k_fill_, k_exhaust_, blend_kpa_);
-    r.value = st.q;
-    r.dp = st.dq_dp;
-    r.dnew = st.dq_du;
-    r.hpp = st.d2_pp;
-    r.hpn = st.d2_pu;
-    r.hnn = st.d2_uu;
-    return r;
-  }
-  // Two stages: u_old for the dead time's fraction of the tick, then u_new.
-  const RegulatorStage a = regulator_stage(p, u_old, h_old_s_, k_fill_, k_exhaust_, blend_kpa_);
-  const RegulatorStage b = regulator_stage(a.q, u_new, h_new_s_, k_fill_, k_exhaust_, blend_kpa_);
-  r.value = b.q;
-  r.dp = b.dq_dp * a.dq_dp;
-  r.dold = b.dq_dp * a.dq_du;
-  r.dnew = b.dq_du;
-  r.hpp = b.d2_pp * a.dq_dp * a.dq_dp + b.dq_dp * a.d2_pp;
-  r.hpo = b.d2_pp * a.dq_dp * a.dq_du + b.dq_dp * a.d2_pu;
-  r.hoo = b.d2_pp * a.dq_du * a.dq_du + b.dq_dp * a.d2_uu;
-  r.hpn = b.d2_pu * a.dq_dp;
-  r.hon = b.d2_pu * a.dq_du;
-  r.hnn = b.d2_uu;
-  return r;
-}
-
-MpcProblem::RegulatorRow MpcProblem::regulator_row_at(const double* x, int k) const noexcept {
+RegulatorRow MpcProblem::regulator_row_at(const double* x, int k) const noexcept {
   auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
   const double p = k >= 1 ? x[ip(k)] : tick_.p0_kpa;
-  return regulator_row(p, u_at(k - delay_m_ - 1), u_at(k - delay_m_));
-}
-
-double MpcProblem::past_u(int j) const noexcept {
-  // j = -1 -> past_[0]; older than the buffer: the oldest known.
-  const int idx = std::min(-j - 1, static_cast<int>(past_.size()) - 1);
-  return past_[static_cast<std::size_t>(idx)];
-}
-
-void MpcProblem::set_tick(const MpcTickData& d, const double* past,
-                          const double* reference) noexcept {
-  tick_ = d;
-  for (std::size_t j = 0; j < past_.size(); ++j) past_[j] = past[j];
-  for (int k = 0; k < n_; ++k) {
-    ref_[static_cast<std::size_t>(k)] = reference[k];
-    u_ss_[static_cast<std::size_t>(k)] = model_.inverse_static_kpa(
-        reference[k] - d.disturbance_mm, d.load_n, s_.min_kpa, s_.max_kpa);
-  }
+  return grid_.regulator(p, u_at(k - grid_.delay_m - 1), u_at(k - grid_.delay_m));
 }
 
 void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) const noexcept {
@@ -196,9 +126,9 @@ void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) cons
   for (int k = 0; k < N; ++k) {
     g_l[k] = g_u[k] = 0.0;  // the known pressure and past commands enter g itself
     const double lss0 = model_.static_length_mm(tick_.p0_kpa, tick_.load_n);
-    const double lrhs = k == 0 ? b_l_ * tick_.l0_mm + w0_l_ * lss0 : 0.0;
+    const double lrhs = k == 0 ? grid_.b_l * tick_.l0_mm + grid_.w0_l * lss0 : 0.0;
     g_l[N + k] = g_u[N + k] = lrhs;
-    const double crhs = k == 0 ? b_c_ * tick_.creep0_mm + w0_c_ * lss0 : 0.0;
+    const double crhs = k == 0 ? grid_.b_c * tick_.creep0_mm + grid_.w0_c * lss0 : 0.0;
     g_l[2 * N + k] = g_u[2 * N + k] = crhs;
     const double r = s_.rate_kpa_per_s * s_.dt_s;
     const double base = k == 0 ? tick_.u_prev_kpa : 0.0;
@@ -232,8 +162,8 @@ void MpcProblem::grad_f(const double* x, double* g) const noexcept {
   const double d = tick_.disturbance_mm;
   for (int k = 1; k <= n_; ++k) {
     const double e = length(x, k) + d - ref_[static_cast<std::size_t>(k - 1)];
-    g[il(k)] = 2.0 * s_.weight_tracking * e * (1.0 - cf_);
-    g[ic(k)] = 2.0 * s_.weight_tracking * e * cf_;
+    g[il(k)] = 2.0 * s_.weight_tracking * e * (1.0 - grid_.cf);
+    g[ic(k)] = 2.0 * s_.weight_tracking * e * grid_.cf;
     g[is(k)] = s_.weight_slack_l1 + 2.0 * s_.weight_slack_l2 * x[is(k)];
   }
   for (int k = 0; k < n_; ++k) {
@@ -250,11 +180,11 @@ void MpcProblem::g(const double* x, double* out) const noexcept {
     out[k] = x[ip(k + 1)] - regulator_row_at(x, k).value;
     const double lss = model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
     const double lss_start = k >= 1 ? model_.static_length_mm(x[ip(k)], tick_.load_n) : 0.0;
-    double w = x[il(k + 1)] - w1_l_ * lss;
-    if (k >= 1) w -= b_l_ * x[il(k)] + w0_l_ * lss_start;
+    double w = x[il(k + 1)] - grid_.w1_l * lss;
+    if (k >= 1) w -= grid_.b_l * x[il(k)] + grid_.w0_l * lss_start;
     out[N + k] = w;
-    double c = x[ic(k + 1)] - w1_c_ * lss;
-    if (k >= 1) c -= b_c_ * x[ic(k)] + w0_c_ * lss_start;
+    double c = x[ic(k + 1)] - grid_.w1_c * lss;
+    if (k >= 1) c -= grid_.b_c * x[ic(k)] + grid_.w0_c * lss_start;
     out[2 * N + k] = c;
     out[3 * N + k] = x[iu(k)] - (k >= 1 ? x[iu(k - 1)] : 0.0);
     out[4 * N + k] = length(x, k + 1) + x[is(k + 1)];
@@ -270,31 +200,31 @@ void MpcProblem::jac_values(const double* x, double* v) const noexcept {
     const RegulatorRow r = regulator_row_at(x, k);
     v[i++] = 1.0;
     if (k >= 1) v[i++] = -r.dp;
-    if (split_ && k - delay_m_ - 1 >= 0) v[i++] = -r.dold;
-    if (k - delay_m_ >= 0) v[i++] = -r.dnew;
+    if (grid_.split && k - grid_.delay_m - 1 >= 0) v[i++] = -r.dold;
+    if (k - grid_.delay_m >= 0) v[i++] = -r.dnew;
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
-    if (k >= 1) v[i++] = -b_l_;
-    v[i++] = -w1_l_ * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
-    if (k >= 1) v[i++] = -w0_l_ * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.b_l;
+    v[i++] = -grid_.w1_l * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.w0_l * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
-    if (k >= 1) v[i++] = -b_c_;
-    v[i++] = -w1_c_ * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
-    if (k >= 1) v[i++] = -w0_c_ * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.b_c;
+    v[i++] = -grid_.w1_c * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.w0_c * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
     if (k >= 1) v[i++] = -1.0;
   }
   for (int k = 1; k <= N; ++k) {
-    v[i++] = 1.0 - cf_;
-    v[i++] = cf_;
+    v[i++] = 1.0 - grid_.cf;
+    v[i++] = grid_.cf;
     v[i++] = 1.0;
-    v[i++] = 1.0 - cf_;
-    v[i++] = cf_;
+    v[i++] = 1.0 - grid_.cf;
+    v[i++] = grid_.cf;
     v[i++] = -1.0;
   }
 }
@@ -312,12 +242,12 @@ void MpcProblem::hess_values(const double* x, double sigma, const double* lambda
   for (int k = 1; k <= N; ++k) {
     const auto j = static_cast<std::size_t>(k - 1);
     // p_k ends length rows k-1 and starts rows k (k < N).
-    double weight = lambda[N + k - 1] * w1_l_ + lambda[2 * N + k - 1] * w1_c_;
-    if (k < N) weight += lambda[N + k] * w0_l_ + lambda[2 * N + k] * w0_c_;
+    double weight = lambda[N + k - 1] * grid_.w1_l + lambda[2 * N + k - 1] * grid_.w1_c;
+    if (k < N) weight += lambda[N + k] * grid_.w0_l + lambda[2 * N + k] * grid_.w0_c;
     v[h_pp_[j]] += -weight * model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
-    v[h_ll_[j]] += q2 * (1.0 - cf_) * (1.0 - cf_);
-    v[h_cl_[j]] += q2 * (1.0 - cf_) * cf_;
-    v[h_cc_[j]] += q2 * cf_ * cf_;
+    v[h_ll_[j]] += q2 * (1.0 - grid_.cf) * (1.0 - grid_.cf);
+    v[h_cl_[j]] += q2 * (1.0 - grid_.cf) * grid_.cf;
+    v[h_cc_[j]] += q2 * grid_.cf * grid_.cf;
     v[h_ss_[j]] += sigma * 2.0 * s_.weight_slack_l2;
   }
   // Regulator rows g_k = p_{k+1} - P(...): the Lagrangian gets -lambda_k d2P.
@@ -339,15 +269,15 @@ void MpcProblem::complete_from_u(double* x) const noexcept {
   auto u_at = [&](int j) { return j < 0 ? past_u(j) : x[iu(j)]; };
   const double d = tick_.disturbance_mm;
   for (int k = 0; k < n_; ++k) {
-    p = regulator_row(p, u_at(k - delay_m_ - 1), u_at(k - delay_m_)).value;
+    p = grid_.regulator(p, u_at(k - grid_.delay_m - 1), u_at(k - grid_.delay_m)).value;
     const double lss = model_.static_length_mm(p, tick_.load_n);
-    l = b_l_ * l + w0_l_ * lss_prev + w1_l_ * lss;
-    c = b_c_ * c + w0_c_ * lss_prev + w1_c_ * lss;
+    l = grid_.b_l * l + grid_.w0_l * lss_prev + grid_.w1_l * lss;
+    c = grid_.b_c * c + grid_.w0_c * lss_prev + grid_.w1_c * lss;
     lss_prev = lss;
     x[ip(k + 1)] = p;
     x[il(k + 1)] = l;
     x[ic(k + 1)] = c;
-    const double len = (1.0 - cf_) * l + cf_ * c;
+    const double len = (1.0 - grid_.cf) * l + grid_.cf * c;
     const double lo = (s_.length_min_mm - d) - len;
     const double hi = len - (s_.length_max_mm - d);
     x[is(k + 1)] = std::max({0.0, lo, hi}) + 1e-3;
@@ -364,6 +294,26 @@ void MpcProblem::make_feasible(double* x) const noexcept {
     prev = u;
   }
   complete_from_u(x);
+}
+
+void MpcProblem::shift(double* x, double* z_l, double* z_u, double* lambda) const noexcept {
+  auto shift_block = [](double* v, int n) {
+    for (int k = 0; k + 1 < n; ++k) v[k] = v[k + 1];
+  };
+  for (int b = 0; b < 5; ++b) {
+    shift_block(x + b * n_, n_);
+    shift_block(z_l + b * n_, n_);
+    shift_block(z_u + b * n_, n_);
+  }
+  for (int b = 0; b < 6; ++b) shift_block(lambda + b * n_, n_);
+}
+
+void MpcProblem::plan(const double* x, double* u_kpa, double* p_kpa, double* y_mm) const noexcept {
+  for (int k = 0; k < n_; ++k) {
+    u_kpa[k] = x[iu(k)];
+    p_kpa[k] = x[ip(k + 1)];
+    y_mm[k] = length(x, k + 1);
+  }
 }
 
 void MpcProblem::initial_guess(double* x) const noexcept {

@@ -155,6 +155,11 @@ void setup_node(CLI::App& app) {
                       "nearest 0.1 s)");
   ctl_opts.add(control, "--deadline-ms", ctl_mpc, &MpcSettings::deadline_ms,
                "MPC only; not given: the preset's, at most half the period");
+  ctl_opts.add(control, "--move-blocks", ctl_mpc, &MpcSettings::move_blocks,
+               "MPC only; fewer than --horizon for long horizons on fine grids");
+  ctl_opts.add_flag(control, "--mpc-full-program", ctl_mpc, &MpcSettings::condensed, false,
+                    "MPC only: solve the full program (states and slacks as variables), the "
+                    "condensed one's baseline");
   control->add_option("--reference", reference_spec,
                       "step, triangle, sine, random, smooth-random or FILE.csv "
                       "(time_s,reference_mm); without it and --reference-mm the reference "
@@ -216,7 +221,7 @@ void setup_node(CLI::App& app) {
       throw UsageError("--command-kpa: only used by --controller constant (given " +
                        controller_spec + ")");
     if (controller_spec != "mpc")
-      for (const char* option : {"--horizon", "--mpc-dt-s", "--deadline-ms"})
+      for (const char* option : kMpcOnlyOptions)
         if (control->count(option) > 0)
           throw UsageError(std::string(option) + ": only used by --controller mpc (given " +
                            controller_spec + ")");

@@ -183,7 +183,7 @@ void check_controller_options(const TrackArgs& a, const CLI::App& cmd, TrackPlan
   p.gains = a.gains;
   p.ms = a.ms;
   if (a.controller == "pid") {
-    for (const char* option : {"--horizon", "--mpc-dt-s", "--deadline-ms"})
+    for (const char* option : kMpcOnlyOptions)
       if (cmd.count(option) > 0)
         throw UsageError(std::string(option) + ": only used by --controller mpc (given pid)");
     p.gains.reference_rate_mm_per_s = p.ms.reference_rate_mm_per_s;  // one option sets both
@@ -444,6 +444,11 @@ void setup_track(CLI::App& app) {
                   "loop holds each solved move over the step (default: the multiple nearest "
                   "0.1 s)");
   a->opts.add(cmd, "--deadline-ms", a->ms, &MpcSettings::deadline_ms, "MPC only");
+  a->opts.add(cmd, "--move-blocks", a->ms, &MpcSettings::move_blocks,
+              "MPC only; fewer than --horizon for long horizons on fine grids");
+  a->opts.add_flag(cmd, "--mpc-full-program", a->ms, &MpcSettings::condensed, false,
+                   "MPC only: solve the full program (states and slacks as variables), the "
+                   "condensed one's baseline");
   a->opts.add(cmd, "--reference-rate-mm-s", a->ms, &MpcSettings::reference_rate_mm_per_s,
               "the slope limit of the reference the controller tracks: a step becomes a ramp, "
               "metrics still use the step");

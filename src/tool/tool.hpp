@@ -100,6 +100,9 @@ void warn_slower_than_trained(const char* command, const std::string& model_path
 /// 10 Hz). Throws UsageError naming the option unless the step is a whole multiple of the loop
 /// period (to 1e-6) and at most 10 s. MpcSettings::dt_s.
 double mpc_grid_step_s(const char* option, double rate_hz, double requested_s);
+/// The options only --controller mpc uses (track and node control refuse them otherwise).
+inline constexpr const char* kMpcOnlyOptions[] = {"--horizon", "--mpc-dt-s", "--deadline-ms",
+                                                  "--move-blocks", "--mpc-full-program"};
 
 /// Where a command stopped by a signal writes its result for the output `path`: `path` itself
 /// when it holds no earlier result (a new file, `-`, a device or FIFO), else beside it at

@@ -414,10 +414,13 @@ TEST(MpcSettings, ValidateNamesTheField) {
 
 // The warm start's barrier level changes how fast a solve ends, not where: the recipe
 // (warm mu_init = 1e-4) and the preset (1e-6) give the same commands on the same closed loop
-// within the solver's tolerance.
+// within the solver's tolerance. The iterations it saves are the full program's (on the
+// condensed one, whose warm starts end in about as many iterations either way, bench_mpc
+// measures the two levels).
 TEST(MpcController, WarmBarrierLevelDoesNotChangeTheCommands) {
   MpcSettings fast = MpcSettings::simulated_rig();
   fast.deadline_ms = 1000.0;
+  fast.condensed = false;
   MpcSettings recipe = fast;
   recipe.warm_mu_init = 1e-4;
   MpcController a(PlantModel::simulated_rig(), fast);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <vector>
 
 #include <pamctl/controllers/mpc.hpp>
@@ -92,6 +93,28 @@ pamctl::MpcSettings bench_settings() {
   return s;
 }
 
+pamctl::MpcSettings env_settings() {
+  pamctl::MpcSettings s = bench_settings();
+  if (const char* e = std::getenv("MB")) s.move_blocks = std::atoi(e);
+  return s;
+}
+void BM_MpcWarmEnv(benchmark::State& state) {
+  run(
+      state,
+      [] {
+        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(),
+                                                       env_settings());
+      },
+      false);
+}
+BENCHMARK(BM_MpcWarmEnv)->Iterations(600)->Unit(benchmark::kMillisecond);
+
+pamctl::MpcSettings full_settings() {
+  pamctl::MpcSettings s = bench_settings();
+  s.condensed = false;
+  return s;
+}
+
 void BM_MpcWarm(benchmark::State& state) {
   run(
       state,
@@ -107,6 +130,26 @@ void BM_MpcCold(benchmark::State& state) {
       [] {
         return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(),
                                                        bench_settings());
+      },
+      true);
+}
+// Baseline for the condensed program: the full one (pressures, lengths and slacks as
+// variables, the model as equality rows), the controller's program before it.
+void BM_MpcWarmFull(benchmark::State& state) {
+  run(
+      state,
+      [] {
+        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(),
+                                                       full_settings());
+      },
+      false);
+}
+void BM_MpcColdFull(benchmark::State& state) {
+  run(
+      state,
+      [] {
+        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(),
+                                                       full_settings());
       },
       true);
 }
@@ -146,6 +189,8 @@ void BM_Pid(benchmark::State& state) {
 
 BENCHMARK(BM_MpcWarm)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcCold)->Iterations(200)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcWarmFull)->Iterations(600)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcColdFull)->Iterations(200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcWarmOneLag)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcWarmMu1e4)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pid)->Iterations(600)->Unit(benchmark::kMicrosecond);

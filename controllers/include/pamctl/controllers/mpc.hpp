@@ -84,6 +84,14 @@ struct MpcSettings {
   /// references (the triangle, smooth random) pass unchanged. Metrics still compare with the
   /// unshaped reference.
   double reference_rate_mm_per_s = std::numeric_limits<double>::infinity();
+  /// Solve the condensed program (the moves alone, the model rolled out inside the cost; the
+  /// default) or the full one (pressures, lengths and slacks as variables, the model as
+  /// equality rows: the baseline of bench_mpc). Both have the same minimisers.
+  bool condensed = true;
+  /// Free moves over the horizon, linear in between (condensed program only): 0 puts one on
+  /// every grid step; fewer, spaced quadratically, give long horizons on fine grids few
+  /// variables (docs/controllers.md). At most horizon.
+  int move_blocks = 0;
 
   /// The fields, their ranges and help (validate(), Python bindings).
   [[nodiscard]] static auto fields() {
@@ -115,7 +123,12 @@ struct MpcSettings {
         field("warm_mu_init", &S::warm_mu_init, "", "barrier parameter a warm solve starts from")
             .above(0.0)
             .max(1.0),
-        reference_rate_field(&S::reference_rate_mm_per_s));
+        reference_rate_field(&S::reference_rate_mm_per_s),
+        field("condensed", &S::condensed, "", "solve the condensed program (false: the full one)"),
+        field("move_blocks", &S::move_blocks, "", "free moves over the horizon (0: every step)")
+            .min(0)
+            .max(
+                +[](const S& s) { return static_cast<double>(s.horizon); }, "horizon"));
   }
   /// Throws ConfigError naming the field: 2 <= horizon <= 200, 0 < dt_s <= 10, weights >= 0
   /// (tracking > 0), min_kpa < max_kpa, rate > 0, length_min_mm < length_max_mm,

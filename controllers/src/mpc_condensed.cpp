@@ -55,7 +55,7 @@ MpcCondensedProblem::MpcCondensedProblem(const PlantModel& model, const MpcSetti
     Knots du = now;
     const Knots before = knots(k - 1);
     for (int i = 0; i < before.count; ++i) du.add(before.idx[i], -before.w[i]);
-    add_outer(du, 2.0 * s_.weight_du);
+    add_outer(du, 2.0 * w_du_);
     add_outer(now, 2.0 * s_.weight_u);
   }
   x_cached_.assign(static_cast<std::size_t>(M), 0.0);
@@ -189,7 +189,7 @@ double MpcCondensedProblem::f(const double* x) const noexcept {
     const auto j = static_cast<std::size_t>(k);
     const double du = u_[j] - before;
     const double eu = u_[j] - u_ss_[j];
-    f += s_.weight_du * du * du + s_.weight_u * eu * eu;
+    f += w_du_ * du * du + s_.weight_u * eu * eu;
     before = u_[j];
   }
   return f;
@@ -210,8 +210,8 @@ void MpcCondensedProblem::grad_f(const double* x, double* g) const noexcept {
   for (int k = 0; k < n_; ++k) {
     const auto j = static_cast<std::size_t>(k);
     const double du = u_[j] - before;
-    add_command_weights(g, k, 2.0 * s_.weight_du * du + 2.0 * s_.weight_u * (u_[j] - u_ss_[j]));
-    add_command_weights(g, k - 1, -2.0 * s_.weight_du * du);
+    add_command_weights(g, k, 2.0 * w_du_ * du + 2.0 * s_.weight_u * (u_[j] - u_ss_[j]));
+    add_command_weights(g, k - 1, -2.0 * w_du_ * du);
     before = u_[j];
   }
 }

@@ -152,7 +152,7 @@ double MpcProblem::f(const double* x) const noexcept {
   for (int k = 0; k < n_; ++k) {
     const double du = x[iu(k)] - (k == 0 ? tick_.u_prev_kpa : x[iu(k - 1)]);
     const double eu = x[iu(k)] - u_ss_[static_cast<std::size_t>(k)];
-    f += s_.weight_du * du * du + s_.weight_u * eu * eu;
+    f += w_du_ * du * du + s_.weight_u * eu * eu;
   }
   return f;
 }
@@ -168,9 +168,9 @@ void MpcProblem::grad_f(const double* x, double* g) const noexcept {
   }
   for (int k = 0; k < n_; ++k) {
     const double du = x[iu(k)] - (k == 0 ? tick_.u_prev_kpa : x[iu(k - 1)]);
-    g[iu(k)] += 2.0 * s_.weight_du * du +
-                2.0 * s_.weight_u * (x[iu(k)] - u_ss_[static_cast<std::size_t>(k)]);
-    if (k >= 1) g[iu(k - 1)] -= 2.0 * s_.weight_du * du;
+    g[iu(k)] +=
+        2.0 * w_du_ * du + 2.0 * s_.weight_u * (x[iu(k)] - u_ss_[static_cast<std::size_t>(k)]);
+    if (k >= 1) g[iu(k - 1)] -= 2.0 * w_du_ * du;
   }
 }
 
@@ -235,8 +235,8 @@ void MpcProblem::hess_values(const double* x, double sigma, const double* lambda
   std::fill(v, v + nnz_hess(), 0.0);
   for (int k = 0; k < N; ++k) {
     const double dd = (k + 1 < N) ? 2.0 : 1.0;  // u_k appears in du_k and du_{k+1}
-    v[h_uu_[static_cast<std::size_t>(k)]] += sigma * (2.0 * s_.weight_du * dd + 2.0 * s_.weight_u);
-    if (k >= 1) v[h_uu1_[static_cast<std::size_t>(k)]] += sigma * (-2.0 * s_.weight_du);
+    v[h_uu_[static_cast<std::size_t>(k)]] += sigma * (2.0 * w_du_ * dd + 2.0 * s_.weight_u);
+    if (k >= 1) v[h_uu1_[static_cast<std::size_t>(k)]] += sigma * (-2.0 * w_du_);
   }
   const double q2 = sigma * 2.0 * s_.weight_tracking;
   for (int k = 1; k <= N; ++k) {

@@ -66,7 +66,11 @@ const T& validated(const T& v) {
 }  // namespace
 
 MpcProgram::MpcProgram(const PlantModel& model, const MpcSettings& s)
-    : model_(validated(model)), s_(validated(s)), n_(s.horizon), grid_(model_, s_.dt_s) {
+    : model_(validated(model)),
+      s_(validated(s)),
+      n_(s.horizon),
+      grid_(model_, s_.dt_s),
+      w_du_(s_.weight_du * std::pow(MpcSettings::kWeightDuStepS / s_.dt_s, 2)) {
   past_.assign(static_cast<std::size_t>(grid_.delay_m + 1), 0.0);
   ref_.assign(static_cast<std::size_t>(n_), 100.0);
   u_ss_.assign(static_cast<std::size_t>(n_), 0.0);

@@ -102,6 +102,9 @@ class MpcProgram {
   MpcSettings s_;
   int n_;
   MpcGrid grid_;
+  /// The weight of a command change over one grid step: weight_du (0.1 s / dt_s)^2, the same
+  /// cost per unit of command rate on any grid (MpcSettings::weight_du).
+  double w_du_;
   MpcTickData tick_;
   std::vector<double> past_;  // u_{-1}, u_{-2}, ...
   std::vector<double> ref_;   // r_1..r_N

@@ -426,6 +426,44 @@ TEST(ClosedLoop, MpcOnItsGridInAFasterLoopTracksAsAtTheGridRate) {
   EXPECT_GT(fast.solve_ms_median, 0.0);  // over the ticks that solved, not the held ones
 }
 
+// The MPC at the loop rate: a 100 Hz loop solving every tick on a 10 ms grid, with the 2 s
+// horizon of the 10 Hz preset (N = 200) in ten blocked moves and the preset's weights (the
+// move weight per unit of command rate, as on any grid), tracks the triangle as well as the
+// 10 Hz MPC, to 2 % (the same grid with N = 20 sees 0.2 s ahead: 0.31 mm against 0.09 mm).
+TEST(ClosedLoop, MpcAtTheLoopRateWithALongBlockedHorizonTracksAsTheTenHertzMpc) {
+  MpcSettings slow_settings = MpcSettings::simulated_rig();
+  slow_settings.deadline_ms = 10000.0;  // deterministic on a loaded machine
+  MpcSettings fast_settings = slow_settings;
+  fast_settings.dt_s = 0.01;
+  fast_settings.horizon = 200;
+  fast_settings.move_blocks = 10;
+  MpcController slow_mpc(PlantModel::simulated_rig(), slow_settings);
+  MpcController fast_mpc(PlantModel::simulated_rig(), fast_settings);
+  const LoopSummary slow = triangle_run(slow_mpc, 2);
+  const LoopSummary fast = triangle_run(fast_mpc, 2, 100.0);
+  EXPECT_EQ(fast.ticks, 3000u);
+  EXPECT_EQ(fast.fallback_ticks, 0u);
+  EXPECT_LT(slow.tracking_rmse_mm, 0.2);
+  EXPECT_LE(fast.tracking_rmse_mm, 1.02 * slow.tracking_rmse_mm)
+      << "100 Hz " << fast.tracking_rmse_mm << " mm, 10 Hz " << slow.tracking_rmse_mm << " mm";
+}
+
+// The condensed program (the default) and the full one have the same minimisers: the same
+// closed loop, tick for tick, to the solver's tolerance.
+TEST(ClosedLoop, CondensedAndFullMpcProgramsTrackAlike) {
+  MpcSettings condensed = MpcSettings::simulated_rig();
+  condensed.deadline_ms = 10000.0;
+  MpcSettings full = condensed;
+  full.condensed = false;
+  MpcController a(PlantModel::simulated_rig(), condensed);
+  MpcController b(PlantModel::simulated_rig(), full);
+  const LoopSummary sa = triangle_run(a, 3);
+  const LoopSummary sb = triangle_run(b, 3);
+  EXPECT_NEAR(sa.tracking_rmse_mm, sb.tracking_rmse_mm, 0.01 * sb.tracking_rmse_mm);
+  EXPECT_EQ(sa.fallback_ticks, 0u);
+  EXPECT_EQ(sb.fallback_ticks, 0u);
+}
+
 // The PID preset at 100 Hz: its feedforward looks 0.35 s ahead, 36 ticks, and the loop hands
 // it that much preview (the default 20 would hold the reference after 0.2 s and lag every
 // reversal); it tracks the triangle at least as well as at 10 Hz.

@@ -1,15 +1,15 @@
 // MPC solve-time benchmark. The MPC runs in closed loop on the rig simulator (smooth random
-// reference, 10 Hz, 2.1 N) so every solve sees a realistic, changing problem; only update()
-// is timed. Per-solve times are collected and reported as median and p99 counters, and as a
-// share of the 100 ms control period (the targets: warm median <= 2 %, p99 <= 10 %).
-// The cold variant discards the warm start before every solve (the first-tick cost).
+// reference, at the MPC's grid step: 10 Hz, or 100 Hz for the loop-rate MPC; 2.1 N) so every
+// solve sees a realistic, changing problem; only update() is timed. Per-solve wall and thread
+// CPU times are collected and reported as median and p99 counters. The condensed program (the
+// default) runs against the full one (BM_MpcWarmFull, BM_MpcColdFull) in the same run; the
+// cold variants discard the warm start before every solve (the first-tick cost).
 #include <benchmark/benchmark.h>
 
 #include <time.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <vector>
 
 #include <pamctl/controllers/mpc.hpp>
@@ -41,8 +41,9 @@ void run(benchmark::State& state, MakeController make, bool cold) {
   pamctl::ReferenceSettings rs;
   rs.seed = 3;
   pamctl::RandomReference reference(rs, true);
-  const double dt = 0.1;
-  std::vector<double> preview(20);
+  // The controller's grid step (a loop-rate MPC runs its loop at it) and whole preview.
+  const double dt = mpc ? mpc->settings().dt_s : 0.1;
+  std::vector<double> preview(controller->preview_ticks(dt));
   std::vector<double> ms, cpu;
   ms.reserve(100000);
   cpu.reserve(100000);
@@ -93,22 +94,6 @@ pamctl::MpcSettings bench_settings() {
   return s;
 }
 
-pamctl::MpcSettings env_settings() {
-  pamctl::MpcSettings s = bench_settings();
-  if (const char* e = std::getenv("MB")) s.move_blocks = std::atoi(e);
-  return s;
-}
-void BM_MpcWarmEnv(benchmark::State& state) {
-  run(
-      state,
-      [] {
-        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(),
-                                                       env_settings());
-      },
-      false);
-}
-BENCHMARK(BM_MpcWarmEnv)->Iterations(600)->Unit(benchmark::kMillisecond);
-
 pamctl::MpcSettings full_settings() {
   pamctl::MpcSettings s = bench_settings();
   s.condensed = false;
@@ -153,6 +138,32 @@ void BM_MpcColdFull(benchmark::State& state) {
       },
       true);
 }
+// The floor: two moves over the horizon, so what is left is Ipopt's own cost per solve.
+void BM_MpcWarmTwoMoves(benchmark::State& state) {
+  run(
+      state,
+      [] {
+        pamctl::MpcSettings s = bench_settings();
+        s.move_blocks = 2;
+        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(), s);
+      },
+      false);
+}
+// The MPC at the loop rate: a 100 Hz loop solving every tick on a 10 ms grid with a 2 s
+// horizon (N = 200), moves blocked to `state.range(0)` knots.
+void BM_MpcLoopRate(benchmark::State& state) {
+  const int knots = static_cast<int>(state.range(0));
+  run(
+      state,
+      [knots] {
+        pamctl::MpcSettings s = bench_settings();
+        s.dt_s = 0.01;
+        s.horizon = 200;
+        s.move_blocks = knots;
+        return std::make_unique<pamctl::MpcController>(pamctl::PlantModel::simulated_rig(), s);
+      },
+      false);
+}
 // Baseline for the fill/exhaust regulator: the same preset with one lag for both directions
 // (the regulator rows then reduce to the linear zero-order hold).
 void BM_MpcWarmOneLag(benchmark::State& state) {
@@ -190,6 +201,8 @@ void BM_Pid(benchmark::State& state) {
 BENCHMARK(BM_MpcWarm)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcCold)->Iterations(200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcWarmFull)->Iterations(600)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcWarmTwoMoves)->Iterations(600)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcLoopRate)->Arg(10)->Arg(20)->Iterations(3000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcColdFull)->Iterations(200)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcWarmOneLag)->Iterations(600)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcWarmMu1e4)->Iterations(600)->Unit(benchmark::kMillisecond);

@@ -4,7 +4,8 @@
 /// (plant_model.hpp). Ipopt stays behind a pimpl: this header needs only the standard library.
 ///
 /// Problem at each tick (horizon N, period dt):
-///   min  sum_k q (y_k + d - r_k)^2 + w_du sum_k (u_k - u_{k-1})^2 + w_u sum_k (u_k - u_ss,k)^2
+///   min  sum_k q (y_k + d - r_k)^2 + w_du (0.1 s/dt)^2 sum_k (u_k - u_{k-1})^2
+///        + w_u sum_k (u_k - u_ss,k)^2
 ///        + sum_k (rho1 s_k + rho2 s_k^2)
 ///   s.t. p_{k+1} = a p_k + (a1 - a) u_{k-m-1} + (1 - a1) u_{k-m}   (regulator, exact ZOH with
 ///                                                  dead time (m + phi) dt, a1 = a^(1 - phi))
@@ -20,8 +21,14 @@
 /// the reference minus the term h_k along the last good plan's pressures, and d leaves out the
 /// present term (docs/controllers.md).
 ///
+/// Two programs solve it with the same minimisers (MpcSettings::condensed): the condensed one
+/// (default) has the moves as its only variables (M <= N knots, linear in between:
+/// MpcSettings::move_blocks), rolls p, l, c out from them inside the cost and eliminates s_k at
+/// its optimum, max(0, l_min - d - y_k, y_k - l_max + d); the full one has u, p, l, c and s as
+/// variables and the model as equality rows (docs/controllers.md).
+///
 /// Ipopt usage (facts measured on 3.11.9): one IpoptApplication per controller, ReOptimizeTNLP
-/// each tick with the same structure; exact sparse Jacobian and Hessian (hand-written, checked
+/// each tick with the same structure; exact Jacobian and Hessian (hand-written, checked
 /// against finite differences in the tests); warm start from the shifted previous primal and
 /// all multipliers (warm_start_init_point=yes, bound pushes 1e-6, mu_init = warm_mu_init,
 /// mu_strategy=monotone); mumps_mem_percent=5, print_level=0, sb=yes; a steady_clock deadline
@@ -56,8 +63,12 @@ struct MpcSettings {
   /// fraction of it (a 100 Hz loop with the 0.1 s grid): the program is then solved once per
   /// grid step and its first move held in between (multi-rate; docs/controllers.md).
   double dt_s = 0.1;
-  double weight_tracking = 1.0;    ///< q [1/mm^2]
-  double weight_du = 2e-4;         ///< w_du [1/kPa^2]
+  double weight_tracking = 1.0;  ///< q [1/mm^2]
+  /// w_du [1/kPa^2] for a change over a 0.1 s step (kWeightDuStepS). On a grid step dt_s the
+  /// program weighs each change by w_du (0.1 s / dt_s)^2: the same cost per unit of command
+  /// rate on any grid, so the preset holds on finer grids (docs/controllers.md).
+  double weight_du = 2e-4;
+  static constexpr double kWeightDuStepS = 0.1;  ///< the grid step weight_du is given for [s]
   double weight_u = 1e-5;          ///< w_u [1/kPa^2], towards the steady-state pressure
   double weight_slack_l1 = 10.0;   ///< rho1 [1/mm]
   double weight_slack_l2 = 100.0;  ///< rho2 [1/mm^2]
@@ -101,7 +112,7 @@ struct MpcSettings {
         field("horizon", &S::horizon, "ticks", "N: prediction and control horizon").min(2).max(200),
         field("dt_s", &S::dt_s, "s", "prediction grid step and solve period").above(0.0).max(10.0),
         field("weight_tracking", &S::weight_tracking, "", "q [1/mm^2]").above(0.0),
-        field("weight_du", &S::weight_du, "", "w_du [1/kPa^2]").min(0.0),
+        field("weight_du", &S::weight_du, "", "w_du [1/kPa^2] for a change over 0.1 s").min(0.0),
         field("weight_u", &S::weight_u, "", "w_u [1/kPa^2], towards the steady-state pressure")
             .min(0.0),
         field("weight_slack_l1", &S::weight_slack_l1, "", "rho1 [1/mm]").min(0.0),

@@ -149,15 +149,15 @@ void MpcCondensedProblem::rollout(const double* x) const noexcept {
     p_[j + 1] = p;
     slope_[j + 1] = s1;
     curv_[j + 1] = model_.static_curvature_mm_per_kpa2(p, load);
-    l = grid_.b_l * l + grid_.w0_l * lss_prev + grid_.w1_l * lss;
-    c = grid_.b_c * c + grid_.w0_c * lss_prev + grid_.w1_c * lss;
+    l = grid_.length.a * l + grid_.length.w0 * lss_prev + grid_.length.w1 * lss;
+    c = grid_.creep.a * c + grid_.creep.w0 * lss_prev + grid_.creep.w1 * lss;
     lss_prev = lss;
     y_[j + 1] = (1.0 - grid_.cf) * l + grid_.cf * c;
     double* sy_n = &sy_[(j + 1) * static_cast<std::size_t>(M)];
     for (int i = 0; i < M; ++i) {
       const double sls = s1 * sp_n[i];  // d l_ss(p_{k+1}) / dU
-      sl_[i] = grid_.b_l * sl_[i] + grid_.w0_l * sl_prev_[i] + grid_.w1_l * sls;
-      sc_[i] = grid_.b_c * sc_[i] + grid_.w0_c * sl_prev_[i] + grid_.w1_c * sls;
+      sl_[i] = grid_.length.a * sl_[i] + grid_.length.w0 * sl_prev_[i] + grid_.length.w1 * sls;
+      sc_[i] = grid_.creep.a * sc_[i] + grid_.creep.w0 * sl_prev_[i] + grid_.creep.w1 * sls;
       sl_prev_[i] = sls;
       sy_n[i] = (1.0 - grid_.cf) * sl_[i] + grid_.cf * sc_[i];
     }
@@ -258,9 +258,10 @@ void MpcCondensedProblem::hess_values(const double* x, double sigma, const doubl
     const double* sp = &sp_[js * static_cast<std::size_t>(M)];
     const int nz = nz_[js];
     // Adjoint of y = (1 - cf) l + cf c with l_j = b l_{j-1} + w0 l_ss(p_{j-1}) + w1 l_ss(p_j).
-    const double ll = mu * (1.0 - grid_.cf) + grid_.b_l * lam_l;
-    const double lc = mu * grid_.cf + grid_.b_c * lam_c;
-    const double beta = grid_.w1_l * ll + grid_.w0_l * lam_l + grid_.w1_c * lc + grid_.w0_c * lam_c;
+    const double ll = mu * (1.0 - grid_.cf) + grid_.length.a * lam_l;
+    const double lc = mu * grid_.cf + grid_.creep.a * lam_c;
+    const double beta = grid_.length.w1 * ll + grid_.length.w0 * lam_l + grid_.creep.w1 * lc +
+                        grid_.creep.w0 * lam_c;
     lam_l = ll;
     lam_c = lc;
     const double curv = beta * curv_[js];

@@ -126,9 +126,9 @@ void MpcProblem::bounds(double* x_l, double* x_u, double* g_l, double* g_u) cons
   for (int k = 0; k < N; ++k) {
     g_l[k] = g_u[k] = 0.0;  // the known pressure and past commands enter g itself
     const double lss0 = model_.static_length_mm(tick_.p0_kpa, tick_.load_n);
-    const double lrhs = k == 0 ? grid_.b_l * tick_.l0_mm + grid_.w0_l * lss0 : 0.0;
+    const double lrhs = k == 0 ? grid_.length.a * tick_.l0_mm + grid_.length.w0 * lss0 : 0.0;
     g_l[N + k] = g_u[N + k] = lrhs;
-    const double crhs = k == 0 ? grid_.b_c * tick_.creep0_mm + grid_.w0_c * lss0 : 0.0;
+    const double crhs = k == 0 ? grid_.creep.a * tick_.creep0_mm + grid_.creep.w0 * lss0 : 0.0;
     g_l[2 * N + k] = g_u[2 * N + k] = crhs;
     const double r = s_.rate_kpa_per_s * s_.dt_s;
     const double base = k == 0 ? tick_.u_prev_kpa : 0.0;
@@ -180,11 +180,11 @@ void MpcProblem::g(const double* x, double* out) const noexcept {
     out[k] = x[ip(k + 1)] - regulator_row_at(x, k).value;
     const double lss = model_.static_length_mm(x[ip(k + 1)], tick_.load_n);
     const double lss_start = k >= 1 ? model_.static_length_mm(x[ip(k)], tick_.load_n) : 0.0;
-    double w = x[il(k + 1)] - grid_.w1_l * lss;
-    if (k >= 1) w -= grid_.b_l * x[il(k)] + grid_.w0_l * lss_start;
+    double w = x[il(k + 1)] - grid_.length.w1 * lss;
+    if (k >= 1) w -= grid_.length.a * x[il(k)] + grid_.length.w0 * lss_start;
     out[N + k] = w;
-    double c = x[ic(k + 1)] - grid_.w1_c * lss;
-    if (k >= 1) c -= grid_.b_c * x[ic(k)] + grid_.w0_c * lss_start;
+    double c = x[ic(k + 1)] - grid_.creep.w1 * lss;
+    if (k >= 1) c -= grid_.creep.a * x[ic(k)] + grid_.creep.w0 * lss_start;
     out[2 * N + k] = c;
     out[3 * N + k] = x[iu(k)] - (k >= 1 ? x[iu(k - 1)] : 0.0);
     out[4 * N + k] = length(x, k + 1) + x[is(k + 1)];
@@ -205,15 +205,15 @@ void MpcProblem::jac_values(const double* x, double* v) const noexcept {
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
-    if (k >= 1) v[i++] = -grid_.b_l;
-    v[i++] = -grid_.w1_l * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
-    if (k >= 1) v[i++] = -grid_.w0_l * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.length.a;
+    v[i++] = -grid_.length.w1 * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.length.w0 * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
-    if (k >= 1) v[i++] = -grid_.b_c;
-    v[i++] = -grid_.w1_c * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
-    if (k >= 1) v[i++] = -grid_.w0_c * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.creep.a;
+    v[i++] = -grid_.creep.w1 * model_.static_slope_mm_per_kpa(x[ip(k + 1)], tick_.load_n);
+    if (k >= 1) v[i++] = -grid_.creep.w0 * model_.static_slope_mm_per_kpa(x[ip(k)], tick_.load_n);
   }
   for (int k = 0; k < N; ++k) {
     v[i++] = 1.0;
@@ -242,8 +242,8 @@ void MpcProblem::hess_values(const double* x, double sigma, const double* lambda
   for (int k = 1; k <= N; ++k) {
     const auto j = static_cast<std::size_t>(k - 1);
     // p_k ends length rows k-1 and starts rows k (k < N).
-    double weight = lambda[N + k - 1] * grid_.w1_l + lambda[2 * N + k - 1] * grid_.w1_c;
-    if (k < N) weight += lambda[N + k] * grid_.w0_l + lambda[2 * N + k] * grid_.w0_c;
+    double weight = lambda[N + k - 1] * grid_.length.w1 + lambda[2 * N + k - 1] * grid_.creep.w1;
+    if (k < N) weight += lambda[N + k] * grid_.length.w0 + lambda[2 * N + k] * grid_.creep.w0;
     v[h_pp_[j]] += -weight * model_.static_curvature_mm_per_kpa2(x[ip(k)], tick_.load_n);
     v[h_ll_[j]] += q2 * (1.0 - grid_.cf) * (1.0 - grid_.cf);
     v[h_cl_[j]] += q2 * (1.0 - grid_.cf) * grid_.cf;
@@ -271,8 +271,8 @@ void MpcProblem::complete_from_u(double* x) const noexcept {
   for (int k = 0; k < n_; ++k) {
     p = grid_.regulator(p, u_at(k - grid_.delay_m - 1), u_at(k - grid_.delay_m)).value;
     const double lss = model_.static_length_mm(p, tick_.load_n);
-    l = grid_.b_l * l + grid_.w0_l * lss_prev + grid_.w1_l * lss;
-    c = grid_.b_c * c + grid_.w0_c * lss_prev + grid_.w1_c * lss;
+    l = grid_.length.a * l + grid_.length.w0 * lss_prev + grid_.length.w1 * lss;
+    c = grid_.creep.a * c + grid_.creep.w0 * lss_prev + grid_.creep.w1 * lss;
     lss_prev = lss;
     x[ip(k + 1)] = p;
     x[il(k + 1)] = l;

@@ -3,22 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
-#include "regulator_stage.hpp"
-
 namespace pamctl::detail {
 
 MpcGrid::MpcGrid(const PlantModel& model, double dt_s) {
   k_fill = 1.0 / model.pressure_lag_s;
   k_exhaust = 1.0 / model.exhaust_lag_s;
   blend_kpa = model.lag_blend_kpa;
-  const HoldWeights hl = first_order_hold(model.length_lag_s, dt_s);
-  const HoldWeights hc = first_order_hold(model.creep_time_s, dt_s);
-  b_l = hl.a;
-  w0_l = hl.w0;
-  w1_l = hl.w1;
-  b_c = hc.a;
-  w0_c = hc.w0;
-  w1_c = hc.w1;
+  length = first_order_hold(model.length_lag_s, dt_s);
+  creep = first_order_hold(model.creep_time_s, dt_s);
   cf = model.creep_fraction;
   const double delay = model.dead_time_s / dt_s;
   delay_m = static_cast<int>(std::floor(delay + 1e-9));

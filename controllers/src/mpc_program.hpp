@@ -13,6 +13,8 @@
 #include <pamctl/controllers/mpc.hpp>
 #include <pamctl/controllers/plant_model.hpp>
 
+#include "regulator_stage.hpp"
+
 namespace pamctl::detail {
 
 /// The per-tick data of the program.
@@ -39,8 +41,9 @@ struct MpcGrid {
   RegulatorRow regulator(double p, double u_old, double u_new) const noexcept;
   double k_fill, k_exhaust, blend_kpa;  // regulator rates and blend
   double h_old_s, h_new_s;              // the two stages of a split step
-  // Length rows: x_{k+1} = b x_k + w0 l_ss(p_k) + w1 l_ss(p_{k+1}) (first-order hold).
-  double b_l, w0_l, w1_l, b_c, w0_c, w1_c;
+  // Length rows: x_{k+1} = a x_k + w0 l_ss(p_k) + w1 l_ss(p_{k+1}) (first-order hold), for
+  // the fast length and the creep state.
+  HoldWeights length, creep;
   double cf;    // creep fraction: y = (1 - cf) l + cf c
   int delay_m;  // whole grid steps of dead time
   bool split;   // the dead time has a fractional part: two u's per pressure step

@@ -14,27 +14,17 @@
 #include <pamctl/error.hpp>
 
 #include "../../controllers/src/mpc_problem.hpp"
+#include "program_derivatives.hpp"
 
 namespace pamctl {
 namespace {
 
 using detail::hysteresis_over_horizon;
 using detail::MpcProblem;
-using detail::MpcTickData;
 
 MpcProblem make_problem(const PlantModel& model, const MpcSettings& s, std::vector<double>* x) {
   MpcProblem p(model, s);
-  MpcTickData d;
-  d.p0_kpa = 120.0;
-  d.l0_mm = 91.0;
-  d.creep0_mm = 92.5;
-  d.disturbance_mm = 0.4;
-  d.load_n = 1.7;
-  d.u_prev_kpa = 130.0;
-  std::vector<double> past(static_cast<std::size_t>(p.past_needed()), 125.0);
-  std::vector<double> ref(static_cast<std::size_t>(s.horizon));
-  for (int k = 0; k < s.horizon; ++k) ref[static_cast<std::size_t>(k)] = 90.0 + 0.2 * k;
-  p.set_tick(d, past.data(), ref.data());
+  test::set_example_tick(p);
   x->assign(static_cast<std::size_t>(p.n()), 0.0);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> jitter(-20.0, 20.0);
@@ -53,75 +43,11 @@ void check_derivatives(const PlantModel& model) {
   s.horizon = 8;
   std::vector<double> x;
   MpcProblem p = make_problem(model, s, &x);
-  const int n = p.n();
-  const int m = p.m();
-  const double h = 1e-5;
-  // Gradient.
-  std::vector<double> g(static_cast<std::size_t>(n));
-  p.grad_f(x.data(), g.data());
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> xp = x, xm = x;
-    xp[static_cast<std::size_t>(i)] += h;
-    xm[static_cast<std::size_t>(i)] -= h;
-    const double fd = (p.f(xp.data()) - p.f(xm.data())) / (2 * h);
-    EXPECT_NEAR(g[static_cast<std::size_t>(i)], fd, 1e-5 * (1 + std::abs(fd))) << i;
-  }
-  // Jacobian: dense from the sparse values, against central differences of g.
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
-  std::vector<double> jv(static_cast<std::size_t>(p.nnz_jac()));
-  p.jac_values(x.data(), jv.data());
-  for (int e = 0; e < p.nnz_jac(); ++e)
-    J(p.jac_rows()[static_cast<std::size_t>(e)], p.jac_cols()[static_cast<std::size_t>(e)]) +=
-        jv[static_cast<std::size_t>(e)];
-  std::vector<double> gp(static_cast<std::size_t>(m)), gm(static_cast<std::size_t>(m));
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> xp = x, xm = x;
-    xp[static_cast<std::size_t>(i)] += h;
-    xm[static_cast<std::size_t>(i)] -= h;
-    p.g(xp.data(), gp.data());
-    p.g(xm.data(), gm.data());
-    for (int r = 0; r < m; ++r) {
-      const double fd =
-          (gp[static_cast<std::size_t>(r)] - gm[static_cast<std::size_t>(r)]) / (2 * h);
-      EXPECT_NEAR(J(r, i), fd, 1e-6) << "row " << r << " col " << i;
-    }
-  }
-  // Hessian of the Lagrangian sigma f + lambda' g against differences of its gradient.
-  std::vector<double> lambda(static_cast<std::size_t>(m));
+  std::vector<double> lambda(static_cast<std::size_t>(p.m()));
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-3.0, 3.0);
   for (double& l : lambda) l = u(rng);
-  const double sigma = 0.7;
-  auto lagrangian_grad = [&](const std::vector<double>& xx) {
-    Eigen::VectorXd grad(n);
-    std::vector<double> gf(static_cast<std::size_t>(n));
-    p.grad_f(xx.data(), gf.data());
-    std::vector<double> jvv(static_cast<std::size_t>(p.nnz_jac()));
-    p.jac_values(xx.data(), jvv.data());
-    for (int i = 0; i < n; ++i) grad(i) = sigma * gf[static_cast<std::size_t>(i)];
-    for (int e = 0; e < p.nnz_jac(); ++e)
-      grad(p.jac_cols()[static_cast<std::size_t>(e)]) +=
-          lambda[static_cast<std::size_t>(p.jac_rows()[static_cast<std::size_t>(e)])] *
-          jvv[static_cast<std::size_t>(e)];
-    return grad;
-  };
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-  std::vector<double> hv(static_cast<std::size_t>(p.nnz_hess()));
-  p.hess_values(x.data(), sigma, lambda.data(), hv.data());
-  for (int e = 0; e < p.nnz_hess(); ++e) {
-    const int r = p.hess_rows()[static_cast<std::size_t>(e)];
-    const int c = p.hess_cols()[static_cast<std::size_t>(e)];
-    ASSERT_GE(r, c) << "Ipopt wants the lower triangle";
-    H(r, c) += hv[static_cast<std::size_t>(e)];
-    if (r != c) H(c, r) += hv[static_cast<std::size_t>(e)];
-  }
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> xp = x, xm = x;
-    xp[static_cast<std::size_t>(i)] += h;
-    xm[static_cast<std::size_t>(i)] -= h;
-    const Eigen::VectorXd fd = (lagrangian_grad(xp) - lagrangian_grad(xm)) / (2 * h);
-    for (int r = 0; r < n; ++r) EXPECT_NEAR(H(r, i), fd(r), 1e-5) << r << "," << i;
-  }
+  test::expect_derivatives_match_finite_differences(p, x, 0.7, lambda);
 }
 
 TEST(MpcProblem, GradientJacobianAndHessianMatchFiniteDifferences) {

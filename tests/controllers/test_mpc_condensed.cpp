@@ -3,7 +3,6 @@
 // solved by Ipopt on the same ticks: the same minimisers).
 #include <gtest/gtest.h>
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -15,38 +14,18 @@
 #include <pamctl/sim/simulator.hpp>
 
 #include "../../controllers/src/mpc_condensed.hpp"
-#include "../../controllers/src/mpc_problem.hpp"
+#include "program_derivatives.hpp"
 
 namespace pamctl {
 namespace {
 
 using detail::MoveBlocking;
 using detail::MpcCondensedProblem;
-using detail::MpcProblem;
-using detail::MpcTickData;
 
-// One tick's data; the reference dips below `s.length_min_mm` for a few steps so that the
-// soft bound's penalty is active at some lengths of the jittered moves.
-void set_tick(detail::MpcProgram& p, const MpcSettings& s) {
-  MpcTickData d;
-  d.p0_kpa = 120.0;
-  d.l0_mm = 91.0;
-  d.creep0_mm = 92.5;
-  d.disturbance_mm = 0.4;
-  d.load_n = 1.7;
-  d.u_prev_kpa = 130.0;
-  std::vector<double> past(static_cast<std::size_t>(p.past_needed()));
-  for (std::size_t j = 0; j < past.size(); ++j) past[j] = 125.0 - 3.0 * static_cast<double>(j);
-  std::vector<double> ref(static_cast<std::size_t>(s.horizon));
-  for (int k = 0; k < s.horizon; ++k) ref[static_cast<std::size_t>(k)] = 90.0 + 0.2 * k;
-  p.set_tick(d, past.data(), ref.data());
-}
-
-// Central differences of f for the gradient and of the gradient for the Hessian, at moves
-// jittered around 130 kPa.
+// The derivatives at moves jittered around 130 kPa.
 void check_derivatives(const PlantModel& model, MpcSettings s, unsigned seed) {
   MpcCondensedProblem p(model, s);
-  set_tick(p, s);
+  test::set_example_tick(p);
   const int n = p.n();
   std::vector<double> x(static_cast<std::size_t>(n));
   std::mt19937 rng(seed);
@@ -59,52 +38,8 @@ void check_derivatives(const PlantModel& model, MpcSettings s, unsigned seed) {
   const auto active = std::count_if(y.begin(), y.end(), [&](double v) { return v < lo; });
   ASSERT_GT(active, 0) << "no soft bound active: move length_min_mm";
   ASSERT_LT(active, static_cast<long>(y.size())) << "every soft bound active";
-  const double h = 1e-5;
-  std::vector<double> g(static_cast<std::size_t>(n));
-  p.grad_f(x.data(), g.data());
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> xp = x, xm = x;
-    xp[static_cast<std::size_t>(i)] += h;
-    xm[static_cast<std::size_t>(i)] -= h;
-    const double fd = (p.f(xp.data()) - p.f(xm.data())) / (2 * h);
-    EXPECT_NEAR(g[static_cast<std::size_t>(i)], fd, 1e-5 * (1 + std::abs(fd))) << i;
-  }
-  const double sigma = 0.7;
-  std::vector<double> lambda(static_cast<std::size_t>(p.m()), 0.3);  // rows are linear
-  std::vector<double> hv(static_cast<std::size_t>(p.nnz_hess()));
-  p.hess_values(x.data(), sigma, lambda.data(), hv.data());
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-  for (int e = 0; e < p.nnz_hess(); ++e) {
-    const int r = p.hess_rows()[static_cast<std::size_t>(e)];
-    const int c = p.hess_cols()[static_cast<std::size_t>(e)];
-    ASSERT_GE(r, c) << "Ipopt wants the lower triangle";
-    H(r, c) += hv[static_cast<std::size_t>(e)];
-    if (r != c) H(c, r) += hv[static_cast<std::size_t>(e)];
-  }
-  for (int i = 0; i < n; ++i) {
-    std::vector<double> xp = x, xm = x, gp(g.size()), gm(g.size());
-    xp[static_cast<std::size_t>(i)] += h;
-    xm[static_cast<std::size_t>(i)] -= h;
-    p.grad_f(xp.data(), gp.data());
-    p.grad_f(xm.data(), gm.data());
-    for (int r = 0; r < n; ++r) {
-      const double fd =
-          sigma * (gp[static_cast<std::size_t>(r)] - gm[static_cast<std::size_t>(r)]) / (2 * h);
-      EXPECT_NEAR(H(r, i), fd, 1e-5 * (1 + std::abs(fd))) << r << "," << i;
-    }
-  }
-  // The rate rows: g and its Jacobian.
-  std::vector<double> gv(static_cast<std::size_t>(p.m())),
-      jv(static_cast<std::size_t>(p.nnz_jac()));
-  p.g(x.data(), gv.data());
-  p.jac_values(x.data(), jv.data());
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(p.m(), n);
-  for (int e = 0; e < p.nnz_jac(); ++e)
-    J(p.jac_rows()[static_cast<std::size_t>(e)], p.jac_cols()[static_cast<std::size_t>(e)]) +=
-        jv[static_cast<std::size_t>(e)];
-  const Eigen::VectorXd X = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
-  const Eigen::VectorXd G = Eigen::Map<const Eigen::VectorXd>(gv.data(), p.m());
-  EXPECT_LT((J * X - G).norm(), 1e-9);
+  // The rate rows are linear: lambda must not change the Hessian, whatever its value.
+  test::expect_derivatives_match_finite_differences(p, x, 0.7, std::vector<double>(x.size(), 0.3));
 }
 
 TEST(MpcCondensedProblem, GradientAndHessianMatchFiniteDifferences) {

@@ -147,60 +147,14 @@ void validate_hysteresis(const PlantModel& m) {
       fail("hysteresis.weights" + idx,
            "got " + num(m.hysteresis_weights[i]) + ", expected a finite weight >= 0");
   }
-  if (!std::isfinite(m.hysteresis_pressure_kpa) || m.hysteresis_pressure_kpa <= 0.0)
-    fail("hysteresis.pressure_kpa",
-         "got " + num(m.hysteresis_pressure_kpa) + ", expected a finite pressure > 0 kPa");
 }
 
 }  // namespace
 
 void PlantModel::validate() const {
-  auto fail = [&](const std::string& field, const std::string& what) {
-    throw ModelError(source, field, what);
-  };
-  if (!std::isfinite(dead_time_s) || dead_time_s < 0.0 || dead_time_s > 5.0)
-    fail("regulator.dead_time_s", "got " + num(dead_time_s) + ", expected 0 <= value <= 5 s");
-  if (!std::isfinite(pressure_lag_s) || pressure_lag_s <= 0.0 || pressure_lag_s > 100.0)
-    fail("regulator.fill_lag_s", "got " + num(pressure_lag_s) + ", expected 0 < value <= 100 s");
-  if (!std::isfinite(exhaust_lag_s) || exhaust_lag_s <= 0.0 || exhaust_lag_s > 100.0)
-    fail("regulator.exhaust_lag_s", "got " + num(exhaust_lag_s) + ", expected 0 < value <= 100 s");
-  if (!std::isfinite(lag_blend_kpa) || lag_blend_kpa <= 0.0 || lag_blend_kpa > 100.0)
-    fail("regulator.blend_kpa", "got " + num(lag_blend_kpa) + ", expected 0 < value <= 100 kPa");
-  if (std::isnan(pressure_rate_kpa_per_s) || pressure_rate_kpa_per_s <= 0.0)
-    fail("regulator.rate_limit_kpa_per_s",
-         "got " + num(pressure_rate_kpa_per_s) + ", expected > 0 kPa/s (absent: no limit)");
-  if (!std::isfinite(length_lag_s) || length_lag_s <= 0.0 || length_lag_s > 100.0)
-    fail("length.lag_s", "got " + num(length_lag_s) + ", expected 0 < value <= 100 s");
-  if (!std::isfinite(creep_fraction) || creep_fraction < 0.0 || creep_fraction > 0.9)
-    fail("length.creep_fraction", "got " + num(creep_fraction) + ", expected 0 <= value <= 0.9");
-  if (!std::isfinite(creep_time_s) || creep_time_s < length_lag_s || creep_time_s > 1000.0)
-    fail("length.creep_time_s", "got " + num(creep_time_s) + ", expected length.lag_s (" +
-                                    num(length_lag_s) + ") <= value <= 1000 s");
-  if (!std::isfinite(offset_mm)) fail("static_map.offset_mm", "expected a finite number");
-  if (!std::isfinite(load_slope_mm_per_n))
-    fail("static_map.load_slope_mm_per_n", "expected a finite number");
-  if (!std::isfinite(load_ref_n) || load_ref_n <= 0.0)
-    fail("static_map.load_ref_n", "got " + num(load_ref_n) + ", expected > 0 N");
-  if (!std::isfinite(width_kpa) || width_kpa <= 0.0)
-    fail("static_map.width_kpa", "got " + num(width_kpa) + ", expected > 0 kPa");
+  validate_file_fields(*this, source);
   validate_static_map(*this);
   validate_hysteresis(*this);
-  // The tuned PID block: all of it or none.
-  if (std::isfinite(pid_kp_kpa_per_mm) || std::isfinite(pid_ki_kpa_per_mm_s) ||
-      std::isfinite(pid_kd_kpa_s_per_mm) || std::isfinite(pid_feedforward_lead_s)) {
-    const auto gain = [&](double v, const char* field) {
-      if (!std::isfinite(v) || v < 0.0)
-        fail(field, "got " + num(v) + ", expected a finite gain >= 0");
-    };
-    gain(pid_kp_kpa_per_mm, "pid.kp_kpa_per_mm");
-    gain(pid_ki_kpa_per_mm_s, "pid.ki_kpa_per_mm_s");
-    gain(pid_kd_kpa_s_per_mm, "pid.kd_kpa_s_per_mm");
-    if (!(pid_feedforward_lead_s >= 0.0 && pid_feedforward_lead_s <= 10.0))
-      fail("pid.feedforward_lead_s",
-           "got " + num(pid_feedforward_lead_s) + ", expected 0 <= value <= 10 s");
-    if (!(pid_rate_hz > 0.0 && pid_rate_hz <= 1000.0))
-      fail("pid.rate_hz", "got " + num(pid_rate_hz) + ", expected 0 < value <= 1000 Hz");
-  }
 }
 
 double PlantModel::hysteresis_step_mm(double* z_mm, double static_mm,

@@ -3,7 +3,8 @@
 /// One list of fields per settings struct. A struct declares each field once, in
 /// `[[nodiscard]] static auto fields()`: its name, member pointer, unit, help text and allowed
 /// range (closed or open ends, constant or taken from other fields, infinity allowed or not, or
-/// a predicate for the odd cases). That list drives the struct's validate() (validate_fields()),
+/// a predicate for the odd cases). That list drives the struct's validate() (validate_fields();
+/// validate_file_fields() for a struct kept in a file, errors naming the file and key path),
 /// the Python bindings (bindings/python/src/common.hpp, def_fields()), the tests that check
 /// every range at both ends (tests/core/test_fields.cpp) and, for a struct kept in a file, its
 /// JSON: a field's key path there (`.json("regulator.fill_lag_s")`), walked by one writer and
@@ -87,6 +88,7 @@ struct Field {
   Bound<S> hi;                     ///< upper end of the allowed range
   bool infinity_ok = false;        ///< +-inf are allowed where the bounds allow them
   bool (*ok)(const S&) = nullptr;  ///< an odd-case predicate, checked instead of the range
+  bool informative = false;        ///< any value, NaN included (a figure; not validated)
   const char* expect = nullptr;    ///< what `ok` expects, in messages instead of the range
   /// The field's key path in the struct's file ("regulator.fill_lag_s": key fill_lag_s of the
   /// object regulator); null: not in the file.
@@ -112,6 +114,12 @@ struct Field {
     f.lo = {Bound<S>::Kind::kOpen, 0.0, of, label};
     return f;
   }
+  /// value < of(s), named `label` in messages.
+  [[nodiscard]] Field below(double (*of)(const S&), const char* label) const {
+    Field f = *this;
+    f.hi = {Bound<S>::Kind::kOpen, 0.0, of, label};
+    return f;
+  }
   /// value >= of(s) (label null: messages show the bound's value).
   [[nodiscard]] Field min(double (*of)(const S&), const char* label) const {
     Field f = *this;
@@ -135,6 +143,13 @@ struct Field {
     Field f = *this;
     f.ok = pred;
     f.expect = what;
+    return f;
+  }
+  /// Any value, NaN included ("not measured"): a figure the struct carries, not a setting;
+  /// validation passes it by.
+  [[nodiscard]] Field any_value() const {
+    Field f = *this;
+    f.informative = true;
     return f;
   }
   /// Written to and read from the struct's file at the key path `key` ("regulator.fill_lag_s").
@@ -164,6 +179,7 @@ struct Field {
   }
   /// True if the field has a range or a predicate to check.
   [[nodiscard]] bool checked() const {
+    if (informative) return false;
     return ok != nullptr || lo.kind != Bound<S>::Kind::kNone || hi.kind != Bound<S>::Kind::kNone ||
            !infinity_ok;
   }
@@ -217,6 +233,16 @@ template <class S, class... T>
   return FieldList<S, T...>{struct_name, notation, std::tuple<Field<S, T>...>(fields...)};
 }
 
+/// How a message words a range. The defaults are a settings struct's ("0.1 <= rate_hz <= 1000
+/// Hz"); a file's messages name the key already, so they say "value", write an infinity as the
+/// absent key it is there, and show the value of a bound taken from another key
+/// ("length.lag_s (0.05) <= value <= 1000 s").
+struct RangeWording {
+  const char* value = nullptr;               ///< the range's variable; null: the field's name
+  const char* infinity = "(inf: no limit)";  ///< the note of a field that allows infinity
+  bool bound_values = false;                 ///< "label (value)" for bounds from other fields
+};
+
 namespace fields_detail {
 
 template <class T, class = void>
@@ -236,12 +262,15 @@ inline std::string number(double v) {
 }
 
 template <class S>
-std::string bound_text(const Bound<S>& b, const S& s) {
-  return b.label != nullptr ? std::string(b.label) : number(b.at(s));
+std::string bound_text(const Bound<S>& b, const S& s, const RangeWording& w) {
+  if (b.label == nullptr) return number(b.at(s));
+  return w.bound_values ? std::string(b.label) + " (" + number(b.at(s)) + ")" : b.label;
 }
 
 template <class S, class T>
-std::string range_text(const Field<S, T>& f, const S& s, RangeNotation notation) {
+std::string range_text(const Field<S, T>& f, const S& s, RangeNotation notation,
+                       const RangeWording& w = {}) {
+  const char* name = w.value != nullptr ? w.value : f.name;
   using Kind = typename Bound<S>::Kind;
   const bool has_lo = f.lo.kind != Kind::kNone;
   const bool has_hi = f.hi.kind != Kind::kNone;
@@ -251,8 +280,8 @@ std::string range_text(const Field<S, T>& f, const S& s, RangeNotation notation)
   if (!has_lo && !has_hi) {
     r = "a finite value";
   } else if (has_lo && has_hi) {
-    const std::string lo = bound_text(f.lo, s);
-    const std::string hi = bound_text(f.hi, s);
+    const std::string lo = bound_text(f.lo, s, w);
+    const std::string hi = bound_text(f.hi, s, w);
     if (notation == RangeNotation::kInterval && std::is_integral_v<T> && !lo_open && !hi_open)
       r = lo + ".." + hi;
     else if (notation == RangeNotation::kInterval)
@@ -260,14 +289,14 @@ std::string range_text(const Field<S, T>& f, const S& s, RangeNotation notation)
     else if (notation == RangeNotation::kEllipsis && !lo_open && !hi_open)
       r = lo + " ... " + hi;
     else
-      r = lo + (lo_open ? " < " : " <= ") + f.name + (hi_open ? " < " : " <= ") + hi;
+      r = lo + (lo_open ? " < " : " <= ") + name + (hi_open ? " < " : " <= ") + hi;
   } else {
-    const std::string lhs = notation == RangeNotation::kInequality ? f.name + std::string(" ") : "";
-    r = lhs + (has_lo ? (lo_open ? "> " : ">= ") + bound_text(f.lo, s)
-                      : (hi_open ? "< " : "<= ") + bound_text(f.hi, s));
+    const std::string lhs = notation == RangeNotation::kInequality ? name + std::string(" ") : "";
+    r = lhs + (has_lo ? (lo_open ? "> " : ">= ") + bound_text(f.lo, s, w)
+                      : (hi_open ? "< " : "<= ") + bound_text(f.hi, s, w));
   }
   if (f.unit[0] != '\0' && (has_lo || has_hi)) r += std::string(" ") + f.unit;
-  if (f.infinity_ok) r += " (inf: no limit)";
+  if (f.infinity_ok) r += std::string(" ") + w.infinity;
   return r;
 }
 
@@ -290,33 +319,64 @@ bool in_range(const Field<S, T>& f, const S& s, double v) {
 /// expectation), without the "setting 'Struct.field': " that ConfigError adds.
 template <class S, class T>
 [[nodiscard]] std::string out_of_range_text(const Field<S, T>& f, const S& s, double value,
-                                            RangeNotation notation) {
-  const std::string expected =
-      f.expect != nullptr ? std::string(f.expect) : fields_detail::range_text(f, s, notation);
+                                            RangeNotation notation,
+                                            const RangeWording& wording = {}) {
+  const std::string expected = f.expect != nullptr
+                                   ? std::string(f.expect)
+                                   : fields_detail::range_text(f, s, notation, wording);
   const std::string shown = std::is_integral_v<T> ? std::to_string(static_cast<long long>(value))
                                                   : fields_detail::number(value);
   if (notation == RangeNotation::kInterval) return "expected " + expected + ", found " + shown;
   return "got " + shown + ", expected " + expected;
 }
 
-/// Checks every listed field of `s` in order: an arithmetic field against its range (and
-/// predicate), a nested struct with its own validate(). Throws ConfigError("Struct.field",
-/// message naming the value and the allowed range) for the first field out of range.
+namespace fields_detail {
+
+/// Checks every listed field of `s` in order: an arithmetic field (unless any_value()) against
+/// its range or predicate, calling `bad(field, value)` (which throws) for one out of range; a
+/// nested struct with its own validate() too if `nested`.
+template <class S, class Bad>
+void check_fields(const S& s, bool nested, Bad&& bad) {
+  S::fields().for_each([&](const auto& f) {
+    using T = typename std::decay_t<decltype(f)>::Type;
+    const T& v = s.*(f.member);
+    if constexpr (kRanged<T>) {
+      if (f.informative) return;
+      const double x = static_cast<double>(v);
+      if (!(f.ok != nullptr ? f.ok(s) : in_range(f, s, x))) bad(f, x);
+    } else if constexpr (has_validate<T>::value) {
+      if (nested) v.validate();
+    }
+  });
+}
+
+}  // namespace fields_detail
+
+/// Checks every listed field of `s` in order: an arithmetic field (unless any_value()) against its
+/// range (and predicate), a nested struct with its own validate(). Throws
+/// ConfigError("Struct.field", message naming the value and the allowed range) for the first field
+/// out of range.
 template <class S>
 void validate_fields(const S& s) {
   const auto list = S::fields();
-  list.for_each([&](const auto& f) {
-    using T = typename std::decay_t<decltype(f)>::Type;
-    const T& v = s.*(f.member);
-    if constexpr (fields_detail::kRanged<T>) {
-      const double x = static_cast<double>(v);
-      const bool good = f.ok != nullptr ? f.ok(s) : fields_detail::in_range(f, s, x);
-      if (!good)
-        throw ConfigError(std::string(list.struct_name) + "." + f.name,
-                          out_of_range_text(f, s, x, list.notation));
-    } else if constexpr (fields_detail::has_validate<T>::value) {
-      v.validate();
-    }
+  fields_detail::check_fields(s, true, [&](const auto& f, double x) {
+    throw ConfigError(std::string(list.struct_name) + "." + f.name,
+                      out_of_range_text(f, s, x, list.notation));
+  });
+}
+
+/// validate_fields() for a struct kept in a file (the plant file): throws ModelError(`file`,
+/// the field's key path there (its name if it has none), "got 0, expected 0 < value <= 100
+/// s") for the first field out of range, worded for the file (RangeWording: an optional key
+/// that allows infinity says "(absent: no limit)"). Nested structs are the reader's.
+template <class S>
+void validate_file_fields(const S& s, const std::string& file) {
+  const auto list = S::fields();
+  fields_detail::check_fields(s, false, [&](const auto& f, double x) {
+    RangeWording wording{"value", "(inf: no limit)", true};
+    if (f.json_use == JsonUse::kOptional) wording.infinity = "(absent: no limit)";
+    throw ModelError(file, f.json_key != nullptr ? f.json_key : f.name,
+                     out_of_range_text(f, s, x, list.notation, wording));
   });
 }
 

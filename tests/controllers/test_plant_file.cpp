@@ -178,6 +178,46 @@ TEST(PlantFile, OutOfRangeBlocksAndFixedKeysAreRefusedNamingThePath) {
   EXPECT_EQ(field_of("static_map.centers_kpa", json::array({0, "x"})), "static_map.centers_kpa[1]");
 }
 
+// The ranges are PlantModel::fields()'s (tests/core/test_fields.cpp tries each end); the
+// messages name the key path, the value and the range in the file's words.
+TEST(PlantFile, OutOfRangeMessagesNameTheKeyTheValueAndTheRange) {
+  const json good = json::parse(to_json(PlantModel::simulated_rig()));
+  auto what_of = [&](const std::string& path, const json& value) {
+    json j = good;
+    at_path(j, path) = value;
+    const ModelError e = refusal(j.dump(), path);
+    EXPECT_EQ(e.field(), path);
+    return std::string(e.what());
+  };
+  auto has = [](const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+  };
+  EXPECT_PRED2(has, what_of("regulator.fill_lag_s", -0.1),
+               "'regulator.fill_lag_s': got -0.1, expected 0 < value <= 100 s");
+  EXPECT_PRED2(has, what_of("regulator.dead_time_s", 6), "got 6, expected 0 <= value <= 5 s");
+  EXPECT_PRED2(has, what_of("regulator.rate_limit_kpa_per_s", 0),
+               "got 0, expected value > 0 kPa/s (absent: no limit)");
+  json j = good;
+  at_path(j, "length.lag_s") = 0.5;
+  at_path(j, "length.creep_time_s") = 0.25;
+  EXPECT_PRED2(has, std::string(refusal(j.dump(), "creep below the lag").what()),
+               "'length.creep_time_s': got 0.25, expected length.lag_s (0.5) <= value <= 1000 s");
+  EXPECT_PRED2(has, what_of("hysteresis.pressure_kpa", 0), "got 0, expected value > 0 kPa");
+  // The tuned PID block: its ranges apply once it is there.
+  j = good;
+  j["pid"] = {{"kp_kpa_per_mm", 20.0},
+              {"ki_kpa_per_mm_s", 3.0},
+              {"kd_kpa_s_per_mm", 1.0},
+              {"feedforward_lead_s", 11.0},
+              {"rate_hz", 10.0}};
+  EXPECT_PRED2(has, std::string(refusal(j.dump(), "lead").what()),
+               "'pid.feedforward_lead_s': got 11, expected 0 <= value <= 10 s");
+  j["pid"]["feedforward_lead_s"] = 0.4;
+  j["pid"]["rate_hz"] = 0;
+  EXPECT_PRED2(has, std::string(refusal(j.dump(), "rate").what()),
+               "'pid.rate_hz': got 0, expected 0 < value <= 1000 Hz");
+}
+
 TEST(PlantFile, OptionalKeysAndBlocksTakeTheirDefaults) {
   json j = json::parse(to_json(PlantModel::simulated_rig()));
   erase_path(j, "regulator.rate_limit_kpa_per_s");

@@ -114,7 +114,9 @@ double outside(const Bound<S>& b, const S& s, double direction) {
   return std::nextafter(at, direction * std::numeric_limits<double>::infinity());
 }
 
-template <class S>
+// `Error`: what validate() throws, ConfigError("Struct.field") for a settings struct,
+// ModelError(file, key path) for a struct kept in a file (validate_file_fields()).
+template <class S, class Error = ConfigError>
 void expect_list_enforced_by_validate(const S& defaults = S{}) {
   ASSERT_NO_THROW(defaults.validate());
   const auto list = S::fields();
@@ -122,7 +124,10 @@ void expect_list_enforced_by_validate(const S& defaults = S{}) {
     using T = typename std::decay_t<decltype(f)>::Type;
     if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
       if (f.ok != nullptr) return;  // a predicate: its struct's own tests cover it
-      const std::string name = std::string(list.struct_name) + "." + f.name;
+      if (f.informative) return;    // any value
+      const bool in_file = std::is_same_v<Error, ModelError> && f.json_key != nullptr;
+      const std::string name =
+          in_file ? std::string(f.json_key) : std::string(list.struct_name) + "." + f.name;
       const auto with = [&](double v) {
         S s = defaults;
         s.*(f.member) = static_cast<T>(v);
@@ -133,7 +138,7 @@ void expect_list_enforced_by_validate(const S& defaults = S{}) {
         try {
           with(v).validate();
           ADD_FAILURE() << name << " = " << v << " (" << what << ") accepted";
-        } catch (const ConfigError& e) {
+        } catch (const Error& e) {
           EXPECT_EQ(e.field(), name) << what << ": " << e.what();
         }
       };
@@ -143,7 +148,7 @@ void expect_list_enforced_by_validate(const S& defaults = S{}) {
         if (!representable<T>(v)) return;
         try {
           with(v).validate();
-        } catch (const ConfigError& e) {
+        } catch (const Error& e) {
           EXPECT_NE(e.field(), name) << name << " = " << v << " (" << what << "): " << e.what();
         }
       };
@@ -180,6 +185,7 @@ TEST(Fields, EveryListedRangeIsEnforcedByValidateAtBothEnds) {
   expect_list_enforced_by_validate<transport::ControlNodeSettings>();
   expect_list_enforced_by_validate<nn::TrainOptions>();
   expect_list_enforced_by_validate<board::CalibrationSettings>();
+  expect_list_enforced_by_validate<PlantModel, ModelError>(PlantModel::nominal());
 }
 
 // TrainSettings reaches the network's trainer through the fields the two lists share by name:

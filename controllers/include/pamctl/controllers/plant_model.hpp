@@ -27,6 +27,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -135,35 +136,54 @@ struct PlantModel {
   /// (not written) unless set, e.g. by `pamctl identify`.
   Provenance provenance;
 
-  /// The fields, with their keys in the plant file (docs/plant-format.md): the plant file's
-  /// writer and reader walk this list (version-1 files keep one lag at regulator.lag_s). Not
-  /// in it by key: the fit's [min, max] ranges (two members, one key), the provenance (its own
-  /// JSON, pamctl/provenance.hpp) and the first missing row (not kept in the file). The
-  /// ranges are validate()'s.
+  /// The fields, with their keys in the plant file (docs/plant-format.md) and their ranges:
+  /// the plant file's writer and reader walk this list (version-1 files keep one lag at
+  /// regulator.lag_s), and validate() checks every scalar by it (validate_file_fields(), errors
+  /// naming the key path). Not in it by key: the fit's [min, max] ranges (two members, one
+  /// key), the provenance (its own JSON, pamctl/provenance.hpp) and the first missing row (not
+  /// kept in the file). The fit's figures and the tuning's scores take any value (NaN: not
+  /// measured); the tuned PID block is all or none, so its ranges apply once it is there.
   [[nodiscard]] static auto fields() {
     using S = PlantModel;
     using J = JsonUse;
     return field_list<S>(
         "PlantModel", RangeNotation::kInequality,
         field("dead_time_s", &S::dead_time_s, "s", "regulator dead time")
+            .min(0)
+            .max(5)
             .json("regulator.dead_time_s"),
         field("pressure_lag_s", &S::pressure_lag_s, "s", "regulator lag while filling")
+            .above(0)
+            .max(100)
             .json("regulator.fill_lag_s")
             .json_before(2, "regulator.lag_s"),
         field("exhaust_lag_s", &S::exhaust_lag_s, "s", "regulator lag while exhausting")
+            .above(0)
+            .max(100)
             .json("regulator.exhaust_lag_s")
             .json_before(2, "regulator.lag_s"),
         field("lag_blend_kpa", &S::lag_blend_kpa, "kPa", "width of the switch between the lags")
+            .above(0)
+            .max(100)
             .json("regulator.blend_kpa")
             .json_before(2, nullptr),
         field("pressure_rate_kpa_per_s", &S::pressure_rate_kpa_per_s, "kPa/s",
               "regulator slew-rate limit (infinity: none)")
+            .above(0)
+            .infinity_allowed()
             .json("regulator.rate_limit_kpa_per_s", J::kOptional)
             .json_before(2, nullptr),
-        field("length_lag_s", &S::length_lag_s, "s", "fast length dynamics").json("length.lag_s"),
+        field("length_lag_s", &S::length_lag_s, "s", "fast length dynamics")
+            .above(0)
+            .max(100)
+            .json("length.lag_s"),
         field("creep_fraction", &S::creep_fraction, "", "share of the length change that creeps")
+            .min(0)
+            .max(0.9)
             .json("length.creep_fraction", J::kOptional),
         field("creep_time_s", &S::creep_time_s, "s", "creep time constant")
+            .min([](const S& m) { return m.length_lag_s; }, "length.lag_s")
+            .max(1000)
             .json("length.creep_time_s", J::kOptional)
             .json_default([](const S& m) { return std::max(4.0, m.length_lag_s); }),
         field("offset_mm", &S::offset_mm, "mm", "static length at 0 kPa and 0 N")
@@ -171,8 +191,11 @@ struct PlantModel {
         field("load_slope_mm_per_n", &S::load_slope_mm_per_n, "mm/N", "stretch per newton")
             .json("static_map.load_slope_mm_per_n"),
         field("load_ref_n", &S::load_ref_n, "N", "load of the high-load weights")
+            .above(0)
             .json("static_map.load_ref_n"),
-        field("width_kpa", &S::width_kpa, "kPa", "logistic width").json("static_map.width_kpa"),
+        field("width_kpa", &S::width_kpa, "kPa", "logistic width")
+            .above(0)
+            .json("static_map.width_kpa"),
         field("centers_kpa", &S::centers_kpa, "kPa", "logistic centres")
             .json("static_map.centers_kpa"),
         field("low_load_mm", &S::low_load_mm, "mm", "weights at 0 N")
@@ -186,12 +209,16 @@ struct PlantModel {
             .json("hysteresis.weights"),
         field("hysteresis_pressure_kpa", &S::hysteresis_pressure_kpa, "kPa",
               "pressure of half the friction")
+            .above(0)
             .json("hysteresis.pressure_kpa"),
         field("fit_static_rmse_mm", &S::fit_static_rmse_mm, "mm", "static-map residual")
+            .any_value()
             .json("fit.static_rmse_mm", J::kInformative),
         field("fit_simulation_rmse_mm", &S::fit_simulation_rmse_mm, "mm", "free-run length error")
+            .any_value()
             .json("fit.simulation_rmse_mm", J::kInformative),
         field("fit_pressure_rmse_kpa", &S::fit_pressure_rmse_kpa, "kPa", "one-step regulator error")
+            .any_value()
             .json("fit.pressure_rmse_kpa", J::kInformative),
         field("fit_rows_interpolated", &S::fit_rows_interpolated, "", "rows bridged")
             .json("fit.rows_interpolated", J::kInformative),
@@ -201,29 +228,67 @@ struct PlantModel {
         field("fit_first_missing_column", &S::fit_first_missing_column, "", "its column"),
         field("source", &S::source, "", "the data file it came from (read: the plant file)")
             .json("fit.source", J::kWriteOnly),
-        field("fit_pressure_min_kpa", &S::fit_pressure_min_kpa, "kPa", "lowest fitted pressure"),
-        field("fit_pressure_max_kpa", &S::fit_pressure_max_kpa, "kPa", "highest fitted pressure"),
-        field("fit_load_min_n", &S::fit_load_min_n, "N", "lowest fitted load"),
-        field("fit_load_max_n", &S::fit_load_max_n, "N", "highest fitted load"),
+        field("fit_pressure_min_kpa", &S::fit_pressure_min_kpa, "kPa", "lowest fitted pressure")
+            .any_value(),
+        field("fit_pressure_max_kpa", &S::fit_pressure_max_kpa, "kPa", "highest fitted pressure")
+            .any_value(),
+        field("fit_load_min_n", &S::fit_load_min_n, "N", "lowest fitted load").any_value(),
+        field("fit_load_max_n", &S::fit_load_max_n, "N", "highest fitted load").any_value(),
         field("pid_kp_kpa_per_mm", &S::pid_kp_kpa_per_mm, "kPa/mm", "tuned PID: proportional gain")
+            .check(
+                [](const S& m) { return !m.has_tuned_pid() || (pid_gain_ok(m.pid_kp_kpa_per_mm)); },
+                "a finite gain >= 0")
             .json("pid.kp_kpa_per_mm", J::kOpensBlock),
         field("pid_ki_kpa_per_mm_s", &S::pid_ki_kpa_per_mm_s, "kPa/(mm s)",
               "tuned PID: integral gain")
+            .check(
+                [](const S& m) {
+                  return !m.has_tuned_pid() || (pid_gain_ok(m.pid_ki_kpa_per_mm_s));
+                },
+                "a finite gain >= 0")
             .json("pid.ki_kpa_per_mm_s"),
         field("pid_kd_kpa_s_per_mm", &S::pid_kd_kpa_s_per_mm, "kPa s/mm",
               "tuned PID: derivative gain")
+            .check(
+                [](const S& m) {
+                  return !m.has_tuned_pid() || (pid_gain_ok(m.pid_kd_kpa_s_per_mm));
+                },
+                "a finite gain >= 0")
             .json("pid.kd_kpa_s_per_mm"),
         field("pid_feedforward_lead_s", &S::pid_feedforward_lead_s, "s",
               "tuned PID: feedforward lead")
+            .check(
+                [](const S& m) {
+                  return !m.has_tuned_pid() ||
+                         (m.pid_feedforward_lead_s >= 0 && m.pid_feedforward_lead_s <= 10);
+                },
+                "0 <= value <= 10 s")
             .json("pid.feedforward_lead_s"),
         field("pid_rate_hz", &S::pid_rate_hz, "Hz", "tuned PID: the loop rate tuned for")
+            .check(
+                [](const S& m) {
+                  return !m.has_tuned_pid() || (m.pid_rate_hz > 0 && m.pid_rate_hz <= 1000);
+                },
+                "0 < value <= 1000 Hz")
             .json("pid.rate_hz"),
         field("pid_score_mm", &S::pid_score_mm, "mm", "tuned PID: its tuning score")
+            .any_value()
             .json("pid.score_mm", J::kInformative),
         field("pid_preset_score_mm", &S::pid_preset_score_mm, "mm",
               "tuned PID: the preset's score on the same runs")
+            .any_value()
             .json("pid.preset_score_mm", J::kInformative),
         field("provenance", &S::provenance, "", "where the file came from"));
+  }
+
+  /// True if the file's tuned PID block is there: any of its gains or its lead is set.
+  [[nodiscard]] bool has_tuned_pid() const noexcept {
+    return std::isfinite(pid_kp_kpa_per_mm) || std::isfinite(pid_ki_kpa_per_mm_s) ||
+           std::isfinite(pid_kd_kpa_s_per_mm) || std::isfinite(pid_feedforward_lead_s);
+  }
+  /// A gain of the tuned PID block: finite and >= 0.
+  [[nodiscard]] static bool pid_gain_ok(double gain) noexcept {
+    return std::isfinite(gain) && gain >= 0.0;
   }
 
   /// A smooth, hand-made model of a McKibben muscle like the paper's (100 mm at rest, about
@@ -234,11 +299,10 @@ struct PlantModel {
   /// prediction model of `pamctl track` and the PID feedforward.
   static PlantModel simulated_rig();
 
-  /// Throws ModelError(file = `source`, field) unless the lags are > 0 and finite (blend width
-  /// > 0), the hysteresis lists have equal sizes (<= 8), plays > 0, weights >= 0, the dead
-  /// time is in [0, 5] s, the creep fraction in [0, 0.9] with a creep time >= the length lag, the
-  /// basis vectors have equal non-zero size, weights are >= 0 and finite, width > 0 and load_ref_n
-  /// > 0.
+  /// Throws ModelError(file = `source`, key path) unless every scalar is in its range in
+  /// fields() (lags, dead time, creep, widths, the tuned PID block), the basis vectors have
+  /// equal non-zero size with weights >= 0 and finite, and the hysteresis lists have equal
+  /// sizes (<= 8) with plays > 0 and weights >= 0.
   void validate() const;
 
   /// The regulator's pressure after `h_s` seconds at the constant (already delayed) command

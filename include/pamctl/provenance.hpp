@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include <pamctl/fields.hpp>
+
 namespace pamctl {
 
 /// One input file of the command that made an output.
@@ -21,6 +23,17 @@ struct ProvenanceInput {
   std::string role;
   long long bytes = -1;  ///< its size when it was read [bytes]; -1: unknown
   long long rows = -1;   ///< data rows (rig logs); -1: unknown or not a table
+
+  /// The fields (for the Python bindings; the JSON is provenance.cpp's).
+  [[nodiscard]] static auto fields() {
+    using S = ProvenanceInput;
+    return field_list<S>(
+        "ProvenanceInput", RangeNotation::kInequality,
+        field("path", &S::path, "", "as given on the command line"),
+        field("role", &S::role, "", "what the command read it as (data, model, plant, ...)"),
+        field("bytes", &S::bytes, "bytes", "its size when read (-1: unknown)").any_value(),
+        field("rows", &S::rows, "", "data rows (-1: unknown or not a table)").any_value());
+  }
 };
 
 /// The provenance of an output file. Every field is optional: empty strings, no inputs.
@@ -34,6 +47,17 @@ struct Provenance {
 
   /// True when no field is set (then writers leave the provenance out).
   bool empty() const noexcept;
+
+  /// The fields (for the Python bindings; the JSON is provenance.cpp's).
+  [[nodiscard]] static auto fields() {
+    using S = Provenance;
+    return field_list<S>(
+        "Provenance", RangeNotation::kInequality,
+        field("pamctl_version", &S::pamctl_version, "", "the pamctl version that wrote it"),
+        field("command", &S::command, "", "the command line, shell-quoted"),
+        field("inputs", &S::inputs, "", "the input files, in the order read"),
+        field("created_utc", &S::created_utc, "", "when, ISO 8601 UTC"));
+  }
 };
 
 /// Longest command line recorded [bytes]; a longer one is cut and ends with "..." (a rig-log

@@ -18,23 +18,14 @@ std::string num(double v) {
   return buf;
 }
 
-/// Range checks that name the field; `field` is relative to SimulatorParams.
-void check(bool ok, const std::string& field, double value, const std::string& range) {
-  if (!ok)
-    throw ConfigError("SimulatorParams." + field,
-                      "value " + num(value) + " out of range, expected " + range);
-}
-void check_range(double v, double lo, double hi, const std::string& field, bool lo_open = false,
-                 bool hi_open = false) {
-  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  check(ok, field, v,
-        std::string(lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]"));
-}
-void check_positive(double v, const std::string& field) {
-  check(std::isfinite(v) && v > 0.0, field, v, "> 0 (finite)");
-}
-void check_nonneg(double v, const std::string& field) {
-  check(std::isfinite(v) && v >= 0.0, field, v, ">= 0 (finite)");
+/// The elements of a play operator array (not in a field list's ranges): finite and >= 0.
+/// `field` is the array's full name ("SimulatorParams.muscle.friction_play_mm").
+void check_elements(const std::array<double, kHysteresisElements>& values,
+                    const std::string& field) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i]) || values[i] < 0.0)
+      throw ConfigError(field + "[" + std::to_string(i) + "]",
+                        "expected a finite value >= 0, found " + num(values[i]));
 }
 
 /// A play (backlash) operator of half-width r: the output follows the input only once the
@@ -49,72 +40,31 @@ inline double quantize(double v, double quantum) noexcept {
 
 SimulatorParams SimulatorParams::paper() { return SimulatorParams{}; }
 
-void SimulatorParams::validate() const {
-  const RegulatorParams& r = regulator;
-  check_range(r.dead_time_s, 0.0, 1.0, "regulator.dead_time_s");
-  check_range(r.fill_time_constant_s, 0.0, 10.0, "regulator.fill_time_constant_s", true);
-  check_range(r.exhaust_time_constant_s, 0.0, 10.0, "regulator.exhaust_time_constant_s", true);
-  check_positive(r.rate_limit_kpa_per_s, "regulator.rate_limit_kpa_per_s");
-  check_positive(r.max_pressure_kpa, "regulator.max_pressure_kpa");
+void MuscleParams::validate() const {
+  validate_fields(*this);
+  check_elements(friction_play_mm, "SimulatorParams.muscle.friction_play_mm");
+  check_elements(friction_weights, "SimulatorParams.muscle.friction_weights");
+}
 
-  const MuscleParams& m = muscle;
-  check_range(m.rest_length_mm, 0.0, 1000.0, "muscle.rest_length_mm", true);
-  check_range(m.max_contraction_mm, 0.0, m.rest_length_mm, "muscle.max_contraction_mm", false,
-              true);
-  check_nonneg(m.threshold_kpa, "muscle.threshold_kpa");
-  check_positive(m.saturation_kpa, "muscle.saturation_kpa");
-  check_range(m.load_contraction_loss_per_n, 0.0, 0.2, "muscle.load_contraction_loss_per_n");
-  check_nonneg(m.rest_compliance_mm_per_n, "muscle.rest_compliance_mm_per_n");
-  check_positive(m.stiffening_kpa, "muscle.stiffening_kpa");
-  for (std::size_t i = 0; i < kHysteresisElements; ++i) {
-    check_nonneg(m.friction_play_mm[i], "muscle.friction_play_mm[" + std::to_string(i) + "]");
-    check_nonneg(m.friction_weights[i], "muscle.friction_weights[" + std::to_string(i) + "]");
-  }
-  check_positive(m.friction_pressure_kpa, "muscle.friction_pressure_kpa");
-  check_range(m.creep_fraction, 0.0, 1.0, "muscle.creep_fraction");
-  check_positive(m.creep_time_constant_s, "muscle.creep_time_constant_s");
-  check_range(m.natural_frequency_hz, 0.0, internal_rate_hz / 20.0, "muscle.natural_frequency_hz",
-              true);
-  check_range(m.damping_ratio, 0.0, 10.0, "muscle.damping_ratio", true);
-  check_nonneg(m.held_stiffness_n_per_mm, "muscle.held_stiffness_n_per_mm");
-
-  const FiberParams& f = fiber;
-  check_positive(f.r0_mm, "fiber.r0_mm");
-  check_positive(f.l0_mm, "fiber.l0_mm");
-  check_range(f.theta0_deg, 0.0, 90.0, "fiber.theta0_deg", true, true);
-  check_nonneg(f.macro_gain_db, "fiber.macro_gain_db");
-  check_positive(f.macro_radius_mm, "fiber.macro_radius_mm");
-  check_nonneg(f.load_gain_db_per_n, "fiber.load_gain_db_per_n");
-  check_positive(f.load_saturation_n, "fiber.load_saturation_n");
-  check_nonneg(f.load_pressure_coupling, "fiber.load_pressure_coupling");
-  check_nonneg(f.pressure_gain_db, "fiber.pressure_gain_db");
-  check_range(f.pressure_exponent, 1.0, 5.0, "fiber.pressure_exponent");
-  check_positive(f.reference_pressure_kpa, "fiber.reference_pressure_kpa");
+void FiberParams::validate() const {
+  validate_fields(*this);
+  check_elements(micro_play_kpa, "SimulatorParams.fiber.micro_play_kpa");
+  check_elements(micro_weights, "SimulatorParams.fiber.micro_weights");
   double weight_sum = 0.0;
-  for (std::size_t i = 0; i < kHysteresisElements; ++i) {
-    check_nonneg(f.micro_play_kpa[i], "fiber.micro_play_kpa[" + std::to_string(i) + "]");
-    check_nonneg(f.micro_weights[i], "fiber.micro_weights[" + std::to_string(i) + "]");
-    weight_sum += f.micro_weights[i];
-  }
-  check(weight_sum <= 1.0, "fiber.micro_weights", weight_sum, "a sum in [0, 1]");
-  check_range(f.creep_fraction, 0.0, 1.0, "fiber.creep_fraction");
-  check_positive(f.creep_time_constant_s, "fiber.creep_time_constant_s");
-  check_range(f.memory_softening, 0.0, 1.0, "fiber.memory_softening", false, true);
-  check_positive(f.memory_recovery_s, "fiber.memory_recovery_s");
-  check_positive(f.led_volts, "fiber.led_volts");
-  check_range(f.led_drift_fraction, 0.0, 0.1, "fiber.led_drift_fraction");
-  check_positive(f.led_drift_time_s, "fiber.led_drift_time_s");
-  check_nonneg(f.detector_noise_v, "fiber.detector_noise_v");
-  check(f.adc_bits >= 0 && f.adc_bits <= 24, "fiber.adc_bits", f.adc_bits, "[0, 24]");
-  check_positive(f.adc_full_scale_v, "fiber.adc_full_scale_v");
+  for (double w : micro_weights) weight_sum += w;
+  if (weight_sum > 1.0)
+    throw ConfigError("SimulatorParams.fiber.micro_weights",
+                      "expected a sum in [0, 1], found " + num(weight_sum));
+}
 
-  check_nonneg(sensors.pressure_noise_kpa, "sensors.pressure_noise_kpa");
-  check_nonneg(sensors.pressure_resolution_kpa, "sensors.pressure_resolution_kpa");
-  check_nonneg(sensors.laser_noise_mm, "sensors.laser_noise_mm");
-  check_nonneg(sensors.laser_resolution_mm, "sensors.laser_resolution_mm");
-  check_nonneg(sensors.force_noise_n, "sensors.force_noise_n");
-
-  check_range(internal_rate_hz, 100.0, 100000.0, "internal_rate_hz");
+void SimulatorParams::validate() const {
+  validate_fields(*this);  // the four parts, then internal_rate_hz
+  // The one range that spans two parts: the mechanics must be slow against the integration.
+  const double max_hz = internal_rate_hz / 20.0;
+  if (!(muscle.natural_frequency_hz <= max_hz))
+    throw ConfigError("SimulatorParams.muscle.natural_frequency_hz",
+                      "expected (0, " + num(max_hz) + "] Hz (internal_rate_hz / 20), found " +
+                          num(muscle.natural_frequency_hz));
 }
 
 RigSimulator::RigSimulator(const SimulatorParams& params, std::uint64_t seed) : params_(params) {

@@ -22,6 +22,7 @@
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/fields.hpp>
 #include <pamctl/sim/protocols.hpp>
+#include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/nodes.hpp>
 
 namespace pamctl {
@@ -186,6 +187,11 @@ TEST(Fields, EveryListedRangeIsEnforcedByValidateAtBothEnds) {
   expect_list_enforced_by_validate<nn::TrainOptions>();
   expect_list_enforced_by_validate<board::CalibrationSettings>();
   expect_list_enforced_by_validate<PlantModel, ModelError>(PlantModel::nominal());
+  expect_list_enforced_by_validate<RegulatorParams>();
+  expect_list_enforced_by_validate<MuscleParams>();
+  expect_list_enforced_by_validate<FiberParams>();
+  expect_list_enforced_by_validate<SensorParams>();
+  expect_list_enforced_by_validate<SimulatorParams>();
 }
 
 // TrainSettings reaches the network's trainer through the fields the two lists share by name:

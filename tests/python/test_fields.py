@@ -7,7 +7,13 @@ import pamctl
 # The structs whose bindings come from their field list (bindings/python/src/common.hpp).
 LISTED = ["PidGains", "IdentifySettings", "ReferenceSettings", "SafetySettings",
           "ClosedLoopSettings", "MpcSettings", "TrainSettings", "SensorCheckSettings",
-          "SimulateOptions"]
+          "SimulateOptions", "PidTuningSettings", "PlantModel", "RegulatorParams", "MuscleParams", "FiberParams",
+          "SensorParams", "SimulatorParams", "Provenance", "ProvenanceInput"]
+
+# The classes with read-write attributes that have no field list: the per-tick data, spelled
+# out by hand (not settings), and objects with one settable property (Dataset.metadata,
+# PidController.gains). A class bound with read-write attributes must be in LISTED or here.
+BY_HAND = {"ControlInput", "ControlOutput", "Estimate", "Sample", "Dataset", "PidController"}
 
 
 def read_write_properties(cls):
@@ -24,6 +30,40 @@ def test_every_listed_field_is_an_attribute_and_nothing_else_is_bound(name):
         assert hasattr(obj, f), (name, f)
         setattr(obj, f, getattr(obj, f))  # writable, and takes its own value back
     assert read_write_properties(cls) == names
+
+
+def test_no_struct_is_bound_field_by_field_beside_the_lists():
+    bound = {name for name, cls in vars(pamctl._pamctl).items()
+             if isinstance(cls, type) and read_write_properties(cls)}
+    assert bound - set(LISTED) - BY_HAND == set()
+    assert set(LISTED) <= bound
+
+
+def test_simulator_and_plant_fields_that_were_bound_by_hand_keep_their_names():
+    # The names scripts use (tests/bench/controllers/other_rigs.py, docs/python.md).
+    assert {"dead_time_s", "fill_time_constant_s", "exhaust_time_constant_s",
+            "rate_limit_kpa_per_s", "max_pressure_kpa"} <= set(pamctl.RegulatorParams.field_names())
+    assert pamctl.SimulatorParams.field_names() == ["regulator", "muscle", "fiber", "sensors",
+                                                    "internal_rate_hz"]
+    p = pamctl.SimulatorParams.paper()
+    assert list(p.to_dict()) == pamctl.SimulatorParams.field_names()
+    assert list(p.to_dict()["fiber"]) == pamctl.FiberParams.field_names()
+    assert repr(p).startswith("SimulatorParams(regulator=RegulatorParams(dead_time_s=0.08")
+    p.regulator.dead_time_s = 2.0
+    with pytest.raises(pamctl.ConfigError) as e:
+        p.validate()
+    assert e.value.field == "SimulatorParams.regulator.dead_time_s"
+    assert "[0, 1] s" in pamctl.RegulatorParams.dead_time_s.__doc__
+    # Fields the plant model's hand-written binding had dropped.
+    m = pamctl.PlantModel.simulated_rig()
+    m.fit_pressure_min_kpa, m.fit_pressure_max_kpa = 10.0, 250.0
+    m.fit_load_min_n, m.fit_load_max_n = 1.0, 2.5
+    assert pamctl.parse_plant_model(m.to_json()).fit_pressure_max_kpa == 250.0
+    assert m.fit_first_missing_row == -1 and m.fit_command_delay_rows == -1000
+    assert isinstance(m.provenance, pamctl.Provenance) and m.provenance.empty()
+    m.provenance.command = "pamctl identify"  # nested: changed in place
+    assert not m.provenance.empty()
+    assert "0 < pressure_lag_s <= 100 s" in pamctl.PlantModel.pressure_lag_s.__doc__
 
 
 def test_docstrings_carry_the_help_and_the_allowed_range():

@@ -2,6 +2,7 @@
 // reader and writer.
 #include <pamctl/dataset.hpp>
 #include <pamctl/error.hpp>
+#include <pamctl/provenance.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/sample.hpp>
 #include <pamctl/status.hpp>
@@ -133,6 +134,15 @@ void bind_core(py::module_& m) {
       .def_readwrite("length_mm", &Sample::length_mm)
       .def_readwrite("command_kpa", &Sample::command_kpa)
       .def("__repr__", &sample_repr);
+
+  def_fields(py::class_<ProvenanceInput>(m, "ProvenanceInput",
+                                         "One input file of the command that made an output."))
+      .def(py::init<>());
+  def_fields(py::class_<Provenance>(m, "Provenance",
+                                    "Where an output file came from: pamctl version, command "
+                                    "line, input files, time (every field optional)."))
+      .def(py::init<>())
+      .def("empty", &Provenance::empty, "True when no field is set (writers leave it out).");
 
   py::class_<RunRange>(m, "RunRange", "One run: the rows [begin, end) sharing a `run` id.")
       .def_readonly("begin", &RunRange::begin)

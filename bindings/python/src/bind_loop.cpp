@@ -88,50 +88,13 @@ void bind_loop(py::module_& m) {
                   "if it has them.");
 
   // ---------------------------------------------------------------- plant model
-  py::class_<PlantModel>(m, "PlantModel",
-                         "Grey-box prediction model of the rig (dead time, lags, static map) "
-                         "used by the PID feedforward and the MPC.")
+  def_fields(py::class_<PlantModel>(m, "PlantModel",
+                                    "Grey-box prediction model of the rig (dead time, lags, static "
+                                    "map) used by the PID feedforward and the MPC."))
       .def(py::init<>())
-      .def_readwrite("dead_time_s", &PlantModel::dead_time_s)
-      .def_readwrite("pressure_lag_s", &PlantModel::pressure_lag_s,
-                     "regulator lag while filling [s] (both ways when equal to exhaust_lag_s)")
-      .def_readwrite("exhaust_lag_s", &PlantModel::exhaust_lag_s)
-      .def_readwrite("lag_blend_kpa", &PlantModel::lag_blend_kpa)
-      .def_readwrite("pressure_rate_kpa_per_s", &PlantModel::pressure_rate_kpa_per_s,
-                     "regulator slew-rate limit [kPa/s] (inf: none)")
       .def("regulator_step_kpa", &PlantModel::regulator_step_kpa, py::arg("pressure_kpa"),
            py::arg("command_kpa"), py::arg("h_s"),
            "The model regulator's pressure after h_s [s] at a constant (delayed) command.")
-      .def_readwrite("length_lag_s", &PlantModel::length_lag_s)
-      .def_readwrite("creep_fraction", &PlantModel::creep_fraction)
-      .def_readwrite("creep_time_s", &PlantModel::creep_time_s)
-      .def_readwrite("offset_mm", &PlantModel::offset_mm)
-      .def_readwrite("load_slope_mm_per_n", &PlantModel::load_slope_mm_per_n)
-      .def_readwrite("load_ref_n", &PlantModel::load_ref_n)
-      .def_readwrite("width_kpa", &PlantModel::width_kpa)
-      .def_readwrite("centers_kpa", &PlantModel::centers_kpa)
-      .def_readwrite("low_load_mm", &PlantModel::low_load_mm)
-      .def_readwrite("high_load_mm", &PlantModel::high_load_mm)
-      .def_readwrite("hysteresis_play_mm", &PlantModel::hysteresis_play_mm,
-                     "hysteresis play half-widths [mm] (empty: no hysteresis term)")
-      .def_readwrite("hysteresis_weights", &PlantModel::hysteresis_weights)
-      .def_readwrite("hysteresis_pressure_kpa", &PlantModel::hysteresis_pressure_kpa)
-      .def_readwrite("fit_static_rmse_mm", &PlantModel::fit_static_rmse_mm)
-      .def_readwrite("fit_simulation_rmse_mm", &PlantModel::fit_simulation_rmse_mm)
-      .def_readwrite("fit_pressure_rmse_kpa", &PlantModel::fit_pressure_rmse_kpa)
-      .def_readwrite("fit_rows_interpolated", &PlantModel::fit_rows_interpolated,
-                     "Rows missing a needed value that identify bridged by interpolation.")
-      .def_readwrite("fit_rows_skipped", &PlantModel::fit_rows_skipped,
-                     "Rows missing a needed value that identify left out (runs split there).")
-      .def_readwrite("source", &PlantModel::source)
-      .def_readwrite("pid_kp_kpa_per_mm", &PlantModel::pid_kp_kpa_per_mm,
-                     "The tuned PID block (identify --tune-pid; NaN: none): kp [kPa/mm].")
-      .def_readwrite("pid_ki_kpa_per_mm_s", &PlantModel::pid_ki_kpa_per_mm_s)
-      .def_readwrite("pid_kd_kpa_s_per_mm", &PlantModel::pid_kd_kpa_s_per_mm)
-      .def_readwrite("pid_feedforward_lead_s", &PlantModel::pid_feedforward_lead_s)
-      .def_readwrite("pid_rate_hz", &PlantModel::pid_rate_hz)
-      .def_readwrite("pid_score_mm", &PlantModel::pid_score_mm)
-      .def_readwrite("pid_preset_score_mm", &PlantModel::pid_preset_score_mm)
       .def_static("nominal", &PlantModel::nominal)
       .def_static("simulated_rig", &PlantModel::simulated_rig)
       .def("validate", &PlantModel::validate)

@@ -4,7 +4,6 @@
 #include <pamctl/sim/protocols.hpp>
 #include <pamctl/sim/simulator.hpp>
 
-#include <initializer_list>
 #include <optional>
 
 #include "common.hpp"
@@ -12,27 +11,26 @@
 namespace pamctl::python {
 namespace {
 
-// to_dict() for a parameter struct: {field: value}, nested structs as dicts.
-template <class Class>
-void add_to_dict(Class& c, std::initializer_list<const char*> names) {
-  std::vector<std::string> fields(names.begin(), names.end());
+// A parameter struct of the simulator bound from its field list (def_fields: attributes,
+// docstrings with the ranges, field_names(), the repr of add_field_reprs()), with validate() and
+// to_dict(): {field: value} in list order, nested structs as dicts.
+template <class S>
+py::class_<S> def_params(py::module_& m, const char* name, const char* doc) {
+  py::class_<S> c = def_fields(py::class_<S>(m, name, doc));
+  c.def(py::init<>());
+  c.def("validate", &S::validate, "Raises ConfigError naming the field and its allowed range.");
   c.def(
       "to_dict",
-      [fields](const py::object& self) {
+      [](const py::object& self) {
         py::dict d;
-        for (const auto& f : fields) {
+        for (const std::string& f : field_names<S>()) {
           py::object v = self.attr(f.c_str());
           d[py::str(f)] = py::hasattr(v, "to_dict") ? v.attr("to_dict")() : v;
         }
         return d;
       },
       "The parameters as a dict (nested structs as dicts).");
-  c.def("__repr__", [fields](const py::object& self) {
-    std::string s = std::string(py::str(py::type::handle_of(self).attr("__name__"))) + "(";
-    for (std::size_t i = 0; i < fields.size(); ++i)
-      s += (i ? ", " : "") + fields[i] + "=" + std::string(py::repr(self.attr(fields[i].c_str())));
-    return s + ")";
-  });
+  return c;
 }
 
 Pattern to_pattern(const py::object& p) {
@@ -48,132 +46,27 @@ ProtocolSet to_set(const py::object& s) {
 }  // namespace
 
 void bind_sim(py::module_& m) {
-  {
-    py::class_<RegulatorParams> c(
-        m, "RegulatorParams",
-        "E/P regulator and pneumatic line: dead time, first-order lag, rate limit. Units in the "
-        "field names; ranges: pamctl/sim/simulator.hpp.");
-    c.def(py::init<>());
-    c.def_readwrite("dead_time_s", &RegulatorParams::dead_time_s);
-    c.def_readwrite("fill_time_constant_s", &RegulatorParams::fill_time_constant_s);
-    c.def_readwrite("exhaust_time_constant_s", &RegulatorParams::exhaust_time_constant_s);
-    c.def_readwrite("rate_limit_kpa_per_s", &RegulatorParams::rate_limit_kpa_per_s);
-    c.def_readwrite("max_pressure_kpa", &RegulatorParams::max_pressure_kpa);
-    add_to_dict(c, {"dead_time_s", "fill_time_constant_s", "exhaust_time_constant_s",
-                    "rate_limit_kpa_per_s", "max_pressure_kpa"});
-  }
-  {
-    py::class_<MuscleParams> c(
-        m, "MuscleParams",
-        "The McKibben muscle: contraction, load effect, braid-friction hysteresis, mechanics. "
-        "Units in the field names; ranges: pamctl/sim/simulator.hpp.");
-    c.def(py::init<>());
-    c.def_readwrite("rest_length_mm", &MuscleParams::rest_length_mm);
-    c.def_readwrite("max_contraction_mm", &MuscleParams::max_contraction_mm);
-    c.def_readwrite("threshold_kpa", &MuscleParams::threshold_kpa);
-    c.def_readwrite("saturation_kpa", &MuscleParams::saturation_kpa);
-    c.def_readwrite("load_contraction_loss_per_n", &MuscleParams::load_contraction_loss_per_n);
-    c.def_readwrite("rest_compliance_mm_per_n", &MuscleParams::rest_compliance_mm_per_n);
-    c.def_readwrite("stiffening_kpa", &MuscleParams::stiffening_kpa);
-    c.def_readwrite("friction_play_mm", &MuscleParams::friction_play_mm);
-    c.def_readwrite("friction_weights", &MuscleParams::friction_weights);
-    c.def_readwrite("friction_pressure_kpa", &MuscleParams::friction_pressure_kpa);
-    c.def_readwrite("creep_fraction", &MuscleParams::creep_fraction);
-    c.def_readwrite("creep_time_constant_s", &MuscleParams::creep_time_constant_s);
-    c.def_readwrite("natural_frequency_hz", &MuscleParams::natural_frequency_hz);
-    c.def_readwrite("damping_ratio", &MuscleParams::damping_ratio);
-    c.def_readwrite("held_stiffness_n_per_mm", &MuscleParams::held_stiffness_n_per_mm);
-    add_to_dict(c, {"rest_length_mm", "max_contraction_mm", "threshold_kpa", "saturation_kpa",
-                    "load_contraction_loss_per_n", "rest_compliance_mm_per_n", "stiffening_kpa",
-                    "friction_play_mm", "friction_weights", "friction_pressure_kpa",
-                    "creep_fraction", "creep_time_constant_s", "natural_frequency_hz",
-                    "damping_ratio", "held_stiffness_n_per_mm"});
-  }
-  {
-    py::class_<FiberParams> c(
-        m, "FiberParams",
-        "The optical fiber and photo detector: macrobending (Eq. 1), microbending, memory, noise. "
-        "Units in the field names; ranges: pamctl/sim/simulator.hpp.");
-    c.def(py::init<>());
-    c.def_readwrite("r0_mm", &FiberParams::r0_mm);
-    c.def_readwrite("l0_mm", &FiberParams::l0_mm);
-    c.def_readwrite("theta0_deg", &FiberParams::theta0_deg);
-    c.def_readwrite("macro_gain_db", &FiberParams::macro_gain_db);
-    c.def_readwrite("macro_radius_mm", &FiberParams::macro_radius_mm);
-    c.def_readwrite("load_gain_db_per_n", &FiberParams::load_gain_db_per_n);
-    c.def_readwrite("load_saturation_n", &FiberParams::load_saturation_n);
-    c.def_readwrite("load_pressure_coupling", &FiberParams::load_pressure_coupling);
-    c.def_readwrite("pressure_gain_db", &FiberParams::pressure_gain_db);
-    c.def_readwrite("pressure_exponent", &FiberParams::pressure_exponent);
-    c.def_readwrite("reference_pressure_kpa", &FiberParams::reference_pressure_kpa);
-    c.def_readwrite("micro_play_kpa", &FiberParams::micro_play_kpa);
-    c.def_readwrite("micro_weights", &FiberParams::micro_weights);
-    c.def_readwrite("creep_fraction", &FiberParams::creep_fraction);
-    c.def_readwrite("creep_time_constant_s", &FiberParams::creep_time_constant_s);
-    c.def_readwrite("memory_softening", &FiberParams::memory_softening);
-    c.def_readwrite("memory_recovery_s", &FiberParams::memory_recovery_s);
-    c.def_readwrite("led_volts", &FiberParams::led_volts);
-    c.def_readwrite("led_drift_fraction", &FiberParams::led_drift_fraction);
-    c.def_readwrite("led_drift_time_s", &FiberParams::led_drift_time_s);
-    c.def_readwrite("detector_noise_v", &FiberParams::detector_noise_v);
-    c.def_readwrite("adc_bits", &FiberParams::adc_bits);
-    c.def_readwrite("adc_full_scale_v", &FiberParams::adc_full_scale_v);
-    add_to_dict(c, {"r0_mm",
-                    "l0_mm",
-                    "theta0_deg",
-                    "macro_gain_db",
-                    "macro_radius_mm",
-                    "load_gain_db_per_n",
-                    "load_saturation_n",
-                    "load_pressure_coupling",
-                    "pressure_gain_db",
-                    "pressure_exponent",
-                    "reference_pressure_kpa",
-                    "micro_play_kpa",
-                    "micro_weights",
-                    "creep_fraction",
-                    "creep_time_constant_s",
-                    "memory_softening",
-                    "memory_recovery_s",
-                    "led_volts",
-                    "led_drift_fraction",
-                    "led_drift_time_s",
-                    "detector_noise_v",
-                    "adc_bits",
-                    "adc_full_scale_v"});
-  }
-  {
-    py::class_<SensorParams> c(
-        m, "SensorParams",
-        "Noise and resolution of the pressure sensor, laser and force "
-        "gauge. Units in the field names; ranges: pamctl/sim/simulator.hpp.");
-    c.def(py::init<>());
-    c.def_readwrite("pressure_noise_kpa", &SensorParams::pressure_noise_kpa);
-    c.def_readwrite("pressure_resolution_kpa", &SensorParams::pressure_resolution_kpa);
-    c.def_readwrite("laser_noise_mm", &SensorParams::laser_noise_mm);
-    c.def_readwrite("laser_resolution_mm", &SensorParams::laser_resolution_mm);
-    c.def_readwrite("force_noise_n", &SensorParams::force_noise_n);
-    add_to_dict(c, {"pressure_noise_kpa", "pressure_resolution_kpa", "laser_noise_mm",
-                    "laser_resolution_mm", "force_noise_n"});
-  }
-  {
-    py::class_<SimulatorParams> c(m, "SimulatorParams",
-                                  "Every parameter of the rig simulator; the defaults are the "
-                                  "paper() preset. Change a nested field in place "
-                                  "(params.muscle.max_contraction_mm = 20.0); assign array "
-                                  "fields as whole lists.");
-    c.def(py::init<>())
-        .def_readwrite("regulator", &SimulatorParams::regulator)
-        .def_readwrite("muscle", &SimulatorParams::muscle)
-        .def_readwrite("fiber", &SimulatorParams::fiber)
-        .def_readwrite("sensors", &SimulatorParams::sensors)
-        .def_readwrite("internal_rate_hz", &SimulatorParams::internal_rate_hz)
-        .def_static("paper", &SimulatorParams::paper,
-                    "The preset calibrated against the paper (Figs. 4-6, Table 2).")
-        .def("validate", &SimulatorParams::validate,
-             "Raises ConfigError naming the field and its allowed range.");
-    add_to_dict(c, {"regulator", "muscle", "fiber", "sensors", "internal_rate_hz"});
-  }
+  def_params<RegulatorParams>(m, "RegulatorParams",
+                              "E/P regulator and pneumatic line: dead time, first-order lag, rate "
+                              "limit. Units in the field names, ranges in their docstrings.");
+  def_params<MuscleParams>(m, "MuscleParams",
+                           "The McKibben muscle: contraction, load effect, braid-friction "
+                           "hysteresis, mechanics. Units in the field names, ranges in their "
+                           "docstrings.");
+  def_params<FiberParams>(m, "FiberParams",
+                          "The optical fiber and photo detector: macrobending (Eq. 1), "
+                          "microbending, memory, noise. Units in the field names, ranges in "
+                          "their docstrings.");
+  def_params<SensorParams>(m, "SensorParams",
+                           "Noise and resolution of the pressure sensor, laser and force gauge. "
+                           "Units in the field names, ranges in their docstrings.");
+  def_params<SimulatorParams>(m, "SimulatorParams",
+                              "Every parameter of the rig simulator; the defaults are the paper() "
+                              "preset. Change a nested field in place "
+                              "(params.muscle.max_contraction_mm = 20.0); assign array fields as "
+                              "whole lists.")
+      .def_static("paper", &SimulatorParams::paper,
+                  "The preset calibrated against the paper (Figs. 4-6, Table 2).");
 
   py::class_<RigSimulator, Plant, std::shared_ptr<RigSimulator>>(
       m, "RigSimulator",

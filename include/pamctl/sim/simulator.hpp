@@ -22,6 +22,7 @@
 #include <random>
 #include <vector>
 
+#include <pamctl/fields.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/sample.hpp>
 
@@ -38,6 +39,26 @@ struct RegulatorParams {
   double exhaust_time_constant_s = 0.20;  ///< first-order lag when exhausting [s], (0, 10]
   double rate_limit_kpa_per_s = 500.0;    ///< max |dp/dt| of the muscle pressure [kPa/s], > 0
   double max_pressure_kpa = 500.0;        ///< supply pressure: commands are clamped [kPa], > 0
+
+  /// The fields and their ranges (validate(), the Python attributes).
+  [[nodiscard]] static auto fields() {
+    using S = RegulatorParams;
+    return field_list<S>(
+        "SimulatorParams.regulator", RangeNotation::kInterval,
+        field("dead_time_s", &S::dead_time_s, "s", "transport delay command -> valve")
+            .min(0)
+            .max(1),
+        field("fill_time_constant_s", &S::fill_time_constant_s, "s", "lag when filling")
+            .above(0)
+            .max(10),
+        field("exhaust_time_constant_s", &S::exhaust_time_constant_s, "s", "lag when exhausting")
+            .above(0)
+            .max(10),
+        field("rate_limit_kpa_per_s", &S::rate_limit_kpa_per_s, "kPa/s", "max |dp/dt|").above(0),
+        field("max_pressure_kpa", &S::max_pressure_kpa, "kPa", "supply pressure").above(0));
+  }
+  /// Throws ConfigError("SimulatorParams.regulator.<field>", the range) for a field out of range.
+  void validate() const { validate_fields(*this); }
 };
 
 /// The McKibben muscle: quasi-static contraction, load effect, braid-friction hysteresis,
@@ -71,6 +92,52 @@ struct MuscleParams {
   /// Clamped (hold_length): the sleeve carries the load plus this stiffness times the distance
   /// between the clamp and the muscle's unloaded length [N/mm], >= 0.
   double held_stiffness_n_per_mm = 3.0;
+
+  /// The fields and their ranges (validate(), the Python attributes). The upper bound of
+  /// natural_frequency_hz depends on the simulator's rate: SimulatorParams::validate().
+  [[nodiscard]] static auto fields() {
+    using S = MuscleParams;
+    return field_list<S>(
+        "SimulatorParams.muscle", RangeNotation::kInterval,
+        field("rest_length_mm", &S::rest_length_mm, "mm", "length vented and unloaded")
+            .above(0)
+            .max(1000),
+        field("max_contraction_mm", &S::max_contraction_mm, "mm", "contraction asymptote")
+            .min(0)
+            .below([](const S& m) { return m.rest_length_mm; }, "rest_length_mm"),
+        field("threshold_kpa", &S::threshold_kpa, "kPa", "pressure before the tube expands").min(0),
+        field("saturation_kpa", &S::saturation_kpa, "kPa", "pressure scale of the contraction")
+            .above(0),
+        field("load_contraction_loss_per_n", &S::load_contraction_loss_per_n, "1/N",
+              "relative contraction lost per newton")
+            .min(0)
+            .max(0.2),
+        field("rest_compliance_mm_per_n", &S::rest_compliance_mm_per_n, "mm/N",
+              "elastic stretch under load, vented")
+            .min(0),
+        field("stiffening_kpa", &S::stiffening_kpa, "kPa", "pressure that halves the compliance")
+            .above(0),
+        field("friction_play_mm", &S::friction_play_mm, "mm", "friction play half-widths, >= 0"),
+        field("friction_weights", &S::friction_weights, "", "friction play weights, >= 0"),
+        field("friction_pressure_kpa", &S::friction_pressure_kpa, "kPa",
+              "pressure at which friction is half developed")
+            .above(0),
+        field("creep_fraction", &S::creep_fraction, "", "part of the length change that creeps")
+            .min(0)
+            .max(1),
+        field("creep_time_constant_s", &S::creep_time_constant_s, "s", "creep time constant")
+            .above(0),
+        field("natural_frequency_hz", &S::natural_frequency_hz, "Hz",
+              "load-muscle mass-spring frequency (<= internal_rate_hz / 20)")
+            .above(0),
+        field("damping_ratio", &S::damping_ratio, "", "damping of the mechanics").above(0).max(10),
+        field("held_stiffness_n_per_mm", &S::held_stiffness_n_per_mm, "N/mm",
+              "stiffness of a clamped sleeve")
+            .min(0));
+  }
+  /// Throws ConfigError("SimulatorParams.muscle.<field>", the range) for a field or a play
+  /// element out of range.
+  void validate() const;
 };
 
 /// The optical fiber and its photo detector: macrobending (Eq. 1), microbending from load and
@@ -113,6 +180,64 @@ struct FiberParams {
   double detector_noise_v = 0.0006;    ///< white detector noise std [V], >= 0
   int adc_bits = 12;                   ///< ADC resolution [bits], [1, 24]; 0 = no quantization
   double adc_full_scale_v = 3.3;       ///< ADC full scale [V], > 0
+
+  /// The fields and their ranges (validate(), the Python attributes).
+  [[nodiscard]] static auto fields() {
+    using S = FiberParams;
+    return field_list<S>(
+        "SimulatorParams.fiber", RangeNotation::kInterval,
+        field("r0_mm", &S::r0_mm, "mm", "Eq. 1 r0: sleeve radius at l0").above(0),
+        field("l0_mm", &S::l0_mm, "mm", "Eq. 1 l0: sleeve length at braiding").above(0),
+        field("theta0_deg", &S::theta0_deg, "deg", "Eq. 1 theta0: braid angle at l0")
+            .above(0)
+            .below(90),
+        field("macro_gain_db", &S::macro_gain_db, "dB", "macrobending loss scale").min(0),
+        field("macro_radius_mm", &S::macro_radius_mm, "mm", "decay radius of the macrobending")
+            .above(0),
+        field("load_gain_db_per_n", &S::load_gain_db_per_n, "dB/N",
+              "microbending per newton of sleeve tension")
+            .min(0),
+        field("load_saturation_n", &S::load_saturation_n, "N", "tension that halves that gain")
+            .above(0),
+        field("load_pressure_coupling", &S::load_pressure_coupling, "",
+              "growth of the load term at reference pressure")
+            .min(0),
+        field("pressure_gain_db", &S::pressure_gain_db, "dB",
+              "microbending from pressure at reference")
+            .min(0),
+        field("pressure_exponent", &S::pressure_exponent, "", "shape of the pressure term")
+            .min(1)
+            .max(5),
+        field("reference_pressure_kpa", &S::reference_pressure_kpa, "kPa", "normalising pressure")
+            .above(0),
+        field("micro_play_kpa", &S::micro_play_kpa, "kPa", "fiber play half-widths, >= 0"),
+        field("micro_weights", &S::micro_weights, "", "fiber play weights, >= 0, sum <= 1"),
+        field("creep_fraction", &S::creep_fraction, "", "part of the microbending that creeps")
+            .min(0)
+            .max(1),
+        field("creep_time_constant_s", &S::creep_time_constant_s, "s", "creep time constant")
+            .above(0),
+        field("memory_softening", &S::memory_softening, "",
+              "Mullins-like softening below the past peak")
+            .min(0)
+            .below(1),
+        field("memory_recovery_s", &S::memory_recovery_s, "s", "time for the past peak to fade")
+            .above(0),
+        field("led_volts", &S::led_volts, "V", "detector output with no loss").above(0),
+        field("led_drift_fraction", &S::led_drift_fraction, "", "std of the slow LED drift")
+            .min(0)
+            .max(0.1),
+        field("led_drift_time_s", &S::led_drift_time_s, "s", "correlation time of the drift")
+            .above(0),
+        field("detector_noise_v", &S::detector_noise_v, "V", "white detector noise std").min(0),
+        field("adc_bits", &S::adc_bits, "bits", "ADC resolution (0: no quantization)")
+            .min(0)
+            .max(24),
+        field("adc_full_scale_v", &S::adc_full_scale_v, "V", "ADC full scale").above(0));
+  }
+  /// Throws ConfigError("SimulatorParams.fiber.<field>", the range) for a field or a play
+  /// element out of range, or play weights that sum above 1.
+  void validate() const;
 };
 
 /// The other sensors.
@@ -122,6 +247,23 @@ struct SensorParams {
   double laser_noise_mm = 0.01;          ///< laser displacement meter noise std [mm], >= 0
   double laser_resolution_mm = 0.01;     ///< laser quantum [mm], >= 0 (0 = none)
   double force_noise_n = 0.005;          ///< force gauge noise std [N], >= 0
+
+  /// The fields and their ranges (validate(), the Python attributes).
+  [[nodiscard]] static auto fields() {
+    using S = SensorParams;
+    return field_list<S>(
+        "SimulatorParams.sensors", RangeNotation::kInterval,
+        field("pressure_noise_kpa", &S::pressure_noise_kpa, "kPa", "pressure noise std").min(0),
+        field("pressure_resolution_kpa", &S::pressure_resolution_kpa, "kPa",
+              "pressure quantum (0: none)")
+            .min(0),
+        field("laser_noise_mm", &S::laser_noise_mm, "mm", "laser noise std").min(0),
+        field("laser_resolution_mm", &S::laser_resolution_mm, "mm", "laser quantum (0: none)")
+            .min(0),
+        field("force_noise_n", &S::force_noise_n, "N", "force gauge noise std").min(0));
+  }
+  /// Throws ConfigError("SimulatorParams.sensors.<field>", the range) for a field out of range.
+  void validate() const { validate_fields(*this); }
 };
 
 /// Every parameter of the rig simulator. Plain struct with defaulted members (the defaults are
@@ -133,10 +275,25 @@ struct SimulatorParams {
   SensorParams sensors;
   double internal_rate_hz = 1000.0;  ///< integration rate [Hz], [100, 100000]
 
+  /// The fields: the four parts (each validated by its own list) and the rate.
+  [[nodiscard]] static auto fields() {
+    using S = SimulatorParams;
+    return field_list<S>("SimulatorParams", RangeNotation::kInterval,
+                         field("regulator", &S::regulator, "", "E/P regulator and line"),
+                         field("muscle", &S::muscle, "", "the McKibben muscle"),
+                         field("fiber", &S::fiber, "", "the optical fiber and its detector"),
+                         field("sensors", &S::sensors, "", "the other sensors"),
+                         field("internal_rate_hz", &S::internal_rate_hz, "Hz", "integration rate")
+                             .min(100)
+                             .max(100000));
+  }
+
   /// The preset calibrated against the paper (Fig. 4-6, Table 2); see docs/simulator.md.
   static SimulatorParams paper();
   /// Throws ConfigError naming the field (e.g. "SimulatorParams.regulator.dead_time_s") and
-  /// the allowed range if any member is out of range or non-finite.
+  /// the allowed range if any member is out of range or non-finite: each part's validate()
+  /// (its field list), internal_rate_hz, then muscle.natural_frequency_hz <= internal_rate_hz
+  /// / 20.
   void validate() const;
 };
 

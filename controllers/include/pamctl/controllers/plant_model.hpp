@@ -140,9 +140,10 @@ struct PlantModel {
   /// the plant file's writer and reader walk this list (version-1 files keep one lag at
   /// regulator.lag_s), and validate() checks every scalar by it (validate_file_fields(), errors
   /// naming the key path). Not in it by key: the fit's [min, max] ranges (two members, one
-  /// key), the provenance (its own JSON, pamctl/provenance.hpp) and the first missing row (not
-  /// kept in the file). The fit's figures and the tuning's scores take any value (NaN: not
-  /// measured); the tuned PID block is all or none, so its ranges apply once it is there.
+  /// key), the provenance (its own JSON, pamctl/provenance.hpp), the first missing row and the
+  /// command alignment identify() found (not kept in the file). The fit's figures and the tuning's
+  /// scores take any value (NaN: not measured); the tuned PID block is all or none, so its ranges
+  /// apply once it is there.
   [[nodiscard]] static auto fields() {
     using S = PlantModel;
     using J = JsonUse;
@@ -152,7 +153,8 @@ struct PlantModel {
             .min(0)
             .max(5)
             .json("regulator.dead_time_s"),
-        field("pressure_lag_s", &S::pressure_lag_s, "s", "regulator lag while filling")
+        field("pressure_lag_s", &S::pressure_lag_s, "s",
+              "regulator lag while filling (both ways when equal to exhaust_lag_s)")
             .above(0)
             .max(100)
             .json("regulator.fill_lag_s")
@@ -203,7 +205,7 @@ struct PlantModel {
         field("high_load_mm", &S::high_load_mm, "mm", "weights at load_ref_n")
             .json("static_map.high_load_mm"),
         field("hysteresis_play_mm", &S::hysteresis_play_mm, "mm",
-              "play half-widths (none: no term)")
+              "play half-widths (empty: no hysteresis term)")
             .json("hysteresis.play_mm", J::kOpensBlock),
         field("hysteresis_weights", &S::hysteresis_weights, "", "play weights")
             .json("hysteresis.weights"),
@@ -220,12 +222,19 @@ struct PlantModel {
         field("fit_pressure_rmse_kpa", &S::fit_pressure_rmse_kpa, "kPa", "one-step regulator error")
             .any_value()
             .json("fit.pressure_rmse_kpa", J::kInformative),
-        field("fit_rows_interpolated", &S::fit_rows_interpolated, "", "rows bridged")
+        field("fit_rows_interpolated", &S::fit_rows_interpolated, "",
+              "rows missing a needed value that identify bridged by interpolation")
             .json("fit.rows_interpolated", J::kInformative),
-        field("fit_rows_skipped", &S::fit_rows_skipped, "", "rows left out")
+        field("fit_rows_skipped", &S::fit_rows_skipped, "",
+              "rows missing a needed value that identify left out (runs split there)")
             .json("fit.rows_skipped", J::kInformative),
         field("fit_first_missing_row", &S::fit_first_missing_row, "", "first row missing a value"),
         field("fit_first_missing_column", &S::fit_first_missing_column, "", "its column"),
+        field("fit_command_shift_rows", &S::fit_command_shift_rows, "",
+              "rows identify delayed the commands by"),
+        field("fit_command_timing", &S::fit_command_timing, "", "how that was decided"),
+        field("fit_command_delay_rows", &S::fit_command_delay_rows, "",
+              "rows by which the pressure best follows the commands (-1000: not checked)"),
         field("source", &S::source, "", "the data file it came from (read: the plant file)")
             .json("fit.source", J::kWriteOnly),
         field("fit_pressure_min_kpa", &S::fit_pressure_min_kpa, "kPa", "lowest fitted pressure")
@@ -234,7 +243,8 @@ struct PlantModel {
             .any_value(),
         field("fit_load_min_n", &S::fit_load_min_n, "N", "lowest fitted load").any_value(),
         field("fit_load_max_n", &S::fit_load_max_n, "N", "highest fitted load").any_value(),
-        field("pid_kp_kpa_per_mm", &S::pid_kp_kpa_per_mm, "kPa/mm", "tuned PID: proportional gain")
+        field("pid_kp_kpa_per_mm", &S::pid_kp_kpa_per_mm, "kPa/mm",
+              "tuned PID (identify --tune-pid; NaN: none): proportional gain")
             .check(
                 [](const S& m) { return !m.has_tuned_pid() || (pid_gain_ok(m.pid_kp_kpa_per_mm)); },
                 "a finite gain >= 0")

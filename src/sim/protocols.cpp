@@ -67,6 +67,83 @@ std::vector<double> manual_profile(std::size_t n, double rate_hz, std::mt19937_6
   return out;
 }
 
+/// The next level of the dwell pattern: half of the time anywhere in
+/// [0, kPatternMaxKpa], else a small move of [small_min, small_max] kPa up or down from `from`
+/// (reflected at the ends of the range).
+double next_target(double from, double small_min, double small_max, std::mt19937_64& rng) {
+  if (uniform01(rng) < 0.5) return kPatternMaxKpa * uniform01(rng);
+  const double size = small_min + (small_max - small_min) * uniform01(rng);
+  double to = uniform01(rng) < 0.5 ? from - size : from + size;
+  if (to < 0.0) to = from + size;
+  if (to > kPatternMaxKpa) to = from - size;
+  return std::clamp(to, 0.0, kPatternMaxKpa);
+}
+
+/// Random levels held 2-15 s, reached by a jump (a third of the moves) or a ramp of
+/// 5-100 kPa/s (log-uniform), so that holds follow moves of every size and speed.
+std::vector<double> dwell_profile(std::size_t n, double rate_hz, std::mt19937_64& rng) {
+  std::vector<double> out(n);
+  double level = 0.0, t = 0.0;
+  std::size_t k = 0;
+  const auto time_of = [rate_hz](std::size_t i) { return static_cast<double>(i) / rate_hz; };
+  while (k < n) {
+    const double target = next_target(level, 5.0, 60.0, rng);
+    const bool jump = uniform01(rng) < 1.0 / 3.0;
+    const double rate = 5.0 * std::pow(20.0, uniform01(rng));  // 5 .. 100 kPa/s
+    const double ramp_s = jump ? 0.0 : std::abs(target - level) / rate;
+    const double hold_s = 2.0 + 13.0 * uniform01(rng);
+    const double t_end = t + ramp_s + hold_s;
+    for (; k < n && time_of(k) < t_end; ++k) {
+      const double u = ramp_s > 0.0 ? std::min(1.0, (time_of(k) - t) / ramp_s) : 1.0;
+      out[k] = level + (target - level) * u;
+    }
+    level = target;
+    t = t_end;
+  }
+  return out;
+}
+
+/// Smooth (cosine) glides of 0.5-8 s, three quarters of them reversals of 2-60 kPa
+/// (log-uniform: half below 11 kPa) against the last move and the others to anywhere in [0,
+/// kPatternMaxKpa], with pauses of 0.5-5 s before 30 % of the moves: minor hysteresis loops at
+/// every pressure and rate, the paths a loop tracking a smooth reference drives the muscle through.
+std::vector<double> glide_profile(std::size_t n, double rate_hz, std::mt19937_64& rng) {
+  std::vector<double> out(n);
+  double p0 = 0.0, start = 0.0, up = 1.0;
+  const auto next = [&rng, &up](double from) {
+    double to = kPatternMaxKpa * uniform01(rng);
+    if (uniform01(rng) < 0.75) {  // a reversal: against the last move
+      const double size = 2.0 * std::pow(30.0, uniform01(rng));  // 2 .. 60 kPa, log-uniform
+      to = from - up * size;
+      if (to < 0.0 || to > kPatternMaxKpa) to = from + up * size;
+    }
+    up = to >= from ? 1.0 : -1.0;
+    return std::clamp(to, 0.0, kPatternMaxKpa);
+  };
+  double t1 = 0.5 + 7.5 * uniform01(rng), p1 = next(p0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / rate_hz;
+    while (t >= t1) {
+      p0 = p1;
+      start = uniform01(rng) < 0.3 ? t1 + 0.5 + 4.5 * uniform01(rng) : t1;
+      t1 = start + 0.5 + 7.5 * uniform01(rng);
+      p1 = next(p0);
+    }
+    if (t < start) {
+      out[k] = p0;
+    } else {
+      const double u = (t - start) / (t1 - start);
+      out[k] = p0 + (p1 - p0) * 0.5 * (1.0 - std::cos(kPi * u));
+    }
+  }
+  return out;
+}
+
+constexpr Pattern kPatterns[] = {Pattern::kStep,   Pattern::kTriangle, Pattern::kRandom,
+                                 Pattern::kManual, Pattern::kDwell,    Pattern::kGlide};
+constexpr ProtocolSet kSets[] = {ProtocolSet::kTrain, ProtocolSet::kTest, ProtocolSet::kManual,
+                                 ProtocolSet::kTrainRich};
+
 }  // namespace
 
 const char* to_string(Pattern p) noexcept {
@@ -79,15 +156,19 @@ const char* to_string(Pattern p) noexcept {
       return "random";
     case Pattern::kManual:
       return "manual";
+    case Pattern::kDwell:
+      return "dwell";
+    case Pattern::kGlide:
+      return "glide";
   }
   return "unknown";
 }
 
 Pattern pattern_from_string(std::string_view name) {
-  for (Pattern p : {Pattern::kStep, Pattern::kTriangle, Pattern::kRandom, Pattern::kManual})
+  for (Pattern p : kPatterns)
     if (name == to_string(p)) return p;
   throw ConfigError("pattern", "unknown pattern '" + std::string(name) +
-                                   "', expected step, triangle, random or manual");
+                                   "', expected step, triangle, random, manual, dwell or glide");
 }
 
 double run_duration_s(Pattern p) noexcept {
@@ -99,6 +180,9 @@ double run_duration_s(Pattern p) noexcept {
       return kRunDurationS;
     case Pattern::kManual:
       return kManualDurationS;
+    case Pattern::kDwell:
+    case Pattern::kGlide:
+      return kExciteDurationS;
   }
   return kRunDurationS;
 }
@@ -138,6 +222,12 @@ std::vector<double> command_profile(Pattern p, double duration_s, double rate_hz
     case Pattern::kManual:
       out = manual_profile(n, rate_hz, rng);
       break;
+    case Pattern::kDwell:
+      out = dwell_profile(n, rate_hz, rng);
+      break;
+    case Pattern::kGlide:
+      out = glide_profile(n, rate_hz, rng);
+      break;
   }
   return out;
 }
@@ -150,16 +240,18 @@ const char* to_string(ProtocolSet s) noexcept {
       return "test";
     case ProtocolSet::kManual:
       return "manual";
+    case ProtocolSet::kTrainRich:
+      return "train-rich";
   }
   return "unknown";
 }
 
 ProtocolSet protocol_set_from_string(std::string_view name) {
-  for (ProtocolSet s : {ProtocolSet::kTrain, ProtocolSet::kTest, ProtocolSet::kManual})
+  for (ProtocolSet s : kSets)
     if (name == to_string(s)) return s;
   throw ConfigError("protocol", "unknown protocol set '" + std::string(name) +
-                                    "', expected train, test or manual" +
-                                    did_you_mean(name, {"train", "test", "manual"}));
+                                    "', expected train, test, manual or train-rich" +
+                                    did_you_mean(name, {"train", "test", "manual", "train-rich"}));
 }
 
 std::vector<RunSpec> protocol_runs(ProtocolSet set) {
@@ -167,6 +259,7 @@ std::vector<RunSpec> protocol_runs(ProtocolSet set) {
   std::vector<Pattern> patterns{Pattern::kStep, Pattern::kTriangle, Pattern::kRandom};
   switch (set) {
     case ProtocolSet::kTrain:
+    case ProtocolSet::kTrainRich:
       loads = {1.2, 1.7, 2.1, 2.6};
       break;
     case ProtocolSet::kTest:
@@ -176,6 +269,10 @@ std::vector<RunSpec> protocol_runs(ProtocolSet set) {
       loads = {1.5};
       patterns = {Pattern::kManual};
       break;
+  }
+  if (set == ProtocolSet::kTrainRich) {
+    patterns.push_back(Pattern::kDwell);
+    patterns.push_back(Pattern::kGlide);
   }
   std::vector<RunSpec> runs;
   for (Pattern p : patterns)

@@ -21,8 +21,9 @@ struct SimulateArgs {
 };
 
 void run_simulate(const SimulateArgs& args) {
-  if (args.protocol != "train" && args.protocol != "test" && args.protocol != "manual")
-    refuse_name("--protocol", args.protocol, {"train", "test", "manual"});
+  if (args.protocol != "train" && args.protocol != "test" && args.protocol != "manual" &&
+      args.protocol != "train-rich")
+    refuse_name("--protocol", args.protocol, {"train", "test", "manual", "train-rich"});
   check_outputs({{"--out", args.out}}, {});  // before any work: a bad --out wastes none
   const ProtocolSet set = protocol_set_from_string(args.protocol);
   const SimulateOptions& options = args.options;
@@ -43,7 +44,9 @@ void setup_simulate(CLI::App& app) {
       "simulate", "Simulate a data set of the paper on the rig simulator; write a rig log");
   cmd->add_option("--protocol", args->protocol,
                   "Data set: train (3 patterns x 1.2/1.7/2.1/2.6 N), test (3 patterns x "
-                  "1.4/1.9/2.4 N) or manual (hand-turned regulator, 2 min at 1.5 N)")
+                  "1.4/1.9/2.4 N), manual (hand-turned regulator, 2 min at 1.5 N) or "
+                  "train-rich (train, then dwell and glide x its loads: the holds, small moves "
+                  "and reversals of a closed loop; docs/simulator.md)")
       ->required();
   args->opts.add(cmd, "--seed", args->options, &SimulateOptions::seed, "deterministic")
       ->check(whole_number());

@@ -4,6 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include <pamctl/error.hpp>
 #include <pamctl/sim/protocols.hpp>
@@ -60,9 +64,91 @@ TEST(Protocols, ManualIsSmoothAndInRange) {
   for (double v : c) EXPECT_TRUE(v >= 0.0 && v <= 300.0);
 }
 
+// Dwell: levels held 2-15 s after jumps and ramps of every size, half of them small moves.
+TEST(Protocols, DwellHoldsLevelsAfterJumpsAndRampsOfEverySize) {
+  const auto c = command_profile(Pattern::kDwell, 600.0, 10.0, 5);
+  ASSERT_EQ(c.size(), 6000u);
+  EXPECT_EQ(c, command_profile(Pattern::kDwell, 600.0, 10.0, 5));
+  EXPECT_NE(c, command_profile(Pattern::kDwell, 600.0, 10.0, 6));
+  // Split into holds (constant stretches) and the moves between them.
+  std::vector<std::size_t> holds;  // lengths of the constant stretches [samples]
+  std::vector<double> moves;       // level changes between consecutive holds [kPa]
+  int jumps = 0, ramps = 0;
+  std::size_t run = 1, move_len = 0;
+  double last_level = c[0];
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    EXPECT_TRUE(c[k] >= 0.0 && c[k] <= 300.0) << k;
+    if (c[k] == c[k - 1]) {
+      if (run == 0) {  // a hold starts: the move before it ended
+        moves.push_back(c[k] - last_level);
+        (move_len <= 1 ? jumps : ramps)++;
+        move_len = 0;
+      }
+      ++run;
+      continue;
+    }
+    if (run > 0) {
+      holds.push_back(run);
+      last_level = c[k - 1];
+    }
+    run = 0;
+    ++move_len;
+  }
+  ASSERT_GT(holds.size(), 30u);
+  // Every hold but the first (from rest) and last (cut by the run end) lasts 2-15 s.
+  for (std::size_t i = 1; i < holds.size(); ++i) {
+    EXPECT_GE(holds[i], 19u) << "hold " << i;
+    EXPECT_LE(holds[i], 151u) << "hold " << i;
+  }
+  EXPECT_GT(*std::max_element(holds.begin(), holds.end()), 120u);  // some beyond 12 s
+  const auto small =
+      std::count_if(moves.begin(), moves.end(), [](double m) { return std::abs(m) <= 60.0; });
+  EXPECT_GT(small, static_cast<long>(moves.size() / 3));
+  EXPECT_GT(*std::max_element(moves.begin(), moves.end()), 100.0);
+  EXPECT_LT(*std::min_element(moves.begin(), moves.end()), -100.0);
+  EXPECT_GT(jumps, 5);
+  EXPECT_GT(ramps, 10);
+}
+
+// Glide: smooth, with reversals of the pressure between its ends (minor loops).
+TEST(Protocols, GlideIsSmoothWithMinorReversals) {
+  const auto c = command_profile(Pattern::kGlide, 600.0, 10.0, 5);
+  ASSERT_EQ(c.size(), 6000u);
+  double max_jump = 0.0;
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    max_jump = std::max(max_jump, std::abs(c[k] - c[k - 1]));
+    EXPECT_TRUE(c[k] >= 0.0 && c[k] <= 300.0) << k;
+  }
+  EXPECT_LT(max_jump, 50.0);  // a 300 kPa glide over 1 s at most: no steps
+  // Turning points (direction reversals) strictly inside the range, with the excursion
+  // from the previous turning point.
+  int interior_small = 0, interior = 0;
+  double prev_turn = c[0];
+  int dir = 0;
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    const double d = c[k] - c[k - 1];
+    if (d == 0.0) continue;
+    const int s = d > 0 ? 1 : -1;
+    if (dir != 0 && s != dir) {
+      const double turn = c[k - 1];
+      if (turn > 20.0 && turn < 280.0) {
+        ++interior;
+        if (std::abs(turn - prev_turn) <= 80.0) ++interior_small;
+      }
+      prev_turn = turn;
+    }
+    dir = s;
+  }
+  EXPECT_GT(interior, 20);
+  EXPECT_GT(interior_small, 8);
+  EXPECT_EQ(c, command_profile(Pattern::kGlide, 600.0, 10.0, 5));
+}
+
 TEST(Protocols, NamesRoundTripAndBadNamesThrow) {
-  for (Pattern p : {Pattern::kStep, Pattern::kTriangle, Pattern::kRandom, Pattern::kManual})
+  for (Pattern p : {Pattern::kStep, Pattern::kTriangle, Pattern::kRandom, Pattern::kManual,
+                    Pattern::kDwell, Pattern::kGlide})
     EXPECT_EQ(pattern_from_string(to_string(p)), p);
+  EXPECT_EQ(protocol_set_from_string("train-rich"), ProtocolSet::kTrainRich);
   EXPECT_THROW(pattern_from_string("sine"), ConfigError);
   EXPECT_EQ(protocol_set_from_string("test"), ProtocolSet::kTest);
   EXPECT_THROW(protocol_set_from_string("Train"), ConfigError);
@@ -102,6 +188,25 @@ TEST(SimulateSet, TestAndManualComposition) {
   EXPECT_EQ(runs[0].pattern, "manual");
   EXPECT_EQ(runs[0].size(), 1200u);
   EXPECT_NEAR(m.view(col::kLoad, runs[0])[100], 1.5, 0.05);
+}
+
+// train-rich: the train set unchanged, then dwell and glide at the same loads.
+TEST(SimulateSet, TrainRichIsTrainThenDwellAndGlide) {
+  const Dataset train = simulate_set(ProtocolSet::kTrain);
+  const Dataset rich = simulate_set(ProtocolSet::kTrainRich);
+  const auto runs = rich.runs();
+  ASSERT_EQ(runs.size(), 20u);
+  ASSERT_EQ(rich.rows(), train.rows() + 8u * 1200u);
+  const std::vector<std::string> cols = {col::kPressure, col::kFiber, col::kLength, col::kCommand};
+  const Eigen::MatrixXd a = train.matrix(cols), b = rich.matrix(cols);
+  EXPECT_TRUE(a == b.topRows(a.rows()));  // bit-identical: the paper's runs come first
+  const double loads[] = {1.2, 1.7, 2.1, 2.6};
+  for (std::size_t i = 12; i < runs.size(); ++i) {
+    EXPECT_EQ(runs[i].pattern, i < 16 ? "dwell" : "glide");
+    EXPECT_EQ(runs[i].size(), 1200u);
+    EXPECT_NEAR(rich.view(col::kLoad, runs[i])[600], loads[i % 4], 0.05);
+  }
+  EXPECT_EQ(rich.meta("set"), "train-rich");
 }
 
 TEST(SimulateSet, OptionsAreValidated) {

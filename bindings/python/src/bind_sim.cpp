@@ -205,11 +205,15 @@ void bind_sim(py::module_& m) {
       .value("STEP", Pattern::kStep, "0 -> 300 kPa in 50 kPa steps of 5 s, then back down")
       .value("TRIANGLE", Pattern::kTriangle, "0 -> 300 kPa over 30 s, back over 30 s")
       .value("RANDOM", Pattern::kRandom, "a uniform level in [10, 300] kPa every 4 s")
-      .value("MANUAL", Pattern::kManual, "a hand-turned regulator: smooth random motion");
+      .value("MANUAL", Pattern::kManual, "a hand-turned regulator: smooth random motion")
+      .value("DWELL", Pattern::kDwell, "random levels (half small moves) held 2-15 s")
+      .value("GLIDE", Pattern::kGlide, "smooth glides, half small reversals, with pauses");
   py::enum_<ProtocolSet>(m, "ProtocolSet", "A data set of the paper.")
       .value("TRAIN", ProtocolSet::kTrain, "3 patterns x 1.2, 1.7, 2.1, 2.6 N")
       .value("TEST", ProtocolSet::kTest, "3 patterns x 1.4, 1.9, 2.4 N")
-      .value("MANUAL", ProtocolSet::kManual, "manual x 1.5 N, 2 minutes");
+      .value("MANUAL", ProtocolSet::kManual, "manual x 1.5 N, 2 minutes")
+      .value("TRAIN_RICH", ProtocolSet::kTrainRich,
+             "train's 12 runs, then dwell and glide x the same loads");
   for (const char* name : {"Pattern", "ProtocolSet"}) {
     py::object type = m.attr(name);
     type.attr("__str__") = py::cpp_function(

@@ -22,9 +22,16 @@ enum class Pattern {
   kTriangle,  ///< 0 -> 300 kPa over 30 s, back to 0 over 30 s (periodic, 60 s)
   kRandom,    ///< a uniform level in [10, 300] kPa every 4 s
   kManual,    ///< a hand-turned regulator: smooth random motion in [0, 300] kPa
+  /// Not the paper's: random levels in [0, 300] kPa, half of them small moves (5-60 kPa)
+  /// from the last one, reached by a jump or a ramp of 5-100 kPa/s and held 2-15 s.
+  kDwell,
+  /// Not the paper's: smooth (cosine) glides of 0.5-8 s, three quarters of them reversals
+  /// of 2-60 kPa (log-uniform) against the last move (minor loops), the others to anywhere
+  /// in [0, 300] kPa; pauses of 0.5-5 s before 30 % of them.
+  kGlide,
 };
 
-/// "step", "triangle", "random", "manual".
+/// "step", "triangle", "random", "manual", "dwell", "glide".
 const char* to_string(Pattern p) noexcept;
 /// The pattern named `name` (as to_string); ConfigError naming the value otherwise.
 Pattern pattern_from_string(std::string_view name);
@@ -39,6 +46,7 @@ inline constexpr double kRandomMinKpa = 10.0;      ///< random pattern lower bou
 inline constexpr double kRandomHoldS = 4.0;        ///< random pattern hold per level
 inline constexpr double kRunDurationS = 60.0;      ///< triangle/random run length
 inline constexpr double kManualDurationS = 120.0;  ///< manual run length
+inline constexpr double kExciteDurationS = 120.0;  ///< dwell and glide run length
 
 /// Command profile of a pattern [kPa], one value per output sample at rate_hz over
 /// duration_s: value k is the command for t = k / rate_hz, k = 0 .. round(duration_s *
@@ -48,7 +56,7 @@ std::vector<double> command_profile(Pattern p, double duration_s, double rate_hz
                                     std::uint64_t seed);
 
 /// The run length of a pattern in a data set [s]: 65 s step (one full up-down cycle), 60 s
-/// triangle and random, 120 s manual.
+/// triangle and random, 120 s manual, dwell and glide.
 double run_duration_s(Pattern p) noexcept;
 
 /// A data set of the paper.
@@ -56,11 +64,15 @@ enum class ProtocolSet {
   kTrain,   ///< step, triangle, random x loads 1.2, 1.7, 2.1, 2.6 N (12 runs)
   kTest,    ///< step, triangle, random x loads 1.4, 1.9, 2.4 N (9 runs)
   kManual,  ///< manual x 1.5 N (1 run of 2 minutes)
+  /// Not the paper's: the train set's 12 runs, then dwell and glide x the same loads (20
+  /// runs). Calibration runs a lab records with the laser, as the paper's, with the long
+  /// holds, small moves, varied rates and reversals a closed loop drives the muscle through.
+  kTrainRich,
 };
 
-/// "train", "test", "manual".
+/// "train", "test", "manual", "train-rich".
 const char* to_string(ProtocolSet s) noexcept;
-/// The set named `name` ("train"|"test"|"manual"); ConfigError naming the value otherwise.
+/// The set named `name` (as to_string); ConfigError naming the value otherwise.
 ProtocolSet protocol_set_from_string(std::string_view name);
 
 /// One (pattern, load) run of a set.

@@ -99,9 +99,33 @@ def rms(xs):
     return math.sqrt(sum(x * x for x in xs) / len(xs)) if xs else float("nan")
 
 
+LOOP_BANDS = [(0, 20), (20, 60), (60, 1e9)]  # kPa between the last two pressure reversals
+
+
+def reversal_span(pressures, dead_kpa=3.0):
+    """Per row: the pressure span [kPa] between the last two reversals of the pressure (a
+    reversal counts once the pressure has moved dead_kpa back from its extreme): small spans
+    are minor hysteresis loops."""
+    out = []
+    turns = [pressures[0]]
+    ext, direction = pressures[0], 0
+    for p in pressures:
+        if direction == 0:
+            if abs(p - turns[-1]) > dead_kpa:
+                ext, direction = p, 1 if p > turns[-1] else -1
+        elif direction * (p - ext) > 0:
+            ext = p
+        elif direction * (ext - p) > dead_kpa:
+            turns.append(ext)
+            ext, direction = p, -direction
+        out.append(abs(turns[-1] - turns[-2]) if len(turns) > 1 else 1e9)
+    return out
+
+
 def path_errors(rows, labels, skip):
     """Estimate error per path of one track log; rows from `skip` on."""
     out = {}
+    spans = reversal_span([float(r["pressure_kpa"]) for r in rows])
 
     def add(key, e):
         out.setdefault(key, []).append(e)
@@ -118,6 +142,7 @@ def path_errors(rows, labels, skip):
         add("p:%d-%d" % P_BANDS[band(p, P_BANDS)], e)
         add("rate:%g-%g" % R_BANDS[band(abs(dp), R_BANDS)], e)
         add("dir:" + ("fill" if dp > 2 else "exhaust" if dp < -2 else "hold"), e)
+        add("loop:%g-%g" % LOOP_BANDS[band(spans[i], LOOP_BANDS)], e)
     return out
 
 
@@ -126,16 +151,19 @@ def coverage(path):
     rows = read_log(path)
     pb = [0] * len(P_BANDS)
     rb = [0] * len(R_BANDS)
+    lb = [0] * len(LOOP_BANDS)
+    spans = reversal_span([float(r["pressure_kpa"]) for r in rows])
     n = 0
     for i in range(1, len(rows)):
         if rows[i]["run"] != rows[i - 1]["run"]:
             continue
+        lb[band(spans[i], LOOP_BANDS)] += 1
         p = float(rows[i]["pressure_kpa"])
         dp = (p - float(rows[i - 1]["pressure_kpa"])) * 10.0
         pb[band(p, P_BANDS)] += 1
         rb[band(abs(dp), R_BANDS)] += 1
         n += 1
-    return {"p": [c / n for c in pb], "rate": [c / n for c in rb]}
+    return {"p": [c / n for c in pb], "rate": [c / n for c in rb], "loop": [c / n for c in lb]}
 
 
 def main():
@@ -144,27 +172,37 @@ def main():
     ap.add_argument("--work", default="/tmp/loop_lstm")
     ap.add_argument("--tag", default="paper", help="name of the model pair in --work")
     ap.add_argument("--protocol", default="train", help="pamctl simulate --protocol")
-    ap.add_argument("--train-seed", default="1", help="pamctl simulate --seed of the train set")
+    ap.add_argument("--train-seed", default="1",
+                    help="pamctl simulate --seed of the train set; a list (1,2,3) trains on "
+                         "all those sets")
     ap.add_argument("--train-extra", default="", help="more pamctl train options (LSTM only)")
     ap.add_argument("--loads", default="1.6,2.3")
     ap.add_argument("--seeds", default="1,2", help="reference and simulator seeds")
     ap.add_argument("--controllers", default="pid,mpc")
     ap.add_argument("--duration-s", type=float, default=150.0)
+    ap.add_argument("--estimator", action="append", default=[], metavar="NAME=FILE",
+                    help="also track with this model file (e.g. another training's), same runs")
     ap.add_argument("--json", help="write all figures here")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     P = a.pamctl
-    train = os.path.join(a.work, "%s_train.csv" % a.tag)
+    trains = [os.path.join(a.work, "%s_train_%s.csv" % (a.tag, sd))
+              for sd in a.train_seed.split(",")]
     lstm = os.path.join(a.work, "%s_lstm.json" % a.tag)
     linear = os.path.join(a.work, "%s_linear.json" % a.tag)
-    if not os.path.exists(train):
-        run([P, "simulate", "--protocol", a.protocol, "--seed", a.train_seed, "--out", train])
+    data = []
+    for sd, train in zip(a.train_seed.split(","), trains):
+        if not os.path.exists(train):
+            run([P, "simulate", "--protocol", a.protocol, "--seed", sd, "--out", train])
+        data += ["--data", train]
     if not os.path.exists(linear):
-        run([P, "train", "--model", "linear", "--data", train, "--out", linear])
+        run([P, "train", "--model", "linear", "--out", linear] + data)
     if not os.path.exists(lstm):
-        run([P, "train", "--model", "lstm", "--preset", "fast", "--data", train, "--out", lstm]
+        run([P, "train", "--model", "lstm", "--preset", "fast", "--out", lstm] + data
             + a.train_extra.split())
-    cov = coverage(train)
+    ests = [("lstm", lstm), ("linear", linear)] + [tuple(e.split("=", 1)) for e in a.estimator]
+    names = [n for n, _ in ests]
+    cov = coverage(trains[0])
     results = {"coverage": cov, "runs": []}
     paths = {}
     for seed in a.seeds.split(","):
@@ -172,7 +210,7 @@ def main():
         labels = make_reference(ref, int(seed), a.duration_s)
         for load in a.loads.split(","):
             for c in a.controllers.split(","):
-                for name, model in (("lstm", lstm), ("linear", linear)):
+                for name, model in ests:
                     log = os.path.join(a.work, "%s_%s_%s_%s_%s.csv" % (a.tag, name, c, load, seed))
                     cmd = [P, "track", "--controller", c, "--estimator", model, "--reference", ref,
                            "--load-n", load, "--seed", seed, "--duration-s", str(a.duration_s),
@@ -191,43 +229,49 @@ def main():
                     print("%-6s %-3s load %s seed %s: tracking %.3f mm, estimate %.3f mm" %
                           (name, c, load, seed, j["tracking_rmse_mm"], j["estimation_rmse_mm"]),
                           flush=True)
-    print("\nratio LSTM / linear tracking RMSE (per run; mean of the RMSE):")
+    print("\nratio of tracking RMSE, each non-linear model / each linear one (per run; of the "
+          "mean RMSE):")
+    pairs = [(n, m) for n in names if "linear" not in n for m in names if "linear" in m]
     for c in a.controllers.split(","):
-        ratios = []
-        for r in results["runs"]:
-            if r["estimator"] == "lstm" and r["controller"] == c:
-                lin = [x for x in results["runs"] if x["estimator"] == "linear"
-                       and x["controller"] == c and x["load_n"] == r["load_n"]
-                       and x["seed"] == r["seed"]][0]
-                ratios.append((r["load_n"], r["seed"], r["tracking_rmse_mm"],
-                               lin["tracking_rmse_mm"]))
-        for load, seed, l1, l2 in ratios:
-            print("  %s load %.1f seed %d: %.3f / %.3f = %.2f" % (c, load, seed, l1, l2, l1 / l2))
-        m1 = sum(x[2] for x in ratios) / len(ratios)
-        m2 = sum(x[3] for x in ratios) / len(ratios)
-        print("  %s mean: %.3f / %.3f = %.2f (worst run %.2f)" %
-              (c, m1, m2, m1 / m2, max(x[2] / x[3] for x in ratios)))
-        results["ratio_" + c] = m1 / m2
+        for num, den in pairs:
+            ratios = []
+            for r in results["runs"]:
+                if r["estimator"] == num and r["controller"] == c:
+                    lin = [x for x in results["runs"] if x["estimator"] == den
+                           and x["controller"] == c and x["load_n"] == r["load_n"]
+                           and x["seed"] == r["seed"]][0]
+                    ratios.append((r["load_n"], r["seed"], r["tracking_rmse_mm"],
+                                   lin["tracking_rmse_mm"]))
+            print("  %s %s / %s: " % (c, num, den) + ", ".join(
+                "%.1f N s%d %.3f/%.3f=%.2f" % (ld, sd, l1, l2, l1 / l2)
+                for ld, sd, l1, l2 in ratios))
+            m1 = sum(x[2] for x in ratios) / len(ratios)
+            m2 = sum(x[3] for x in ratios) / len(ratios)
+            print("    mean %.3f / %.3f = %.2f (worst run %.2f)" %
+                  (m1, m2, m1 / m2, max(x[2] / x[3] for x in ratios)))
+            results["ratio_%s_%s_%s" % (c, num, den)] = m1 / m2
     print("\nin-loop estimate error per path, bias / RMSE [mm] (share of ticks):")
     keys = sorted({k for (_, _, k) in paths}, key=lambda s: (s.split(":")[0], s))
     for c in a.controllers.split(","):
         print(" %s" % c)
         for k in keys:
             line = "   %-16s" % k
-            for name in ("lstm", "linear"):
+            for name in names:
                 v = paths.get((name, c, k), [])
                 tot = len(paths.get((name, c, "all"), [1]))
                 if v:
-                    line += "  %s %+.2f / %.2f (%4.1f %%)" % (name, sum(v) / len(v), rms(v),
-                                                            100.0 * len(v) / tot)
+                    line += "  %s %+.2f / %.2f (%2.0f%%)" % (name, sum(v) / len(v), rms(v),
+                                                           100.0 * len(v) / tot)
             print(line)
             results.setdefault("paths", {})["%s %s" % (c, k)] = {
                 name: {"bias": sum(v) / len(v), "rmse": rms(v), "n": len(v)}
-                for name in ("lstm", "linear") for v in [paths.get((name, c, k), [])] if v}
+                for name in names for v in [paths.get((name, c, k), [])] if v}
     print("\ntraining coverage (share of rows): pressure bands",
           " ".join("%d-%d:%.2f" % (b[0], b[1], s) for b, s in zip(P_BANDS, cov["p"])))
     print("  |dp/dt| bands [kPa/s]",
           " ".join("%g-%g:%.2f" % (b[0], b[1], s) for b, s in zip(R_BANDS, cov["rate"])))
+    print("  span between the last two pressure reversals [kPa]",
+          " ".join("%g-%g:%.2f" % (b[0], b[1], s) for b, s in zip(LOOP_BANDS, cov["loop"])))
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)

@@ -40,31 +40,43 @@ double triangle_at(double t) {
   return kPatternMaxKpa * (1.0 - std::abs(tc / half - 1.0));
 }
 
-/// A hand on a regulator lever: the pressure glides between random targets, each reached
-/// along a smooth (cosine) path over a random 2-6 s, with short pauses now and then.
-std::vector<double> manual_profile(std::size_t n, double rate_hz, std::mt19937_64& rng) {
+/// Smooth (cosine) glides from 0 kPa, one move after the other. When a move ends (at t_end),
+/// the next one's start is start_after(t_end) (a pause, or t_end), its end end_after(start) and
+/// its target target(last target), drawn in that order; the first move starts at 0 s.
+template <class StartAfter, class EndAfter, class Target>
+std::vector<double> cosine_glides(std::size_t n, double rate_hz, StartAfter start_after,
+                                  EndAfter end_after, Target target) {
   std::vector<double> out(n);
-  double t0 = 0.0, p0 = 0.0;
-  double t1 = 2.0 + 4.0 * uniform01(rng), p1 = kPatternMaxKpa * uniform01(rng);
-  double pause_until = 0.0;
+  double p0 = 0.0, start = 0.0;
+  double t1 = end_after(0.0);
+  double p1 = target(p0);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) / rate_hz;
     while (t >= t1) {
-      t0 = t1;
       p0 = p1;
-      // Sometimes the hand rests before the next move.
-      pause_until = uniform01(rng) < 0.3 ? t0 + 1.0 + 2.0 * uniform01(rng) : t0;
-      t1 = pause_until + 2.0 + 4.0 * uniform01(rng);
-      p1 = kPatternMaxKpa * uniform01(rng);
+      start = start_after(t1);
+      t1 = end_after(start);
+      p1 = target(p0);
     }
-    if (t < pause_until) {
+    if (t < start) {
       out[k] = p0;
     } else {
-      const double u = (t - pause_until) / (t1 - pause_until);
+      const double u = (t - start) / (t1 - start);
       out[k] = p0 + (p1 - p0) * 0.5 * (1.0 - std::cos(kPi * u));
     }
   }
   return out;
+}
+
+/// A hand on a regulator lever: the pressure glides between random targets, each reached
+/// along a smooth (cosine) path over a random 2-6 s, with short pauses now and then.
+std::vector<double> manual_profile(std::size_t n, double rate_hz, std::mt19937_64& rng) {
+  return cosine_glides(
+      n, rate_hz,
+      // Sometimes the hand rests before the next move.
+      [&rng](double t0) { return uniform01(rng) < 0.3 ? t0 + 1.0 + 2.0 * uniform01(rng) : t0; },
+      [&rng](double t0) { return t0 + 2.0 + 4.0 * uniform01(rng); },
+      [&rng](double) { return kPatternMaxKpa * uniform01(rng); });
 }
 
 /// The next level of the dwell pattern: half of the time anywhere in
@@ -108,35 +120,21 @@ std::vector<double> dwell_profile(std::size_t n, double rate_hz, std::mt19937_64
 /// kPatternMaxKpa], with pauses of 0.5-5 s before 30 % of the moves: minor hysteresis loops at
 /// every pressure and rate, the paths a loop tracking a smooth reference drives the muscle through.
 std::vector<double> glide_profile(std::size_t n, double rate_hz, std::mt19937_64& rng) {
-  std::vector<double> out(n);
-  double p0 = 0.0, start = 0.0, up = 1.0;
-  const auto next = [&rng, &up](double from) {
-    double to = kPatternMaxKpa * uniform01(rng);
-    if (uniform01(rng) < 0.75) {  // a reversal: against the last move
-      const double size = 2.0 * std::pow(30.0, uniform01(rng));  // 2 .. 60 kPa, log-uniform
-      to = from - up * size;
-      if (to < 0.0 || to > kPatternMaxKpa) to = from + up * size;
-    }
-    up = to >= from ? 1.0 : -1.0;
-    return std::clamp(to, 0.0, kPatternMaxKpa);
-  };
-  double t1 = 0.5 + 7.5 * uniform01(rng), p1 = next(p0);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = static_cast<double>(k) / rate_hz;
-    while (t >= t1) {
-      p0 = p1;
-      start = uniform01(rng) < 0.3 ? t1 + 0.5 + 4.5 * uniform01(rng) : t1;
-      t1 = start + 0.5 + 7.5 * uniform01(rng);
-      p1 = next(p0);
-    }
-    if (t < start) {
-      out[k] = p0;
-    } else {
-      const double u = (t - start) / (t1 - start);
-      out[k] = p0 + (p1 - p0) * 0.5 * (1.0 - std::cos(kPi * u));
-    }
-  }
-  return out;
+  double up = 1.0;  // the direction of the last move
+  return cosine_glides(
+      n, rate_hz,
+      [&rng](double t0) { return uniform01(rng) < 0.3 ? t0 + 0.5 + 4.5 * uniform01(rng) : t0; },
+      [&rng](double t0) { return t0 + 0.5 + 7.5 * uniform01(rng); },
+      [&rng, &up](double from) {
+        double to = kPatternMaxKpa * uniform01(rng);
+        if (uniform01(rng) < 0.75) {  // a reversal: against the last move
+          const double size = 2.0 * std::pow(30.0, uniform01(rng));  // 2 .. 60 kPa, log-uniform
+          to = from - up * size;
+          if (to < 0.0 || to > kPatternMaxKpa) to = from + up * size;
+        }
+        up = to >= from ? 1.0 : -1.0;
+        return std::clamp(to, 0.0, kPatternMaxKpa);
+      });
 }
 
 constexpr Pattern kPatterns[] = {Pattern::kStep,   Pattern::kTriangle, Pattern::kRandom,

@@ -290,7 +290,8 @@ TEST_F(InputChecks, UnknownNamesListTheValidOnesAndTheNearest) {
       {"train --model lstm --preset fsat --data " + p("good.csv") + " --out " + p("m.json"),
        "--preset: expected paper or fast, found 'fsat' (did you mean 'fast'?)"},
       {"simulate --protocol tran --out " + p("s.csv"),
-       "--protocol: expected train, test, manual or train-rich, found 'tran' (did you mean 'train'?)"},
+       "--protocol: expected train, test, manual or train-rich, found 'tran' (did you mean "
+       "'train'?)"},
       {"evaluate --model " + p("lin.json") + " --data " + p("good.csv") + " --format jsn",
        "--format: expected text or json, found 'jsn' (did you mean 'json'?)"},
   };

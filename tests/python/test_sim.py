@@ -35,6 +35,11 @@ def test_protocols():
     tri = pamctl.command_profile(pamctl.Pattern.TRIANGLE, 60.0, 10.0)
     assert tri[300] == pytest.approx(300.0) and tri[0] == 0.0
     assert pamctl.run_duration_s("manual") == 120.0
+    # The set beyond the paper's, by the name the tool and the rig logs give it.
+    rich = pamctl.protocol_runs("train-rich")
+    assert str(pamctl.ProtocolSet.TRAIN_RICH) == "train-rich" and len(rich) == 20
+    assert [str(r.pattern) for r in rich[12:]] == ["dwell"] * 4 + ["glide"] * 4
+    assert str(pamctl.Pattern.GLIDE) == "glide" and pamctl.run_duration_s("dwell") == 120.0
     with pytest.raises(pamctl.ConfigError, match="sawtooth"):
         pamctl.command_profile("sawtooth", 10.0, 10.0)
 

@@ -6,6 +6,7 @@
 
 #include <initializer_list>
 #include <optional>
+#include <string>
 
 #include "common.hpp"
 
@@ -214,12 +215,13 @@ void bind_sim(py::module_& m) {
       .value("MANUAL", ProtocolSet::kManual, "manual x 1.5 N, 2 minutes")
       .value("TRAIN_RICH", ProtocolSet::kTrainRich,
              "train's 12 runs, then dwell and glide x the same loads");
-  for (const char* name : {"Pattern", "ProtocolSet"}) {
-    py::object type = m.attr(name);
-    type.attr("__str__") = py::cpp_function(
-        [](const py::object& v) { return py::str(v.attr("name")).attr("lower")(); },
-        py::name("__str__"), py::is_method(type));
-  }
+  // str() is the C++ to_string(): the name the tool and the rig logs use ("train-rich").
+  m.attr("Pattern").attr("__str__") =
+      py::cpp_function([](Pattern p) { return std::string(to_string(p)); }, py::name("__str__"),
+                       py::is_method(m.attr("Pattern")));
+  m.attr("ProtocolSet").attr("__str__") =
+      py::cpp_function([](ProtocolSet s) { return std::string(to_string(s)); }, py::name("__str__"),
+                       py::is_method(m.attr("ProtocolSet")));
 
   py::class_<RunSpec>(m, "RunSpec", "One (pattern, load) run of a set.")
       .def_readonly("pattern", &RunSpec::pattern)

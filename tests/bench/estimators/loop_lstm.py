@@ -5,18 +5,23 @@ Trains a linear fit (Eq. 2) and an LSTM (--preset fast, pressure and fiber input
 simulated calibration set, then tracks references of plateaus and multi-sines at loads the
 training never saw with the PID and the MPC on the built-in simulator, and prints:
 
-* the tracking RMSE per (controller, estimator, load, reference seed) and the LSTM / linear
-  ratio per controller (the issue's target: <= 0.8);
+* the tracking RMSE per (controller, estimator, load, reference seed) and the ratio of each
+  non-linear model to each linear one per controller (the issue's target: <= 0.8);
 * the in-loop estimate error (length_est_mm - length_mm) per path: plateau vs multi-sine
-  segments of the reference, rising / falling / still true length, pressure band and
-  pressure rate band, so the paths a model misses show;
-* the pressure and pressure-rate coverage of the training data in the same bands.
+  segments of the reference, rising / falling / still true length, pressure band, pressure
+  rate band, fill / exhaust / hold, and the span between the last two pressure reversals
+  (minor loops), so the paths a model misses show;
+* the coverage of the training data in the pressure, rate and span bands.
 
 Usage (from the worktree root, after a build):
 
     nice -n 10 /usr/bin/python3 tests/bench/estimators/loop_lstm.py \
-        --work /tmp/loop_lstm [--protocol train] [--train-extra "--epochs 100"] \
-        [--loads 1.6,2.3] [--seeds 1,2] [--duration-s 150]
+        --work /tmp/loop_lstm [--tag paper] [--protocol train|train-rich] \
+        [--train-seed 1[,2,3]] [--train-extra "--epochs 40"] [--estimator NAME=FILE ...] \
+        [--loads 1.6,2.3] [--seeds 1,2] [--duration-s 150] [--json out.json]
+
+--estimator tracks further model files in the same runs (e.g. another tag's models, for
+ratios measured in one run). docs/estimators.md has the figures and the commands.
 
 Each model is trained once per --work directory and --tag (delete the files to retrain).
 """

@@ -5,6 +5,7 @@
 #include <pamctl/sim/simulator.hpp>
 
 #include <optional>
+#include <string>
 
 #include "common.hpp"
 
@@ -98,17 +99,22 @@ void bind_sim(py::module_& m) {
       .value("STEP", Pattern::kStep, "0 -> 300 kPa in 50 kPa steps of 5 s, then back down")
       .value("TRIANGLE", Pattern::kTriangle, "0 -> 300 kPa over 30 s, back over 30 s")
       .value("RANDOM", Pattern::kRandom, "a uniform level in [10, 300] kPa every 4 s")
-      .value("MANUAL", Pattern::kManual, "a hand-turned regulator: smooth random motion");
+      .value("MANUAL", Pattern::kManual, "a hand-turned regulator: smooth random motion")
+      .value("DWELL", Pattern::kDwell, "random levels (half small moves) held 2-15 s")
+      .value("GLIDE", Pattern::kGlide, "smooth glides, half small reversals, with pauses");
   py::enum_<ProtocolSet>(m, "ProtocolSet", "A data set of the paper.")
       .value("TRAIN", ProtocolSet::kTrain, "3 patterns x 1.2, 1.7, 2.1, 2.6 N")
       .value("TEST", ProtocolSet::kTest, "3 patterns x 1.4, 1.9, 2.4 N")
-      .value("MANUAL", ProtocolSet::kManual, "manual x 1.5 N, 2 minutes");
-  for (const char* name : {"Pattern", "ProtocolSet"}) {
-    py::object type = m.attr(name);
-    type.attr("__str__") = py::cpp_function(
-        [](const py::object& v) { return py::str(v.attr("name")).attr("lower")(); },
-        py::name("__str__"), py::is_method(type));
-  }
+      .value("MANUAL", ProtocolSet::kManual, "manual x 1.5 N, 2 minutes")
+      .value("TRAIN_RICH", ProtocolSet::kTrainRich,
+             "train's 12 runs, then dwell and glide x the same loads");
+  // str() is the C++ to_string(): the name the tool and the rig logs use ("train-rich").
+  m.attr("Pattern").attr("__str__") =
+      py::cpp_function([](Pattern p) { return std::string(to_string(p)); }, py::name("__str__"),
+                       py::is_method(m.attr("Pattern")));
+  m.attr("ProtocolSet").attr("__str__") =
+      py::cpp_function([](ProtocolSet s) { return std::string(to_string(s)); }, py::name("__str__"),
+                       py::is_method(m.attr("ProtocolSet")));
 
   py::class_<RunSpec>(m, "RunSpec", "One (pattern, load) run of a set.")
       .def_readonly("pattern", &RunSpec::pattern)

@@ -4,6 +4,7 @@
 #include <cmath>
 
 namespace pamctl::detail {
+
 void MpcCondensedProblem::Knots::add(int i, double v) noexcept {
   for (int j = 0; j < count; ++j)
     if (idx[j] == i) {
@@ -66,9 +67,8 @@ MpcCondensedProblem::MpcCondensedProblem(const PlantModel& model, const MpcSetti
   sp_.assign(static_cast<std::size_t>((N + 1) * M), 0.0);
   sy_.assign(static_cast<std::size_t>((N + 1) * M), 0.0);
   nz_.assign(static_cast<std::size_t>(N + 1), 0);
-  for (std::vector<double>* v : {&sl_, &sc_, &sl_prev_, &mu_})
+  for (std::vector<double>* v : {&sl_, &sc_, &sl_prev_})
     v->assign(static_cast<std::size_t>(M), 0.0);
-  gamma_.assign(static_cast<std::size_t>(N + 1), 0.0);
   hess_.assign(static_cast<std::size_t>(M * M), 0.0);
 }
 
@@ -120,7 +120,7 @@ void MpcCondensedProblem::rollout(const double* x) const noexcept {
   double c = tick_.creep0_mm;
   double lss_prev = model_.static_length_mm(p, load);
   p_[0] = p;
-  y_[0] = (1.0 - grid_.cf) * l + grid_.cf * c;
+  y_[0] = grid_.output(l, c);
   std::fill(sp_.begin(), sp_.begin() + M, 0.0);
   std::fill(sy_.begin(), sy_.begin() + M, 0.0);
   std::fill(sl_.begin(), sl_.end(), 0.0);
@@ -149,17 +149,17 @@ void MpcCondensedProblem::rollout(const double* x) const noexcept {
     p_[j + 1] = p;
     slope_[j + 1] = s1;
     curv_[j + 1] = model_.static_curvature_mm_per_kpa2(p, load);
-    l = grid_.length.a * l + grid_.length.w0 * lss_prev + grid_.length.w1 * lss;
-    c = grid_.creep.a * c + grid_.creep.w0 * lss_prev + grid_.creep.w1 * lss;
+    l = grid_.length.step(l, lss_prev, lss);
+    c = grid_.creep.step(c, lss_prev, lss);
     lss_prev = lss;
-    y_[j + 1] = (1.0 - grid_.cf) * l + grid_.cf * c;
+    y_[j + 1] = grid_.output(l, c);
     double* sy_n = &sy_[(j + 1) * static_cast<std::size_t>(M)];
     for (int i = 0; i < M; ++i) {
       const double sls = s1 * sp_n[i];  // d l_ss(p_{k+1}) / dU
-      sl_[i] = grid_.length.a * sl_[i] + grid_.length.w0 * sl_prev_[i] + grid_.length.w1 * sls;
-      sc_[i] = grid_.creep.a * sc_[i] + grid_.creep.w0 * sl_prev_[i] + grid_.creep.w1 * sls;
+      sl_[i] = grid_.length.step(sl_[i], sl_prev_[i], sls);
+      sc_[i] = grid_.creep.step(sc_[i], sl_prev_[i], sls);
       sl_prev_[i] = sls;
-      sy_n[i] = (1.0 - grid_.cf) * sl_[i] + grid_.cf * sc_[i];
+      sy_n[i] = grid_.output(sl_[i], sc_[i]);
     }
   }
 }

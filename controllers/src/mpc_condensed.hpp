@@ -80,8 +80,9 @@ class MpcCondensedProblem final : public MpcProgram {
   mutable std::vector<RegulatorRow> row_;
   mutable std::vector<double> sp_, sy_;
   mutable std::vector<int> nz_;
-  // Scratch of the sweeps.
-  mutable std::vector<double> sl_, sc_, sl_prev_, mu_, gamma_, hess_;
+  // Scratch of the sweeps: the length and creep sensitivities, d l_ss / dU a step before, the
+  // dense Hessian.
+  mutable std::vector<double> sl_, sc_, sl_prev_, hess_;
 };
 
 }  // namespace pamctl::detail

@@ -271,13 +271,13 @@ void MpcProblem::complete_from_u(double* x) const noexcept {
   for (int k = 0; k < n_; ++k) {
     p = grid_.regulator(p, u_at(k - grid_.delay_m - 1), u_at(k - grid_.delay_m)).value;
     const double lss = model_.static_length_mm(p, tick_.load_n);
-    l = grid_.length.a * l + grid_.length.w0 * lss_prev + grid_.length.w1 * lss;
-    c = grid_.creep.a * c + grid_.creep.w0 * lss_prev + grid_.creep.w1 * lss;
+    l = grid_.length.step(l, lss_prev, lss);
+    c = grid_.creep.step(c, lss_prev, lss);
     lss_prev = lss;
     x[ip(k + 1)] = p;
     x[il(k + 1)] = l;
     x[ic(k + 1)] = c;
-    const double len = (1.0 - grid_.cf) * l + grid_.cf * c;
+    const double len = grid_.output(l, c);
     const double lo = (s_.length_min_mm - d) - len;
     const double hi = len - (s_.length_max_mm - d);
     x[is(k + 1)] = std::max({0.0, lo, hi}) + 1e-3;

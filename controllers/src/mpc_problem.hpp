@@ -44,9 +44,7 @@ class MpcProblem final : public MpcProgram {
   int ic(int k) const noexcept { return 3 * n_ + k - 1; }
   int is(int k) const noexcept { return 4 * n_ + k - 1; }
   /// The model length (1 - creep_fraction) l_k + creep_fraction c_k of x, k = 1 .. N.
-  double length(const double* x, int k) const noexcept {
-    return (1.0 - grid_.cf) * x[il(k)] + grid_.cf * x[ic(k)];
-  }
+  double length(const double* x, int k) const noexcept { return grid_.output(x[il(k)], x[ic(k)]); }
 
   void bounds(double* x_l, double* x_u, double* g_l, double* g_u) const noexcept override;
   double f(const double* x) const noexcept override;

@@ -39,6 +39,9 @@ struct RegulatorRow {
 struct MpcGrid {
   MpcGrid(const PlantModel& model, double dt_s);
   RegulatorRow regulator(double p, double u_old, double u_new) const noexcept;
+  /// The model length (1 - cf) l + cf c of the fast length l and the creep state c (or of
+  /// their derivatives).
+  double output(double l, double c) const noexcept { return (1.0 - cf) * l + cf * c; }
   double k_fill, k_exhaust, blend_kpa;  // regulator rates and blend
   double h_old_s, h_new_s;              // the two stages of a split step
   // Length rows: x_{k+1} = a x_k + w0 l_ss(p_k) + w1 l_ss(p_{k+1}) (first-order hold), for

@@ -71,6 +71,8 @@ struct HoldWeights {
   double a = 0.0;   ///< exp(-h / lag)
   double w0 = 0.0;  ///< weight of the input at the period's start
   double w1 = 0.0;  ///< weight of the input at its end
+  /// x1 from x0 with the input moving from v0 to v1.
+  double step(double x0, double v0, double v1) const noexcept { return a * x0 + w0 * v0 + w1 * v1; }
 };
 inline HoldWeights first_order_hold(double lag_s, double h_s) noexcept {
   HoldWeights w;

@@ -163,10 +163,13 @@ const char* to_string(Pattern p) noexcept {
 }
 
 Pattern pattern_from_string(std::string_view name) {
-  for (Pattern p : kPatterns)
+  std::vector<std::string> names;
+  for (Pattern p : kPatterns) {
     if (name == to_string(p)) return p;
-  throw ConfigError("pattern", "unknown pattern '" + std::string(name) +
-                                   "', expected step, triangle, random, manual, dwell or glide");
+    names.emplace_back(to_string(p));
+  }
+  throw ConfigError("pattern",
+                    "unknown pattern '" + std::string(name) + "', expected " + join_names(names));
 }
 
 double run_duration_s(Pattern p) noexcept {
@@ -244,12 +247,18 @@ const char* to_string(ProtocolSet s) noexcept {
   return "unknown";
 }
 
+std::vector<std::string> protocol_set_names() {
+  std::vector<std::string> names;
+  for (ProtocolSet s : kSets) names.emplace_back(to_string(s));
+  return names;
+}
+
 ProtocolSet protocol_set_from_string(std::string_view name) {
   for (ProtocolSet s : kSets)
     if (name == to_string(s)) return s;
-  throw ConfigError("protocol", "unknown protocol set '" + std::string(name) +
-                                    "', expected train, test, manual or train-rich" +
-                                    did_you_mean(name, {"train", "test", "manual", "train-rich"}));
+  const std::vector<std::string> names = protocol_set_names();
+  throw ConfigError("protocol", "unknown protocol set '" + std::string(name) + "', expected " +
+                                    join_names(names) + did_you_mean(name, names));
 }
 
 std::vector<RunSpec> protocol_runs(ProtocolSet set) {

@@ -1,8 +1,10 @@
 // `pamctl simulate`: simulate one of the paper's data sets on the rig simulator and write it
 // as a rig log.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <pamctl/rig_log.hpp>
 #include <pamctl/sim/protocols.hpp>
@@ -21,9 +23,9 @@ struct SimulateArgs {
 };
 
 void run_simulate(const SimulateArgs& args) {
-  if (args.protocol != "train" && args.protocol != "test" && args.protocol != "manual" &&
-      args.protocol != "train-rich")
-    refuse_name("--protocol", args.protocol, {"train", "test", "manual", "train-rich"});
+  const std::vector<std::string> sets = protocol_set_names();
+  if (std::find(sets.begin(), sets.end(), args.protocol) == sets.end())
+    refuse_name("--protocol", args.protocol, sets);
   check_outputs({{"--out", args.out}}, {});  // before any work: a bad --out wastes none
   const ProtocolSet set = protocol_set_from_string(args.protocol);
   const SimulateOptions& options = args.options;

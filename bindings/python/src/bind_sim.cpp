@@ -34,6 +34,15 @@ py::class_<S> def_params(py::module_& m, const char* name, const char* doc) {
   return c;
 }
 
+// str() of the bound enum `name` is the C++ to_string(): the name the tool and the rig logs
+// use ("train-rich").
+template <class E>
+void str_is_to_string(py::module_& m, const char* name) {
+  py::object type = m.attr(name);
+  type.attr("__str__") = py::cpp_function([](E v) { return std::string(to_string(v)); },
+                                          py::name("__str__"), py::is_method(type));
+}
+
 Pattern to_pattern(const py::object& p) {
   if (py::isinstance<py::str>(p)) return pattern_from_string(p.cast<std::string>());
   return p.cast<Pattern>();
@@ -108,13 +117,8 @@ void bind_sim(py::module_& m) {
       .value("MANUAL", ProtocolSet::kManual, "manual x 1.5 N, 2 minutes")
       .value("TRAIN_RICH", ProtocolSet::kTrainRich,
              "train's 12 runs, then dwell and glide x the same loads");
-  // str() is the C++ to_string(): the name the tool and the rig logs use ("train-rich").
-  m.attr("Pattern").attr("__str__") =
-      py::cpp_function([](Pattern p) { return std::string(to_string(p)); }, py::name("__str__"),
-                       py::is_method(m.attr("Pattern")));
-  m.attr("ProtocolSet").attr("__str__") =
-      py::cpp_function([](ProtocolSet s) { return std::string(to_string(s)); }, py::name("__str__"),
-                       py::is_method(m.attr("ProtocolSet")));
+  str_is_to_string<Pattern>(m, "Pattern");
+  str_is_to_string<ProtocolSet>(m, "ProtocolSet");
 
   py::class_<RunSpec>(m, "RunSpec", "One (pattern, load) run of a set.")
       .def_readonly("pattern", &RunSpec::pattern)

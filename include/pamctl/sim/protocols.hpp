@@ -72,6 +72,8 @@ enum class ProtocolSet {
 
 /// "train", "test", "manual", "train-rich".
 const char* to_string(ProtocolSet s) noexcept;
+/// Every set's name, in declaration order (for messages and option checks).
+std::vector<std::string> protocol_set_names();
 /// The set named `name` (as to_string); ConfigError naming the value otherwise.
 ProtocolSet protocol_set_from_string(std::string_view name);
 

@@ -18,6 +18,7 @@
 #ifdef PAMCTL_HAVE_FASTDDS
 #include <algorithm>
 #include <atomic>
+#include <thread>
 
 #include <cerrno>
 #include <cmath>
@@ -86,6 +87,37 @@ void print_board_summary(const board::BoardStatus& st) {
   std::fflush(stdout);
 }
 
+// The log of each rig: `log` for one rig (or none: ""); for several, `log` with "{rig}"
+// replaced by the rig's name, '-' for '/' (so two rigs never share a file).
+std::vector<std::string> rig_log_paths(const std::string& log,
+                                       const std::vector<std::string>& rigs) {
+  if (rigs.size() == 1 || log.empty()) return std::vector<std::string>(rigs.size(), log);
+  const std::size_t at = log.find("{rig}");
+  if (at == std::string::npos)
+    throw UsageError(
+        "--log: with several --rig, expected a path holding {rig} (e.g. "
+        "log_{rig}.csv: one log per rig), found '" +
+        log + "'");
+  std::vector<std::string> paths;
+  for (std::string name : rigs) {
+    std::replace(name.begin(), name.end(), '/', '-');
+    paths.push_back(log.substr(0, at) + name + log.substr(at + 5));
+  }
+  return paths;
+}
+
+// Runs every node's run() (a RigNode or a ControlNode), each in a thread of its own so that one
+// node's wait never delays another's, until `stop` or `duration_s`; the first in this thread.
+template <class Node>
+void run_each(const std::vector<std::unique_ptr<Node>>& nodes, const std::atomic<bool>& stop,
+              std::FILE* out, double duration_s) {
+  std::vector<std::thread> threads;
+  for (std::size_t i = 1; i < nodes.size(); ++i)
+    threads.emplace_back([&, i] { nodes[i]->run(stop, out, duration_s); });
+  nodes.front()->run(stop, out, duration_s);
+  for (auto& t : threads) t.join();
+}
+
 // An open-loop controller: a fixed pressure whatever the length (rig bring-up, tests of the
 // transport). PID and MPC come from the controllers component.
 class ConstantController final : public Controller {
@@ -111,15 +143,23 @@ void setup_node(CLI::App& app) {
   add_node_inspection(node);
 
   static CommonOptions rig_common;
-  static double load_n = 1.2;
-  static std::uint64_t seed = 1;
+  static std::vector<double> load_n = {1.2};
+  static std::vector<std::uint64_t> seed = {1};
   auto* rig = node->add_subcommand(
       "rig",
       "the simulated regulator and sensor board: publishes SensorSample at the rate, "
       "applies PressureCommand, vents when commands stop");
   add_common(rig, rig_common);
-  rig->add_option("--load-n", load_n, "load on the muscle [N], 0 ... 3")->capture_default_str();
-  rig->add_option("--seed", seed, "simulator seed")->capture_default_str()->check(whole_number());
+  rig->add_option("--load-n", load_n,
+                  "load on the muscle [N], 0 ... 3; one for every --rig, or one per --rig")
+      ->default_str("1.2")
+      ->allow_extra_args(false);
+  rig->add_option("--seed", seed,
+                  "simulator seed; one per --rig, or one N for all: the i-th rig (from 0) "
+                  "gets N + i")
+      ->default_str("1")
+      ->allow_extra_args(false)
+      ->check(whole_number());
   static std::string driver = "sim", rig_config;
   rig->add_option("--driver", driver,
                   "sim (the rig simulator) or serial:DEVICE[,baud=N]: a sensor board with the "
@@ -131,7 +171,7 @@ void setup_node(CLI::App& app) {
 
   static CommonOptions ctl_common;
   static std::string estimator_spec, controller_spec, reference_spec, plant_path;
-  static double command_kpa = 0.0;
+  static std::vector<double> command_kpa = {0.0};
   static double mpc_dt_s = std::nan("");
   static std::uint64_t reference_seed = 1;
   // The settings the options write into (field_options.hpp).
@@ -174,11 +214,16 @@ void setup_node(CLI::App& app) {
   control->add_option("--plant", plant_path,
                       "PLANT.json from `pamctl identify` for the PID's feedforward and gain "
                       "schedule (default: the simulated rig's)");
-  control->add_option("--command-kpa", command_kpa, "pressure of --controller constant [kPa]");
+  control
+      ->add_option("--command-kpa", command_kpa,
+                   "pressure of --controller constant [kPa]; one for every --rig, or one per "
+                   "--rig")
+      ->allow_extra_args(false);
   ctl_opts.add(control, "--log", ctl_settings, &transport::ControlNodeSettings::log_path,
                "it grows in LOG.partial.csv (flushed every 0.2 s) and takes its name when the "
                "node stops, so an earlier LOG survives a killed node; '-': standard output "
-               "(state lines then go to stderr)");
+               "(state lines then go to stderr); with several --rig, LOG must hold {rig}, "
+               "replaced by each rig's name with '-' for '/' (log_{rig}.csv)");
 
 #ifndef PAMCTL_HAVE_FASTDDS
   auto unavailable = [] {
@@ -191,35 +236,62 @@ void setup_node(CLI::App& app) {
 #else
   rig->callback([rig] {
     check_common(rig_common);
-    check_option_range("--load-n", load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
-    const auto topts = transport_options(rig_common, rig_common.rig, rig_common.rate_hz);
-    const auto dopts = dds_options(rig_common, "rig", rig_common.rig);
-    const std::unique_ptr<Plant> plant =
-        make_rig_plant(*rig, driver, rig_config, rig_common.rate_hz, load_n, seed);
+    const std::vector<std::string>& rigs = rig_common.rigs;
+    const std::vector<double> loads = per_rig("--load-n", load_n, rigs.size());
+    for (double l : loads)
+      check_option_range("--load-n", l, 0.0, kMaxLoadN, "N (the paper's maximum)");
+    std::vector<std::uint64_t> seeds = seed;
+    if (seeds.size() == 1)
+      for (std::size_t i = 1; i < rigs.size(); ++i) seeds.push_back(seed.front() + i);
+    seeds = per_rig("--seed", seeds, rigs.size());
+    if (driver != "sim" && rigs.size() > 1)
+      throw UsageError("--rig: one rig per node with --driver " + driver + " (given " +
+                       std::to_string(rigs.size()) + "); several only with --driver sim");
+    std::vector<transport::TransportOptions> topts;
+    for (const std::string& name : rigs)
+      topts.push_back(transport_options(rig_common, name, rig_common.rate_hz));
+    const auto dopts = dds_options(rig_common, "rig", rig_list(rigs));
+    std::vector<std::unique_ptr<Plant>> plants;
+    for (std::size_t i = 0; i < rigs.size(); ++i)
+      plants.push_back(
+          make_rig_plant(*rig, driver, rig_config, rig_common.rate_hz, loads[i], seeds[i]));
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(rig_common.realtime_priority);
-    auto bus = transport::make_fastdds_transport(topts, dopts);
+    auto buses = transport::make_fastdds_transports(topts, dopts);
     {
-      transport::RigNode node(*bus, *plant);
-      node.run(stop_signals.flag(), stdout, rig_common.duration_s);
+      std::vector<std::unique_ptr<transport::RigNode>> nodes;
+      for (std::size_t i = 0; i < rigs.size(); ++i)
+        nodes.push_back(std::make_unique<transport::RigNode>(*buses[i], *plants[i]));
+      run_each(nodes, stop_signals.flag(), stdout, rig_common.duration_s);
     }
-    if (const auto* board = dynamic_cast<const board::BoardPlant*>(plant.get()))
+    if (const auto* board = dynamic_cast<const board::BoardPlant*>(plants.front().get()))
       print_board_summary(board->status());
-    bus.reset();  // deletes the participant before exit
+    buses.clear();  // deletes the participant before exit
   });
   control->callback([control] {
     // Every option before any file is read or any participant made.
     check_common(ctl_common);
-    const auto topts = transport_options(ctl_common, ctl_common.rig, ctl_common.rate_hz);
-    const auto dopts = dds_options(ctl_common, "control", ctl_common.rig);
+    const std::vector<std::string>& rigs = ctl_common.rigs;
+    std::vector<transport::TransportOptions> topts;
+    for (const std::string& name : rigs)
+      topts.push_back(transport_options(ctl_common, name, ctl_common.rate_hz));
+    const auto dopts = dds_options(ctl_common, "control", rig_list(rigs));
     if (controller_spec != "pid" && controller_spec != "mpc" && controller_spec != "constant")
       refuse_name("--controller", controller_spec, {"pid", "mpc", "constant"});
-    if (controller_spec == "constant")
-      check_option_range("--command-kpa", command_kpa, 0.0, 300.0, "kPa");
-    else if (control->count("--command-kpa") > 0)
+    std::vector<double> command_kpas(rigs.size(), 0.0);
+    if (controller_spec == "constant") {
+      command_kpas = per_rig("--command-kpa", command_kpa, rigs.size());
+      for (double p : command_kpas) check_option_range("--command-kpa", p, 0.0, 300.0, "kPa");
+    } else if (control->count("--command-kpa") > 0) {
       throw UsageError("--command-kpa: only used by --controller constant (given " +
                        controller_spec + ")");
+    }
+    if (controller_spec == "mpc" && rigs.size() > 1)
+      throw UsageError("--controller mpc: one --rig per node (given " +
+                       std::to_string(rigs.size()) +
+                       "): Ipopt's MUMPS solver is not thread-safe; run one node control per "
+                       "muscle, or several with pid or constant");
     if (controller_spec != "mpc")
       for (const char* option : kMpcOnlyOptions)
         if (control->count(option) > 0)
@@ -246,7 +318,8 @@ void setup_node(CLI::App& app) {
     }
     transport::ControlNodeSettings settings = ctl_settings;
     ctl_opts.validate(settings);
-    const std::string& log_path = settings.log_path;
+    // One log per rig: LOG itself for one rig, LOG with {rig} filled in for several.
+    const std::vector<std::string> log_paths = rig_log_paths(settings.log_path, rigs);
     // a given "" is refused, not taken for "not given"
     if (control->count("--reference") > 0) check_reference_option("--reference", reference_spec);
     if (estimator_spec != "truth") check_input_file("--estimator", estimator_spec);
@@ -256,42 +329,56 @@ void setup_node(CLI::App& app) {
     if (estimator_spec != "truth") inputs.push_back({"--estimator", estimator_spec});
     inputs.push_back({"--plant", plant_path});
     inputs.push_back(reference_input(reference_spec));
-    if (control->count("--log") > 0)  // an output never replaces an input
-      check_outputs({{"--log", log_path}}, inputs);
+    if (control->count("--log") > 0) {  // an output never replaces an input
+      std::vector<NamedPath> outputs;
+      for (const std::string& path : log_paths) outputs.push_back({"--log", path});
+      check_outputs(outputs, inputs);
+    }
 
-    std::unique_ptr<Estimator> estimator = estimator_spec == "truth"
-                                               ? std::make_unique<TruthEstimator>()
-                                               : load_estimator(estimator_spec);
-    warn_slower_than_trained("node control", estimator_spec, *estimator, 1.0 / ctl_common.rate_hz,
-                             "the node");
-    std::unique_ptr<Controller> controller;
-    if (controller_spec == "constant") {
-      controller = std::make_unique<ConstantController>(command_kpa);
-    } else {
-      const PlantModel model =
-          plant_path.empty() ? PlantModel::simulated_rig() : load_plant_model(plant_path);
-      if (controller_spec == "pid")
-        controller = std::make_unique<PidController>(PidGains::for_plant(model), model);
+    // Each rig has its own estimator, controller and reference: they keep per-run state.
+    std::vector<std::unique_ptr<Estimator>> estimators;
+    std::vector<std::unique_ptr<Controller>> controllers;
+    std::vector<std::unique_ptr<ReferenceSource>> references;
+    const PlantModel model = controller_spec == "constant" || plant_path.empty()
+                                 ? PlantModel::simulated_rig()
+                                 : load_plant_model(plant_path);
+    for (std::size_t i = 0; i < rigs.size(); ++i) {
+      estimators.push_back(estimator_spec == "truth" ? std::make_unique<TruthEstimator>()
+                                                     : load_estimator(estimator_spec));
+      if (controller_spec == "constant")
+        controllers.push_back(std::make_unique<ConstantController>(command_kpas[i]));
+      else if (controller_spec == "pid")
+        controllers.push_back(std::make_unique<PidController>(PidGains::for_plant(model), model));
       else
-        controller = std::make_unique<MpcController>(model, ms);
+        controllers.push_back(std::make_unique<MpcController>(model, ms));
+      if (!reference_spec.empty()) {
+        ReferenceSettings rs;
+        rs.seed = reference_seed;
+        references.push_back(make_reference(reference_spec, rs));
+      } else {
+        references.push_back(nullptr);
+      }
     }
-    std::unique_ptr<ReferenceSource> reference;
-    if (!reference_spec.empty()) {
-      ReferenceSettings rs;
-      rs.seed = reference_seed;
-      reference = make_reference(reference_spec, rs);
-    }
+    warn_slower_than_trained("node control", estimator_spec, *estimators.front(),
+                             1.0 / ctl_common.rate_hz, "the node");
     set_provenance_metadata(settings.log_metadata, provenance(describe_inputs(inputs)));
     // SIGINT / SIGTERM end run() cleanly (log complete, exit 0); a second one kills at once.
     StopSignals stop_signals({SIGINT, SIGTERM});
     apply_realtime(ctl_common.realtime_priority);
-    auto bus = transport::make_fastdds_transport(topts, dopts);
+    auto buses = transport::make_fastdds_transports(topts, dopts);
     {
-      transport::ControlNode node(*bus, *estimator, *controller, settings, reference.get());
+      std::vector<std::unique_ptr<transport::ControlNode>> nodes;
+      for (std::size_t i = 0; i < rigs.size(); ++i) {
+        transport::ControlNodeSettings rig_settings = settings;
+        rig_settings.log_path = log_paths[i];
+        nodes.push_back(std::make_unique<transport::ControlNode>(
+            *buses[i], *estimators[i], *controllers[i], rig_settings, references[i].get()));
+      }
       // With the log on standard output, the node's state lines go to stderr.
-      node.run(stop_signals.flag(), log_path == "-" ? stderr : stdout, ctl_common.duration_s);
+      run_each(nodes, stop_signals.flag(), settings.log_path == "-" ? stderr : stdout,
+               ctl_common.duration_s);
     }
-    bus.reset();
+    buses.clear();
   });
 #endif
 }

@@ -156,18 +156,19 @@ void echo(pt::Transport& bus, const EchoOptions& o, Format f, const std::atomic<
   }
 }
 
-// "pamctl/<rig>/<kind>" or "rt/pamctl/<rig>/<kind>": the rig and kind, or false.
+// "pamctl/<rig>/<kind>" or "rt/pamctl/<rig>/<kind>" (the rig may have segments, arm/biceps:
+// the kind is the last one): the rig and kind, or false.
 bool parse_topic(const std::string& topic, std::string& rig, std::string& kind, bool& ros2) {
   std::string rest = topic;
   ros2 = rest.rfind("rt/", 0) == 0;
   if (ros2) rest = rest.substr(3);
   if (rest.rfind("pamctl/", 0) != 0) return false;
   rest = rest.substr(7);
-  const std::size_t slash = rest.find('/');
+  const std::size_t slash = rest.rfind('/');
   if (slash == std::string::npos || slash == 0 || slash + 1 == rest.size()) return false;
   rig = rest.substr(0, slash);
   kind = rest.substr(slash + 1);
-  return kind.find('/') == std::string::npos;
+  return pt::rig_name_problem(rig).empty();
 }
 
 std::string join(const std::vector<std::string>& v) {
@@ -238,7 +239,8 @@ void add_node_inspection(CLI::App* node) {
       "print the messages on one of a rig's topics as they come, one line each (CSV with a "
       "header, or JSON lines), e.g. to watch a rig node or check its wiring");
   add_dds_options(echo_cmd, echo_options.dds);
-  echo_cmd->add_option("--rig", echo_options.rig, "rig name: topics pamctl/<rig>/...")
+  echo_cmd
+      ->add_option("--rig", echo_options.rig, "rig name: topics pamctl/<rig>/... (e.g. arm/biceps)")
       ->capture_default_str();
   echo_cmd
       ->add_option("topic", echo_options.topic,

@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -23,7 +24,12 @@ void add_dds_options(CLI::App* cmd, DdsOptions& o) {
 
 void add_common(CLI::App* cmd, CommonOptions& o) {
   add_dds_options(cmd, o);
-  cmd->add_option("--rig", o.rig, "rig name: topics pamctl/<rig>/...")->capture_default_str();
+  cmd->add_option("--rig", o.rigs,
+                  "rig name: topics pamctl/<rig>/...; segments joined by '/' name a robot's "
+                  "muscles (arm/biceps); repeat it to host several rigs in this process on one "
+                  "DDS participant (--rig arm/biceps --rig arm/triceps)")
+      ->default_str("rig1")
+      ->allow_extra_args(false);
   cmd->add_option("--rate-hz", o.rate_hz,
                   "sensor and command rate [Hz] (both nodes must agree; each warns on stdout "
                   "when the other runs at another rate)")
@@ -41,8 +47,32 @@ void check_duration_s(double duration_s) {
     throw UsageError("--duration-s is " + std::to_string(duration_s) + ", expected >= 0");
 }
 
+template <class T>
+std::vector<T> per_rig(const char* option, const std::vector<T>& values, std::size_t rigs) {
+  if (values.size() == rigs) return values;
+  if (values.size() == 1) return std::vector<T>(rigs, values.front());
+  throw UsageError(std::string(option) + ": expected one value, or one per --rig (" +
+                   std::to_string(rigs) + "), found " + std::to_string(values.size()));
+}
+template std::vector<double> per_rig(const char*, const std::vector<double>&, std::size_t);
+template std::vector<std::uint64_t> per_rig(const char*, const std::vector<std::uint64_t>&,
+                                            std::size_t);
+template std::vector<std::string> per_rig(const char*, const std::vector<std::string>&,
+                                          std::size_t);
+
+std::string rig_list(const std::vector<std::string>& rigs) {
+  std::string s;
+  for (const auto& r : rigs) s += (s.empty() ? "" : ",") + r;
+  return s;
+}
+
 void check_common(const CommonOptions& o) {
   check_duration_s(o.duration_s);
+  for (std::size_t i = 0; i < o.rigs.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (o.rigs[i] == o.rigs[j])
+        throw UsageError("--rig: '" + o.rigs[i] +
+                         "' is given twice; expected distinct rig names, one per muscle");
   if (o.realtime_priority < 0 || o.realtime_priority > 99)
     throw UsageError("--realtime-priority is " + std::to_string(o.realtime_priority) +
                      ", expected 0 (off) or 1..99");
@@ -79,6 +109,8 @@ transport::FastDdsOptions dds_options(const DdsOptions& o, const char* node,
     refuse_name("--transport", o.transport, {"default", "loopback"});
   d.profile = transport::parse_dds_profile(o.transport, "--transport");
   d.participant_name = std::string("pamctl_") + node + "_" + rig;
+  if (d.participant_name.size() > 255)
+    d.participant_name = d.participant_name.substr(0, 252) + "...";
   validate_options([&d] { d.validate(); }, {{"FastDdsOptions.domain_id", "--domain"}});
   return d;
 }

@@ -2,7 +2,9 @@
 /// @file
 /// The options of the commands that join a rig's DDS topics (`pamctl node rig|control|echo|
 /// list`, `pamctl track --rig dds:NAME`), written once for all of them.
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -22,7 +24,8 @@ struct DdsOptions {
 
 /// What the rig and control nodes share.
 struct CommonOptions : DdsOptions {
-  std::string rig = "rig1";
+  /// --rig, once per rig (muscle) the process hosts on its one participant.
+  std::vector<std::string> rigs = {"rig1"};
   double rate_hz = 10.0;
   double duration_s = 0.0;
   int realtime_priority = 0;
@@ -30,12 +33,21 @@ struct CommonOptions : DdsOptions {
 
 /// Adds --domain, --transport and --ros2.
 void add_dds_options(CLI::App* cmd, DdsOptions& o);
-/// Adds the DDS options and --rig, --rate-hz, --duration-s and --realtime-priority.
+/// Adds the DDS options and --rig (repeatable), --rate-hz, --duration-s and
+/// --realtime-priority.
 void add_common(CLI::App* cmd, CommonOptions& o);
+
+/// The values of `option` for each of `rigs` rigs: `values` as given when there is one per rig,
+/// or the one value for every rig; a UsageError naming the option otherwise.
+template <class T>
+std::vector<T> per_rig(const char* option, const std::vector<T>& values, std::size_t rigs);
+/// The names of --rig in a participant's name: the one rig, or them all joined by ','.
+std::string rig_list(const std::vector<std::string>& rigs);
 
 /// --duration-s: finite and >= 0 (0: until a signal); a UsageError otherwise.
 void check_duration_s(double duration_s);
-/// The options both nodes share, before any file is read or any participant made.
+/// The options both nodes share, before any file is read or any participant made (a rig given
+/// twice is refused).
 void check_common(const CommonOptions& o);
 /// SCHED_FIFO at `priority` and locked memory (0: nothing). Before the participant exists, so
 /// that Fast DDS's threads inherit the policy.

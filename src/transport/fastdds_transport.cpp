@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -58,9 +59,9 @@ void FastDdsOptions::validate() const {
   if (loopback_participants < 1 || loopback_participants > 120)
     throw ConfigError("FastDdsOptions.loopback_participants",
                       "is " + std::to_string(loopback_participants) + ", expected [1, 120]");
-  if (participant_name.empty() || participant_name.size() > 64)
+  if (participant_name.empty() || participant_name.size() > 255)
     throw ConfigError("FastDdsOptions.participant_name",
-                      "'" + participant_name + "' must have 1 to 64 characters");
+                      "'" + participant_name + "' must have 1 to 255 characters");
 }
 
 namespace {
@@ -235,35 +236,82 @@ class DdsSubscription final : public Subscription<Msg>, public dds::DataReaderLi
   detail::MessageQueue<Msg> queue_;
 };
 
-class FastDdsTransport final : public Transport {
+// One DomainParticipant with its Publisher and Subscriber, shared by every transport made on
+// it (one per rig: make_fastdds_transports). Topics are made once per name and kept until the
+// participant goes, with the last transport.
+class SharedParticipant {
  public:
-  FastDdsTransport(const TransportOptions& options, const FastDdsOptions& dds_options)
-      : options_(options), dds_(dds_options) {
-    options_.validate();
-    participant_ = create_participant(dds_, nullptr);
-    publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-    subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-    if (!publisher_ || !subscriber_) {
+  explicit SharedParticipant(const FastDdsOptions& dds) : profile(dds.profile) {
+    participant_ = create_participant(dds, nullptr);
+    publisher = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+    subscriber = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+    if (!publisher || !subscriber) {
       destroy();
       throw TransportError("Fast DDS: cannot create a publisher or subscriber");
     }
   }
-  ~FastDdsTransport() override { destroy(); }
+  ~SharedParticipant() { destroy(); }
+  SharedParticipant(const SharedParticipant&) = delete;
+  SharedParticipant& operator=(const SharedParticipant&) = delete;
+
+  // The topic `name` of Msg's type, registered with its type on first use.
+  template <class Msg>
+  dds::Topic* topic(const std::string& name, Naming naming) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    const std::string type = type_name(topic_of<Msg>(), naming);
+    if (types_.count(type) == 0) {
+      dds::TypeSupport support(new detail::MessageType<Msg>(type));
+      if (support.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+        throw TransportError("Fast DDS: cannot register type '" + type + "'");
+      types_.insert(type);
+    }
+    dds::Topic* t = participant_->create_topic(name, type, dds::TOPIC_QOS_DEFAULT);
+    if (!t) throw TransportError("Fast DDS: cannot create topic '" + name + "'");
+    topics_.emplace(name, t);
+    return t;
+  }
+
+  const DdsProfile profile;
+  dds::Publisher* publisher = nullptr;
+  dds::Subscriber* subscriber = nullptr;
+
+ private:
+  void destroy() {
+    if (!participant_) return;
+    participant_->delete_contained_entities();
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    participant_ = nullptr;
+  }
+
+  dds::DomainParticipant* participant_ = nullptr;
+  std::mutex mutex_;
+  std::map<std::string, dds::Topic*> topics_;
+  std::set<std::string> types_;
+};
+
+// The topics of one rig on a (possibly shared) participant.
+class FastDdsTransport final : public Transport {
+ public:
+  FastDdsTransport(const TransportOptions& options, std::shared_ptr<SharedParticipant> participant)
+      : options_(options), participant_(std::move(participant)) {}
 
   const TransportOptions& options() const noexcept override { return options_; }
   std::string_view kind() const noexcept override { return "fastdds"; }
 
  protected:
-#define PAMCTL_DDS_TYPE(Msg)                                                                 \
-  std::unique_ptr<Publisher<Msg>> make_publisher(const Msg*) override {                      \
-    constexpr TopicKind kind = topic_of<Msg>();                                              \
-    return std::make_unique<DdsPublisher<Msg>>(publisher_, topic<Msg>(),                     \
-                                               writer_qos(kind, options_, dds_.profile));    \
-  }                                                                                          \
-  std::unique_ptr<Subscription<Msg>> make_subscription(const Msg*) override {                \
-    constexpr TopicKind kind = topic_of<Msg>();                                              \
-    return std::make_unique<DdsSubscription<Msg>>(subscriber_, topic<Msg>(),                 \
-                                                  reader_qos(kind, options_, dds_.profile)); \
+#define PAMCTL_DDS_TYPE(Msg)                                                                       \
+  std::unique_ptr<Publisher<Msg>> make_publisher(const Msg*) override {                            \
+    constexpr TopicKind kind = topic_of<Msg>();                                                    \
+    return std::make_unique<DdsPublisher<Msg>>(participant_->publisher, topic<Msg>(),              \
+                                               writer_qos(kind, options_, participant_->profile)); \
+  }                                                                                                \
+  std::unique_ptr<Subscription<Msg>> make_subscription(const Msg*) override {                      \
+    constexpr TopicKind kind = topic_of<Msg>();                                                    \
+    return std::make_unique<DdsSubscription<Msg>>(                                                 \
+        participant_->subscriber, topic<Msg>(),                                                    \
+        reader_qos(kind, options_, participant_->profile));                                        \
   }
   PAMCTL_DDS_TYPE(SensorSample)
   PAMCTL_DDS_TYPE(PressureCommand)
@@ -273,45 +321,41 @@ class FastDdsTransport final : public Transport {
 #undef PAMCTL_DDS_TYPE
 
  private:
-  // The topic of Msg, registered with its type on first use.
   template <class Msg>
   dds::Topic* topic() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    constexpr TopicKind kind = topic_of<Msg>();
-    auto it = topics_.find(kind);
-    if (it != topics_.end()) return it->second;
-    const std::string type = type_name(kind, options_.naming);
-    dds::TypeSupport support(new detail::MessageType<Msg>(type));
-    if (support.register_type(participant_) != ReturnCode_t::RETCODE_OK)
-      throw TransportError("Fast DDS: cannot register type '" + type + "'");
-    const std::string name = topic_name(options_.rig, kind, options_.naming);
-    dds::Topic* t = participant_->create_topic(name, type, dds::TOPIC_QOS_DEFAULT);
-    if (!t) throw TransportError("Fast DDS: cannot create topic '" + name + "'");
-    topics_.emplace(kind, t);
-    return t;
-  }
-
-  void destroy() {
-    if (!participant_) return;
-    participant_->delete_contained_entities();
-    dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
-    participant_ = nullptr;
+    return participant_->topic<Msg>(topic_name(options_.rig, topic_of<Msg>(), options_.naming),
+                                    options_.naming);
   }
 
   TransportOptions options_;
-  FastDdsOptions dds_;
-  dds::DomainParticipant* participant_ = nullptr;
-  dds::Publisher* publisher_ = nullptr;
-  dds::Subscriber* subscriber_ = nullptr;
-  std::mutex mutex_;
-  std::map<TopicKind, dds::Topic*> topics_;
+  std::shared_ptr<SharedParticipant> participant_;
 };
 
 }  // namespace
 
 std::unique_ptr<Transport> make_fastdds_transport(const TransportOptions& options,
                                                   const FastDdsOptions& dds) {
-  return std::make_unique<FastDdsTransport>(options, dds);
+  options.validate();
+  return std::make_unique<FastDdsTransport>(options, std::make_shared<SharedParticipant>(dds));
+}
+
+std::vector<std::unique_ptr<Transport>> make_fastdds_transports(
+    const std::vector<TransportOptions>& options, const FastDdsOptions& dds) {
+  if (options.empty())
+    throw ConfigError("TransportOptions.rig", "no rig given: expected at least one");
+  for (std::size_t i = 0; i < options.size(); ++i) {
+    options[i].validate();
+    for (std::size_t j = 0; j < i; ++j)
+      if (options[j].rig == options[i].rig)
+        throw ConfigError("TransportOptions.rig",
+                          "'" + options[i].rig + "' is given twice: expected distinct rig names");
+  }
+  auto participant = std::make_shared<SharedParticipant>(dds);
+  std::vector<std::unique_ptr<Transport>> out;
+  out.reserve(options.size());
+  for (const TransportOptions& o : options)
+    out.push_back(std::make_unique<FastDdsTransport>(o, participant));
+  return out;
 }
 
 namespace {

@@ -237,14 +237,14 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
     std::fprintf(out,
                  "rig: summary: ticks=%llu commands=%llu vent_events=%llu overruns=%llu "
                  "publish_failures=%llu latency_count=%llu latency_p50_us=%.1f "
-                 "latency_p99_us=%.1f latency_max_us=%.1f\n",
+                 "latency_p99_us=%.1f latency_max_us=%.1f rig=%s\n",
                  static_cast<unsigned long long>(st.ticks),
                  static_cast<unsigned long long>(st.commands),
                  static_cast<unsigned long long>(st.vent_events),
                  static_cast<unsigned long long>(st.overruns),
                  static_cast<unsigned long long>(st.publish_failures),
                  static_cast<unsigned long long>(st.latency_count), st.latency_p50_us,
-                 st.latency_p99_us, st.latency_max_us);
+                 st.latency_p99_us, st.latency_max_us, transport_.options().rig.c_str());
     std::fflush(out);
   }
 }
@@ -598,16 +598,17 @@ struct ControlWarnings {
   }
 };
 
-void print_control_summary(const ControlStats& s, std::FILE* out) {
+void print_control_summary(const ControlStats& s, const char* rig, std::FILE* out) {
   std::fprintf(out,
                "control: summary: samples=%llu lost=%llu deadline_missed=%llu "
-               "loss_events=%llu commands=%llu publish_failures=%llu log_rows_dropped=%llu\n",
+               "loss_events=%llu commands=%llu publish_failures=%llu log_rows_dropped=%llu "
+               "rig=%s\n",
                static_cast<unsigned long long>(s.samples), static_cast<unsigned long long>(s.lost),
                static_cast<unsigned long long>(s.deadline_missed),
                static_cast<unsigned long long>(s.loss_events),
                static_cast<unsigned long long>(s.commands),
                static_cast<unsigned long long>(s.publish_failures),
-               static_cast<unsigned long long>(s.log_rows_dropped));
+               static_cast<unsigned long long>(s.log_rows_dropped), rig);
   std::fflush(out);
 }
 
@@ -638,7 +639,7 @@ void ControlNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double
   }
   stop(steady_now_ns());
   print_state_line(out, "control", status_);
-  if (out) print_control_summary(stats(), out);
+  if (out) print_control_summary(stats(), transport_.options().rig.c_str(), out);
 }
 
 }  // namespace pamctl::transport

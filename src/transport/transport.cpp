@@ -83,15 +83,10 @@ const char* message_name(TopicKind kind) noexcept {
 }
 
 void check_rig_name(const std::string& rig) {
-  const bool ok =
-      !rig.empty() && rig.size() <= 64 && std::all_of(rig.begin(), rig.end(), [](char c) {
-        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-               c == '_';
-      });
-  if (!ok)
-    throw ConfigError("TransportOptions.rig", "'" + rig +
-                                                  "' is not a rig name: expected 1 to 64 "
-                                                  "characters among A-Z, a-z, 0-9 and _");
+  const std::string why = rig_name_problem(rig);
+  if (!why.empty())
+    throw ConfigError("TransportOptions.rig",
+                      "'" + rig + "' is not a rig name: " + why + "; expected " + kRigNameRule);
 }
 
 void check_range(const char* field, double v, double lo, double hi, bool lo_open) {
@@ -101,6 +96,31 @@ void check_range(const char* field, double v, double lo, double hi, bool lo_open
                                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
 }
 }  // namespace
+
+std::string rig_name_problem(std::string_view rig) {
+  if (rig.empty()) return "it is empty";
+  if (rig.size() > kMaxRigNameLength) return "it has " + std::to_string(rig.size()) + " characters";
+  std::size_t segments = 0;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t slash = std::min(rig.find('/', begin), rig.size());
+    const std::string_view segment = rig.substr(begin, slash - begin);
+    ++segments;
+    if (segment.empty()) return "segment " + std::to_string(segments) + " is empty";
+    if (segment.size() > kMaxRigSegmentLength)
+      return "segment " + std::to_string(segments) + " has " + std::to_string(segment.size()) +
+             " characters";
+    const auto bad = std::find_if_not(segment.begin(), segment.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    });
+    if (bad != segment.end())
+      return "segment " + std::to_string(segments) + " has '" + std::string(1, *bad) + "'";
+    if (slash == rig.size()) break;
+    begin = slash + 1;
+  }
+  if (segments > kMaxRigSegments) return "it has " + std::to_string(segments) + " segments";
+  return "";
+}
 
 std::string topic_name(std::string_view rig, TopicKind kind, Naming naming) {
   std::string name = naming == Naming::kRos2 ? "rt/pamctl/" : "pamctl/";

@@ -23,6 +23,9 @@ if(TARGET pamctl_transport_fastdds)
   # `pamctl node list` and `pamctl node echo` against real node processes.
   pamctl_add_test(test_node_inspect SOURCES test_node_inspect.cpp LIBS nlohmann_json::nlohmann_json)
   add_dependencies(test_node_inspect pamctl_tool)
+  # 16 muscles on one domain as 8 processes (issue 21): no cross-talk, no lost sample.
+  pamctl_add_test(test_many_muscles SOURCES test_many_muscles.cpp LIBS pamctl_core)
+  add_dependencies(test_many_muscles pamctl_tool)
 endif()
 
 # Interoperability: a subscriber whose type support fastddsgen generates from the IDL file that

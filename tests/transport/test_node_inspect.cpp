@@ -21,6 +21,7 @@ namespace {
 
 constexpr int kDomainList = 118;
 constexpr int kDomainEcho = 119;
+constexpr int kDomainMuscles = 142;
 
 std::vector<std::string> node(const char* kind, int domain, const char* rig,
                               std::vector<std::string> extra) {
@@ -93,6 +94,39 @@ TEST(NodeInspect, ListShowsEachRigsTopicsWithTheNodesThatWriteAndReadThem) {
   EXPECT_NE(text.find("sensor           writers: pamctl_rig_left; readers: pamctl_control_left"),
             std::string::npos)
       << text;
+}
+
+// A node hosting two muscles (arm/biceps, arm/triceps) on one participant: list shows each as a
+// rig of its own, the participant as the writer of both, and echo reads one muscle's topics.
+TEST(NodeInspect, ListAndEchoSeeEachMuscleOfANodeHostingSeveral) {
+  ChildProcess rig(node("rig", kDomainMuscles, "arm/biceps",
+                        {"--rig", "arm/triceps", "--duration-s", "30"}));
+  ASSERT_TRUE(rig.wait_line("rig_waiting: rig arm/triceps", 20s)) << rig.output();
+  const auto [code, out] =
+      run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--domain", std::to_string(kDomainMuscles),
+                  "--transport", "loopback", "--listen-s", "2", "--format", "json"});
+  ASSERT_EQ(code, 0) << out;
+  std::map<std::string, nlohmann::json> rigs;
+  const auto listed = nlohmann::json::parse(out);
+  for (const auto& r : listed["rigs"]) rigs[r["rig"].get<std::string>()] = r;
+  ASSERT_EQ(rigs.size(), 2u) << out;
+  for (const char* muscle : {"arm/biceps", "arm/triceps"}) {
+    ASSERT_TRUE(rigs.count(muscle)) << out;
+    bool sensor_seen = false;
+    for (const auto& t : rigs[muscle]["topics"])
+      if (t["kind"] == "sensor") {
+        sensor_seen = true;
+        EXPECT_EQ(t["writers"], nlohmann::json::array({"pamctl_rig_arm/biceps,arm/triceps"}));
+      }
+    EXPECT_TRUE(sensor_seen) << out;
+  }
+  const auto [echo_code, echo] = run_to_end(
+      {PAMCTL_TOOL_PATH, "node", "echo", "sensor", "--domain", std::to_string(kDomainMuscles),
+       "--rig", "arm/triceps", "--transport", "loopback", "--count", "3"});
+  ASSERT_EQ(echo_code, 0) << echo;
+  EXPECT_EQ(lines_of(echo).size(), 4u) << echo;
+  rig.signal(SIGINT);
+  EXPECT_EQ(rig.wait_exit(10s), 0) << rig.output();
 }
 
 TEST(NodeInspect, EchoPrintsTheRigsSamplesInOrderAndStopsAfterCount) {

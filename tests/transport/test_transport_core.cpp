@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <pamctl/error.hpp>
 #include <pamctl/transport/in_process.hpp>
@@ -33,6 +36,43 @@ TEST(TopicNames, NativeAndRos2) {
             "pamctl_msgs::msg::NodeStatus");
 }
 
+TEST(RigNames, SegmentsJoinedBySlashesNameAMuscle) {
+  EXPECT_EQ(pt::topic_name("arm/biceps", pt::TopicKind::kSensor, pt::Naming::kNative),
+            "pamctl/arm/biceps/sensor");
+  EXPECT_EQ(pt::topic_name("arm/biceps", pt::TopicKind::kSensor, pt::Naming::kRos2),
+            "rt/pamctl/arm/biceps/sensor");
+  // every name of one segment stays valid
+  for (const std::string& ok :
+       std::vector<std::string>{"rig1", "r", "arm_3", "_", "0", std::string(64, 'x'), "arm/biceps",
+                                "robot2/arm_l/j0/flexor", std::string(64, 'a') + "/" + "b"})
+    EXPECT_EQ(pt::rig_name_problem(ok), "") << ok;
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"", "it is empty"},
+      {"/arm", "segment 1 is empty"},
+      {"arm/", "segment 2 is empty"},
+      {"arm//biceps", "segment 2 is empty"},
+      {"arm/bi-ceps", "segment 2 has '-'"},
+      {"arm biceps", "segment 1 has ' '"},
+      {std::string(65, 'x'), "segment 1 has 65 characters"},
+      {"a/b/c/d/e", "it has 5 segments"},
+      {std::string(60, 'a') + "/" + std::string(60, 'b'), "it has 121 characters"},
+  };
+  for (const auto& [name, why] : bad) {
+    EXPECT_EQ(pt::rig_name_problem(name), why) << name;
+    pt::TransportOptions o;
+    o.rig = name;
+    try {
+      o.validate();
+      ADD_FAILURE() << "no error for '" << name << "'";
+    } catch (const pamctl::ConfigError& e) {
+      EXPECT_EQ(e.field(), "TransportOptions.rig");
+      const std::string what = e.what();
+      EXPECT_NE(what.find(why), std::string::npos) << what;
+      EXPECT_NE(what.find("expected 1 to 4 segments joined by '/'"), std::string::npos) << what;
+    }
+  }
+}
+
 TEST(TransportOptions, ValidateNamesTheField) {
   pt::TransportOptions o;
   EXPECT_NO_THROW(o.validate());
@@ -49,7 +89,7 @@ TEST(TransportOptions, ValidateNamesTheField) {
     }
   };
   pt::TransportOptions bad;
-  bad.rig = "rig/1";
+  bad.rig = "rig//1";
   expect_field(bad, "TransportOptions.rig");
   bad = {};
   bad.rig = "";

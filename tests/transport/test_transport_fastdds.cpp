@@ -23,6 +23,7 @@ namespace {
 constexpr int kDomainRelay = 61;
 constexpr int kDomainRos2 = 62;
 constexpr int kDomainLiveliness = 63;
+constexpr int kDomainSeveralRigs = 141;
 
 pt::FastDdsOptions loopback(int domain) {
   pt::FastDdsOptions o;
@@ -228,4 +229,50 @@ TEST(FastDdsTransport, LivelinessReportsAPeerKilledWithSigkill) {
   // periods, 0.1 s) = 0.1 s) expires: both within a second even on a loaded machine.
   EXPECT_TRUE(eventually([&] { return sub->health().alive_writers == 0; }, 3s));
   EXPECT_EQ(pamctl::test::fastdds_shm_files(), shm_before);
+}
+
+// One participant hosting two muscles (make_fastdds_transports): each keeps its own topics, so
+// a peer on one muscle's topics reaches that muscle only, both ways; and a rig given twice is
+// refused.
+TEST(FastDdsTransport, SeveralRigsOnOneParticipantKeepTheirOwnTopics) {
+  auto group = pt::make_fastdds_transports({rig("arm/biceps"), rig("arm/triceps")},
+                                           loopback(kDomainSeveralRigs));
+  ASSERT_EQ(group.size(), 2u);
+  EXPECT_EQ(group[0]->options().rig, "arm/biceps");
+  EXPECT_EQ(group[1]->options().rig, "arm/triceps");
+  auto biceps_in = group[0]->subscription<pt::SensorSample>();
+  auto triceps_in = group[1]->subscription<pt::SensorSample>();
+  auto triceps_out = group[1]->publisher<pt::PressureCommand>();
+  auto peer = pt::make_fastdds_transport(rig("arm/triceps"), loopback(kDomainSeveralRigs));
+  auto peer_out = peer->publisher<pt::SensorSample>();
+  auto peer_in = peer->subscription<pt::PressureCommand>();
+  ASSERT_TRUE(eventually([&] { return peer_out->matched_readers() == 1; }, 10s));
+  ASSERT_TRUE(eventually([&] { return triceps_out->matched_readers() == 1; }, 10s));
+  pt::SensorSample s{};
+  s.seq = 7;
+  pt::PressureCommand c{};
+  c.seq = 9;
+  c.pressure_kpa = 123.0;
+  ASSERT_TRUE(eventually(
+      [&] {
+        peer_out->publish(s);
+        triceps_out->publish(c);
+        return triceps_in->health().received > 0 && peer_in->health().received > 0;
+      },
+      5s));
+  pt::SensorSample got{};
+  ASSERT_TRUE(triceps_in->take(got));
+  EXPECT_EQ(got.seq, 7u);
+  pt::PressureCommand got_c{};
+  ASSERT_TRUE(peer_in->take(got_c));
+  EXPECT_EQ(got_c.pressure_kpa, 123.0);
+  EXPECT_EQ(biceps_in->health().received, 0u);
+  EXPECT_EQ(biceps_in->health().matched_writers, 0);
+  try {
+    pt::make_fastdds_transports({rig("arm/biceps"), rig("arm/biceps")},
+                                loopback(kDomainSeveralRigs));
+    ADD_FAILURE() << "a rig given twice was accepted";
+  } catch (const pamctl::ConfigError& e) {
+    EXPECT_EQ(e.field(), "TransportOptions.rig");
+  }
 }

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// The Fast DDS transport (target pamctl::transport_fastdds, built when Fast DDS is found).
-/// One DomainParticipant per transport; its publishers and subscriptions are DataWriters and
-/// DataReaders with the QoS of docs/transport.md. Fast DDS headers stay inside the library.
+/// One DomainParticipant per transport (or per group of rigs: make_fastdds_transports); its
+/// publishers and subscriptions are DataWriters and DataReaders with the QoS of
+/// docs/transport.md. Fast DDS headers stay inside the library.
 
 #include <memory>
 #include <string>
@@ -31,7 +32,7 @@ struct FastDdsOptions {
   int domain_id = 0;                          ///< DDS domain, [0, 232]
   DdsProfile profile = DdsProfile::kDefault;  ///< network profile
   int loopback_participants = 8;  ///< kLoopback: participant ids 0..n-1 probed as peers, [1, 120]
-  std::string participant_name = "pamctl";  ///< shown by DDS tools, 1..64 characters
+  std::string participant_name = "pamctl";  ///< shown by DDS tools, 1..255 characters
 
   /// Throws ConfigError naming the field and its allowed range.
   void validate() const;
@@ -48,6 +49,12 @@ class TransportError : public Error {
 /// transport deletes the participant (after its publishers and subscriptions are gone).
 std::unique_ptr<Transport> make_fastdds_transport(const TransportOptions& options,
                                                   const FastDdsOptions& dds);
+/// One participant on `dds.domain_id` hosting several rigs (the muscles of a robot): one
+/// transport per element of `options`, in order, all on the same DomainParticipant, which goes
+/// with the last of them. Each rig has its own topics, so deadlines and liveliness stay per
+/// rig. The rig names must differ. Throws as make_fastdds_transport().
+std::vector<std::unique_ptr<Transport>> make_fastdds_transports(
+    const std::vector<TransportOptions>& options, const FastDdsOptions& dds);
 
 /// One DDS endpoint seen on a domain: a writer or a reader of a topic, and its participant.
 struct DiscoveredEndpoint {

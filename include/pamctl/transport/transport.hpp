@@ -17,6 +17,7 @@
 /// @endcode
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -42,6 +43,19 @@ enum class Naming : std::uint8_t {
   kRos2,    ///< topic "rt/pamctl/<rig>/sensor", type "pamctl_msgs::msg::dds_::SensorSample_"
 };
 
+/// Rig names (docs/transport.md, "Topics and names"): 1 to kMaxRigSegments segments joined by
+/// '/', each 1 to kMaxRigSegmentLength characters among A-Z, a-z, 0-9 and _, at most
+/// kMaxRigNameLength characters in all: "rig1", "arm/biceps", "robot2/arm_l/biceps".
+inline constexpr std::size_t kMaxRigSegments = 4;
+inline constexpr std::size_t kMaxRigSegmentLength = 64;
+inline constexpr std::size_t kMaxRigNameLength = 100;
+/// The rule above in words, for error messages.
+inline constexpr const char* kRigNameRule =
+    "1 to 4 segments joined by '/' (e.g. arm/biceps), each 1 to 64 characters among A-Z, a-z, "
+    "0-9 and _, at most 100 characters in all";
+/// Why `rig` is not a rig name ("segment 2 is empty", ...), or "" when it is one.
+std::string rig_name_problem(std::string_view rig);
+
 /// The topic of `kind` for the rig `rig`, e.g. "pamctl/rig1/sensor" (kNative) or
 /// "rt/pamctl/rig1/sensor" (kRos2).
 std::string topic_name(std::string_view rig, TopicKind kind, Naming naming);
@@ -52,7 +66,7 @@ const char* to_string(TopicKind kind) noexcept;
 
 /// What both ends of every stream agree on. The QoS derived from it is in docs/transport.md.
 struct TransportOptions {
-  std::string rig = "rig1";         ///< rig name: [A-Za-z0-9_], 1..64 characters
+  std::string rig = "rig1";         ///< rig name (rig_name_problem()): "rig1", "arm/biceps"
   Naming naming = Naming::kNative;  ///< wire names (ROS 2 compatible or not)
   double rate_hz = 10.0;            ///< sensor and command rate [Hz], (0, 10000]
   double deadline_periods = 2.0;    ///< stream deadline [periods], [1, 100]

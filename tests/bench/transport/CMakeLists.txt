@@ -3,6 +3,8 @@
 #                               DDS ping-pong of the same sample, in the same run
 #   bench_transport stream   -- rig + control at a rate for a duration: lost samples, missed
 #                               deadlines
+#   bench_transport muscles  -- 16 muscles on one domain against 1 muscle, same run:
+#                               sensor -> command p99 latency and lost samples
 find_program(PAMCTL_FASTDDSGEN_BENCH fastddsgen)
 if(TARGET pamctl_transport_fastdds AND PAMCTL_FASTDDSGEN_BENCH)
   find_package(fastrtps 2 REQUIRED)

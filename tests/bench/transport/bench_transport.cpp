@@ -10,6 +10,14 @@
 //       [--estimator E] [--realtime-priority P]
 //     `pamctl node rig` and `pamctl node control` at the rate for the duration; reports
 //     samples, lost samples and missed deadlines from the nodes' summaries.
+//   bench_transport muscles [--rate-hz HZ] [--duration-s S] [--muscles N] [--processes P]
+//       [--domain D] [--controller C] [--estimator E]
+//     Many rigs on one domain (issue 21): first 1 muscle (one `node rig`, one `node control`),
+//     then N muscles named arm/j<k>/flexor|extensor hosted by P rig processes and commanded by
+//     P control processes (grouped the other way round, so every control process talks to
+//     every rig process), each for the duration, in the same run. Reports each setup's
+//     sensor -> command p99 latency (the rig nodes' latency_p99_us: median and worst over the
+//     muscles) and lost samples (seq gaps at the control nodes), and the p99 ratios.
 //   bench_transport pong DOMAIN  (internal)
 //
 // Raw Fast DDS with fastddsgen type support: no pamctl code on the pinging side.
@@ -23,6 +31,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -348,6 +357,165 @@ int run_stream(int argc, char** argv) {
   return 0;
 }
 
+// `key=` of a summary line ("... key=12.5 ..."), NaN when absent.
+double field(const std::string& line, const std::string& key) {
+  const std::size_t at = line.find(" " + key + "=");
+  return at == std::string::npos ? std::nan("") : std::atof(line.c_str() + at + key.size() + 2);
+}
+
+// The summary lines "<kind>: summary: ... rig=NAME" in a node's output, by rig.
+std::map<std::string, std::string> summaries(const std::string& output, const std::string& kind) {
+  std::map<std::string, std::string> out;
+  std::size_t pos = 0, end;
+  while ((end = output.find('\n', pos)) != std::string::npos) {
+    const std::string line = output.substr(pos, end - pos);
+    pos = end + 1;
+    const std::size_t rig = line.rfind(" rig=");
+    if (line.rfind(kind + ": summary:", 0) == 0 && rig != std::string::npos)
+      out[line.substr(rig + 5)] = line;
+  }
+  return out;
+}
+
+struct MuscleRun {
+  std::vector<double> p99_us, p50_us;
+  double samples = 0, lost = 0, loss_events = 0, vents = 0, ticks = 0, commands = 0;
+  std::size_t muscles = 0;
+  std::string failure;  // a muscle without summaries, or nodes that did not start
+};
+
+// `muscles` muscles, hosted by `processes` rig and control processes, for `duration_s`.
+MuscleRun run_muscles(int muscles, int processes, double rate_hz, double duration_s, int domain,
+                      const std::string& controller, const std::string& estimator) {
+  auto name = [](int i) {
+    return "arm/j" + std::to_string(i / 2) + (i % 2 == 0 ? "/flexor" : "/extensor");
+  };
+  const std::string rate = std::to_string(rate_hz);
+  std::vector<std::unique_ptr<pamctl::test::ChildProcess>> controls, rigs;
+  const int per = (muscles + processes - 1) / processes;
+  for (int p = 0; p < processes; ++p) {
+    std::vector<std::string> c = {
+        PAMCTL_TOOL_PATH, "node",         "control",     "--domain",       std::to_string(domain),
+        "--rate-hz",      rate,           "--transport", "loopback",       "--estimator",
+        estimator,        "--controller", controller,    "--reference-mm", "92"};
+    for (int i = p; i < muscles; i += processes) {
+      c.push_back("--rig");
+      c.push_back(name(i));
+      if (controller == "constant") {
+        c.push_back("--command-kpa");
+        c.push_back(std::to_string(60 + 5 * i));
+      }
+    }
+    controls.push_back(std::make_unique<pamctl::test::ChildProcess>(c));
+  }
+  MuscleRun run;
+  for (int p = 0; p < processes; ++p)
+    if (!controls[p]->wait_line("control_waiting", 20s)) {
+      run.failure = controls[p]->output();
+      return run;
+    }
+  for (int p = 0; p < processes; ++p) {
+    std::vector<std::string> c = {PAMCTL_TOOL_PATH,
+                                  "node",
+                                  "rig",
+                                  "--domain",
+                                  std::to_string(domain),
+                                  "--rate-hz",
+                                  rate,
+                                  "--transport",
+                                  "loopback",
+                                  "--duration-s",
+                                  std::to_string(duration_s),
+                                  "--seed",
+                                  std::to_string(1 + 100 * p)};
+    for (int i = p * per; i < std::min(muscles, (p + 1) * per); ++i) {
+      c.push_back("--rig");
+      c.push_back(name(i));
+    }
+    rigs.push_back(std::make_unique<pamctl::test::ChildProcess>(c));
+  }
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(duration_s * 1000 + 30000));
+  for (auto& r : rigs) r->wait_exit(timeout);
+  for (auto& c : controls) c->signal(SIGINT);
+  for (auto& c : controls) c->wait_exit(10s);
+  for (auto& c : controls) c->wait_eof(2s);
+  for (auto& r : rigs) r->wait_eof(2s);
+  std::map<std::string, std::string> rig_lines, control_lines;
+  for (auto& r : rigs) rig_lines.merge(summaries(r->output(), "rig"));
+  for (auto& c : controls) control_lines.merge(summaries(c->output(), "control"));
+  for (int i = 0; i < muscles; ++i) {
+    const auto r = rig_lines.find(name(i));
+    const auto c = control_lines.find(name(i));
+    if (r == rig_lines.end() || c == control_lines.end()) {
+      run.failure += "no summary for " + name(i) + "\n";
+      continue;
+    }
+    ++run.muscles;
+    run.p99_us.push_back(field(r->second, "latency_p99_us"));
+    run.p50_us.push_back(field(r->second, "latency_p50_us"));
+    run.ticks += field(r->second, "ticks");
+    run.commands += field(r->second, "commands");
+    run.vents += field(r->second, "vent_events");
+    run.samples += field(c->second, "samples");
+    run.lost += field(c->second, "lost");
+    run.loss_events += field(c->second, "loss_events");
+  }
+  if (!run.failure.empty())
+    for (auto* set : {&rigs, &controls})
+      for (auto& p : *set) run.failure += p->output();
+  return run;
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? std::nan("") : v[v.size() / 2];
+}
+double max_of(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
+}
+
+int run_many_muscles(int argc, char** argv) {
+  const double rate_hz = std::stod(arg(argc, argv, "--rate-hz", "100"));
+  const double duration_s = std::stod(arg(argc, argv, "--duration-s", "60"));
+  const int muscles = std::stoi(arg(argc, argv, "--muscles", "16"));
+  const int processes = std::stoi(arg(argc, argv, "--processes", "4"));
+  const int domain = std::stoi(arg(argc, argv, "--domain", "92"));
+  const std::string controller = arg(argc, argv, "--controller", "constant");
+  const std::string estimator = arg(argc, argv, "--estimator", "truth");
+  if (muscles < 1 || processes < 1 || processes > muscles || 2 * processes > 8) {
+    std::fprintf(stderr,
+                 "muscles: expected 1 <= --processes <= --muscles and --processes <= 4 (the "
+                 "loopback profile's 8 discovery peers hold 2 x processes participants)\n");
+    return 2;
+  }
+  const MuscleRun one = run_muscles(1, 1, rate_hz, duration_s, domain, controller, estimator);
+  const MuscleRun many =
+      run_muscles(muscles, processes, rate_hz, duration_s, domain, controller, estimator);
+  std::printf(
+      "# bench_transport muscles: %.0f Hz for %.0f s each, estimator %s, controller %s, "
+      "loopback; %d muscles on %d rig + %d control processes\n",
+      rate_hz, duration_s, estimator.c_str(), controller.c_str(), muscles, processes, processes);
+  std::printf("%-28s %7s %10s %12s %12s %9s %6s %11s %6s\n", "setup", "muscles", "p50_us",
+              "p99_us(med)", "p99_us(max)", "samples", "lost", "loss_events", "vents");
+  for (const auto* r : {&one, &many}) {
+    const std::string setup = r == &one ? "1 muscle (1 + 1 processes)"
+                                        : std::to_string(muscles) + " muscles (" +
+                                              std::to_string(processes) + " + " +
+                                              std::to_string(processes) + ")";
+    std::printf("%-28s %7zu %10.1f %12.1f %12.1f %9.0f %6.0f %11.0f %6.0f\n", setup.c_str(),
+                r->muscles, median_of(r->p50_us), median_of(r->p99_us), max_of(r->p99_us),
+                r->samples, r->lost, r->loss_events, r->vents);
+  }
+  const double single = median_of(one.p99_us);
+  std::printf(
+      "ratio p99 %d muscles / 1 muscle: median %.2f, worst %.2f (target <= 1.5); lost "
+      "samples %.0f (target 0)\n",
+      muscles, median_of(many.p99_us) / single, max_of(many.p99_us) / single, many.lost);
+  for (const auto* r : {&one, &many})
+    if (!r->failure.empty()) std::printf("FAILED:\n%s", r->failure.c_str());
+  return one.failure.empty() && many.failure.empty() ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -355,6 +523,8 @@ int main(int argc, char** argv) {
     return run_pong(std::atoi(argv[2]), argc > 3 ? std::atof(argv[3]) : 500.0);
   if (argc >= 2 && std::string(argv[1]) == "latency") return run_latency(argc, argv);
   if (argc >= 2 && std::string(argv[1]) == "stream") return run_stream(argc, argv);
-  std::fprintf(stderr, "usage: bench_transport latency|stream [options] (see the source)\n");
+  if (argc >= 2 && std::string(argv[1]) == "muscles") return run_many_muscles(argc, argv);
+  std::fprintf(stderr,
+               "usage: bench_transport latency|stream|muscles [options] (see the source)\n");
   return 2;
 }

@@ -175,6 +175,24 @@ inline std::pair<int, std::string> run_to_end(std::vector<std::string> argv,
   return {code.value_or(-1), p.output()};
 }
 
+#ifdef PAMCTL_TOOL_PATH
+// `pamctl node <kind> --domain D --rate-hz R --transport loopback`, the start of a node's
+// command line, then `extra`; each `--rig NAME` of `rigs` after it.
+inline std::vector<std::string> node_argv(const char* kind, int domain, const std::string& rate_hz,
+                                          std::vector<std::string> extra,
+                                          const std::vector<std::string>& rigs = {}) {
+  std::vector<std::string> c = {
+      PAMCTL_TOOL_PATH, "node",  kind,          "--domain", std::to_string(domain),
+      "--rate-hz",      rate_hz, "--transport", "loopback"};
+  c.insert(c.end(), extra.begin(), extra.end());
+  for (const std::string& rig : rigs) {
+    c.push_back("--rig");
+    c.push_back(rig);
+  }
+  return c;
+}
+#endif
+
 inline std::vector<std::string> fastdds_shm_files() {
   std::vector<std::string> out;
   if (auto* d = ::opendir("/dev/shm")) {

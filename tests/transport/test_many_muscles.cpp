@@ -53,55 +53,25 @@ std::string log_of(const std::string& dir, int i) {
 }
 
 std::vector<std::string> rig_cmd(int p) {
-  std::vector<std::string> c = {PAMCTL_TOOL_PATH,
-                                "node",
-                                "rig",
-                                "--domain",
-                                std::to_string(kDomain),
-                                "--rate-hz",
-                                "50",
-                                "--transport",
-                                "loopback",
-                                "--seed",
-                                std::to_string(100 * (p + 1))};
+  std::vector<std::string> rigs;
   for (int i = 0; i < kMuscles; ++i)
-    if (rig_process_of(i) == p) {
-      c.push_back("--rig");
-      c.push_back(muscle(i));
-    }
-  return c;
+    if (rig_process_of(i) == p) rigs.push_back(muscle(i));
+  return pamctl::test::node_argv("rig", kDomain, "50", {"--seed", std::to_string(100 * (p + 1))},
+                                 rigs);
 }
 
 std::vector<std::string> control_cmd(int p, const std::string& dir) {
-  std::vector<std::string> c = {PAMCTL_TOOL_PATH,
-                                "node",
-                                "control",
-                                "--domain",
-                                std::to_string(kDomain),
-                                "--rate-hz",
-                                "50",
-                                "--transport",
-                                "loopback",
-                                "--estimator",
-                                "truth",
-                                "--controller",
-                                "constant",
-                                "--reference-mm",
-                                "90",
-                                "--log",
-                                dir + "log_{rig}.csv"};
-  std::vector<std::string> pressures;
+  std::vector<std::string> extra = {
+      "--estimator",    "truth", "--controller", "constant",
+      "--reference-mm", "90",    "--log",        dir + "log_{rig}.csv"};
+  std::vector<std::string> rigs;
   for (int i = 0; i < kMuscles; ++i)
     if (control_process_of(i) == p) {
-      c.push_back("--rig");
-      c.push_back(muscle(i));
-      pressures.push_back(std::to_string(pressure_of(i)));
+      rigs.push_back(muscle(i));
+      extra.push_back("--command-kpa");
+      extra.push_back(std::to_string(pressure_of(i)));
     }
-  for (const auto& kpa : pressures) {
-    c.push_back("--command-kpa");
-    c.push_back(kpa);
-  }
-  return c;
+  return pamctl::test::node_argv("control", kDomain, "50", extra, rigs);
 }
 
 // The rows of a control node's log: column -> values.

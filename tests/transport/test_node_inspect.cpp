@@ -99,8 +99,8 @@ TEST(NodeInspect, ListShowsEachRigsTopicsWithTheNodesThatWriteAndReadThem) {
 // A node hosting two muscles (arm/biceps, arm/triceps) on one participant: list shows each as a
 // rig of its own, the participant as the writer of both, and echo reads one muscle's topics.
 TEST(NodeInspect, ListAndEchoSeeEachMuscleOfANodeHostingSeveral) {
-  ChildProcess rig(node("rig", kDomainMuscles, "arm/biceps",
-                        {"--rig", "arm/triceps", "--duration-s", "30"}));
+  ChildProcess rig(
+      node("rig", kDomainMuscles, "arm/biceps", {"--rig", "arm/triceps", "--duration-s", "30"}));
   ASSERT_TRUE(rig.wait_line("rig_waiting: rig arm/triceps", 20s)) << rig.output();
   const auto [code, out] =
       run_to_end({PAMCTL_TOOL_PATH, "node", "list", "--domain", std::to_string(kDomainMuscles),
@@ -120,9 +120,9 @@ TEST(NodeInspect, ListAndEchoSeeEachMuscleOfANodeHostingSeveral) {
       }
     EXPECT_TRUE(sensor_seen) << out;
   }
-  const auto [echo_code, echo] = run_to_end(
-      {PAMCTL_TOOL_PATH, "node", "echo", "sensor", "--domain", std::to_string(kDomainMuscles),
-       "--rig", "arm/triceps", "--transport", "loopback", "--count", "3"});
+  const auto [echo_code, echo] = run_to_end({PAMCTL_TOOL_PATH, "node", "echo", "sensor", "--domain",
+                                             std::to_string(kDomainMuscles), "--rig", "arm/triceps",
+                                             "--transport", "loopback", "--count", "3"});
   ASSERT_EQ(echo_code, 0) << echo;
   EXPECT_EQ(lines_of(echo).size(), 4u) << echo;
   rig.signal(SIGINT);

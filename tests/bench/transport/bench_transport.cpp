@@ -394,19 +394,18 @@ MuscleRun run_muscles(int muscles, int processes, double rate_hz, double duratio
   std::vector<std::unique_ptr<pamctl::test::ChildProcess>> controls, rigs;
   const int per = (muscles + processes - 1) / processes;
   for (int p = 0; p < processes; ++p) {
-    std::vector<std::string> c = {
-        PAMCTL_TOOL_PATH, "node",         "control",     "--domain",       std::to_string(domain),
-        "--rate-hz",      rate,           "--transport", "loopback",       "--estimator",
-        estimator,        "--controller", controller,    "--reference-mm", "92"};
+    std::vector<std::string> extra = {"--estimator", estimator,        "--controller",
+                                      controller,    "--reference-mm", "92"};
+    std::vector<std::string> names;
     for (int i = p; i < muscles; i += processes) {
-      c.push_back("--rig");
-      c.push_back(name(i));
+      names.push_back(name(i));
       if (controller == "constant") {
-        c.push_back("--command-kpa");
-        c.push_back(std::to_string(60 + 5 * i));
+        extra.push_back("--command-kpa");
+        extra.push_back(std::to_string(60 + 5 * i));
       }
     }
-    controls.push_back(std::make_unique<pamctl::test::ChildProcess>(c));
+    controls.push_back(std::make_unique<pamctl::test::ChildProcess>(
+        pamctl::test::node_argv("control", domain, rate, extra, names)));
   }
   MuscleRun run;
   for (int p = 0; p < processes; ++p)
@@ -415,24 +414,12 @@ MuscleRun run_muscles(int muscles, int processes, double rate_hz, double duratio
       return run;
     }
   for (int p = 0; p < processes; ++p) {
-    std::vector<std::string> c = {PAMCTL_TOOL_PATH,
-                                  "node",
-                                  "rig",
-                                  "--domain",
-                                  std::to_string(domain),
-                                  "--rate-hz",
-                                  rate,
-                                  "--transport",
-                                  "loopback",
-                                  "--duration-s",
-                                  std::to_string(duration_s),
-                                  "--seed",
-                                  std::to_string(1 + 100 * p)};
-    for (int i = p * per; i < std::min(muscles, (p + 1) * per); ++i) {
-      c.push_back("--rig");
-      c.push_back(name(i));
-    }
-    rigs.push_back(std::make_unique<pamctl::test::ChildProcess>(c));
+    std::vector<std::string> names;
+    for (int i = p * per; i < std::min(muscles, (p + 1) * per); ++i) names.push_back(name(i));
+    rigs.push_back(std::make_unique<pamctl::test::ChildProcess>(pamctl::test::node_argv(
+        "rig", domain, rate,
+        {"--duration-s", std::to_string(duration_s), "--seed", std::to_string(1 + 100 * p)},
+        names)));
   }
   const auto timeout = std::chrono::milliseconds(static_cast<long>(duration_s * 1000 + 30000));
   for (auto& r : rigs) r->wait_exit(timeout);

@@ -95,16 +95,17 @@ struct JointMuscleParams {
 /// Kinematics: flexor length L_f - r * theta, extensor length L_e + r * theta (theta in rad,
 /// r = pulley_radius_mm), with L the vented muscle's length under pretension_n.
 /// Dynamics: I(payload) theta'' = r (F_f - F_e) - viscous * theta' - spring * theta
-///   - (g * link_mass_kg * link_com_m + payload_n * payload_arm_m) * cos(theta - horizontal),
-/// I(payload) = inertia_kg_m2 + payload_n / g * payload_arm_m^2; hard stops at the angle
-/// limits (the link stops there).
+///   - g (link_mass_kg * link_com_m + m_p * payload_arm_m) * cos(theta - horizontal_deg),
+/// I(payload) = inertia_kg_m2 + m_p * payload_arm_m^2, with the payload's mass m_p =
+/// payload_n / 9.80665 (set_load() gives its weight, as a load on the paper's rig) and g =
+/// gravity_m_s2; hard stops at the angle limits take the link's momentum.
 struct JointParams {
   double pulley_radius_mm = 10.0;       ///< cable radius on the pulley [mm], (0, 100]
   double pretension_n = 1.0;            ///< cable tension of each vented muscle at 0 deg [N]
   double inertia_kg_m2 = 4.0e-4;        ///< link and pulley about the axis [kg m^2], > 0
   double link_mass_kg = 0.05;           ///< link mass [kg], >= 0
   double link_com_m = 0.075;            ///< axis to the link's centre of mass [m], >= 0
-  double payload_arm_m = 0.15;          ///< axis to where the payload hangs [m], >= 0
+  double payload_arm_m = 0.10;          ///< axis to where the payload hangs [m], >= 0
   double viscous_n_m_s_per_rad = 0.03;  ///< joint viscous friction [N m s/rad], >= 0
   double spring_n_m_per_rad = 0.0;      ///< torsion spring towards 0 deg [N m/rad], >= 0
   double gravity_m_s2 = 9.81;           ///< [m/s^2], >= 0 (0: a horizontal joint)
@@ -227,6 +228,8 @@ class JointSimulator {
 
  private:
   struct MuscleState {
+    MuscleState(const JointMuscleParams& p, double internal_rate_hz)
+        : regulator(p.regulator, internal_rate_hz), fiber(p.fiber) {}
     sim_detail::Regulator regulator;
     sim_detail::Fiber fiber;
     sim_detail::NormalSource normal;

@@ -2,6 +2,7 @@
 # the paper's pressure protocols. Builds on the core only.
 pamctl_add_library(pamctl_sim sim SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/joint.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/joint_protocols.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/rig_parts.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/simulator.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/protocols.cpp

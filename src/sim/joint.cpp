@@ -61,7 +61,8 @@ JointSimulatorParams JointSimulatorParams::paper() { return JointSimulatorParams
 void JointSimulatorParams::validate() const {
   for (std::size_t i = 0; i < kJointMuscles; ++i) {
     const JointMuscleParams& m = i == 0 ? flexor : extensor;
-    const std::string path = std::string("JointSimulatorParams.") + (i == 0 ? "flexor." : "extensor.");
+    const std::string path =
+        std::string("JointSimulatorParams.") + (i == 0 ? "flexor." : "extensor.");
     with_prefix(path, [&] { validate_fields(m); });  // the parts, then its own fields
     if (!(m.muscle.creep_fraction < 1.0))
       throw ConfigError(path + "muscle.creep_fraction",
@@ -88,8 +89,8 @@ void JointSimulatorParams::validate() const {
                          (1.0 + weights) / (1.0 - m->muscle.creep_fraction);
   }
   const double r_m = joint.pulley_radius_mm / 1000.0;
-  const double omega = std::sqrt((r_m * r_m * stiffness_n_per_m + joint.spring_n_m_per_rad) /
-                                 joint.inertia_kg_m2);
+  const double omega =
+      std::sqrt((r_m * r_m * stiffness_n_per_m + joint.spring_n_m_per_rad) / joint.inertia_kg_m2);
   const double hz = omega / (2.0 * kPi);
   if (!(hz <= internal_rate_hz / 20.0))
     throw ConfigError("JointSimulatorParams.internal_rate_hz",
@@ -103,8 +104,8 @@ JointSimulator::JointSimulator(const JointSimulatorParams& params, std::uint64_t
       muscles_{MuscleState(params_.flexor, params_.internal_rate_hz),
                MuscleState(params_.extensor, params_.internal_rate_hz)} {
   for (std::size_t i = 0; i < kJointMuscles; ++i)
-    anchor_mm_[i] = mp(i).muscle.rest_length_mm +
-                    params_.joint.pretension_n / mp(i).stiffness_vented_n_per_mm;
+    anchor_mm_[i] =
+        mp(i).muscle.rest_length_mm + params_.joint.pretension_n / mp(i).stiffness_vented_n_per_mm;
   reset(seed);
 }
 
@@ -140,8 +141,8 @@ void JointSimulator::reset(std::uint64_t seed) {
   const double r_m = j.pulley_radius_mm / 1000.0;
   auto vented_tension = [&](std::size_t i, double angle) {
     const JointMuscleParams& p = mp(i);
-    return std::max(0.0, p.stiffness_vented_n_per_mm *
-                             (cable_length_mm(i, angle) - p.unloaded_length_mm(0.0)));
+    return std::max(
+        0.0, p.stiffness_vented_n_per_mm * (cable_length_mm(i, angle) - p.unloaded_length_mm(0.0)));
   };
   auto torque = [&](double angle) {
     return r_m * (vented_tension(0, angle) - vented_tension(1, angle)) -
@@ -266,9 +267,7 @@ JointSample JointSimulator::step(const JointCommand& command_kpa, double dt_s) n
 }
 
 double JointSimulator::true_angle_deg() const noexcept { return angle_rad_ * kDegPerRad; }
-double JointSimulator::true_velocity_deg_s() const noexcept {
-  return velocity_rad_s_ * kDegPerRad;
-}
+double JointSimulator::true_velocity_deg_s() const noexcept { return velocity_rad_s_ * kDegPerRad; }
 double JointSimulator::true_pressure_kpa(JointMuscle m) const noexcept {
   return muscles_[static_cast<std::size_t>(m)].regulator.pressure_kpa();
 }

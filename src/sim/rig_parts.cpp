@@ -55,7 +55,8 @@ void Fiber::reset(double tension_n, double drift) noexcept {
 
 void Fiber::step(double pressure_kpa, double tension_n, double h_s, double drift_normal) noexcept {
   // The fiber's own hysteresis on pressure, the Mullins-like peak memory, creep.
-  double ph = (1.0 - p_.micro_weights[0] - p_.micro_weights[1] - p_.micro_weights[2]) * pressure_kpa;
+  double ph =
+      (1.0 - p_.micro_weights[0] - p_.micro_weights[1] - p_.micro_weights[2]) * pressure_kpa;
   for (std::size_t i = 0; i < kHysteresisElements; ++i) {
     micro_y_[i] = play(micro_y_[i], pressure_kpa, p_.micro_play_kpa[i]);
     ph += p_.micro_weights[i] * micro_y_[i];

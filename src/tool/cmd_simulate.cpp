@@ -1,5 +1,5 @@
-// `pamctl simulate`: simulate one of the paper's data sets on the rig simulator and write it
-// as a rig log.
+// `pamctl simulate`: simulate one of the paper's data sets on the rig simulator (one muscle, or
+// the antagonistic joint) and write it as a rig log.
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <pamctl/rig_log.hpp>
+#include <pamctl/sim/joint_protocols.hpp>
 #include <pamctl/sim/protocols.hpp>
 
 #include "field_options.hpp"
@@ -17,6 +18,7 @@ namespace {
 
 struct SimulateArgs {
   std::string protocol;
+  std::string rig = "single";
   std::string out;
   SimulateOptions options;  // the options write into it (field_options.hpp)
   FieldOptions opts;
@@ -26,6 +28,9 @@ void run_simulate(const SimulateArgs& args) {
   const std::vector<std::string> sets = protocol_set_names();
   if (std::find(sets.begin(), sets.end(), args.protocol) == sets.end())
     refuse_name("--protocol", args.protocol, sets);
+  const std::vector<std::string> rigs = {"single", "joint"};
+  if (std::find(rigs.begin(), rigs.end(), args.rig) == rigs.end())
+    refuse_name("--rig", args.rig, rigs);
   check_outputs({{"--out", args.out}}, {});  // before any work: a bad --out wastes none
   const ProtocolSet set = protocol_set_from_string(args.protocol);
   const SimulateOptions& options = args.options;
@@ -33,8 +38,20 @@ void run_simulate(const SimulateArgs& args) {
   const std::size_t runs = protocol_runs(set).size();
   Progress progress("simulate " + args.protocol, runs);
   progress.update(0);
-  Dataset data = simulate_set(
-      set, options, [&progress](std::size_t done, std::size_t) { progress.update(done); });
+  const SimulateProgress report = [&progress](std::size_t done, std::size_t) {
+    progress.update(done);
+  };
+  Dataset data;
+  if (args.rig == "joint") {
+    JointSimulateOptions joint;
+    joint.seed = options.seed;
+    joint.rate_hz = options.rate_hz;
+    joint.rest_s = options.rest_s;
+    joint.validate();
+    data = simulate_joint_set(set, joint, report);
+  } else {
+    data = simulate_set(set, options, report);
+  }
   progress.finish(std::to_string(data.rows()) + " rows");
   set_provenance_metadata(data.metadata, provenance());
   write_rig_log(args.out, data);
@@ -50,6 +67,11 @@ void setup_simulate(CLI::App& app) {
                   "train-rich (train, then dwell and glide x its loads: the holds, small moves "
                   "and reversals of a closed loop; docs/simulator.md)")
       ->required();
+  cmd->add_option("--rig", args->rig,
+                  "single (the paper's rig: one muscle under a weight) or joint (an antagonistic "
+                  "pair on a pulley, the loads being payloads; columns per muscle, angle_deg; "
+                  "docs/simulator.md)")
+      ->capture_default_str();
   args->opts.add(cmd, "--seed", args->options, &SimulateOptions::seed, "deterministic")
       ->check(whole_number());
   args->opts.add(cmd, "--rate-hz", args->options, &SimulateOptions::rate_hz);

@@ -3,6 +3,7 @@
 // balance of a free swing, the fiber's microbending under the cable tension; and the
 // simulator's contract (determinism, parameter errors, bad commands).
 #include <pamctl/sim/joint.hpp>
+#include <pamctl/sim/joint_protocols.hpp>
 
 #include <gtest/gtest.h>
 
@@ -33,8 +34,9 @@ JointSimulatorParams elastic_joint() {
 /// The documented force law at a settled pressure, written out again here.
 double elastic_tension(const JointMuscleParams& m, double p_kpa, double length_mm) {
   const double active = std::max(p_kpa - m.muscle.threshold_kpa, 0.0);
-  const double unloaded = m.muscle.rest_length_mm -
-                          m.muscle.max_contraction_mm * (1.0 - std::exp(-active / m.muscle.saturation_kpa));
+  const double unloaded =
+      m.muscle.rest_length_mm -
+      m.muscle.max_contraction_mm * (1.0 - std::exp(-active / m.muscle.saturation_kpa));
   const double k = m.stiffness_vented_n_per_mm + m.stiffness_per_kpa * p_kpa;
   return std::max(0.0, k * (length_mm - unloaded));
 }
@@ -45,9 +47,10 @@ struct Geometry {
 };
 Geometry cable_lengths(const JointSimulatorParams& p, double angle_rad) {
   const double r = p.joint.pulley_radius_mm;
-  const double lf = p.flexor.muscle.rest_length_mm + p.joint.pretension_n / p.flexor.stiffness_vented_n_per_mm;
-  const double le =
-      p.extensor.muscle.rest_length_mm + p.joint.pretension_n / p.extensor.stiffness_vented_n_per_mm;
+  const double lf =
+      p.flexor.muscle.rest_length_mm + p.joint.pretension_n / p.flexor.stiffness_vented_n_per_mm;
+  const double le = p.extensor.muscle.rest_length_mm +
+                    p.joint.pretension_n / p.extensor.stiffness_vented_n_per_mm;
   return {lf - r * angle_rad, le + r * angle_rad};
 }
 
@@ -113,10 +116,15 @@ TEST(JointSimulator, VentedMusclesHoldTheLinkAtZeroWithThePretension) {
     EXPECT_NEAR(joint.true_angle_deg(), 0.0, 1e-9);
     EXPECT_NEAR(joint.true_tension_n(JointMuscle::kFlexor), pretension, 1e-9);
   }
-  // With gravity and no pretension margin, the vented link hangs on its lower stop.
+  // With gravity, the vented link rests where the pretensioned cables balance its weight
+  // (friction and creep hold no offset at rest), and a heavy payload hangs it on its stop.
   p = JointSimulatorParams::paper();
   JointSimulator joint(p, 1);
   joint.set_load(2.0);
+  joint.reset(1);
+  EXPECT_NEAR(joint.true_angle_deg(), equilibrium_angle_rad(p, 0.0, 0.0, 2.0) * 180.0 / kPi, 1e-9);
+  EXPECT_LT(joint.true_angle_deg(), -10.0);
+  joint.set_load(8.0);
   joint.reset(1);
   EXPECT_DOUBLE_EQ(joint.true_angle_deg(), p.joint.min_angle_deg);
 }
@@ -159,8 +167,8 @@ TEST(JointSimulator, AFreeSwingKeepsItsEnergyAndViscousFrictionTakesWhatItDissip
       swing = std::max(swing, std::abs(joint.true_velocity_deg_s()));
     }
     ASSERT_GT(swing, 10.0) << "the link must be swinging for the test to mean anything";
-    const double kinetic = 0.5 * (p.joint.inertia_kg_m2 + payload / kG0 * 0.01) *
-                           std::pow(swing * kPi / 180.0, 2);
+    const double kinetic =
+        0.5 * (p.joint.inertia_kg_m2 + payload / kG0 * 0.01) * std::pow(swing * kPi / 180.0, 2);
     // Symplectic Euler keeps the energy within O(h omega) of its value, without drift.
     EXPECT_LT(hi - lo, 0.02 * kinetic) << "e0 " << e0;
     EXPECT_NEAR(0.5 * (hi + lo), e0, 0.02 * kinetic);
@@ -278,7 +286,8 @@ TEST(JointSimulator, BadCommandsVentAndBadStepsOnlySample) {
   EXPECT_EQ(s.time_s, t);
   s = joint.step({std::nan(""), 1e9}, 0.1);
   EXPECT_EQ(s.muscle[0].command_kpa, 0.0);
-  EXPECT_EQ(s.muscle[1].command_kpa, JointSimulatorParams::paper().extensor.regulator.max_pressure_kpa);
+  EXPECT_EQ(s.muscle[1].command_kpa,
+            JointSimulatorParams::paper().extensor.regulator.max_pressure_kpa);
   EXPECT_THROW(joint.set_load(-1.0), ConfigError);
   EXPECT_THROW(joint.set_load(std::nan("")), ConfigError);
 }
@@ -295,26 +304,33 @@ TEST(JointSimulatorParams, ErrorsNameTheFieldOnTheJoint) {
     return "accepted";
   };
   EXPECT_EQ(message([](JointSimulatorParams&) {}), "accepted");
-  EXPECT_NE(message([](auto& p) { p.extensor.regulator.dead_time_s = 2.0; })
-                .find("JointSimulatorParams.extensor.regulator.dead_time_s"),
+  EXPECT_NE(message([](auto& p) {
+              p.extensor.regulator.dead_time_s = 2.0;
+            }).find("JointSimulatorParams.extensor.regulator.dead_time_s"),
             std::string::npos);
-  EXPECT_NE(message([](auto& p) { p.flexor.muscle.friction_play_mm[1] = -1.0; })
-                .find("JointSimulatorParams.flexor.muscle.friction_play_mm[1]"),
+  EXPECT_NE(message([](auto& p) {
+              p.flexor.muscle.friction_play_mm[1] = -1.0;
+            }).find("JointSimulatorParams.flexor.muscle.friction_play_mm[1]"),
             std::string::npos);
-  EXPECT_NE(message([](auto& p) { p.flexor.muscle.creep_fraction = 1.0; })
-                .find("JointSimulatorParams.flexor.muscle.creep_fraction"),
+  EXPECT_NE(message([](auto& p) {
+              p.flexor.muscle.creep_fraction = 1.0;
+            }).find("JointSimulatorParams.flexor.muscle.creep_fraction"),
             std::string::npos);
-  EXPECT_NE(message([](auto& p) { p.extensor.stiffness_vented_n_per_mm = 0.0; })
-                .find("JointSimulatorParams.extensor.stiffness_vented_n_per_mm"),
+  EXPECT_NE(message([](auto& p) {
+              p.extensor.stiffness_vented_n_per_mm = 0.0;
+            }).find("JointSimulatorParams.extensor.stiffness_vented_n_per_mm"),
             std::string::npos);
-  EXPECT_NE(message([](auto& p) { p.joint.max_angle_deg = p.joint.min_angle_deg; })
-                .find("JointSimulatorParams.joint.max_angle_deg"),
+  EXPECT_NE(message([](auto& p) {
+              p.joint.max_angle_deg = p.joint.min_angle_deg;
+            }).find("JointSimulatorParams.joint.max_angle_deg"),
             std::string::npos);
-  EXPECT_NE(message([](auto& p) { p.joint.pulley_radius_mm = 60.0; })
-                .find("JointSimulatorParams.joint.pulley_radius_mm"),
+  EXPECT_NE(message([](auto& p) {
+              p.joint.pulley_radius_mm = 60.0;
+            }).find("JointSimulatorParams.joint.pulley_radius_mm"),
             std::string::npos);
-  EXPECT_NE(message([](auto& p) { p.joint.inertia_kg_m2 = 1e-7; })
-                .find("JointSimulatorParams.internal_rate_hz"),
+  EXPECT_NE(message([](auto& p) {
+              p.joint.inertia_kg_m2 = 1e-7;
+            }).find("JointSimulatorParams.internal_rate_hz"),
             std::string::npos);
   EXPECT_THROW(JointSimulator(([] {
                  JointSimulatorParams p = JointSimulatorParams::paper();
@@ -322,6 +338,57 @@ TEST(JointSimulatorParams, ErrorsNameTheFieldOnTheJoint) {
                  return p;
                })()),
                ConfigError);
+}
+
+TEST(JointProtocols, TheDifferenceFollowsThePatternAndTheMeanWandersWithinItsBand) {
+  const double rate = 10.0;
+  for (Pattern pat : {Pattern::kStep, Pattern::kTriangle, Pattern::kRandom, Pattern::kManual}) {
+    SCOPED_TRACE(to_string(pat));
+    const std::vector<double> u = command_profile(pat, 60.0, rate, 9);
+    const JointProfile j = joint_command_profile(pat, 60.0, rate, 9);
+    ASSERT_EQ(j.flexor_kpa.size(), u.size());
+    double mean_lo = 1e9, mean_hi = -1e9;
+    for (std::size_t k = 0; k < u.size(); ++k) {
+      const double f = j.flexor_kpa[k], e = j.extensor_kpa[k];
+      EXPECT_GE(std::min(f, e), 0.0);
+      EXPECT_LE(std::max(f, e), kPatternMaxKpa);
+      if (f > 0.0 && e > 0.0 && f < kPatternMaxKpa && e < kPatternMaxKpa) {  // not clamped
+        EXPECT_NEAR(f - e, (u[k] - 150.0) * 4.0 / 3.0, 1e-9);
+        mean_lo = std::min(mean_lo, 0.5 * (f + e));
+        mean_hi = std::max(mean_hi, 0.5 * (f + e));
+      }
+    }
+    EXPECT_GE(mean_lo, 100.0);
+    EXPECT_LE(mean_hi, 200.0);
+    EXPECT_GT(mean_hi - mean_lo, 10.0) << "the co-contraction must vary";
+  }
+}
+
+TEST(JointProtocols, ASetIsTheRunsOfTheSingleRigsSetWithPayloads) {
+  JointSimulateOptions o;
+  o.rate_hz = 5.0;
+  o.rest_s = 1.0;
+  const Dataset d = simulate_joint_set(ProtocolSet::kTest, o);
+  const std::vector<RunSpec> runs = protocol_runs(ProtocolSet::kTest);
+  ASSERT_EQ(d.runs().size(), runs.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunRange r = d.runs()[i];
+    EXPECT_EQ(d.text("pattern")[r.begin], to_string(runs[i].pattern));
+    EXPECT_EQ(d.numeric("payload_n")[r.begin], runs[i].load_n);
+    EXPECT_EQ(r.size(), static_cast<std::size_t>(run_duration_s(runs[i].pattern) * 5.0));
+  }
+  // Heavier payloads pull the link lower on the same pattern (the step runs: same commands).
+  auto mean_angle = [&](std::size_t run) {
+    const RunRange r = d.runs()[run];
+    double s = 0.0;
+    for (std::size_t k = r.begin; k < r.end; ++k) s += d.numeric("angle_deg")[k];
+    return s / static_cast<double>(r.size());
+  };
+  EXPECT_GT(mean_angle(0), mean_angle(1));
+  EXPECT_GT(mean_angle(1), mean_angle(2));
+  JointSimulateOptions bad;
+  bad.rate_hz = 5000.0;
+  EXPECT_THROW(simulate_joint_set(ProtocolSet::kTest, bad), ConfigError);
 }
 
 }  // namespace

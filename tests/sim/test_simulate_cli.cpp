@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -101,6 +103,34 @@ TEST_F(SimulateCli, BadOptionsExitWithCode2AndOneLine) {
     EXPECT_NE(r.err.find("pamctl: "), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(dir_ / "x.csv"));
+}
+
+TEST_F(SimulateCli, TheJointRigWritesBothMusclesColumnsAndTheAngle) {
+  const fs::path out = dir_ / "joint.csv";
+  const Result r =
+      run("simulate --rig joint --protocol manual --seed 2 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> required = {"angle_deg", "payload_n"};
+  for (const char* m : {"flexor", "extensor"})
+    for (const char* c : {"command_kpa", "pressure_kpa", "fiber", "load_n", "length_mm"})
+      required.push_back(std::string(c) + "_" + m);
+  const Dataset d = read_rig_log(out.string(), RigLogReadOptions::requiring(required));
+  EXPECT_EQ(d.rows(), 1200u);
+  EXPECT_EQ(d.meta("rig"), "joint");
+  EXPECT_EQ(d.meta("command_timing"), "ending");
+  EXPECT_FALSE(d.has("pressure_kpa")) << "a joint log has no single-muscle columns";
+  // The flexor and the extensor are driven apart: their pressures differ.
+  const std::vector<double>& pf = d.numeric("pressure_kpa_flexor");
+  const std::vector<double>& pe = d.numeric("pressure_kpa_extensor");
+  double apart = 0.0;
+  for (std::size_t k = 0; k < pf.size(); ++k) apart = std::max(apart, std::abs(pf[k] - pe[k]));
+  EXPECT_GT(apart, 50.0);
+  const Result again = run("simulate --rig joint --protocol manual --seed 2 --out '" +
+                           (dir_ / "b.csv").string() + "'");
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const Dataset b = read_rig_log((dir_ / "b.csv").string(), RigLogReadOptions::requiring(required));
+  EXPECT_EQ(b.numeric("angle_deg"), d.numeric("angle_deg"));
+  EXPECT_EQ(b.numeric("fiber_extensor"), d.numeric("fiber_extensor"));
 }
 
 }  // namespace

@@ -77,8 +77,7 @@ struct JointMuscleParams {
               "stiffness of the vented muscle")
             .above(0)
             .max(100),
-        field("stiffness_per_kpa", &S::stiffness_per_kpa, "N/mm/kPa",
-              "stiffening with pressure")
+        field("stiffness_per_kpa", &S::stiffness_per_kpa, "N/mm/kPa", "stiffening with pressure")
             .min(0)
             .max(1));
   }
@@ -105,7 +104,7 @@ struct JointParams {
   double inertia_kg_m2 = 4.0e-4;        ///< link and pulley about the axis [kg m^2], > 0
   double link_mass_kg = 0.05;           ///< link mass [kg], >= 0
   double link_com_m = 0.075;            ///< axis to the link's centre of mass [m], >= 0
-  double payload_arm_m = 0.10;          ///< axis to where the payload hangs [m], >= 0
+  double payload_arm_m = 0.05;          ///< axis to where the payload hangs [m], >= 0
   double viscous_n_m_s_per_rad = 0.03;  ///< joint viscous friction [N m s/rad], >= 0
   double spring_n_m_per_rad = 0.0;      ///< torsion spring towards 0 deg [N m/rad], >= 0
   double gravity_m_s2 = 9.81;           ///< [m/s^2], >= 0 (0: a horizontal joint)
@@ -234,8 +233,8 @@ class JointSimulator {
     sim_detail::Fiber fiber;
     sim_detail::NormalSource normal;
     std::array<double, kHysteresisElements> friction_y{};  // play outputs on s [mm]
-    double creep_mm = 0.0;   // c
-    double static_mm = 0.0;  // s
+    double creep_mm = 0.0;                                 // c
+    double static_mm = 0.0;                                // s
     double length_mm = 0.0;
     double tension_n = 0.0;
     double last_command_kpa = 0.0;

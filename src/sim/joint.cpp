@@ -56,6 +56,14 @@ double JointMuscleParams::unloaded_length_mm(double p_kpa) const noexcept {
   return m.rest_length_mm - m.max_contraction_mm * (1.0 - std::exp(-active / m.saturation_kpa));
 }
 
+void JointMuscleParams::validate() const {
+  validate_fields(*this);  // the parts, then its own fields
+  if (!(muscle.creep_fraction < 1.0))
+    throw ConfigError("SimulatorParams.muscle.creep_fraction",
+                      "expected [0, 1) on a joint (the joint inverts the creep), found " +
+                          num(muscle.creep_fraction));
+}
+
 JointSimulatorParams JointSimulatorParams::paper() { return JointSimulatorParams{}; }
 
 void JointSimulatorParams::validate() const {
@@ -63,13 +71,9 @@ void JointSimulatorParams::validate() const {
     const JointMuscleParams& m = i == 0 ? flexor : extensor;
     const std::string path =
         std::string("JointSimulatorParams.") + (i == 0 ? "flexor." : "extensor.");
-    with_prefix(path, [&] { validate_fields(m); });  // the parts, then its own fields
-    if (!(m.muscle.creep_fraction < 1.0))
-      throw ConfigError(path + "muscle.creep_fraction",
-                        "expected [0, 1) on a joint (the joint inverts the creep), found " +
-                            num(m.muscle.creep_fraction));
+    with_prefix(path, [&] { m.validate(); });
   }
-  validate_fields(joint);
+  joint.validate();
   if (!(internal_rate_hz >= 100.0 && internal_rate_hz <= 100000.0))
     throw ConfigError("JointSimulatorParams.internal_rate_hz",
                       "expected [100, 100000] Hz, found " + num(internal_rate_hz));

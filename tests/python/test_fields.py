@@ -8,7 +8,8 @@ import pamctl
 LISTED = ["PidGains", "IdentifySettings", "ReferenceSettings", "SafetySettings",
           "ClosedLoopSettings", "MpcSettings", "TrainSettings", "SensorCheckSettings",
           "SimulateOptions", "PidTuningSettings", "PlantModel", "RegulatorParams", "MuscleParams", "FiberParams",
-          "SensorParams", "SimulatorParams", "Provenance", "ProvenanceInput"]
+          "SensorParams", "SimulatorParams", "Provenance", "ProvenanceInput",
+          "JointMuscleParams", "JointParams", "JointSimulatorParams", "JointSimulateOptions"]
 
 # The classes with read-write attributes that have no field list: the per-tick data, spelled
 # out by hand (not settings), and objects with one settable property (Dataset.metadata,

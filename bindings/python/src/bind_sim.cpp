@@ -1,6 +1,7 @@
 // The rig simulator (a Plant) with its parameter structs, and the paper's protocols and data
 // sets. simulate_set() runs with the GIL released.
 #include <pamctl/error.hpp>
+#include <pamctl/sim/joint_protocols.hpp>
 #include <pamctl/sim/protocols.hpp>
 #include <pamctl/sim/simulator.hpp>
 
@@ -52,6 +53,36 @@ ProtocolSet to_set(const py::object& s) {
   if (py::isinstance<py::str>(s)) return protocol_set_from_string(s.cast<std::string>());
   return s.cast<ProtocolSet>();
 }
+
+// Runs `run(progress)` (a set's simulation) with the GIL released; a Python `progress(done,
+// total)` is called with the GIL after each run, and what it raises is raised here.
+template <class Run>
+Dataset simulate_with_progress(const py::object& progress, Run run) {
+  Dataset out;
+  if (progress.is_none()) {
+    py::gil_scoped_release release;
+    out = run(SimulateProgress{});
+    return out;
+  }
+  py::function cb = progress.cast<py::function>();
+  PendingError::clear();
+  {
+    py::gil_scoped_release release;
+    out = run([&cb](std::size_t done, std::size_t total) {
+      if (PendingError::any()) return;
+      py::gil_scoped_acquire gil;
+      try {
+        cb(done, total);
+      } catch (...) {
+        PendingError::store_current();
+      }
+    });
+  }
+  PendingError::rethrow_if_any();
+  return out;
+}
+
+void bind_joint(py::module_& m);
 
 }  // namespace
 
@@ -164,33 +195,137 @@ void bind_sim(py::module_& m) {
         const SimulateOptions o =
             options.is_none() ? SimulateOptions{} : options.cast<SimulateOptions>();
         const ProtocolSet s = to_set(set);
-        Dataset out;
-        if (progress.is_none()) {
-          py::gil_scoped_release release;
-          out = simulate_set(s, o);
-        } else {
-          py::function cb = progress.cast<py::function>();
-          PendingError::clear();
-          {
-            py::gil_scoped_release release;
-            out = simulate_set(s, o, [&cb](std::size_t done, std::size_t total) {
-              if (PendingError::any()) return;
-              py::gil_scoped_acquire gil;
-              try {
-                cb(done, total);
-              } catch (...) {
-                PendingError::store_current();
-              }
-            });
-          }
-          PendingError::rethrow_if_any();
-        }
-        return out;
+        return simulate_with_progress(
+            progress, [&](const SimulateProgress& p) { return simulate_set(s, o, p); });
       },
       py::arg("set"), py::arg("options") = py::none(), py::arg("progress") = py::none(),
       "Simulates a data set of the paper (ProtocolSet or 'train'|'test'|'manual') as a Dataset "
       "with one run per (pattern, load), GIL released. `progress(done, total)` is called after "
       "each run.");
+  bind_joint(m);
 }
 
+namespace {
+
+void bind_joint(py::module_& m) {
+  def_params<JointMuscleParams>(
+      m, "JointMuscleParams",
+      "One muscle of the antagonistic joint: the rig's parts (regulator, muscle, fiber, "
+      "sensors) and the force law of a muscle on a cable (docs/simulator.md).")
+      .def("stiffness_n_per_mm", &JointMuscleParams::stiffness_n_per_mm, py::arg("p_kpa"),
+           "Stiffness at a pressure [N/mm].")
+      .def("unloaded_length_mm", &JointMuscleParams::unloaded_length_mm, py::arg("p_kpa"),
+           "Length at zero tension, without friction or creep [mm].");
+  def_params<JointParams>(m, "JointParams", "The link, the pulley and the encoder.");
+  def_params<JointSimulatorParams>(m, "JointSimulatorParams",
+                                   "Every parameter of the joint simulator; the defaults are "
+                                   "the paper() preset.")
+      .def_static("paper", &JointSimulatorParams::paper,
+                  "Two muscles of the paper's rig on a small elbow-like link.");
+  py::enum_<JointMuscle>(m, "JointMuscle", "The two muscles of a joint.")
+      .value("FLEXOR", JointMuscle::kFlexor, "shortening it raises the angle")
+      .value("EXTENSOR", JointMuscle::kExtensor, "shortening it lowers the angle");
+  str_is_to_string<JointMuscle>(m, "JointMuscle");
+
+  py::class_<JointSample>(m, "JointSample", "What the joint's sensors read at the end of a step.")
+      .def_readonly("time_s", &JointSample::time_s)
+      .def_readonly("angle_deg", &JointSample::angle_deg, "the encoder [deg]")
+      .def_property_readonly(
+          "flexor", [](const JointSample& s) { return s.muscle[0]; },
+          "the flexor's sensors (a Sample: load_n is its cable tension)")
+      .def_property_readonly(
+          "extensor", [](const JointSample& s) { return s.muscle[1]; },
+          "the extensor's sensors (a Sample: load_n is its cable tension)")
+      .def("__repr__", [](const JointSample& s) {
+        return "JointSample(time_s=" + std::to_string(s.time_s) +
+               ", angle_deg=" + std::to_string(s.angle_deg) + ")";
+      });
+
+  auto muscle = [](const py::object& m) {
+    if (py::isinstance<py::str>(m)) {
+      const std::string name = m.cast<std::string>();
+      if (name == "flexor") return JointMuscle::kFlexor;
+      if (name == "extensor") return JointMuscle::kExtensor;
+      throw ConfigError("muscle", "expected 'flexor' or 'extensor', got '" + name + "'");
+    }
+    return m.cast<JointMuscle>();
+  };
+  py::class_<JointSimulator>(
+      m, "JointSimulator",
+      "An antagonistic joint of two smart muscles (docs/simulator.md): step(flexor_kpa, "
+      "extensor_kpa, dt_s) returns a JointSample. Deterministic for a given params and seed.")
+      .def(py::init<const JointSimulatorParams&, std::uint64_t>(),
+           py::arg_v("params", JointSimulatorParams::paper(), "JointSimulatorParams.paper()"),
+           py::arg("seed") = 1, "Validates `params` (ConfigError) and resets with `seed`.")
+      .def("reset", &JointSimulator::reset, py::arg("seed"),
+           "Both muscles vented, the link at rest, virgin fibers, time 0.")
+      .def(
+          "step",
+          [](JointSimulator& j, double flexor_kpa, double extensor_kpa, double dt_s) {
+            return j.step({flexor_kpa, extensor_kpa}, dt_s);
+          },
+          py::arg("flexor_kpa"), py::arg("extensor_kpa"), py::arg("dt_s"),
+          "Applies both commands for dt_s seconds; the sensors at the end.")
+      .def("set_load", &JointSimulator::set_load, py::arg("payload_n"),
+           "A constant payload weight [N] from now on.")
+      .def_property_readonly("time_s", &JointSimulator::time_s)
+      .def_property_readonly("params", &JointSimulator::params)
+      .def_property_readonly("payload_n", &JointSimulator::payload_n)
+      .def("true_angle_deg", &JointSimulator::true_angle_deg)
+      .def("true_velocity_deg_s", &JointSimulator::true_velocity_deg_s)
+      .def(
+          "true_pressure_kpa",
+          [muscle](const JointSimulator& j, const py::object& m) {
+            return j.true_pressure_kpa(muscle(m));
+          },
+          py::arg("muscle"))
+      .def(
+          "true_length_mm",
+          [muscle](const JointSimulator& j, const py::object& m) {
+            return j.true_length_mm(muscle(m));
+          },
+          py::arg("muscle"))
+      .def(
+          "true_tension_n",
+          [muscle](const JointSimulator& j, const py::object& m) {
+            return j.true_tension_n(muscle(m));
+          },
+          py::arg("muscle"))
+      .def(
+          "true_fiber_v",
+          [muscle](const JointSimulator& j, const py::object& m) {
+            return j.true_fiber_v(muscle(m));
+          },
+          py::arg("muscle"));
+
+  def_fields(py::class_<JointSimulateOptions>(m, "JointSimulateOptions",
+                                              "Options of simulate_joint_set()."))
+      .def(py::init([](std::uint64_t seed, double rate_hz, const JointSimulatorParams& params,
+                       double rest_s) {
+             JointSimulateOptions o;
+             o.seed = seed;
+             o.rate_hz = rate_hz;
+             o.params = params;
+             o.rest_s = rest_s;
+             return o;
+           }),
+           py::arg("seed") = 1, py::arg("rate_hz") = 10.0,
+           py::arg_v("params", JointSimulatorParams::paper(), "JointSimulatorParams.paper()"),
+           py::arg("rest_s") = 10.0)
+      .def("validate", &JointSimulateOptions::validate);
+  m.def(
+      "simulate_joint_set",
+      [](const py::object& set, const py::object& options, const py::object& progress) {
+        const JointSimulateOptions o =
+            options.is_none() ? JointSimulateOptions{} : options.cast<JointSimulateOptions>();
+        const ProtocolSet s = to_set(set);
+        return simulate_with_progress(
+            progress, [&](const SimulateProgress& p) { return simulate_joint_set(s, o, p); });
+      },
+      py::arg("set"), py::arg("options") = py::none(), py::arg("progress") = py::none(),
+      "Simulates a data set on the antagonistic joint (the loads are payloads) as a Dataset "
+      "with both muscles' columns and angle_deg, GIL released.");
+}
+
+}  // namespace
 }  // namespace pamctl::python

@@ -81,6 +81,11 @@ struct JointMuscleParams {
             .min(0)
             .max(1));
   }
+  /// Throws ConfigError naming the field and its range: the parts' lists
+  /// ("SimulatorParams.muscle.creep_fraction"), its own ("JointSimulatorParams.muscle.
+  /// stiffness_per_kpa"), and creep_fraction < 1 (the joint inverts the creep).
+  /// JointSimulatorParams::validate() names them by the muscle ("JointSimulatorParams.flexor.").
+  void validate() const;
   /// Stiffness at pressure `p_kpa` [N/mm].
   double stiffness_n_per_mm(double p_kpa) const noexcept {
     return stiffness_vented_n_per_mm + stiffness_per_kpa * p_kpa;
@@ -143,6 +148,8 @@ struct JointParams {
             .min(0)
             .max(10));
   }
+  /// Throws ConfigError("JointSimulatorParams.joint.<field>", the range).
+  void validate() const { validate_fields(*this); }
 };
 
 /// Every parameter of the joint simulator; the defaults are the paper() preset.

@@ -15,6 +15,7 @@ pamctl_add_library(pamctl_controllers controllers SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/nnls.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/regulator_fit.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/identify/runs.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/joint_pid.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/pid.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_file.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_model.cpp

@@ -25,7 +25,7 @@ target_compile_features(pamctl_core PUBLIC cxx_std_17)
 target_compile_definitions(pamctl_core PUBLIC EIGEN_MAX_ALIGN_BYTES=64)
 # Only the core's own headers: the subfolders belong to the other components.
 pamctl_install_headers(pamctl_core FILES
-  command_timing.hpp dataset.hpp error.hpp fields.hpp file_io.hpp names.hpp plant.hpp provenance.hpp rig_log.hpp
+  command_timing.hpp dataset.hpp error.hpp fields.hpp file_io.hpp joint_plant.hpp names.hpp plant.hpp provenance.hpp rig_log.hpp
   sample.hpp status.hpp)
 
 # Internal headers the components share (src/core/internal/): not installed and not part of the

@@ -5,6 +5,7 @@ pamctl_add_library(pamctl_loop loop SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/control_step.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/tick_log.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/joint_loop.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pid_tuning.cpp)
 target_include_directories(pamctl_loop PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -46,10 +46,6 @@ void with_prefix(const std::string& path, F&& check) {
 
 }  // namespace
 
-const char* to_string(JointMuscle m) noexcept {
-  return m == JointMuscle::kFlexor ? "flexor" : "extensor";
-}
-
 double JointMuscleParams::unloaded_length_mm(double p_kpa) const noexcept {
   const MuscleParams& m = muscle;
   const double active = std::max(p_kpa - m.threshold_kpa, 0.0);

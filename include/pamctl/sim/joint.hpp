@@ -25,21 +25,13 @@
 #include <string_view>
 
 #include <pamctl/fields.hpp>
+#include <pamctl/joint_plant.hpp>
 #include <pamctl/plant.hpp>
 #include <pamctl/sample.hpp>
 #include <pamctl/sim/detail/rig_parts.hpp>
 #include <pamctl/sim/params.hpp>
 
 namespace pamctl {
-
-/// The two muscles of a joint, as indices of JointSample::muscle and JointCommand.
-enum class JointMuscle : std::size_t {
-  kFlexor = 0,    ///< shortening it raises the angle
-  kExtensor = 1,  ///< shortening it lowers the angle
-};
-inline constexpr std::size_t kJointMuscles = 2;
-/// "flexor", "extensor": the suffix of the muscle's rig-log columns ("pressure_kpa_flexor").
-const char* to_string(JointMuscle m) noexcept;
 
 /// One muscle of the joint: the parts of the paper's rig, and the force law that a muscle on a
 /// joint needs and a muscle under a hanging weight does not.
@@ -184,22 +176,10 @@ struct JointSimulatorParams {
   }
 };
 
-/// The joint's two commands [kPa], flexor first.
-using JointCommand = std::array<double, kJointMuscles>;
-
-/// What the joint's sensors read at the end of a step.
-struct JointSample {
-  double time_s = 0.0;
-  double angle_deg = 0.0;  ///< the encoder
-  /// Each muscle's sensors, as a single-muscle rig reads them: command_kpa, pressure_kpa,
-  /// fiber, load_n (the force gauge in its cable: the tension), length_mm (its laser).
-  std::array<Sample, kJointMuscles> muscle{};
-};
-
 /// The digital twin of an antagonistic joint. All memory is allocated in the constructor;
 /// step() is real-time safe. Deterministic: the same params, seed and calls give bit-identical
 /// samples (each muscle and the encoder have their own noise stream derived from the seed).
-class JointSimulator {
+class JointSimulator final : public JointPlant {
  public:
   /// Validates `params` (ConfigError) and resets with `seed`.
   explicit JointSimulator(const JointSimulatorParams& params = JointSimulatorParams::paper(),
@@ -207,18 +187,18 @@ class JointSimulator {
 
   /// Both muscles vented, the link at rest where the pretension and the load balance it,
   /// virgin fibers, time 0; `seed` fixes the noise.
-  void reset(std::uint64_t seed);
+  void reset(std::uint64_t seed) override;
   /// Integrates `dt_s` at the internal rate with `command` at the regulators' inputs and
   /// returns the sensors at the end. A non-finite command is 0 kPa (vent); commands are clamped
   /// to [0, max_pressure_kpa]; dt_s <= 0 or non-finite advances nothing and only samples the
   /// sensors; dt_s is capped at 3600 s. Real-time safe: never throws, allocates or prints.
-  JointSample step(const JointCommand& command_kpa, double dt_s) noexcept;
+  JointSample step(const JointCommand& command_kpa, double dt_s) noexcept override;
   /// A constant payload weight [N] from now on (ConfigError if negative or non-finite).
-  void set_load(double payload_n);
+  void set_load(double payload_n) override;
   /// A payload weight profile over joint time [N].
-  void set_load_profile(const LoadProfile& profile);
+  void set_load_profile(const LoadProfile& profile) override;
   /// Time since reset [s].
-  double time_s() const noexcept { return time_s_; }
+  double time_s() const noexcept override { return time_s_; }
   const JointSimulatorParams& params() const noexcept { return params_; }
 
   /// True (noise-free) internal values, for tests and documentation.

@@ -175,8 +175,8 @@ JointLoopSummary JointLoop::run(std::uint64_t seed, double payload_n) {
   log_.metadata.emplace_back("estimator",
                              estimator_ ? std::string(estimator_->kind()) : std::string("encoder"));
   log_.metadata.emplace_back("reference", s_.reference);
-  log_.metadata.emplace_back("rate_hz", std::to_string(s_.rate_hz));
-  log_.metadata.emplace_back("preroll_s", std::to_string(s_.preroll_s));
+  log_.metadata.emplace_back("rate_hz", fields_detail::number(s_.rate_hz));
+  log_.metadata.emplace_back("preroll_s", fields_detail::number(s_.preroll_s));
   log_.metadata.emplace_back("seed", std::to_string(seed));
   mark_command_timing(log_.metadata);
   return sum;

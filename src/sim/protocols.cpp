@@ -10,16 +10,15 @@
 #include <pamctl/error.hpp>
 #include <pamctl/names.hpp>
 
+#include "sim_checks.hpp"
+
 namespace pamctl {
+
+using sim_detail::num;
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 /// Uniform in [0, 1) from 53 bits: the same on every standard library.
 double uniform01(std::mt19937_64& rng) {

@@ -3,6 +3,7 @@
 find_package(CLI11 REQUIRED)
 file(GLOB PAMCTL_TOOL_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_executable(pamctl_tool main.cpp invocation.cpp input_checks.cpp node_options.cpp node_inspect.cpp
+                           track_joint.cpp
                            ${PAMCTL_TOOL_COMMANDS})
 set_target_properties(pamctl_tool PROPERTIES OUTPUT_NAME pamctl
                                              RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -28,6 +28,7 @@
 #include <pamctl/estimators/model_estimator.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <pamctl/loop/closed_loop.hpp>
+#include <pamctl/loop/joint_loop.hpp>
 #include <pamctl/rig_log.hpp>
 #include <pamctl/sim/simulator.hpp>
 #include <pamctl/transport/transport.hpp>
@@ -35,6 +36,7 @@
 #include "field_options.hpp"
 #include "node_options.hpp"
 #include "tool.hpp"
+#include "track_joint.hpp"
 
 #ifdef PAMCTL_HAVE_FASTDDS
 #include <pamctl/transport/fastdds.hpp>
@@ -61,16 +63,50 @@ struct TrackArgs {
   PidGains gains = PidGains::simulated_rig();
   MpcSettings ms = MpcSettings::simulated_rig();
   FieldOptions opts;
-  std::string rig = "sim";  // sim or dds:NAME
+  std::string rig = "sim";  // sim, joint or dds:NAME
   DdsOptions dds;
+  // --rig joint only
+  double angle_min_deg = -30.0;
+  double angle_max_deg = 30.0;
+  double co_contraction_kpa = 150.0;
 };
+
+constexpr const char* kJointOnlyOptions[] = {"--angle-min-deg", "--angle-max-deg",
+                                             "--co-contraction-kpa"};
+
+// `track --rig joint`: what the joint's loop takes from the options, and the single-muscle
+// options it refuses.
+JointTrackRequest joint_request(const TrackArgs& a, const CLI::App& cmd) {
+  JointTrackRequest r;
+  r.controller = a.controller;
+  r.estimator = a.estimator;
+  r.reference = a.reference;
+  r.out = a.out;
+  r.format = a.format;
+  r.load_n = a.load_n;
+  r.load_given = cmd.count("--load-n") > 0;
+  r.seed = a.seed;
+  r.rate_hz = cmd.count("--rate-hz") > 0 ? a.loop.rate_hz : JointLoopSettings{}.rate_hz;
+  r.duration_s = a.loop.duration_s;
+  r.min_deg = a.angle_min_deg;
+  r.max_deg = a.angle_max_deg;
+  r.co_contraction_kpa = a.co_contraction_kpa;
+  std::vector<std::string> single = {
+      "--plant",          "--reference-rate-mm-s", "--no-range-check",
+      "--frozen-after-s", "--frozen-resolution",   "--frozen-inputs",
+      "--domain",         "--transport",           "--ros2"};
+  for (const char* o : kMpcOnlyOptions) single.emplace_back(o);
+  for (const std::string& o : single)
+    if (cmd.count(o) > 0) r.single_muscle_options_given.push_back(o);
+  return r;
+}
 
 // The rig name of `--rig dds:NAME`; empty for the simulator. Refuses anything else.
 std::string dds_rig_name(const std::string& spec) {
   if (spec == "sim") return "";
   if (spec.rfind("dds:", 0) == 0 && spec.size() > 4) return spec.substr(4);
   throw UsageError(
-      "--rig: expected sim or dds:NAME (a rig node on Fast DDS, e.g. dds:rig1), "
+      "--rig: expected sim, joint or dds:NAME (a rig node on Fast DDS, e.g. dds:rig1), "
       "found '" +
       spec + "'");
 }
@@ -372,6 +408,12 @@ void print_text_summary(std::FILE* out, const TrackArgs& a, const TrackPlan& p,
 }
 
 void run_track(const TrackArgs& a, const CLI::App& cmd) {
+  if (a.rig == "joint") {
+    run_track_joint(joint_request(a, cmd));
+    return;
+  }
+  for (const char* option : kJointOnlyOptions)
+    if (cmd.count(option) > 0) throw UsageError(std::string(option) + ": only with --rig joint");
   const TrackPlan p = check_track_options(a, cmd);
   // With the log on standard output, the summary goes to stderr.
   std::FILE* const summary_out = a.out == "-" ? stderr : stdout;
@@ -425,9 +467,21 @@ void setup_track(CLI::App& app) {
                   "Constant load on the simulated muscle [N], 0 ... 3 (required with --rig sim; "
                   "a DDS rig has its own)");
   cmd->add_option("--rig", a->rig,
-                  "sim (the rig simulator) or dds:NAME: the rig node NAME on Fast DDS (pamctl "
-                  "node rig --rig NAME: simulated, a sensor board, or pamctl.RigNode), paced "
-                  "by it at --rate-hz (the node's rate)")
+                  "sim (the rig simulator), joint (the antagonistic joint simulator: --controller "
+                  "pid, --estimator truth (the encoder) or an angle_deg model, an angle "
+                  "--reference sine|triangle|step|random|smooth-random, --load-n the payload, "
+                  "100 Hz unless --rate-hz; docs/controllers.md) or dds:NAME: the rig node NAME "
+                  "on Fast DDS (pamctl node rig --rig NAME: simulated, a sensor board, or "
+                  "pamctl.RigNode), paced by it at --rate-hz (the node's rate)")
+      ->capture_default_str();
+  auto* joint = cmd->add_option_group("Joint", "With --rig joint only");
+  joint->add_option("--angle-min-deg", a->angle_min_deg, "Lowest wanted angle [deg], -60 ... 60")
+      ->capture_default_str();
+  joint->add_option("--angle-max-deg", a->angle_max_deg, "Highest wanted angle [deg], -60 ... 60")
+      ->capture_default_str();
+  joint
+      ->add_option("--co-contraction-kpa", a->co_contraction_kpa,
+                   "Wanted mean of the two pressures [kPa], 0 ... 300")
       ->capture_default_str();
   add_dds_options(cmd, a->dds);
   a->opts.add(cmd, "--duration-s", a->loop, &ClosedLoopSettings::duration_s);

@@ -70,3 +70,8 @@ add_dependencies(test_command_timing pamctl_tool)
 pamctl_add_test(test_tune_pid_tool SOURCES test_tune_pid_tool.cpp
                 LIBS pamctl_loop pamctl_controllers pamctl_core nlohmann_json::nlohmann_json)
 add_dependencies(test_tune_pid_tool pamctl_tool)
+
+# `pamctl track --rig joint`: the antagonistic joint's loop from the command line.
+pamctl_add_test(test_track_joint SOURCES test_track_joint.cpp
+                LIBS pamctl_estimators pamctl_sim nlohmann_json::nlohmann_json)
+add_dependencies(test_track_joint pamctl_tool)

@@ -82,6 +82,25 @@ Dataset simulate_with_progress(const py::object& progress, Run run) {
   return out;
 }
 
+// The options of a set's simulation (SimulateOptions, JointSimulateOptions): attributes from
+// the field list, a keyword constructor with the defaults, validate().
+template <class O, class Params>
+void def_simulate_options(py::module_& m, const char* name, const char* doc,
+                          const char* params_repr) {
+  def_fields(py::class_<O>(m, name, doc))
+      .def(py::init([](std::uint64_t seed, double rate_hz, const Params& params, double rest_s) {
+             O o;
+             o.seed = seed;
+             o.rate_hz = rate_hz;
+             o.params = params;
+             o.rest_s = rest_s;
+             return o;
+           }),
+           py::arg("seed") = 1, py::arg("rate_hz") = 10.0,
+           py::arg_v("params", Params::paper(), params_repr), py::arg("rest_s") = 10.0)
+      .def("validate", &O::validate);
+}
+
 void bind_joint(py::module_& m);
 
 }  // namespace
@@ -174,20 +193,8 @@ void bind_sim(py::module_& m) {
       "protocol_runs", [](const py::object& s) { return protocol_runs(to_set(s)); }, py::arg("set"),
       "The (pattern, load) runs of a set, in simulate_set() order.");
 
-  def_fields(py::class_<SimulateOptions>(m, "SimulateOptions", "Options of simulate_set()."))
-      .def(py::init([](std::uint64_t seed, double rate_hz, const SimulatorParams& params,
-                       double rest_s) {
-             SimulateOptions o;
-             o.seed = seed;
-             o.rate_hz = rate_hz;
-             o.params = params;
-             o.rest_s = rest_s;
-             return o;
-           }),
-           py::arg("seed") = 1, py::arg("rate_hz") = 10.0,
-           py::arg_v("params", SimulatorParams::paper(), "SimulatorParams.paper()"),
-           py::arg("rest_s") = 10.0)
-      .def("validate", &SimulateOptions::validate);
+  def_simulate_options<SimulateOptions, SimulatorParams>(
+      m, "SimulateOptions", "Options of simulate_set().", "SimulatorParams.paper()");
 
   m.def(
       "simulate_set",
@@ -298,21 +305,9 @@ void bind_joint(py::module_& m) {
           },
           py::arg("muscle"));
 
-  def_fields(py::class_<JointSimulateOptions>(m, "JointSimulateOptions",
-                                              "Options of simulate_joint_set()."))
-      .def(py::init([](std::uint64_t seed, double rate_hz, const JointSimulatorParams& params,
-                       double rest_s) {
-             JointSimulateOptions o;
-             o.seed = seed;
-             o.rate_hz = rate_hz;
-             o.params = params;
-             o.rest_s = rest_s;
-             return o;
-           }),
-           py::arg("seed") = 1, py::arg("rate_hz") = 10.0,
-           py::arg_v("params", JointSimulatorParams::paper(), "JointSimulatorParams.paper()"),
-           py::arg("rest_s") = 10.0)
-      .def("validate", &JointSimulateOptions::validate);
+  def_simulate_options<JointSimulateOptions, JointSimulatorParams>(
+      m, "JointSimulateOptions", "Options of simulate_joint_set().",
+      "JointSimulatorParams.paper()");
   m.def(
       "simulate_joint_set",
       [](const py::object& set, const py::object& options, const py::object& progress) {

@@ -56,6 +56,17 @@ void JointLoopSettings::validate() const {
     throw ConfigError("JointLoopSettings.reference", "unknown angle reference '" + reference +
                                                          "', expected " + join_names(kinds) +
                                                          did_you_mean(reference, kinds));
+  const double ticks = (preroll_s + duration_s) * rate_hz;
+  if (!(ticks <= kMaxTicks))
+    throw ConfigError(
+        "JointLoopSettings.duration_s",
+        "expected (preroll_s + duration_s) * rate_hz <= " + fields_detail::number(kMaxTicks) +
+            " ticks (the log is kept in memory), found " + fields_detail::number(ticks));
+}
+
+std::size_t JointLoop::total_ticks() const noexcept {
+  return static_cast<std::size_t>(std::lround(s_.preroll_s * s_.rate_hz)) +
+         static_cast<std::size_t>(std::lround(s_.duration_s * s_.rate_hz));
 }
 
 JointLoop::JointLoop(JointPlant& plant, Estimator* estimator, JointController& controller,
@@ -87,14 +98,15 @@ JointLoop::JointLoop(JointPlant& plant, Estimator* estimator, JointController& c
   }
 }
 
-JointLoopSummary JointLoop::run(std::uint64_t seed, double payload_n) {
+JointLoopSummary JointLoop::run(std::uint64_t seed, double payload_n,
+                                const TickCallback& keep_going) {
   plant_.set_load(payload_n);
   plant_.reset(seed);
   if (estimator_ != nullptr) estimator_->reset();
   controller_.reset({std::nan(""), std::nan("")});
   const double dt = 1.0 / s_.rate_hz;
   const auto preroll = static_cast<std::size_t>(std::lround(s_.preroll_s * s_.rate_hz));
-  const std::size_t n = preroll + static_cast<std::size_t>(std::lround(s_.duration_s * s_.rate_hz));
+  std::size_t n = total_ticks();
 
   const std::vector<std::string> names = channel_names();
   std::vector<std::vector<double>> channels(names.size(), std::vector<double>(n));
@@ -109,6 +121,15 @@ JointLoopSummary JointLoop::run(std::uint64_t seed, double payload_n) {
   JointCommand command{0.0, 0.0};
   JointSample sample = plant_.step(command, 0.0);
   for (std::size_t k = 0; k < n; ++k) {
+    if (keep_going && !keep_going(k, n)) {  // the log keeps the ticks run
+      sum.stopped = true;
+      n = k;
+      for (std::vector<double>* v : {&time, &ref, &angle, &est, &mean_ref}) v->resize(n);
+      for (std::vector<double>& c : channels) c.resize(n);
+      status.resize(n);
+      est_status.resize(n);
+      break;
+    }
     const double t = static_cast<double>(k) * dt;
     // The angle estimate of this tick's sample.
     double angle_est = sample.angle_deg;

@@ -3,7 +3,9 @@
 // model file whose first target is angle_deg), an angle reference, a payload; one log of every
 // channel.
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,12 +64,24 @@ void run_track_joint(const JointTrackRequest& r) {
   std::unique_ptr<JointLoop> loop;
   validate_options([&] { loop = std::make_unique<JointLoop>(joint, estimator.get(), pid, s); },
                    {{"estimator", "--estimator"}});
-  const JointLoopSummary sum = loop->run(r.seed, r.load_n);
+  // The first SIGINT / SIGTERM stops the loop after the current tick (the log and summary
+  // cover the ticks run); a second one ends the process at once.
+  StopSignals stop_signals({SIGINT, SIGTERM});
+  Progress progress("track", loop->total_ticks());
+  const JointLoopSummary sum =
+      loop->run(r.seed, r.load_n, [&](std::size_t done, std::size_t total) {
+        if (done > 0 && done < total) progress.update(done);
+        return !stop_signals.stop_requested();
+      });
+  progress.finish_if_shown();
   Dataset log = loop->log();
   log.metadata.emplace_back("rig", "joint");
   log.metadata.emplace_back("payload_n", fields_detail::number(r.load_n));
+  if (sum.stopped) log.metadata.emplace_back("interrupted", stop_signals.signal_name());
   set_provenance_metadata(log.metadata, provenance(describe_inputs(inputs)));
-  write_rig_log(r.out, log);
+  // Stopped: an earlier log at --out stays; the partial one goes beside it.
+  const std::string log_path = sum.stopped ? interrupted_output(r.out) : r.out;
+  write_rig_log(log_path, log);
 
   std::FILE* const out = r.out == "-" ? stderr : stdout;
   const std::string kind = estimator ? std::string(estimator->kind()) : "encoder";
@@ -89,7 +103,8 @@ void run_track_joint(const JointTrackRequest& r) {
     j["co_contraction_rms_error"] = sum.co_contraction_rms_error;
     j["held_ticks"] = sum.held_ticks;
     j["saturated_ticks"] = sum.saturated_ticks;
-    j["log"] = r.out;
+    j["log"] = log_path;
+    j["interrupted"] = sum.stopped;
     std::fprintf(out, "%s\n", j.dump(2).c_str());
   } else {
     std::fprintf(out,
@@ -104,9 +119,18 @@ void run_track_joint(const JointTrackRequest& r) {
                  s.mean_pressure_kpa);
     std::fprintf(out, "  held, saturated  %zu, %zu of %zu ticks\n", sum.held_ticks,
                  sum.saturated_ticks, sum.ticks);
-    std::fprintf(out, "  log              %s\n", r.out.c_str());
+    std::fprintf(out, "  log              %s\n", log_path.c_str());
   }
   std::fflush(out);
+  stop_signals.restore();
+  if (!sum.stopped) return;
+  std::fprintf(stderr, "track: stopped by %s after %zu of %zu ticks; log and summary cover them\n",
+               stop_signals.signal_name(), log.rows(), loop->total_ticks());
+  if (log_path != r.out)
+    std::fprintf(stderr, "track: interrupted: %s keeps the earlier log; this run's is in %s\n",
+                 r.out.c_str(), log_path.c_str());
+  std::fflush(stderr);
+  std::exit(stop_signals.exit_code());  // the shell's status for a process ended by it
 }
 
 }  // namespace pamctl::tool

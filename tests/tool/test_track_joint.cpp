@@ -101,5 +101,31 @@ TEST_F(TrackJoint, RefusesWhatTheJointCannotDoWithOneLineAndNoOutput) {
   EXPECT_FALSE(fs::exists(p("x.csv")));
 }
 
+TEST_F(TrackJoint, ASignalStopsTheRunAndKeepsTheEarlierLog) {
+  write_text(p("log.csv"), "time_s\n0\n");  // a good result of an earlier run
+  // SIGINT a second into a run of hours: the run stops after its tick, writes what it ran
+  // beside the earlier log and exits 130.
+  const ToolResult r =
+      run("track --rig joint --controller pid --estimator truth --reference sine --load-n 1 "
+          "--duration-s 9990 --out '" +
+              p("log.csv") + "'",
+          "(sleep 1; kill -INT \\$$) & ");
+  EXPECT_EQ(r.code, 130) << r.err;
+  EXPECT_EQ(slurp(p("log.csv")), "time_s\n0\n");
+  const Dataset partial =
+      read_rig_log(p("log.interrupted.csv"), RigLogReadOptions::requiring({"angle_deg"}));
+  EXPECT_EQ(partial.meta("interrupted"), "SIGINT");
+  EXPECT_GT(partial.rows(), 0u);
+  EXPECT_LT(partial.rows(), 900500u);
+  EXPECT_NE(r.err.find("stopped by SIGINT"), std::string::npos) << r.err;
+}
+
+TEST_F(TrackJoint, ARunLongerThanItsLogCanHoldIsRefusedBeforeItStarts) {
+  const ToolResult r = run(track("--duration-s 86400"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.last_err_line().rfind("pamctl: --duration-s", 0), 0u) << r.err;
+  EXPECT_FALSE(fs::exists(p("log.csv")));
+}
+
 }  // namespace
 }  // namespace pamctl::test

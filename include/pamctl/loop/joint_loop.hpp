@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -65,7 +66,11 @@ struct JointLoopSettings {
             .min(0)
             .max(kMaxCommandKpa));
   }
-  /// Throws ConfigError naming the field and the range, or the reference kind.
+  /// The most ticks a run may have, (preroll_s + duration_s) * rate_hz: its log is held in
+  /// memory (about 200 bytes a tick).
+  static constexpr double kMaxTicks = 1e6;
+  /// Throws ConfigError naming the field and the range, the reference kind, or a run longer
+  /// than kMaxTicks (naming duration_s).
   void validate() const;
 };
 
@@ -80,6 +85,7 @@ struct JointLoopSummary {
   double co_contraction_rms_error = 0.0;
   std::size_t held_ticks = 0;       ///< ticks the controller held (unusable estimate)
   std::size_t saturated_ticks = 0;  ///< ticks the pressure difference saturated
+  bool stopped = false;             ///< the callback stopped the run before its end
 };
 
 /// The loop. Not real-time as a whole (it writes the log); each tick's estimator, controller
@@ -92,9 +98,14 @@ class JointLoop {
   /// with the plant and controller, which must outlive the loop.
   JointLoop(JointPlant& plant, Estimator* estimator, JointController& controller,
             const JointLoopSettings& settings);
-  /// Resets everything with `seed`, sets the payload, runs preroll + duration and returns the
-  /// summary; the log is log().
-  JointLoopSummary run(std::uint64_t seed, double payload_n);
+  /// Called before each tick with the ticks done and the total; false stops the run there
+  /// (a signal, a progress bar).
+  using TickCallback = std::function<bool(std::size_t done, std::size_t total)>;
+  /// Resets everything with `seed`, sets the payload, runs preroll + duration (or until
+  /// `keep_going` says false) and returns the summary of the ticks run; the log is log().
+  JointLoopSummary run(std::uint64_t seed, double payload_n, const TickCallback& keep_going = {});
+  /// Ticks of a whole run: (preroll_s + duration_s) * rate_hz.
+  std::size_t total_ticks() const noexcept;
   /// The last run's log: time_s, reference_deg, angle_deg (encoder), angle_est_deg,
   /// mean_pressure_ref_kpa, per muscle M command_kpa_M (the command its row was reached under,
   /// command_timing=ending), pressure_kpa_M, fiber_M, load_n_M, length_mm_M; payload_n,

@@ -9,7 +9,8 @@ LISTED = ["PidGains", "IdentifySettings", "ReferenceSettings", "SafetySettings",
           "ClosedLoopSettings", "MpcSettings", "TrainSettings", "SensorCheckSettings",
           "SimulateOptions", "PidTuningSettings", "PlantModel", "RegulatorParams", "MuscleParams", "FiberParams",
           "SensorParams", "SimulatorParams", "Provenance", "ProvenanceInput",
-          "JointMuscleParams", "JointParams", "JointSimulatorParams", "JointSimulateOptions"]
+          "JointMuscleParams", "JointParams", "JointSimulatorParams", "JointSimulateOptions",
+          "JointPidGains", "JointLoopSettings"]
 
 # The classes with read-write attributes that have no field list: the per-tick data, spelled
 # out by hand (not settings), and objects with one settable property (Dataset.metadata,

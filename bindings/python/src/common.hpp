@@ -111,7 +111,8 @@ void bind_controllers(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_training(py::module_& m);
 void bind_loop(py::module_& m);
-void bind_transport(py::module_& m);  // bind_transport.cpp: RigNode (with Fast DDS)
+void bind_joint_loop(py::module_& m);  // bind_joint_loop.cpp
+void bind_transport(py::module_& m);   // bind_transport.cpp: RigNode (with Fast DDS)
 /// Gives every bound class with read-write fields and no __repr__ of its own a repr listing
 /// them, `PidGains(kp_kpa_per_mm=..., ...)` (call after all classes are bound).
 void add_field_reprs(py::module_& m);

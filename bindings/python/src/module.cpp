@@ -122,6 +122,7 @@ PYBIND11_MODULE(_pamctl, m) {
   bind_training(m);
   bind_controllers(m);
   bind_loop(m);
+  bind_joint_loop(m);
   bind_mpc(m);
   bind_transport(m);
   add_field_reprs(m);

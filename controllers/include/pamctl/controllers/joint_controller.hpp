@@ -54,7 +54,7 @@ class JointController {
 /// Gains and limits of the joint PID baseline.
 struct JointPidGains {
   double kp_kpa_per_deg = 12.0;       ///< pressure difference per degree of error
-  double ki_kpa_per_deg_s = 100.0;     ///< integral gain
+  double ki_kpa_per_deg_s = 100.0;    ///< integral gain
   double kd_kpa_s_per_deg = 1.2;      ///< derivative gain, on the filtered measured angle
   double derivative_filter_s = 0.05;  ///< first-order filter of the derivative [s]
   double min_kpa = 0.0;               ///< lowest command [kPa]

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -26,6 +27,7 @@ namespace {
 constexpr int kDomainKillControl = 64;
 constexpr int kDomainKillRig = 65;
 constexpr int kDomainLog = 66;
+constexpr int kDomainTwoMuscles = 160;
 constexpr double kRateHz = 10.0;
 constexpr auto kPeriod = std::chrono::milliseconds(100);
 
@@ -200,6 +202,61 @@ TEST(NodesOverFastDds, ControlLogIsFlushedWhileRunningAndCompleteAfterSigint) {
   rig.signal(SIGINT);
   EXPECT_EQ(rig.wait_exit(10s), 0);
   std::remove(log.c_str());
+}
+
+// One rig process and one control process hosting two muscles each (a joint's pair on one
+// participant per process, one thread per muscle): each muscle runs on its own controller's
+// command, both logs are complete after SIGINT. The TSan stage runs it (NodesOverFastDds.*):
+// the per-muscle threads of both node kinds under ThreadSanitizer.
+TEST(NodesOverFastDds, TwoMusclesPerProcessEachRunOnTheirOwnCommand) {
+  const std::string base = ::testing::TempDir() + "pamctl_two_muscles_";
+  const std::string flexor_log = base + "j1-flexor.csv", extensor_log = base + "j1-extensor.csv";
+  std::remove(flexor_log.c_str());
+  std::remove(extensor_log.c_str());
+  std::vector<std::string> rig = rig_cmd(kDomainTwoMuscles);
+  for (const char* a : {"--rig", "j1/flexor", "--rig", "j1/extensor"}) rig.emplace_back(a);
+  std::vector<std::string> control = control_cmd(kDomainTwoMuscles, base + "{rig}.csv");
+  for (std::size_t i = 0; i + 1 < control.size(); ++i)
+    if (control[i] == "--command-kpa") control[i + 1] = "60";
+  for (const char* a : {"--command-kpa", "200", "--rig", "j1/flexor", "--rig", "j1/extensor"})
+    control.emplace_back(a);
+  ChildProcess rigs(rig);
+  ChildProcess controls(control);
+  ASSERT_TRUE(controls.wait_line("control_running", 20s)) << controls.output();
+  std::this_thread::sleep_for(3s);  // both pressures settle on their commands
+  controls.signal(SIGINT);
+  ASSERT_EQ(controls.wait_exit(10s), 0) << controls.output();
+  rigs.signal(SIGINT);
+  ASSERT_EQ(rigs.wait_exit(10s), 0) << rigs.output();
+  for (const char* muscle : {"j1/flexor", "j1/extensor"})
+    EXPECT_TRUE(controls.wait_line(std::string("rig=") + muscle, 1s)) << controls.output();
+  // The last rows of each log: the muscle's pressure near its own command.
+  auto last_pressure = [](const std::string& path) {
+    std::ifstream in(path);
+    std::string line, header, last;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      if (header.empty())
+        header = line;
+      else
+        last = line;
+    }
+    std::size_t column = 0, at = 0;
+    for (std::size_t next; (next = header.find(',', at)) != std::string::npos; at = next + 1) {
+      if (header.compare(at, next - at, "pressure_kpa") == 0) break;
+      ++column;
+    }
+    std::size_t field = 0, pos = 0;
+    for (; field < column && pos != std::string::npos; ++field) {
+      pos = last.find(',', pos);
+      if (pos != std::string::npos) ++pos;
+    }
+    return pos == std::string::npos ? std::nan("") : std::stod(last.substr(pos));
+  };
+  EXPECT_NEAR(last_pressure(flexor_log), 60.0, 10.0) << flexor_log;
+  EXPECT_NEAR(last_pressure(extensor_log), 200.0, 10.0) << extensor_log;
+  std::remove(flexor_log.c_str());
+  std::remove(extensor_log.c_str());
 }
 
 TEST(NodesOverFastDds, BadOptionsExitTwoNamingTheOption) {

@@ -119,7 +119,7 @@ void LinearEstimator::infer_batch(const float* windows, std::size_t count, float
 
 void LinearEstimator::save(const std::string& path) const {
   model_file::Json header = model_file::info_to_json(info());
-  header["architecture"] = {{"type", "linear"}, {"equation", "y = weight * x_filtered + bias"}};
+  json::write_fixed_keys(header, model_file::linear_architecture());
   std::vector<model_file::TensorData> tensors(2);
   tensors[0].name = "linear.weight";
   tensors[0].shape = {static_cast<int>(coef_.rows()), static_cast<int>(coef_.cols())};

@@ -26,6 +26,7 @@ namespace {
 std::unique_ptr<Estimator> load_linear(const model_file::Json& doc, const model_file::Reader& r) {
   ModelInfo info = model_file::info_from_json(doc, r);
   if (info.lookback != 1) r.fail("lookback", "a linear model has lookback 1");
+  json::check_fixed_keys(r, doc, model_file::linear_architecture());
   const auto tensors = model_file::tensors_from_json(doc, r);
   const auto n_in = static_cast<int>(info.inputs.size());
   const auto n_out = static_cast<int>(info.targets.size());

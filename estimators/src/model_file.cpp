@@ -156,6 +156,15 @@ std::vector<TensorData> tensors_from_json(const Json& doc, const Reader& r) {
   return out;
 }
 
+std::vector<std::pair<std::string, std::string>> training_record(const TrainSummary& summary,
+                                                                 const nn::TrainOptions* options,
+                                                                 const std::string& unit) {
+  Json doc = Json::object();
+  json::write_fields(summary, doc);
+  if (options != nullptr) json::write_fields(*options, doc);
+  return json::text_record(doc["training"], unit);
+}
+
 void write_model(const std::string& path, const Json& header,
                  const std::vector<TensorData>& tensors) {
   std::string text = header.dump(2);

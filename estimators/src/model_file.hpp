@@ -4,9 +4,12 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <pamctl/estimators/model_estimator.hpp>
+#include <pamctl/estimators/nn.hpp>
+#include <pamctl/estimators/training.hpp>
 #include <pamctl/json_fields.hpp>
 
 namespace pamctl::model_file {
@@ -31,6 +34,18 @@ Json parse_document(const std::string& text, const Reader& reader);
 /// training).
 Json info_to_json(const ModelInfo& info);
 ModelInfo info_from_json(const Json& doc, const Reader& reader);
+
+/// The training record of a model file (ModelInfo::training): the keys of `summary`'s field
+/// list, then those of `options` (null: none, a linear fit); `unit` is the first target's.
+std::vector<std::pair<std::string, std::string>> training_record(const TrainSummary& summary,
+                                                                 const nn::TrainOptions* options,
+                                                                 const std::string& unit);
+
+/// A linear model's "architecture" block: its type and a note giving the equation (Eq. 2).
+inline std::vector<json::FixedKey> linear_architecture() {
+  return {{"architecture.type", "linear"},
+          {"architecture.equation", "y = weight * x_filtered + bias", true}};
+}
 
 /// The "weights" array.
 std::vector<TensorData> tensors_from_json(const Json& doc, const Reader& reader);

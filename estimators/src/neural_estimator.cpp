@@ -13,6 +13,11 @@ namespace {
 
 const char* arch_name(nn::Arch a) { return a == nn::Arch::kLstm ? "lstm" : "mlp"; }
 
+// The architecture block's keys besides NetworkSpec's fields: its type (the kind) and a note.
+std::vector<json::FixedKey> architecture_keys(const char* kind) {
+  return {{"architecture.type", kind}, {"architecture.output", "last step of the window", true}};
+}
+
 std::string schedule_name(LrSchedule s) {
   switch (s) {
     case LrSchedule::kConstant:
@@ -97,15 +102,7 @@ void NeuralEstimator::infer_batch(const float* windows, std::size_t count, float
 void NeuralEstimator::save(const std::string& path) const {
   model_file::Json header = model_file::info_to_json(info());
   const nn::NetworkSpec& s = net_.spec();
-  header["architecture"] = {
-      {"type", arch_name(s.arch)},
-      {"hidden", s.hidden},
-      {"batchnorm", s.batchnorm},
-      {"batchnorm_eps", 1e-5},
-      {"prelu", s.prelu},
-      {"recurrent_activation", s.recurrent_activation},
-      {"output", "last step of the window"},
-  };
+  json::write_fields(s, header, architecture_keys(arch_name(s.arch)));
   std::vector<model_file::TensorData> tensors;
   for (auto& t : net_.parameters())
     tensors.push_back({std::move(t.name), std::move(t.shape), std::move(t.values)});
@@ -116,37 +113,13 @@ namespace detail {
 
 std::unique_ptr<Estimator> load_neural(const model_file::Json& doc, const model_file::Reader& r) {
   ModelInfo info = model_file::info_from_json(doc, r);
-  const model_file::Json& a = r.at(doc, "architecture", "");
   nn::NetworkSpec spec;
-  const std::string type = r.string_at(a, "type", "architecture");
-  if (type != info.kind)
-    r.fail("architecture.type",
-           "expected \"" + info.kind + "\" (the kind), found \"" + type + "\"");
   spec.arch = info.kind == "lstm" ? nn::Arch::kLstm : nn::Arch::kMlp;
   spec.inputs = static_cast<int>(info.inputs.size());
   spec.outputs = static_cast<int>(info.targets.size());
   spec.lookback = static_cast<int>(info.lookback);
-  spec.hidden.clear();
-  const model_file::Json& hidden = r.at(a, "hidden", "architecture");
-  if (!hidden.is_array() || hidden.empty())
-    r.fail("architecture.hidden", "expected a non-empty array of layer sizes");
-  for (const auto& h : hidden) {
-    if (!h.is_number_integer()) r.fail("architecture.hidden", "expected integer layer sizes");
-    spec.hidden.push_back(h.get<int>());
-  }
-  spec.batchnorm = r.bool_at(a, "batchnorm", "architecture");
-  spec.prelu = r.bool_at(a, "prelu", "architecture");
-  if (spec.arch == nn::Arch::kLstm)
-    spec.recurrent_activation = r.string_at(a, "recurrent_activation", "architecture");
-  if (spec.batchnorm) {
-    const double eps = r.number_at(a, "batchnorm_eps", "architecture");
-    // The engine's BatchNorm uses PyTorch's 1e-5; importers fold another epsilon into the
-    // running variance (docs/model-format.md), so any other value here is a converter bug.
-    if (std::abs(eps - 1e-5) > 1e-12)
-      r.fail(
-          "architecture.batchnorm_eps",
-          "expected 1e-05 (fold other epsilons into bn.running_var), found " + std::to_string(eps));
-  }
+  json::read_fields(r, doc, spec, 0, architecture_keys(info.kind.c_str()));
+  validate_file_fields(spec, r.file());  // sizes, lookback, batchnorm_eps
   try {
     spec.validate();
   } catch (const ConfigError& e) {
@@ -261,46 +234,23 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
     };
   }
   const nn::TrainResult res = nn::train(net, windows.data(), targets.data(), count, o);
-  const std::string unit = unit_from_name(s.targets.front());
-  const std::string rmse_key = unit.empty() ? "val_rmse" : "val_rmse_" + unit;
-  const auto rmse_text = [&](double loss) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", std::sqrt(loss) * scale0);
-    return std::string(buf);
-  };
-  info.training = {
-      {"rows", std::to_string(data.rows())},
-      {"windows", std::to_string(count)},
-      {"runs", std::to_string(data.runs().size())},
-      {"epochs_run", std::to_string(res.history.size())},
-      {"best_epoch", std::to_string(res.best_epoch)},
-      {"best_val_loss", std::to_string(res.best_val_loss)},
-      {"epochs", std::to_string(s.epochs)},
-      {"batch", std::to_string(s.batch)},
-      {"lr", std::to_string(s.lr)},
-      {"lr_schedule", o.lr_schedule},
-      {"val_split", std::to_string(s.val_split)},
-      {"seed", std::to_string(s.seed)},
-      {"interrupted", res.interrupted ? "true" : "false"},
-  };
-  if (std::isfinite(res.best_val_loss))
-    info.training.emplace_back("best_" + rmse_key, rmse_text(res.best_val_loss));
+  TrainSummary sum;
+  sum.kind = kind;
+  sum.rows = data.rows();
+  sum.windows = count;
+  sum.runs = data.runs().size();
+  sum.epochs_run = static_cast<int>(res.history.size());
+  sum.best_epoch = res.best_epoch;
+  sum.best_val_loss = res.best_val_loss;
+  sum.best_val_rmse = std::sqrt(res.best_val_loss) * scale0;
+  sum.stopped_early = res.stopped_early;
+  sum.interrupted = res.interrupted;
   if (init != nullptr) {
-    info.training.emplace_back("start", "init model (fine-tuned)");
-    if (std::isfinite(res.initial_val_loss))
-      info.training.emplace_back("init_" + rmse_key, rmse_text(res.initial_val_loss));
+    sum.start = "init model (fine-tuned)";
+    sum.init_val_rmse = std::sqrt(res.initial_val_loss) * scale0;
   }
-  if (summary != nullptr) {
-    *summary = TrainSummary{};
-    summary->windows = count;
-    summary->epochs_run = static_cast<int>(res.history.size());
-    summary->best_epoch = res.best_epoch;
-    summary->best_val_loss = res.best_val_loss;
-    summary->best_val_rmse = std::sqrt(res.best_val_loss) * scale0;
-    summary->stopped_early = res.stopped_early;
-    summary->interrupted = res.interrupted;
-    if (init != nullptr) summary->init_val_rmse = std::sqrt(res.initial_val_loss) * scale0;
-  }
+  info.training = model_file::training_record(sum, &o, unit_from_name(s.targets.front()));
+  if (summary != nullptr) *summary = sum;
   return std::make_unique<NeuralEstimator>(std::move(info), std::move(net));
 }
 

@@ -205,23 +205,21 @@ std::unique_ptr<ModelEstimator> train_estimator(EstimatorKind kind, const Datase
         detail::make_info("linear", settings.inputs, settings.targets, settings.filter_window, 1);
     detail::fit_input_range(train_data, settings.inputs, settings.range_margin, info.preprocessing);
     info.sample_period_s = train_data.sample_period_s();
-    info.training = {{"rows", std::to_string(train_data.rows())},
-                     {"runs", std::to_string(train_data.runs().size())},
-                     {"method", "least squares (column-pivoting QR), one fit per target"}};
     auto fitted = LinearEstimator::fit(train_data, std::move(info));
     // The fit's RMSE on its own rows (first target): the figure a linear model has in place
     // of a validation RMSE (there is no split).
-    ModelInfo with_rmse = fitted->info();
+    TrainSummary sum;
+    sum.kind = kind;
+    sum.rows = train_data.rows();
+    sum.runs = train_data.runs().size();
+    sum.method = "least squares (column-pivoting QR), one fit per target";
     const std::string& target = settings.targets.front();
-    const std::string unit = unit_from_name(target);
-    const double fit_rmse =
-        rmse(fitted->predict_targets(train_data).front(), train_data.numeric(target));
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", fit_rmse);
-    with_rmse.training.emplace_back(unit.empty() ? "fit_rmse" : "fit_rmse_" + unit, buf);
-    model = std::make_unique<LinearEstimator>(std::move(with_rmse), fitted->coefficients(),
+    sum.fit_rmse = rmse(fitted->predict_targets(train_data).front(), train_data.numeric(target));
+    ModelInfo with_record = fitted->info();
+    with_record.training = model_file::training_record(sum, nullptr, unit_from_name(target));
+    model = std::make_unique<LinearEstimator>(std::move(with_record), fitted->coefficients(),
                                               fitted->intercept());
-    if (summary != nullptr) *summary = TrainSummary{};
+    if (summary != nullptr) *summary = sum;
   } else {
     model = detail::train_neural(kind, train_data, settings, summary);
   }

@@ -7,8 +7,8 @@
 /// validate_file_fields() for a struct kept in a file, errors naming the file and key path),
 /// the Python bindings (bindings/python/src/common.hpp, def_fields()), the tests that check
 /// every range at both ends (tests/core/test_fields.cpp) and, for a struct kept in a file, its
-/// JSON: a field's key path there (`.json("regulator.fill_lag_s")`), walked by one writer and
-/// one reader (src/core/internal/pamctl/json_fields.hpp). Standard library only.
+/// JSON: key paths (`.json("regulator.fill_lag_s")`, `.json_if(pred)`: one kind's key), walked by
+/// one writer and one reader (pamctl/json_fields.hpp; plant and model files). Standard library.
 ///
 /// @code
 /// struct Gains {
@@ -88,8 +88,8 @@ struct Field {
   Bound<S> hi;                     ///< upper end of the allowed range
   bool infinity_ok = false;        ///< +-inf are allowed where the bounds allow them
   bool (*ok)(const S&) = nullptr;  ///< an odd-case predicate, checked instead of the range
-  bool informative = false;        ///< any value, NaN included (a figure; not validated)
-  const char* expect = nullptr;    ///< what `ok` expects, in messages instead of the range
+  bool any_value_ok = false;     ///< any_value(): any value, NaN included (a figure; not validated)
+  const char* expect = nullptr;  ///< what `ok` expects, in messages instead of the range
   /// The field's key path in the struct's file ("regulator.fill_lag_s": key fill_lag_s of the
   /// object regulator); null: not in the file.
   const char* json_key = nullptr;
@@ -99,6 +99,9 @@ struct Field {
   int json_since = 0;
   const char* json_old = nullptr;
   T (*json_absent)(const S&) = nullptr;  ///< kOptional and absent: this, from fields read before
+  /// The key is in the file only when this holds for the struct (on the fields read before
+  /// it): a key that depends on the kind, as an LSTM's recurrent activation; null: always.
+  bool (*json_present)(const S&) = nullptr;
 
   /// value >= v.
   [[nodiscard]] Field min(double v) const { return with_lo(Bound<S>::Kind::kClosed, v); }
@@ -149,7 +152,7 @@ struct Field {
   /// validation passes it by.
   [[nodiscard]] Field any_value() const {
     Field f = *this;
-    f.informative = true;
+    f.any_value_ok = true;
     return f;
   }
   /// Written to and read from the struct's file at the key path `key` ("regulator.fill_lag_s").
@@ -173,13 +176,25 @@ struct Field {
     f.json_absent = absent;
     return f;
   }
+  /// The key is written and read only when `present(s)` holds (`s` holding the fields listed
+  /// before it): `recurrent_activation` of an LSTM, not of an MLP. When it does not, the
+  /// member keeps its value.
+  [[nodiscard]] Field json_if(bool (*present)(const S&)) const {
+    Field f = *this;
+    f.json_present = present;
+    return f;
+  }
+  /// Whether the struct `s` has this field in its file (a key, and json_if() holds).
+  [[nodiscard]] bool json_in(const S& s) const {
+    return json_key != nullptr && (json_present == nullptr || json_present(s));
+  }
   /// The key path the field has in a file of format version `version` (null: none).
   [[nodiscard]] const char* json_key_in(int version) const {
     return version < json_since ? json_old : json_key;
   }
   /// True if the field has a range or a predicate to check.
   [[nodiscard]] bool checked() const {
-    if (informative) return false;
+    if (any_value_ok) return false;
     return ok != nullptr || lo.kind != Bound<S>::Kind::kNone || hi.kind != Bound<S>::Kind::kNone ||
            !infinity_ok;
   }
@@ -341,7 +356,7 @@ void check_fields(const S& s, bool nested, Bad&& bad) {
     using T = typename std::decay_t<decltype(f)>::Type;
     const T& v = s.*(f.member);
     if constexpr (kRanged<T>) {
-      if (f.informative) return;
+      if (f.any_value_ok) return;
       const double x = static_cast<double>(v);
       if (!(f.ok != nullptr ? f.ok(s) : in_range(f, s, x))) bad(f, x);
     } else if constexpr (has_validate<T>::value) {

@@ -125,7 +125,7 @@ void expect_list_enforced_by_validate(const S& defaults = S{}) {
     using T = typename std::decay_t<decltype(f)>::Type;
     if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
       if (f.ok != nullptr) return;  // a predicate: its struct's own tests cover it
-      if (f.informative) return;    // any value
+      if (f.any_value_ok) return;   // any value
       const bool in_file = std::is_same_v<Error, ModelError> && f.json_key != nullptr;
       const std::string name =
           in_file ? std::string(f.json_key) : std::string(list.struct_name) + "." + f.name;
@@ -192,6 +192,20 @@ TEST(Fields, EveryListedRangeIsEnforcedByValidateAtBothEnds) {
   expect_list_enforced_by_validate<FiberParams>();
   expect_list_enforced_by_validate<SensorParams>();
   expect_list_enforced_by_validate<SimulatorParams>();
+  expect_list_enforced_by_validate<nn::NetworkSpec>();
+  // NetworkSpec's predicate: the engine's BatchNorm epsilon only.
+  nn::NetworkSpec spec;
+  spec.batchnorm_eps = 1e-3;
+  try {
+    spec.validate();
+    ADD_FAILURE() << "batchnorm_eps 1e-3 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "NetworkSpec.batchnorm_eps");
+    EXPECT_NE(std::string(e.what()).find("expected 1e-05 (fold other epsilons into "
+                                         "bn.running_var), found 0.001"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // TrainSettings reaches the network's trainer through the fields the two lists share by name:

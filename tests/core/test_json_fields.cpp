@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <pamctl/error.hpp>
@@ -151,6 +152,108 @@ TEST(JsonFields, RefusesNamingTheKeyPathAndWhatWasExpected) {
             "extra.weights");
   EXPECT_EQ(where(refusal(with("\"notes\":null", "\"extra\":{\"weights\":[1]}"))), "extra.form");
   EXPECT_EQ(refusal(with("\"notes\":null", "\"notes\":7")), "loaded");  // informative block
+}
+
+// A block whose keys depend on a kind (json_if), a list of integers, a note, and a record.
+struct Net {
+  bool recurrent = true;
+  std::vector<int> layers = {8, 4};
+  std::string gate = "sigmoid";  // only a recurrent net has it
+  int epochs = 0;
+  double lr = 1e-4;
+  [[nodiscard]] static auto fields() {
+    const auto recurrent = [](const Net& n) { return n.recurrent; };
+    return field_list<Net>(
+        "Net", RangeNotation::kInterval, field("recurrent", &Net::recurrent, "", ""),
+        field("layers", &Net::layers, "", "").json("arch.layers"),
+        field("gate", &Net::gate, "", "").json("arch.gate").json_if(recurrent),
+        field("epochs", &Net::epochs, "", "").json("record.epochs"),
+        field("lr", &Net::lr, "", "").json("record.lr_<unit>", JsonUse::kWriteOnly));
+  }
+};
+
+const std::vector<json::FixedKey> kNetKeys = {{"arch.type", "net"},
+                                              {"arch.output", "last step", true}};
+
+TEST(JsonFields, KindDependentKeysIntegerListsAndNotes) {
+  Net n;
+  Json j;
+  json::write_fields(n, j, kNetKeys);
+  // The fixed key first, the note last in its block; the gate because the net is recurrent.
+  EXPECT_EQ(j.dump(),
+            R"({"arch":{"type":"net","layers":[8,4],"gate":"sigmoid","output":"last step"},)"
+            R"("record":{"epochs":0,"lr_<unit>":0.0001}})");
+  n.recurrent = false;
+  Json k;
+  json::write_fields(n, k, kNetKeys);
+  EXPECT_FALSE(k["arch"].contains("gate"));  // not this kind's key
+
+  // Reading: the gate only for a recurrent net (the kind is set before), the note unchecked.
+  const FieldReader r("net.json");
+  Net back;
+  back.layers.clear();
+  back.gate = "none";
+  j["arch"]["output"] = "anything";
+  json::read_fields(r, j, back, 0, kNetKeys);
+  EXPECT_EQ(back.layers, (std::vector<int>{8, 4}));
+  EXPECT_EQ(back.gate, "sigmoid");
+  Net flat;
+  flat.recurrent = false;
+  json::read_fields(r, j, flat, 0, kNetKeys);
+  EXPECT_EQ(flat.gate, "sigmoid");  // not read: its own value
+  Json no_gate = j;
+  no_gate["arch"].erase("gate");
+  EXPECT_NO_THROW(json::read_fields(r, no_gate, flat, 0, kNetKeys));
+  auto refused = [&](const Json& doc) {
+    Net x;
+    try {
+      json::read_fields(r, doc, x, 0, kNetKeys);
+    } catch (const ModelError& e) {
+      EXPECT_EQ(e.file(), "net.json");
+      return e.field() + ": " + e.what();
+    }
+    return std::string("loaded");
+  };
+  EXPECT_EQ(refused(no_gate), "arch.gate: net.json: field 'arch.gate': missing field");
+  Json bad = j;
+  bad["arch"]["layers"] = {8, 2.5};
+  EXPECT_EQ(refused(bad),
+            "arch.layers[1]: net.json: field 'arch.layers[1]': expected an integer, found 2.5");
+  bad["arch"]["layers"] = "8";
+  EXPECT_EQ(refused(bad),
+            "arch.layers: net.json: field 'arch.layers': expected an array, found string");
+  bad = j;
+  bad["arch"]["type"] = "mlp";
+  EXPECT_EQ(refused(bad), "arch.type: net.json: field 'arch.type': expected \"net\", got \"mlp\"");
+}
+
+TEST(JsonFields, FixedKeysAloneAndTextRecords) {
+  Json j;
+  json::write_fixed_keys(j, {{"arch.note", "y = a x", true}, {"arch.type", "linear"}});
+  EXPECT_EQ(j.dump(), R"({"arch":{"type":"linear","note":"y = a x"}})");
+  const FieldReader r("lin.json");
+  const std::vector<json::FixedKey> linear = {{"arch.type", "linear"}, {"arch.note", "?", true}};
+  EXPECT_NO_THROW(json::check_fixed_keys(r, j, linear));
+  try {
+    json::check_fixed_keys(r, Json::parse(R"({"weights": []})"), linear);
+    ADD_FAILURE() << "no architecture accepted";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(e.field(), "arch");
+  }
+  // The record: text, 6 significant digits for fractions, the unit in place of "<unit>".
+  Net n;
+  n.epochs = 0;
+  n.lr = 2.0 / 3.0;
+  Json doc;
+  json::write_fields(n, doc);
+  doc["record"]["done"] = true;
+  doc["record"]["source"] = "keras";
+  const auto rec = json::text_record(doc["record"], "mm");
+  const std::vector<std::pair<std::string, std::string>> want = {
+      {"epochs", "0"}, {"lr_mm", "0.666667"}, {"done", "true"}, {"source", "keras"}};
+  EXPECT_EQ(rec, want);
+  EXPECT_EQ(json::text_record(doc["record"], "")[1].first, "lr");
+  EXPECT_TRUE(json::text_record(Json(), "mm").empty());
 }
 
 }  // namespace

@@ -14,6 +14,8 @@
 #include <nlohmann/json.hpp>
 #include <pamctl/error.hpp>
 #include <pamctl/estimators/linear_estimator.hpp>
+#include <pamctl/estimators/neural_estimator.hpp>
+#include <pamctl/estimators/nn.hpp>
 #include <pamctl/estimators/training.hpp>
 #include <sstream>
 #include <string>
@@ -310,6 +312,100 @@ TEST_P(EstimatorSuite, BrokenModelFilesNameTheField) {
       ADD_FAILURE() << c.what << ": not a ModelError: " << e.what();
     }
   }
+}
+
+// The file's architecture block holds exactly the type, the keys NetworkSpec's field list gives
+// this kind and a note; each of those keys, missing or mistyped, is refused naming its path.
+TEST_P(EstimatorSuite, ArchitectureBlockComesFromTheFieldList) {
+  if (!GetParam().has_model_fields) GTEST_SKIP() << "no architecture";
+  const std::string good = path("good.json");
+  model_->save(good);
+  const auto doc = nlohmann::ordered_json::parse(read_text(good));
+  const std::string bad = path("bad.json");
+  auto refusal = [&](const nlohmann::ordered_json& j) -> std::string {
+    write_text(bad, j.dump());
+    try {
+      (void)load_estimator(bad);
+    } catch (const ModelError& e) {
+      EXPECT_EQ(e.file(), bad);
+      return e.field() + " | " + e.what();
+    }
+    return "loaded";
+  };
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : doc["architecture"].items()) keys.push_back(k);
+  auto wrong_type = doc;
+  wrong_type["architecture"]["type"] = "gru";
+  EXPECT_EQ(refusal(wrong_type).substr(0, 20), "architecture.type | ");
+  auto no_block = doc;
+  no_block.erase("architecture");
+  EXPECT_EQ(refusal(no_block).substr(0, 15), "architecture | ");
+  const auto* neural = dynamic_cast<const NeuralEstimator*>(model_.get());
+  if (neural == nullptr) {
+    EXPECT_EQ(keys, (std::vector<std::string>{"type", "equation"}));
+    return;
+  }
+  const nn::NetworkSpec& spec = neural->network().spec();
+  std::vector<std::string> listed = {"type"};
+  nn::NetworkSpec::fields().for_each([&](const auto& f) {
+    if (!f.json_in(spec)) return;
+    const std::string key = std::string(f.json_key).substr(std::string("architecture.").size());
+    listed.push_back(key);
+    auto missing = doc;
+    missing["architecture"].erase(key);
+    EXPECT_EQ(refusal(missing), std::string(f.json_key) + " | " + bad + ": field '" + f.json_key +
+                                    "': missing field");
+    auto mistyped = doc;
+    mistyped["architecture"][key] = nlohmann::ordered_json::object();
+    EXPECT_EQ(refusal(mistyped).rfind(f.json_key, 0), 0U) << key;
+  });
+  listed.push_back("output");
+  EXPECT_EQ(keys, listed);
+  // An LSTM has its gate activation, an MLP not; BatchNorm's epsilon is PyTorch's only.
+  EXPECT_EQ(doc["architecture"].contains("recurrent_activation"), GetParam().name == "lstm");
+  auto eps = doc;
+  eps["architecture"]["batchnorm_eps"] = 1e-3;
+  EXPECT_EQ(refusal(eps), "architecture.batchnorm_eps | " + bad +
+                              ": field 'architecture.batchnorm_eps': expected 1e-05 (fold other "
+                              "epsilons into bn.running_var), found 0.001");
+  auto hidden = doc;
+  hidden["architecture"]["hidden"] = {6, 0};
+  EXPECT_EQ(refusal(hidden).rfind("architecture.hidden[1] | ", 0), 0U) << refusal(hidden);
+}
+
+// The training record: the keys of TrainSummary's field list for the kind, then the training
+// options' (neural), as text.
+TEST_P(EstimatorSuite, TrainingRecordComesFromTheFieldLists) {
+  if (!GetParam().has_model_fields) GTEST_SKIP() << "not trained";
+  const auto& record = dynamic_cast<const ModelEstimator&>(*model_).info().training;
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : record) keys.push_back(k);
+  const std::string u = "_" + unit_from_name(GetParam().targets.front());
+  auto value = [&](const std::string& key) {
+    for (const auto& [k, v] : record)
+      if (k == key) return v;
+    return std::string("(none)");
+  };
+  EXPECT_EQ(value("rows"), std::to_string(train_.rows()));
+  EXPECT_EQ(value("runs"), std::to_string(train_.runs().size()));
+  if (GetParam().name == "linear") {
+    EXPECT_EQ(keys, (std::vector<std::string>{"rows", "runs", "method", "fit_rmse" + u}));
+    EXPECT_GT(std::stod(value("fit_rmse" + u)), 0.0);
+    return;
+  }
+  EXPECT_EQ(keys,
+            (std::vector<std::string>{"rows", "windows", "runs", "epochs_run", "best_epoch",
+                                      "best_val_loss", "best_val_rmse" + u, "interrupted", "epochs",
+                                      "batch", "lr", "val_split", "lr_schedule", "seed"}));
+  const TrainSettings s = tiny_settings();
+  EXPECT_EQ(value("epochs"), std::to_string(s.epochs));
+  EXPECT_EQ(value("epochs_run"), std::to_string(s.epochs));
+  EXPECT_EQ(value("batch"), std::to_string(s.batch));
+  EXPECT_EQ(value("lr"), "0.002");
+  EXPECT_EQ(value("val_split"), "0.1");
+  EXPECT_EQ(value("lr_schedule"), "cosine");
+  EXPECT_EQ(value("seed"), std::to_string(s.seed));
+  EXPECT_EQ(value("interrupted"), "false");
 }
 
 INSTANTIATE_TEST_SUITE_P(AllKinds, EstimatorSuite, ::testing::ValuesIn(all_cases()),

@@ -43,10 +43,7 @@ void add_block(std::vector<Block>& blocks, std::size_t& size, std::string name,
 // NetworkSpec
 
 void NetworkSpec::validate() const {
-  if (inputs < 1 || inputs > 4096)
-    throw ConfigError("NetworkSpec.inputs", std::to_string(inputs) + " not in [1, 4096]");
-  if (outputs < 1 || outputs > 4096)
-    throw ConfigError("NetworkSpec.outputs", std::to_string(outputs) + " not in [1, 4096]");
+  validate_fields(*this);  // inputs, outputs, lookback, batchnorm_eps
   if (hidden.empty() || hidden.size() > 8)
     throw ConfigError("NetworkSpec.hidden",
                       std::to_string(hidden.size()) + " layers; expected 1 to 8 layers");
@@ -57,8 +54,6 @@ void NetworkSpec::validate() const {
   if (arch == Arch::kMlp && lookback != 1)
     throw ConfigError("NetworkSpec.lookback",
                       std::to_string(lookback) + " for an MLP; an MLP sees one row (lookback 1)");
-  if (lookback < 1 || lookback > 10000)
-    throw ConfigError("NetworkSpec.lookback", std::to_string(lookback) + " not in [1, 10000]");
   if (recurrent_activation != "sigmoid" && recurrent_activation != "hard_sigmoid")
     throw ConfigError("NetworkSpec.recurrent_activation",
                       "'" + recurrent_activation + "'; expected 'sigmoid' or 'hard_sigmoid'");

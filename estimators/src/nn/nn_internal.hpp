@@ -54,8 +54,8 @@ struct Layout {
 
 Layout make_layout(const NetworkSpec& spec);
 
-inline constexpr double kBnEps = 1e-5;      // PyTorch BatchNorm1d default
-inline constexpr double kBnMomentum = 0.1;  // PyTorch convention: new = (1-m) old + m batch
+inline constexpr double kBnEps = kBatchNormEps;  // PyTorch BatchNorm1d default
+inline constexpr double kBnMomentum = 0.1;       // PyTorch convention: new = (1-m) old + m batch
 
 /// Input width of layer l.
 inline int layer_input(const NetworkSpec& spec, std::size_t l) {

@@ -31,6 +31,7 @@
 /// parameters() lists them in this order; the buffers are not trained.
 
 #include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -46,7 +47,14 @@ namespace pamctl::nn {
 /// The network family.
 enum class Arch { kMlp, kLstm };
 
-/// Sizes and options of a network. Plain settings struct; validate() before use.
+/// The BatchNorm epsilon the engine computes with: PyTorch's BatchNorm1d default. Importers fold
+/// another (Keras' 1e-3) into the running variance (docs/model-format.md).
+inline constexpr double kBatchNormEps = 1e-5;
+
+/// Sizes and options of a network. Plain settings struct; validate() before use. Its field list
+/// also gives the model file's "architecture" block (docs/model-format.md): the keys of the
+/// fields that have one; the family, sizes and lookback are the file's kind, inputs, targets and
+/// lookback.
 struct NetworkSpec {
   Arch arch = Arch::kLstm;  ///< LSTM (windowed) or MLP (one row)
   int inputs = 2;           ///< input features per step (paper: pressure, fiber signal), >= 1
@@ -57,11 +65,42 @@ struct NetworkSpec {
   std::vector<int> hidden = {150, 150, 150};
   int lookback = 30;      ///< steps per window (paper: 30), 1..10000; MLP: must be 1
   bool batchnorm = true;  ///< BatchNorm1d over the features of the last step
-  bool prelu = true;      ///< PReLU with one learnable slope per unit
+  /// The BatchNorm epsilon: the engine's kBatchNormEps is the only one allowed (a file's other
+  /// value is a converter's bug).
+  double batchnorm_eps = kBatchNormEps;
+  bool prelu = true;  ///< PReLU with one learnable slope per unit
   /// Gate activation of the LSTM: "sigmoid" (PyTorch, Keras >= 2.? default) or "hard_sigmoid"
   /// (clip(0.2 x + 0.5, 0, 1); Keras before TF 2.0).
   std::string recurrent_activation = "sigmoid";
 
+  /// The fields, their ranges and their keys in a model file (validate(), the model file's
+  /// architecture block). validate() checks hidden and recurrent_activation itself.
+  [[nodiscard]] static auto fields() {
+    using S = NetworkSpec;
+    const auto size = [](const char* name, int S::*member, const char* help) {
+      return field(name, member, "", help).min(1).max(4096);
+    };
+    return field_list<S>(
+        "NetworkSpec", RangeNotation::kInterval,
+        field("arch", &S::arch, "", "LSTM or MLP (the model file's kind)"),
+        size("inputs", &S::inputs, "input features per step"),
+        size("outputs", &S::outputs, "outputs"),
+        field("hidden", &S::hidden, "", "units of each layer (1..8 layers of 1..4096)")
+            .json("architecture.hidden"),
+        field("lookback", &S::lookback, "", "steps per window (MLP: 1)").min(1).max(10000),
+        field("batchnorm", &S::batchnorm, "", "BatchNorm1d over the last step")
+            .json("architecture.batchnorm"),
+        field("batchnorm_eps", &S::batchnorm_eps, "", "BatchNorm epsilon")
+            .check([](const S& s) { return std::abs(s.batchnorm_eps - kBatchNormEps) <= 1e-12; },
+                   "1e-05 (fold other epsilons into bn.running_var)")
+            .json("architecture.batchnorm_eps")
+            .json_if([](const S& s) { return s.batchnorm; }),
+        field("prelu", &S::prelu, "", "PReLU, one slope per unit").json("architecture.prelu"),
+        field("recurrent_activation", &S::recurrent_activation, "",
+              "LSTM gate activation: sigmoid or hard_sigmoid")
+            .json("architecture.recurrent_activation")
+            .json_if([](const S& s) { return s.arch == Arch::kLstm; }));
+  }
   /// Throws pamctl::ConfigError naming the field ("NetworkSpec.hidden", ...) and the allowed
   /// range.
   void validate() const;
@@ -172,7 +211,8 @@ struct TrainOptions {
   bool keep_initial = false;
 
   /// The options' fields and ranges (validate(); the fields TrainSettings shares by name are
-  /// copied from it). on_epoch and stop are hooks, not listed; validate() checks lr_schedule.
+  /// copied from it) and the keys of those a model file's training record holds (after
+  /// TrainSummary's). on_epoch and stop are hooks, not listed; validate() checks lr_schedule.
   [[nodiscard]] static auto fields() {
     using S = TrainOptions;
     const auto fraction = [](const char* name, double S::*member, const char* help) {
@@ -182,22 +222,31 @@ struct TrainOptions {
         "TrainOptions", RangeNotation::kInterval,
         field("epochs", &S::epochs, "", "passes over the training windows")
             .min([](const S& s) { return s.keep_initial ? 0.0 : 1.0; }, nullptr)
-            .max(1e6),
-        field("batch", &S::batch, "", "windows per Adam step (BatchNorm needs 2)").min(2).max(1e6),
-        field("lr", &S::lr, "", "Adam learning rate (initial)").above(0.0).max(10.0),
+            .max(1e6)
+            .json("training.epochs"),
+        field("batch", &S::batch, "", "windows per Adam step (BatchNorm needs 2)")
+            .min(2)
+            .max(1e6)
+            .json("training.batch"),
+        field("lr", &S::lr, "", "Adam learning rate (initial)")
+            .above(0.0)
+            .max(10.0)
+            .json("training.lr"),
         field("beta1", &S::beta1, "", "Adam").min(0.0).below(1.0),
         field("beta2", &S::beta2, "", "Adam").min(0.0).below(1.0), fraction("eps", &S::eps, "Adam"),
         field("val_split", &S::val_split, "", "share of the windows held out for validation")
             .min(0.0)
-            .max(0.9),
+            .max(0.9)
+            .json("training.val_split"),
         field("patience", &S::patience, "", "epochs without improvement before stopping").min(0),
-        field("lr_schedule", &S::lr_schedule, "", "constant, cosine or plateau"),
+        field("lr_schedule", &S::lr_schedule, "", "constant, cosine or plateau")
+            .json("training.lr_schedule"),
         field("lr_min", &S::lr_min, "", "floor of cosine and plateau")
             .min(0.0)
             .max([](const S& s) { return s.lr; }, "lr"),
         field("plateau_patience", &S::plateau_patience, "", "epochs before a cut").min(1),
         fraction("plateau_factor", &S::plateau_factor, "lr multiplier at a cut"),
-        field("seed", &S::seed, "", "split, shuffles"),
+        field("seed", &S::seed, "", "split, shuffles").json("training.seed"),
         field("threads", &S::threads, "", "worker threads").min(1).max(64),
         field("keep_initial", &S::keep_initial, "", "the start counts as epoch 0"));
   }

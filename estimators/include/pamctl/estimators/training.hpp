@@ -156,19 +156,78 @@ struct TrainSettings {
   void validate() const;
 };
 
-/// What train_estimator() reports besides the model.
+/// What train_estimator() reports besides the model. Its field list also gives the model
+/// file's training record (`"training": {"rows": "4800", ...}`, docs/model-format.md): the
+/// fields with a key there, then the training options' (nn::TrainOptions).
 struct TrainSummary {
-  std::size_t windows = 0;     ///< training + validation windows
-  int epochs_run = 0;          ///< 0 for linear
-  int best_epoch = 0;          ///< epoch whose weights were kept (0 for linear)
-  double best_val_loss = 0.0;  ///< normalised MSE
-  double best_val_rmse = 0.0;  ///< first target, its unit
-  bool stopped_early = false;  ///< patience ran out
-  bool interrupted = false;    ///< `stop` was raised
+  EstimatorKind kind = EstimatorKind::kLinear;  ///< the kind trained
+  std::size_t rows = 0;                         ///< rows of the training data
+  std::size_t windows = 0;                      ///< training + validation windows
+  std::size_t runs = 0;                         ///< runs of the training data
+  int epochs_run = 0;                           ///< 0 for linear
+  int best_epoch = 0;                           ///< epoch whose weights were kept (0 for linear)
+  double best_val_loss = 0.0;                   ///< normalised MSE
+  double best_val_rmse = 0.0;                   ///< first target, its unit
+  bool stopped_early = false;                   ///< patience ran out
+  bool interrupted = false;                     ///< `stop` was raised
   double elapsed_s = 0.0;
+  /// Where training started: "init model (fine-tuned)" after fine-tuning, else empty.
+  std::string start;
   /// Fine-tuning: validation RMSE of the init model before the first epoch (first target, its
   /// unit); NaN otherwise.
   double init_val_rmse = std::numeric_limits<double>::quiet_NaN();
+  /// Linear: how it was fitted; empty otherwise.
+  std::string method;
+  /// Linear: the fit's RMSE on its own rows (first target, its unit; a linear fit has no
+  /// validation split); NaN otherwise.
+  double fit_rmse = std::numeric_limits<double>::quiet_NaN();
+
+  /// The fields and their keys in the model file's training record (written by the trainer,
+  /// never read back: on loading the record is text, ModelInfo::training). "_<unit>" stands
+  /// for the first target's unit (best_val_rmse_mm). Figures, not settings: not validated.
+  [[nodiscard]] static auto fields() {
+    using S = TrainSummary;
+    const auto neural = [](const S& s) { return s.kind != EstimatorKind::kLinear; };
+    return field_list<S>(
+        "TrainSummary", RangeNotation::kInterval, field("kind", &S::kind, "", "the kind trained"),
+        field("rows", &S::rows, "", "rows of the training data").any_value().json("training.rows"),
+        field("windows", &S::windows, "", "training + validation windows")
+            .any_value()
+            .json("training.windows")
+            .json_if(neural),
+        field("runs", &S::runs, "", "runs of the training data").any_value().json("training.runs"),
+        field("epochs_run", &S::epochs_run, "", "epochs run")
+            .any_value()
+            .json("training.epochs_run")
+            .json_if(neural),
+        field("best_epoch", &S::best_epoch, "", "epoch whose weights were kept (0: the start)")
+            .any_value()
+            .json("training.best_epoch")
+            .json_if(neural),
+        field("best_val_loss", &S::best_val_loss, "", "its validation loss (normalised MSE)")
+            .any_value()
+            .json("training.best_val_loss")
+            .json_if(neural),
+        field("best_val_rmse", &S::best_val_rmse, "", "its validation RMSE (first target)")
+            .any_value()
+            .json("training.best_val_rmse_<unit>", JsonUse::kWriteOnly)
+            .json_if(neural),
+        field("stopped_early", &S::stopped_early, "", "patience ran out"),
+        field("interrupted", &S::interrupted, "", "stopped by the stop flag (Ctrl-C)")
+            .json("training.interrupted")
+            .json_if(neural),
+        field("elapsed_s", &S::elapsed_s, "s", "wall time").any_value(),
+        field("start", &S::start, "", "where training started (fine-tuning)")
+            .json("training.start", JsonUse::kWriteOnly),
+        field("init_val_rmse", &S::init_val_rmse, "", "fine-tuning: the init model's RMSE")
+            .any_value()
+            .json("training.init_val_rmse_<unit>", JsonUse::kWriteOnly),
+        field("method", &S::method, "", "linear: how it was fitted")
+            .json("training.method", JsonUse::kWriteOnly),
+        field("fit_rmse", &S::fit_rmse, "", "linear: RMSE on its own rows")
+            .any_value()
+            .json("training.fit_rmse_<unit>", JsonUse::kWriteOnly));
+  }
 };
 
 /// Trainable values of the model train_estimator(kind, ..., settings) would fit: weights and

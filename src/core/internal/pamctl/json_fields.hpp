@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -93,21 +94,40 @@ class FieldReader {
     if (!v.is_string() || v.get<std::string>() != value)
       fail(join(path, key), "expected \"" + value + "\", got " + v.dump());
   }
-  /// An array of finite numbers.
-  std::vector<double> numbers_at(const Json& j, const std::string& key,
-                                 const std::string& path) const {
+  /// An array every element of which passes `ok` (else "expected <what>, found <element>" at
+  /// its path, "weights[2]"), as T.
+  template <class T, class Ok>
+  std::vector<T> array_at(const Json& j, const std::string& key, const std::string& path, Ok ok,
+                          const char* what) const {
     const Json& v = at(j, key, path);
     const std::string field = join(path, key);
     if (!v.is_array()) fail(field, std::string("expected an array, found ") + v.type_name());
-    std::vector<double> out;
+    std::vector<T> out;
     out.reserve(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) {
-      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+      if (!ok(v[i]))
         fail(field + "[" + std::to_string(i) + "]",
-             "expected a finite number, found " + v[i].dump());
-      out.push_back(v[i].get<double>());
+             std::string("expected ") + what + ", found " + v[i].dump());
+      out.push_back(v[i].template get<T>());
     }
     return out;
+  }
+  /// An array of finite numbers.
+  std::vector<double> numbers_at(const Json& j, const std::string& key,
+                                 const std::string& path) const {
+    const auto finite = [](const Json& e) {
+      return e.is_number() && std::isfinite(e.get<double>());
+    };
+    return array_at<double>(j, key, path, finite, "a finite number");
+  }
+  /// An array of integers (each an int).
+  std::vector<int> integers_at(const Json& j, const std::string& key,
+                               const std::string& path) const {
+    const auto integer = [](const Json& e) {
+      return e.is_number_integer() && e.get<long long>() >= std::numeric_limits<int>::min() &&
+             e.get<long long>() <= std::numeric_limits<int>::max();
+    };
+    return array_at<int>(j, key, path, integer, "an integer");
   }
 
  private:
@@ -116,10 +136,13 @@ class FieldReader {
 
 /// A key every file of a format holds with one string value ("static_map.form":
 /// "logistic-basis"). write_fields() writes it, and read_fields() checks it, when it enters the
-/// key's block for the first listed field there (not in an optional block the file lacks).
+/// key's block for the first listed field there (not in an optional block the file lacks). A
+/// note (`"architecture.output": "last step of the window"`) is text for the reader of the
+/// file: written after the block's fields, never checked.
 struct FixedKey {
   const char* path;   ///< key path, as Field::json_key
   const char* value;  ///< the value
+  bool note = false;  ///< written last in its block and not checked on reading
 };
 
 namespace fields_json_detail {
@@ -133,8 +156,9 @@ inline std::pair<std::string, std::string> split_key(const std::string& path) {
 
 /// The types a field with a JSON key may have.
 template <class T>
-inline constexpr bool kJsonType = std::is_arithmetic_v<T> || std::is_same_v<T, std::string> ||
-                                  std::is_same_v<T, std::vector<double>>;
+inline constexpr bool kJsonType =
+    std::is_arithmetic_v<T> || std::is_same_v<T, std::string> ||
+    std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<int>>;
 
 /// False for a non-finite number, a zero count, an empty string or list (see JsonUse).
 template <class T>
@@ -212,6 +236,8 @@ void read_value(const FieldReader& r, const Json& obj, const std::string& path,
       out = v.get<T>();
   } else if constexpr (std::is_same_v<T, std::string>) {
     if (!lenient || v.is_string()) out = r.string_at(obj, key, path);
+  } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+    if (!lenient || v.is_array()) out = r.integers_at(obj, key, path);
   } else {
     if (!lenient || v.is_array()) out = r.numbers_at(obj, key, path);
   }
@@ -226,6 +252,21 @@ inline bool first_time(std::vector<std::string>& seen, const std::string& block)
 
 inline bool listed(const std::vector<std::string>& blocks, const std::string& block) {
   return std::find(blocks.begin(), blocks.end(), block) != blocks.end();
+}
+
+/// Writes the fixed keys of `block` (its notes if `notes`, else the others) into `obj`.
+template <class J>
+void write_fixed(J& obj, const std::string& block, const std::vector<FixedKey>& fixed, bool notes) {
+  for (const FixedKey& k : fixed)
+    if (const auto [kb, kk] = split_key(k.path); kb == block && k.note == notes) obj[kk] = k.value;
+}
+
+/// Checks the fixed keys (not the notes) of `block` in `obj`.
+inline void check_fixed(const FieldReader& r, const Json& obj, const std::string& block,
+                        const std::vector<FixedKey>& fixed) {
+  for (const FixedKey& k : fixed)
+    if (const auto [kb, kk] = split_key(k.path); kb == block && !k.note)
+      r.expect_string(obj, kk, block, k.value);
 }
 
 }  // namespace fields_json_detail
@@ -245,18 +286,19 @@ void write_fields(const S& s, J& doc, const std::vector<FixedKey>& fixed = {}) {
     if constexpr (!d::kJsonType<T>) {
       throw std::logic_error(std::string(f.name) + ": this type has no JSON form");
     } else {
+      if (!f.json_in(s)) return;
       const auto [block, key] = d::split_key(f.json_key);
       const T& v = s.*(f.member);
       if (f.json_use == JsonUse::kOpensBlock && !d::holds_value(v)) left_out.push_back(block);
       if (d::listed(left_out, block)) return;
       J& obj = d::block_of(doc, block);
-      if (d::first_time(entered, block))
-        for (const FixedKey& k : fixed)
-          if (const auto [kb, kk] = d::split_key(k.path); kb == block) obj[kk] = k.value;
+      if (d::first_time(entered, block)) d::write_fixed(obj, block, fixed, false);
       const bool always = f.json_use == JsonUse::kRequired || f.json_use == JsonUse::kOpensBlock;
       if (always || d::holds_value(v)) obj[key] = v;
     }
   });
+  for (const std::string& block : entered)
+    d::write_fixed(d::block_of(doc, block), block, fixed, true);
 }
 
 /// Reads into `s` every field its list gives a JSON key, from `doc` of format version
@@ -274,6 +316,7 @@ void read_fields(const FieldReader& r, const Json& doc, S& s, int version = 0,
     using T = typename std::decay_t<decltype(f)>::Type;
     const char* path = f.json_key_in(version);
     if (path == nullptr || f.json_use == JsonUse::kWriteOnly) return;
+    if (f.json_present != nullptr && !f.json_present(s)) return;
     if constexpr (!d::kJsonType<T>) {
       throw std::logic_error(std::string(f.name) + ": this type has no JSON form");
     } else {
@@ -286,10 +329,7 @@ void read_fields(const FieldReader& r, const Json& doc, S& s, int version = 0,
         if (f.json_use == JsonUse::kOpensBlock) absent.push_back(block);
         return;
       }
-      if (d::first_time(entered, block))
-        for (const FixedKey& k : fixed)
-          if (const auto [kb, kk] = d::split_key(k.path); kb == block)
-            r.expect_string(*obj, kk, block, k.value);
+      if (d::first_time(entered, block)) d::check_fixed(r, *obj, block, fixed);
       T& member = s.*(f.member);
       if (obj->find(key) != obj->end()) {
         d::read_value(r, *obj, block, key, lenient, member);
@@ -300,6 +340,60 @@ void read_fields(const FieldReader& r, const Json& doc, S& s, int version = 0,
       }
     }
   });
+}
+
+/// Writes the fixed keys alone (a block no field of a list is in: a linear model's
+/// "architecture"), notes last.
+template <class J>
+void write_fixed_keys(J& doc, const std::vector<FixedKey>& fixed) {
+  namespace d = fields_json_detail;
+  for (const bool notes : {false, true})
+    for (const FixedKey& k : fixed)
+      if (k.note == notes)
+        d::block_of(doc, d::split_key(k.path).first)[d::split_key(k.path).second] = k.value;
+}
+
+/// Checks the fixed keys alone (notes are not checked): ModelError(file, "architecture",
+/// "missing field") for a missing block, ModelError(file, "architecture.type", "expected
+/// \"linear\", got ...") for a wrong value.
+inline void check_fixed_keys(const FieldReader& r, const Json& doc,
+                             const std::vector<FixedKey>& fixed) {
+  namespace d = fields_json_detail;
+  for (const FixedKey& k : fixed) {
+    if (k.note) continue;
+    const auto [block, key] = d::split_key(k.path);
+    r.expect_string(*d::find_block(r, doc, block, true, false), key, block, k.value);
+  }
+}
+
+/// A record of text (a model file's "training": key, value as text) from the members of the
+/// object `block` that write_fields() wrote: strings as they are, whole numbers and booleans
+/// as JSON writes them, other numbers with 6 significant digits (the record's precision). A
+/// key ending in "_<unit>" gets `unit` there ("best_val_rmse_<unit>" -> "best_val_rmse_mm"),
+/// or loses the suffix when `unit` is empty.
+inline std::vector<std::pair<std::string, std::string>> text_record(const Json& block,
+                                                                    const std::string& unit) {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!block.is_object()) return out;
+  static const std::string kUnit = "_<unit>";
+  for (const auto& [k, v] : block.items()) {
+    std::string key = k;
+    if (key.size() > kUnit.size() &&
+        key.compare(key.size() - kUnit.size(), kUnit.size(), kUnit) == 0)
+      key = key.substr(0, key.size() - kUnit.size()) + (unit.empty() ? "" : "_" + unit);
+    std::string text;
+    if (v.is_string()) {
+      text = v.get<std::string>();
+    } else if (v.is_number_float()) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.6g", v.get<double>());
+      text = buf;
+    } else {
+      text = v.dump();
+    }
+    out.emplace_back(std::move(key), std::move(text));
+  }
+  return out;
 }
 
 }  // namespace pamctl::json

@@ -8,12 +8,13 @@ import pamctl
 LISTED = ["PidGains", "IdentifySettings", "ReferenceSettings", "SafetySettings",
           "ClosedLoopSettings", "MpcSettings", "TrainSettings", "SensorCheckSettings",
           "SimulateOptions", "PidTuningSettings", "PlantModel", "RegulatorParams", "MuscleParams", "FiberParams",
-          "SensorParams", "SimulatorParams", "Provenance", "ProvenanceInput"]
+          "SensorParams", "SimulatorParams", "Provenance", "ProvenanceInput",
+          "Sample", "Estimate", "ControlInput", "ControlOutput"]
 
-# The classes with read-write attributes that have no field list: the per-tick data, spelled
-# out by hand (not settings), and objects with one settable property (Dataset.metadata,
-# PidController.gains). A class bound with read-write attributes must be in LISTED or here.
-BY_HAND = {"ControlInput", "ControlOutput", "Estimate", "Sample", "Dataset", "PidController"}
+# The classes with read-write attributes that have no field list: objects with one settable
+# property (Dataset.metadata, PidController.gains). A class bound with read-write attributes
+# must be in LISTED or here.
+BY_HAND = {"Dataset", "PidController"}
 
 
 def read_write_properties(cls):
@@ -79,3 +80,20 @@ def test_fields_that_were_missing_from_python_are_bound():
     with pytest.raises(pamctl.ConfigError) as e:
         s.validate()
     assert e.value.field == "ClosedLoopSettings.step_guard_s"
+
+
+def test_the_train_summary_reports_every_field_of_its_list_and_the_record_matches():
+    # Bound from TrainSummary::fields() (read-only): the record's figures are attributes too.
+    names = ["kind", "rows", "windows", "runs", "epochs_run", "best_epoch", "best_val_loss",
+             "best_val_rmse", "stopped_early", "interrupted", "elapsed_s", "start",
+             "init_val_rmse", "method", "fit_rmse"]
+    props = [n for n, v in vars(pamctl.TrainSummary).items() if isinstance(v, property)]
+    assert [p for p in props if p != "history"] == names
+    data = pamctl.simulate_set("manual", pamctl.SimulateOptions(seed=2))
+    model, summary = pamctl.train_estimator("linear", data, filter=1)
+    assert summary.kind == pamctl.EstimatorKind.LINEAR
+    assert summary.rows == len(data) and summary.runs == len(data.runs())
+    assert summary.method.startswith("least squares")
+    record = model.info["training"]
+    assert record == {"rows": str(summary.rows), "runs": str(summary.runs),
+                      "method": summary.method, "fit_rmse_mm": "%.6g" % summary.fit_rmse}

@@ -31,7 +31,7 @@ class PyController : public Controller {
 }  // namespace
 
 void bind_controllers(py::module_& m) {
-  py::class_<ControlInput>(m, "ControlInput", "What a controller sees at one tick.")
+  def_fields(py::class_<ControlInput>(m, "ControlInput", "What a controller sees at one tick."))
       .def(py::init([](double time_s, double dt_s, double reference_mm, double length_est_mm,
                        double pressure_kpa, double load_n, Status estimate_status) {
              return ControlInput{time_s,       dt_s,   reference_mm,   length_est_mm,
@@ -40,13 +40,6 @@ void bind_controllers(py::module_& m) {
            py::arg("time_s") = 0.0, py::arg("dt_s") = 0.1, py::arg("reference_mm") = 100.0,
            py::arg("length_est_mm") = 100.0, py::arg("pressure_kpa") = 0.0, py::arg("load_n") = 0.0,
            py::arg("estimate_status") = Status::kOk)
-      .def_readwrite("time_s", &ControlInput::time_s, "Loop time [s].")
-      .def_readwrite("dt_s", &ControlInput::dt_s, "Time since the previous tick [s].")
-      .def_readwrite("reference_mm", &ControlInput::reference_mm, "Wanted length [mm].")
-      .def_readwrite("length_est_mm", &ControlInput::length_est_mm, "Estimated length [mm].")
-      .def_readwrite("pressure_kpa", &ControlInput::pressure_kpa, "Measured pressure [kPa].")
-      .def_readwrite("load_n", &ControlInput::load_n, "Measured or nominal load [N].")
-      .def_readwrite("estimate_status", &ControlInput::estimate_status)
       .def_property_readonly(
           "preview_mm",
           [](const ControlInput& in) {
@@ -57,14 +50,12 @@ void bind_controllers(py::module_& m) {
           "Reference preview [mm] (a copy): entry k is the wanted length at time_s + (k + 1) "
           "dt_s. Empty when the loop gives none.");
 
-  py::class_<ControlOutput>(m, "ControlOutput", "What a controller commands at one tick.")
+  def_fields(
+      py::class_<ControlOutput>(m, "ControlOutput", "What a controller commands at one tick."))
       .def(py::init([](double command_kpa, Status status, double solve_ms) {
              return ControlOutput{command_kpa, status, solve_ms};
            }),
            py::arg("command_kpa") = 0.0, py::arg("status") = Status::kOk, py::arg("solve_ms") = 0.0)
-      .def_readwrite("command_kpa", &ControlOutput::command_kpa, "Pressure command [kPa].")
-      .def_readwrite("status", &ControlOutput::status)
-      .def_readwrite("solve_ms", &ControlOutput::solve_ms, "Time spent computing [ms].")
       .def("__repr__", [](const ControlOutput& o) {
         return "ControlOutput(command_kpa=" + std::to_string(o.command_kpa) +
                ", status=" + to_string(o.status) + ", solve_ms=" + std::to_string(o.solve_ms) + ")";

@@ -116,10 +116,10 @@ void bind_core(py::module_& m) {
 
   m.attr("NOT_MEASURED") = kNotMeasured;
 
-  py::class_<Sample>(m, "Sample",
-                     "One row of a rig log; fields the rig did not measure are NaN. Units: "
-                     "time_s [s], pressure_kpa [kPa gauge], fiber [V], load_n [N], length_mm "
-                     "[mm], command_kpa [kPa].")
+  def_fields(py::class_<Sample>(m, "Sample",
+                                "One row of a rig log; fields the rig did not measure are NaN. "
+                                "Units: time_s [s], pressure_kpa [kPa gauge], fiber [V], load_n "
+                                "[N], length_mm [mm], command_kpa [kPa]."))
       .def(py::init([](double time_s, double pressure_kpa, double fiber, double load_n,
                        double length_mm, double command_kpa) {
              return Sample{time_s, pressure_kpa, fiber, load_n, length_mm, command_kpa};
@@ -127,12 +127,6 @@ void bind_core(py::module_& m) {
            py::arg("time_s") = kNotMeasured, py::arg("pressure_kpa") = kNotMeasured,
            py::arg("fiber") = kNotMeasured, py::arg("load_n") = kNotMeasured,
            py::arg("length_mm") = kNotMeasured, py::arg("command_kpa") = kNotMeasured)
-      .def_readwrite("time_s", &Sample::time_s)
-      .def_readwrite("pressure_kpa", &Sample::pressure_kpa)
-      .def_readwrite("fiber", &Sample::fiber)
-      .def_readwrite("load_n", &Sample::load_n)
-      .def_readwrite("length_mm", &Sample::length_mm)
-      .def_readwrite("command_kpa", &Sample::command_kpa)
       .def("__repr__", &sample_repr);
 
   def_fields(py::class_<ProvenanceInput>(m, "ProvenanceInput",

@@ -91,13 +91,11 @@ std::vector<double> column_or_nan(const py::object& obj, std::size_t n, const ch
 }  // namespace
 
 void bind_estimators(py::module_& m) {
-  py::class_<Estimate>(m, "Estimate", "The output of one estimator update.")
+  def_fields(py::class_<Estimate>(m, "Estimate", "The output of one estimator update."))
       .def(py::init([](double length_mm, Status status) {
              return Estimate{length_mm, status};
            }),
            py::arg("length_mm") = kNotMeasured, py::arg("status") = Status::kOk)
-      .def_readwrite("length_mm", &Estimate::length_mm, "Estimated muscle length [mm].")
-      .def_readwrite("status", &Estimate::status)
       .def("__repr__", [](const Estimate& e) {
         return "Estimate(length_mm=" + std::to_string(e.length_mm) +
                ", status=" + to_string(e.status) + ")";

@@ -169,26 +169,10 @@ void bind_training(py::module_& m) {
       .def("validate", &TrainSettings::validate,
            "Raises ConfigError naming the field and its allowed range.");
 
-  py::class_<TrainReport>(m, "TrainSummary",
-                          "What train_estimator() reports: the C++ TrainSummary fields and "
-                          "`history`, every epoch as numpy arrays.")
-      .def_property_readonly("windows", [](const TrainReport& r) { return r.summary.windows; })
-      .def_property_readonly("epochs_run",
-                             [](const TrainReport& r) { return r.summary.epochs_run; })
-      .def_property_readonly("best_epoch",
-                             [](const TrainReport& r) { return r.summary.best_epoch; })
-      .def_property_readonly("best_val_loss",
-                             [](const TrainReport& r) { return r.summary.best_val_loss; })
-      .def_property_readonly("best_val_rmse",
-                             [](const TrainReport& r) { return r.summary.best_val_rmse; })
-      .def_property_readonly("stopped_early",
-                             [](const TrainReport& r) { return r.summary.stopped_early; })
-      .def_property_readonly("interrupted",
-                             [](const TrainReport& r) { return r.summary.interrupted; })
-      .def_property_readonly("elapsed_s", [](const TrainReport& r) { return r.summary.elapsed_s; })
-      .def_property_readonly(
-          "init_val_rmse", [](const TrainReport& r) { return r.summary.init_val_rmse; },
-          "Fine-tuning: the init model's validation RMSE before the first epoch (NaN otherwise).")
+  py::class_<TrainReport> report(m, "TrainSummary",
+                                 "What train_estimator() reports: the C++ TrainSummary fields "
+                                 "and `history`, every epoch as numpy arrays.");
+  def_fields_readonly(report, &TrainReport::summary)
       .def_property_readonly("history", &history_dict,
                              "{epoch, train_loss, val_loss, val_rmse, lr, elapsed_s, best}: "
                              "arrays with one entry per epoch (empty for linear).")

@@ -32,6 +32,22 @@ py::class_<S, Options...> def_fields(py::class_<S, Options...> c) {
   return c;
 }
 
+/// Binds every field of the struct `S` that `Outer` holds at `part` as a read-only attribute
+/// of `Outer`, with its help (a report's figures: TrainSummary): none can be missing. Returns
+/// the class for further definitions.
+template <class S, class Outer, class... Options>
+py::class_<Outer, Options...>& def_fields_readonly(py::class_<Outer, Options...>& c,
+                                                   S Outer::*part) {
+  const auto list = S::fields();
+  list.for_each([&c, &list, part](const auto& f) {
+    const auto member = f.member;
+    c.def_property_readonly(
+        f.name, [part, member](const Outer& o) { return (o.*part).*member; },
+        field_doc(f, list.notation).c_str());
+  });
+  return c;
+}
+
 /// A 1-D float64 array owning `values` (moved, no copy).
 py::array_t<double> to_numpy(std::vector<double>&& values);
 /// A copy of a 1-D array-like as doubles (any numeric dtype is converted). Throws ValueError

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <string_view>
 
+#include <pamctl/fields.hpp>
 #include <pamctl/status.hpp>
 
 namespace pamctl {
@@ -27,6 +28,23 @@ struct ControlInput {
   /// owns the buffer; it must stay valid during update(). Used by MPC, ignored by PID.
   const double* preview_mm = nullptr;
   std::size_t preview_size = 0;  ///< number of entries in preview_mm
+
+  /// The fields (Python bindings): data of one tick, any value. The preview, a buffer the
+  /// caller owns, is not listed (Python reads a copy, ControlInput.preview_mm).
+  [[nodiscard]] static auto fields() {
+    using S = ControlInput;
+    const auto x = [](const char* name, double S::*m, const char* unit, const char* help) {
+      return field(name, m, unit, help).any_value();
+    };
+    return field_list<S>(
+        "ControlInput", RangeNotation::kInterval, x("time_s", &S::time_s, "s", "loop time [s]"),
+        x("dt_s", &S::dt_s, "s", "time since the previous tick [s]"),
+        x("reference_mm", &S::reference_mm, "mm", "wanted length [mm]"),
+        x("length_est_mm", &S::length_est_mm, "mm", "estimated length [mm]"),
+        x("pressure_kpa", &S::pressure_kpa, "kPa", "measured pressure [kPa]"),
+        x("load_n", &S::load_n, "N", "measured or nominal load [N]"),
+        field("estimate_status", &S::estimate_status, "", "status of the estimate"));
+  }
 };
 
 /// What a controller commands at one tick.
@@ -34,6 +52,16 @@ struct ControlOutput {
   double command_kpa = 0.0;  ///< pressure command to the E/P regulator [kPa]
   Status status = Status::kOk;
   double solve_ms = 0.0;  ///< time spent computing the command [ms] (0 for PID)
+
+  /// The fields (Python bindings): data of one tick, any value.
+  [[nodiscard]] static auto fields() {
+    using S = ControlOutput;
+    return field_list<S>(
+        "ControlOutput", RangeNotation::kInterval,
+        field("command_kpa", &S::command_kpa, "kPa", "pressure command [kPa]").any_value(),
+        field("status", &S::status, "", "whether the command can be used"),
+        field("solve_ms", &S::solve_ms, "ms", "time spent computing [ms]").any_value());
+  }
 };
 
 /// The range a controller keeps its commands in [kPa]: its settings' min_kpa and max_kpa

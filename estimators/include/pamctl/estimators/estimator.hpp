@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <pamctl/dataset.hpp>
+#include <pamctl/fields.hpp>
 #include <pamctl/sample.hpp>
 #include <pamctl/status.hpp>
 
@@ -18,6 +19,15 @@ namespace pamctl {
 struct Estimate {
   double length_mm = kNotMeasured;  ///< estimated muscle length [mm] (first target)
   Status status = Status::kNotConfigured;
+
+  /// The fields (Python bindings): data of one tick, any value.
+  [[nodiscard]] static auto fields() {
+    using S = Estimate;
+    return field_list<S>(
+        "Estimate", RangeNotation::kInterval,
+        field("length_mm", &S::length_mm, "mm", "estimated muscle length [mm]").any_value(),
+        field("status", &S::status, "", "whether the estimate can be used"));
+  }
 };
 
 /// A length estimator. Streaming use: call update() once per sample at the control rate; the

@@ -53,6 +53,21 @@ void sleep_until_ns(std::int64_t t_ns, const std::atomic<bool>& stop) {
   }
 }
 
+// The rig node's last line: its counters and the command latency.
+void print_rig_summary(std::FILE* out, const RigStats& st) {
+  std::fprintf(
+      out,
+      "rig: summary: ticks=%llu commands=%llu vent_events=%llu overruns=%llu "
+      "publish_failures=%llu latency_count=%llu latency_p50_us=%.1f "
+      "latency_p99_us=%.1f latency_max_us=%.1f\n",
+      static_cast<unsigned long long>(st.ticks), static_cast<unsigned long long>(st.commands),
+      static_cast<unsigned long long>(st.vent_events), static_cast<unsigned long long>(st.overruns),
+      static_cast<unsigned long long>(st.publish_failures),
+      static_cast<unsigned long long>(st.latency_count), st.latency_p50_us, st.latency_p99_us,
+      st.latency_max_us);
+  std::fflush(out);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -113,10 +128,8 @@ void RigNode::note_command(std::uint64_t seq, std::int64_t arrival_ns) noexcept 
   latency_.record(arrival_ns - slot.ns);
 }
 
-bool RigNode::tick(std::int64_t now_ns) noexcept {
-  const std::int64_t entry_ns = steady_now_ns();
+void RigNode::take_command(const StreamHealth& h, std::int64_t now_ns) noexcept {
   PressureCommand cmd;
-  const StreamHealth h = command_sub_->health();
   if (command_sub_->take_latest(cmd)) {
     ++stats_.commands;
     // The arrival time, not this tick's: a command that came just after the previous tick
@@ -129,6 +142,9 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
   }
   if (h.alive_writers > 0) had_writer_ = true;
   stats_.incompatible_publishers = h.incompatible;
+}
+
+void RigNode::update_state(const StreamHealth& h, std::int64_t now_ns) noexcept {
   const NodeState before = status_.state;
   const char* rig = transport_.options().rig.c_str();
   // A hardware plant whose board failed (Plant::health() after the last step): vent, say why,
@@ -161,6 +177,14 @@ bool RigNode::tick(std::int64_t now_ns) noexcept {
               silent_s, static_cast<double>(deadline_ns_) * 1e-9,
               writer_lost ? " and the controller's liveliness is lost" : "");
   }
+}
+
+bool RigNode::tick(std::int64_t now_ns) noexcept {
+  const std::int64_t entry_ns = steady_now_ns();
+  const StreamHealth h = command_sub_->health();
+  take_command(h, now_ns);
+  const NodeState before = status_.state;
+  update_state(h, now_ns);
   applied_kpa_ = status_.state == NodeState::kRigRunning ? command_kpa_ : 0.0;
   const Sample s = plant_.step(applied_kpa_, period_s_);
   note_sample_time(seq_, now_ns, entry_ns);
@@ -232,21 +256,7 @@ void RigNode::run(const std::atomic<bool>& stop_flag, std::FILE* out, double dur
   }
   stop(steady_now_ns());
   print_state_line(out, "rig", status_);
-  if (out) {
-    const RigStats st = stats();
-    std::fprintf(out,
-                 "rig: summary: ticks=%llu commands=%llu vent_events=%llu overruns=%llu "
-                 "publish_failures=%llu latency_count=%llu latency_p50_us=%.1f "
-                 "latency_p99_us=%.1f latency_max_us=%.1f\n",
-                 static_cast<unsigned long long>(st.ticks),
-                 static_cast<unsigned long long>(st.commands),
-                 static_cast<unsigned long long>(st.vent_events),
-                 static_cast<unsigned long long>(st.overruns),
-                 static_cast<unsigned long long>(st.publish_failures),
-                 static_cast<unsigned long long>(st.latency_count), st.latency_p50_us,
-                 st.latency_p99_us, st.latency_max_us);
-    std::fflush(out);
-  }
+  if (out) print_rig_summary(out, stats());
 }
 
 // ---------------------------------------------------------------------------------------------

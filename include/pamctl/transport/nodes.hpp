@@ -98,6 +98,10 @@ class RigNode {
   // the tick's clock), and the arrival of a command for it.
   void note_sample_time(std::uint64_t seq, std::int64_t now_ns, std::int64_t entry_ns) noexcept;
   void note_command(std::uint64_t seq, std::int64_t arrival_ns) noexcept;
+  // Takes the latest command, if one came (`h`: the subscription's health before taking it).
+  void take_command(const StreamHealth& h, std::int64_t now_ns) noexcept;
+  // The node's state after a tick's command and the plant's health; says so when it changes.
+  void update_state(const StreamHealth& h, std::int64_t now_ns) noexcept;
   // Blocks until a command is queued, steady time `until_ns` or `stop`.
   void wait_for_command(std::int64_t until_ns, const std::atomic<bool>& stop) noexcept;
 

@@ -68,6 +68,101 @@ ModelInfo start_from(const NeuralEstimator& init, const Dataset& data, const Tra
   return info;
 }
 
+// The ModelInfo of a network trained from random weights: normalisation fitted on the filtered
+// training inputs and the raw targets `y`, the input range and the sample period of `data`.
+ModelInfo fresh_info(bool lstm, const Dataset& data, const TrainSettings& s, std::size_t lookback,
+                     const Eigen::MatrixXd& y) {
+  ModelInfo info =
+      detail::make_info(lstm ? "lstm" : "mlp", s.inputs, s.targets, s.filter_window, lookback);
+  info.sample_period_s = data.sample_period_s();
+  const Eigen::MatrixXd x = detail::filtered_inputs(data, s.inputs, s.filter_window);
+  detail::fit_normalisation(x, info.preprocessing.input_mean, info.preprocessing.input_std);
+  detail::fit_normalisation(y, info.preprocessing.target_mean, info.preprocessing.target_std);
+  detail::fit_input_range(data, s.inputs, s.range_margin, info.preprocessing);
+  return info;
+}
+
+// The training windows (count x lookback x inputs) and their normalised targets.
+struct Windows {
+  std::vector<float> x, y;
+  std::size_t count = 0;
+};
+
+// Windows through the same pipeline the estimator streams with: training sees exactly what
+// inference will see. Rows whose window or target is not finite are left out.
+Windows training_windows(const Dataset& data, const TrainSettings& s, const ModelInfo& info,
+                         const Eigen::MatrixXd& y, std::size_t lookback) {
+  const std::size_t n_in = s.inputs.size(), n_out = s.targets.size();
+  Windows w;
+  std::vector<double> row(n_in);
+  InputPipeline pipeline(info);
+  for (const RunRange& run : data.runs()) {
+    pipeline.reset();
+    for (std::size_t r = run.begin; r < run.end; ++r) {
+      const auto rr = static_cast<Eigen::Index>(r);
+      for (std::size_t i = 0; i < n_in; ++i) row[i] = data.numeric(s.inputs[i])[r];
+      if (!pipeline.push(row.data()) || !y.row(rr).allFinite()) continue;
+      w.x.insert(w.x.end(), pipeline.window(), pipeline.window() + lookback * n_in);
+      for (std::size_t t = 0; t < n_out; ++t)
+        w.y.push_back(static_cast<float>(
+            (y(rr, static_cast<Eigen::Index>(t)) - info.preprocessing.target_mean[t]) /
+            info.preprocessing.target_std[t]));
+    }
+  }
+  w.count = w.y.size() / n_out;
+  if (w.count < 4)
+    throw DataError(
+        "", 0, s.targets.front(),
+        "too few rows with finite inputs and targets to train (" + std::to_string(w.count) + ")");
+  return w;
+}
+
+// The engine's options from the settings; `scale0`: the first target's std, which turns the
+// normalised validation loss into its RMSE for the progress reports.
+nn::TrainOptions train_options(const TrainSettings& s, bool fine_tune, double scale0) {
+  nn::TrainOptions o;
+  copy_same_fields(s, o);  // epochs, batch, lr, Adam, split, patience, lr_min, seed, threads
+  o.lr_schedule = schedule_name(s.lr_schedule);
+  o.stop = s.stop;
+  o.keep_initial = fine_tune;
+  if (s.on_epoch) {
+    o.on_epoch = [&s, scale0](const nn::EpochReport& e) {
+      EpochProgress p;
+      p.epoch = e.epoch;
+      p.epochs = s.epochs;
+      p.train_loss = e.train_loss;
+      p.val_loss = e.val_loss;
+      p.val_rmse = std::sqrt(e.val_loss) * scale0;
+      p.elapsed_s = e.elapsed_s;
+      p.lr = e.lr;
+      p.best = e.best;
+      s.on_epoch(p);
+    };
+  }
+  return o;
+}
+
+// What the training did, its record's figures.
+TrainSummary summary_of(EstimatorKind kind, const Dataset& data, std::size_t windows,
+                        const nn::TrainResult& res, double scale0, bool fine_tuned) {
+  TrainSummary sum;
+  sum.kind = kind;
+  sum.rows = data.rows();
+  sum.windows = windows;
+  sum.runs = data.runs().size();
+  sum.epochs_run = static_cast<int>(res.history.size());
+  sum.best_epoch = res.best_epoch;
+  sum.best_val_loss = res.best_val_loss;
+  sum.best_val_rmse = std::sqrt(res.best_val_loss) * scale0;
+  sum.stopped_early = res.stopped_early;
+  sum.interrupted = res.interrupted;
+  if (fine_tuned) {
+    sum.start = "init model (fine-tuned)";
+    sum.init_val_rmse = std::sqrt(res.initial_val_loss) * scale0;
+  }
+  return sum;
+}
+
 }  // namespace
 
 NeuralEstimator::NeuralEstimator(ModelInfo info, nn::Network network)
@@ -165,90 +260,25 @@ std::unique_ptr<ModelEstimator> train_neural(EstimatorKind kind, const Dataset& 
                                                 "; fine-tuning keeps the kind, asked for " +
                                                 to_string(kind));
   const Eigen::MatrixXd y = columns(data, s.targets);
-  ModelInfo info = init != nullptr ? start_from(*init, data, s)
-                                   : make_info(lstm ? "lstm" : "mlp", s.inputs, s.targets,
-                                               s.filter_window, lookback);
-  if (init == nullptr) {
-    info.sample_period_s = data.sample_period_s();
-    // Normalisation fitted on the filtered training inputs and the raw targets.
-    const Eigen::MatrixXd x = filtered_inputs(data, s.inputs, s.filter_window);
-    fit_normalisation(x, info.preprocessing.input_mean, info.preprocessing.input_std);
-    fit_normalisation(y, info.preprocessing.target_mean, info.preprocessing.target_std);
-    fit_input_range(data, s.inputs, s.range_margin, info.preprocessing);
-  }
+  ModelInfo info =
+      init != nullptr ? start_from(*init, data, s) : fresh_info(lstm, data, s, lookback, y);
   info.validate();
-
-  // Windows through the same pipeline the estimator streams with: training sees exactly
-  // what inference will see.
-  const std::size_t n_in = s.inputs.size(), n_out = s.targets.size();
-  std::vector<float> windows, targets;
-  std::vector<double> row(n_in);
-  InputPipeline pipeline(info);
-  for (const RunRange& run : data.runs()) {
-    pipeline.reset();
-    for (std::size_t r = run.begin; r < run.end; ++r) {
-      const auto rr = static_cast<Eigen::Index>(r);
-      for (std::size_t i = 0; i < n_in; ++i) row[i] = data.numeric(s.inputs[i])[r];
-      if (!pipeline.push(row.data()) || !y.row(rr).allFinite()) continue;
-      windows.insert(windows.end(), pipeline.window(), pipeline.window() + lookback * n_in);
-      for (std::size_t t = 0; t < n_out; ++t)
-        targets.push_back(static_cast<float>(
-            (y(rr, static_cast<Eigen::Index>(t)) - info.preprocessing.target_mean[t]) /
-            info.preprocessing.target_std[t]));
-    }
-  }
-  const std::size_t count = targets.size() / n_out;
-  if (count < 4)
-    throw DataError(
-        "", 0, s.targets.front(),
-        "too few rows with finite inputs and targets to train (" + std::to_string(count) + ")");
+  const Windows w = training_windows(data, s, info, y, lookback);
 
   nn::NetworkSpec spec;
   spec.arch = lstm ? nn::Arch::kLstm : nn::Arch::kMlp;
-  spec.inputs = static_cast<int>(n_in);
-  spec.outputs = static_cast<int>(n_out);
+  spec.inputs = static_cast<int>(s.inputs.size());
+  spec.outputs = static_cast<int>(s.targets.size());
   spec.hidden = s.hidden;
   spec.lookback = static_cast<int>(lookback);
   spec.batchnorm = s.batchnorm;
   spec.prelu = s.prelu;
   nn::Network net = init != nullptr ? init->network() : nn::Network(spec, s.seed);
 
-  nn::TrainOptions o;
-  copy_same_fields(s, o);  // epochs, batch, lr, Adam, split, patience, lr_min, seed, threads
-  o.lr_schedule = schedule_name(s.lr_schedule);
-  o.stop = s.stop;
-  o.keep_initial = init != nullptr;
   const double scale0 = info.preprocessing.target_std[0];
-  if (s.on_epoch) {
-    o.on_epoch = [&](const nn::EpochReport& e) {
-      EpochProgress p;
-      p.epoch = e.epoch;
-      p.epochs = s.epochs;
-      p.train_loss = e.train_loss;
-      p.val_loss = e.val_loss;
-      p.val_rmse = std::sqrt(e.val_loss) * scale0;
-      p.elapsed_s = e.elapsed_s;
-      p.lr = e.lr;
-      p.best = e.best;
-      s.on_epoch(p);
-    };
-  }
-  const nn::TrainResult res = nn::train(net, windows.data(), targets.data(), count, o);
-  TrainSummary sum;
-  sum.kind = kind;
-  sum.rows = data.rows();
-  sum.windows = count;
-  sum.runs = data.runs().size();
-  sum.epochs_run = static_cast<int>(res.history.size());
-  sum.best_epoch = res.best_epoch;
-  sum.best_val_loss = res.best_val_loss;
-  sum.best_val_rmse = std::sqrt(res.best_val_loss) * scale0;
-  sum.stopped_early = res.stopped_early;
-  sum.interrupted = res.interrupted;
-  if (init != nullptr) {
-    sum.start = "init model (fine-tuned)";
-    sum.init_val_rmse = std::sqrt(res.initial_val_loss) * scale0;
-  }
+  const nn::TrainOptions o = train_options(s, init != nullptr, scale0);
+  const nn::TrainResult res = nn::train(net, w.x.data(), w.y.data(), w.count, o);
+  const TrainSummary sum = summary_of(kind, data, w.count, res, scale0, init != nullptr);
   info.training = model_file::training_record(sum, &o, unit_from_name(s.targets.front()));
   if (summary != nullptr) *summary = sum;
   return std::make_unique<NeuralEstimator>(std::move(info), std::move(net));

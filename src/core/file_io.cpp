@@ -157,6 +157,30 @@ void write_stream(const OutputTarget& t, const std::string& contents) {
   if (!ok) refuse(t.path, "writing failed: " + errno_text(e));
 }
 
+// Creates a new temporary file beside `file` (so that rename() is atomic: the same file system)
+// and returns its descriptor; its name is put in `tmp`. `path`: the name errors give.
+int create_temporary(const std::string& file, const std::string& path, std::string& tmp) {
+  static std::atomic<unsigned> counter{0};
+  int fd = -1;
+  for (int attempt = 0; fd < 0; ++attempt) {
+    tmp = file + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && (errno != EEXIST || attempt > 100))
+      refuse(path, "cannot create a temporary file in its folder: " + errno_text(errno));
+  }
+  return fd;
+}
+
+// Makes a rename into the folder of `file` durable; the data is already safe, so a failure
+// here is not fatal.
+void sync_folder_of(const std::string& file) {
+  const int dfd = ::open(folder_of(file).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    (void)::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
 void write_file(const OutputTarget& t, const std::string& contents) {
   // Declared first, so that it is destroyed last: after the temporary file is renamed or removed.
   const StopSignalsDeferred defer_stop_signals;
@@ -168,16 +192,8 @@ void write_file(const OutputTarget& t, const std::string& contents) {
   struct stat old {};
   const bool exists = t.kind == OutputKind::kRegularFile && ::stat(file.c_str(), &old) == 0;
 
-  // The temporary file sits beside the target so that rename() is atomic (same file system).
-  static std::atomic<unsigned> counter{0};
   std::string tmp;
-  int fd = -1;
-  for (int attempt = 0; fd < 0; ++attempt) {
-    tmp = file + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && (errno != EEXIST || attempt > 100))
-      fail("cannot create a temporary file in its folder", errno);
-  }
+  const int fd = create_temporary(file, path, tmp);
   auto abandon = [&](const std::string& what, int err) {
     ::close(fd);
     ::unlink(tmp.c_str());
@@ -202,12 +218,7 @@ void write_file(const OutputTarget& t, const std::string& contents) {
     ::unlink(tmp.c_str());
     fail("renaming the temporary file into place failed (nothing was changed)", e);
   }
-  // Make the rename itself durable; the data is already safe, so a failure here is not fatal.
-  const int dfd = ::open(folder_of(file).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    (void)::fsync(dfd);
-    ::close(dfd);
-  }
+  sync_folder_of(file);
 }
 
 // "dir/name.ext" -> "dir/name<tag>.ext"; a leading dot of a hidden file is not an extension.

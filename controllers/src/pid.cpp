@@ -165,6 +165,17 @@ void PidController::integrate(double error, double u, double unlimited, double d
   integral_kpa_ = std::clamp(integral_kpa_, g.integral_min_kpa, g.integral_max_kpa);
 }
 
+void PidController::update_derivative(double d_signal, double dt) noexcept {
+  if (!initialised_) {
+    prev_d_signal_mm_ = d_signal;  // no derivative kick on the first tick
+    derivative_ = 0.0;
+  }
+  // First-order filtered backward difference (Tustin would ring at the Nyquist rate).
+  const double tf = gains_.derivative_filter_s;
+  derivative_ = (tf * derivative_ + (d_signal - prev_d_signal_mm_)) / (tf + dt);
+  prev_d_signal_mm_ = d_signal;
+}
+
 ControlOutput PidController::update(const ControlInput& in) noexcept {
   ControlOutput out;
   const double y = in.length_est_mm;
@@ -184,14 +195,7 @@ ControlOutput PidController::update(const ControlInput& in) noexcept {
   if (!initialised_) r0_mm_ = r;
   const bool two_dof = g.reference_model && g.feedforward && model_.has_value();
   const double d_signal = two_dof ? y - r_fb : y - g.setpoint_weight_d * r;
-  if (!initialised_) {
-    prev_d_signal_mm_ = d_signal;  // no derivative kick on the first tick
-    derivative_ = 0.0;
-  }
-  // First-order filtered backward difference (Tustin would ring at the Nyquist rate).
-  const double tf = g.derivative_filter_s;
-  derivative_ = (tf * derivative_ + (d_signal - prev_d_signal_mm_)) / (tf + dt);
-  prev_d_signal_mm_ = d_signal;
+  update_derivative(d_signal, dt);
 
   const double p_term =
       two_dof ? schedule_ * g.kp_kpa_per_mm * (y - r_fb)

@@ -189,6 +189,9 @@ class PidController final : public Controller {
   // feedback compares the estimate with), and the integral's update for the next tick.
   double feedforward(const ControlInput& in, double r, double max_dr, double y, double dt) noexcept;
   void integrate(double error, double u, double unlimited, double dt) noexcept;
+  /// Advances derivative_, the filtered derivative of `d_signal` over a step of `dt` (0 on the
+  /// first tick: no kick).
+  void update_derivative(double d_signal, double dt) noexcept;
 
   PidGains gains_;
   std::optional<PlantModel> model_;

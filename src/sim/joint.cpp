@@ -17,7 +17,6 @@ using sim_detail::quantize;
 
 namespace {
 
-constexpr double kMaxStepS = 3600.0;
 constexpr double kStandardGravity = 9.80665;  // a payload's mass from its weight [m/s^2]
 constexpr double kDegPerRad = 180.0 / kPi;
 
@@ -240,13 +239,7 @@ JointSample JointSimulator::step(const JointCommand& command_kpa, double dt_s) n
     cmd[i] = std::clamp(cmd[i], 0.0, mp(i).regulator.max_pressure_kpa);
     muscles_[i].last_command_kpa = cmd[i];
   }
-  if (std::isfinite(dt_s) && dt_s > 0.0) {
-    dt_s = std::min(dt_s, kMaxStepS);
-    const double n_real = std::ceil(dt_s * params_.internal_rate_hz - 1e-9);
-    const long n = std::max(1L, static_cast<long>(n_real));
-    const double h = dt_s / static_cast<double>(n);
-    for (long k = 0; k < n; ++k) substep(cmd, h);
-  }
+  sim_detail::for_each_substep(dt_s, params_.internal_rate_hz, [&](double h) { substep(cmd, h); });
 
   JointSample s;
   s.time_s = time_s_;

@@ -16,10 +16,6 @@ using sim_detail::num;
 using sim_detail::play;
 using sim_detail::quantize;
 
-namespace {
-constexpr double kMaxStepS = 3600.0;
-}  // namespace
-
 SimulatorParams SimulatorParams::paper() { return SimulatorParams{}; }
 
 void MuscleParams::validate() const {
@@ -157,13 +153,8 @@ Sample RigSimulator::step(double command_kpa, double dt_s) noexcept {
   if (!std::isfinite(command_kpa)) command_kpa = 0.0;
   command_kpa = std::clamp(command_kpa, 0.0, params_.regulator.max_pressure_kpa);
   last_command_kpa_ = command_kpa;
-  if (std::isfinite(dt_s) && dt_s > 0.0) {
-    dt_s = std::min(dt_s, kMaxStepS);  // bounds the work of one call
-    const double n_real = std::ceil(dt_s * params_.internal_rate_hz - 1e-9);
-    const long n = std::max(1L, static_cast<long>(n_real));
-    const double h = dt_s / static_cast<double>(n);
-    for (long k = 0; k < n; ++k) substep(command_kpa, h);
-  }
+  sim_detail::for_each_substep(dt_s, params_.internal_rate_hz,
+                               [&](double h) { substep(command_kpa, h); });
 
   const SensorParams& sp = params_.sensors;
   Sample s;

@@ -11,6 +11,13 @@
 #     in-process loop, which TSan's slowdown (5-15x, on a loaded machine) breaks by timing
 #     alone: they are left out here and run in the default and ASan builds,
 #   - RemotePlant (a rig node in its own thread behind the plant `track --rig dds:` drives),
+#   - FastDdsTransport.SeveralRigsOnOneParticipant* is left out: its peer is a second
+#     participant in the test process, matched with the first, and under TSan's slowdown
+#     Fast DDS 2.9 deadlocks tearing them down (the main thread deleting a DataReader waits on
+#     the event thread, which waits in WLPListener::onNewCacheChangeAdded for a lock of the
+#     intra-process delivery; gdb, 2026-12-22). pamctl's nodes host several rigs on one
+#     participant, never two matched participants in a process; the default and ASan builds run
+#     the test,
 #   - `pamctl node echo` against node processes (NodeInspect.*). NodeInspect.List* is left out:
 #     under TSan's slowdown `node list --listen-s 2` ends before discovery has found the nodes
 #     (3 of 3 runs found none; no report). CycloneInterop.* is left out too: its Cyclone DDS
@@ -30,7 +37,7 @@ cd "$(dirname "$0")/.."
 targets=(pamctl_tool transport_peer test_nn test_transport_core test_nodes test_transport_fastdds
          test_nodes_fastdds test_node_faults test_signals test_remote_plant test_node_inspect)
 tests='^(NnTrain\.|Torch/Golden\.OneEpochOfTrain|InProcessTransport\.|RigNode\.|ControlNode\.|FastDdsTransport\.|NodesOverFastDds\.|ControlNodeFaults\.|Signals\.Nodes|RemotePlant\.|NodeInspect\.)'
-skip='TrackingMatchesTheInProcessClosedLoop|NodeInspect\.List'
+skip='TrackingMatchesTheInProcessClosedLoop|NodeInspect\.List|SeveralRigsOnOneParticipant'
 
 mkdir -p build && cmake --preset tsan >build/tsan.configure.log 2>&1 || { cat build/tsan.configure.log; exit 1; }
 # Targets that this configuration lacks (no Fast DDS) are skipped, not an error.

@@ -71,6 +71,11 @@ struct TrackArgs {
   double co_contraction_kpa = 150.0;
 };
 
+// The options of the DDS rig, and of the sensor checks of a trained model.
+constexpr const char* kDdsOptions[] = {"--domain", "--transport", "--ros2"};
+constexpr const char* kSensorCheckOptions[] = {"--no-range-check", "--frozen-after-s",
+                                               "--frozen-resolution", "--frozen-inputs"};
+
 constexpr const char* kJointOnlyOptions[] = {"--angle-min-deg", "--angle-max-deg",
                                              "--co-contraction-kpa"};
 
@@ -91,11 +96,10 @@ JointTrackRequest joint_request(const TrackArgs& a, const CLI::App& cmd) {
   r.min_deg = a.angle_min_deg;
   r.max_deg = a.angle_max_deg;
   r.co_contraction_kpa = a.co_contraction_kpa;
-  std::vector<std::string> single = {
-      "--plant",          "--reference-rate-mm-s", "--no-range-check",
-      "--frozen-after-s", "--frozen-resolution",   "--frozen-inputs",
-      "--domain",         "--transport",           "--ros2"};
-  for (const char* o : kMpcOnlyOptions) single.emplace_back(o);
+  std::vector<std::string> single = {"--plant", "--reference-rate-mm-s"};
+  single.insert(single.end(), std::begin(kSensorCheckOptions), std::end(kSensorCheckOptions));
+  single.insert(single.end(), std::begin(kDdsOptions), std::end(kDdsOptions));
+  single.insert(single.end(), std::begin(kMpcOnlyOptions), std::end(kMpcOnlyOptions));
   for (const std::string& o : single)
     if (cmd.count(o) > 0) r.single_muscle_options_given.push_back(o);
   return r;
@@ -202,7 +206,7 @@ void check_rig_options(const TrackArgs& a, const CLI::App& cmd, TrackPlan& p) {
   if (p.rig_name.empty()) {
     if (cmd.count("--load-n") == 0)
       throw UsageError("--load-n is required: the load on the simulated muscle [N]");
-    for (const char* option : {"--domain", "--transport", "--ros2"})
+    for (const char* option : kDdsOptions)
       if (cmd.count(option) > 0)
         throw UsageError(std::string(option) + ": only with --rig dds:NAME");
     check_option_range("--load-n", a.load_n, 0.0, kMaxLoadN, "N (the paper's maximum)");
@@ -533,9 +537,8 @@ void setup_track(CLI::App& app) {
       "goes beside it, LOG.interrupted.csv (stderr says where). A second signal ends the\n"
       "process at once.");
   cmd->callback([a, cmd] {
-    a->checks_given = cmd->count("--no-range-check") + cmd->count("--frozen-after-s") +
-                          cmd->count("--frozen-resolution") + cmd->count("--frozen-inputs") >
-                      0;
+    a->checks_given = std::any_of(std::begin(kSensorCheckOptions), std::end(kSensorCheckOptions),
+                                  [&](const char* o) { return cmd->count(o) > 0; });
     run_track(*a, *cmd);
   });
 }

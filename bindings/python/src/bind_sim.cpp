@@ -248,14 +248,16 @@ void bind_joint(py::module_& m) {
                ", angle_deg=" + std::to_string(s.angle_deg) + ")";
       });
 
-  auto muscle = [](const py::object& m) {
-    if (py::isinstance<py::str>(m)) {
+  // A true value of one muscle, the muscle a JointMuscle or its name ("flexor").
+  using TrueValue = double (JointSimulator::*)(JointMuscle) const noexcept;
+  auto per_muscle = [](TrueValue f) {
+    return [f](const JointSimulator& j, const py::object& m) {
+      if (!py::isinstance<py::str>(m)) return (j.*f)(m.cast<JointMuscle>());
       const std::string name = m.cast<std::string>();
-      if (name == "flexor") return JointMuscle::kFlexor;
-      if (name == "extensor") return JointMuscle::kExtensor;
+      for (JointMuscle jm : {JointMuscle::kFlexor, JointMuscle::kExtensor})
+        if (name == to_string(jm)) return (j.*f)(jm);
       throw ConfigError("muscle", "expected 'flexor' or 'extensor', got '" + name + "'");
-    }
-    return m.cast<JointMuscle>();
+    };
   };
   py::class_<JointSimulator>(
       m, "JointSimulator",
@@ -280,30 +282,10 @@ void bind_joint(py::module_& m) {
       .def_property_readonly("payload_n", &JointSimulator::payload_n)
       .def("true_angle_deg", &JointSimulator::true_angle_deg)
       .def("true_velocity_deg_s", &JointSimulator::true_velocity_deg_s)
-      .def(
-          "true_pressure_kpa",
-          [muscle](const JointSimulator& j, const py::object& m) {
-            return j.true_pressure_kpa(muscle(m));
-          },
-          py::arg("muscle"))
-      .def(
-          "true_length_mm",
-          [muscle](const JointSimulator& j, const py::object& m) {
-            return j.true_length_mm(muscle(m));
-          },
-          py::arg("muscle"))
-      .def(
-          "true_tension_n",
-          [muscle](const JointSimulator& j, const py::object& m) {
-            return j.true_tension_n(muscle(m));
-          },
-          py::arg("muscle"))
-      .def(
-          "true_fiber_v",
-          [muscle](const JointSimulator& j, const py::object& m) {
-            return j.true_fiber_v(muscle(m));
-          },
-          py::arg("muscle"));
+      .def("true_pressure_kpa", per_muscle(&JointSimulator::true_pressure_kpa), py::arg("muscle"))
+      .def("true_length_mm", per_muscle(&JointSimulator::true_length_mm), py::arg("muscle"))
+      .def("true_tension_n", per_muscle(&JointSimulator::true_tension_n), py::arg("muscle"))
+      .def("true_fiber_v", per_muscle(&JointSimulator::true_fiber_v), py::arg("muscle"));
 
   def_simulate_options<JointSimulateOptions, JointSimulatorParams>(
       m, "JointSimulateOptions", "Options of simulate_joint_set().",
